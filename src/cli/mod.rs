@@ -1,0 +1,92 @@
+//! The `kinshape` command line: argument parsing and printing only; the work
+//! is done by the library modules each command calls.
+
+mod info;
+mod shape;
+
+use clap::{Parser, Subcommand};
+
+use crate::error::Result;
+
+const ABOUT: &str =
+    "Design kinetic shapes: wheel, cam and foot profiles R(θ) that, pressed onto flat ground \
+through their axle, react with a chosen force or roll with a chosen motion.";
+
+const LONG_ABOUT: &str =
+    "Design kinetic shapes: wheel, cam and foot profiles R(θ) that, pressed onto flat ground \
+through their axle, react with a chosen force or roll with a chosen motion.
+
+Units everywhere: SI. Angles in rad (θ is the contact angle, measured from the shape's +x axis),
+lengths in m, forces in N, masses in kg, densities in kg/m³.
+
+Formulas use `theta` (and `t` where a time is meant), + - * / ^, parentheses, pi, e and
+sin cos tan asin acos atan atan2 sinh cosh tanh exp ln log10 sqrt abs pow min max.
+`-theta^2` means −(θ²).
+
+Start here:
+  kinshape shape                      # the paper's back board wheel (eqs 31–33) → shape.json
+  kinshape info shape.json            # its mass, inertia, extremes, convexity";
+
+/// Top-level arguments.
+#[derive(Debug, Parser)]
+#[command(name = "kinshape", version, about = ABOUT, long_about = LONG_ABOUT)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    Shape(shape::ShapeArgs),
+    Info(info::InfoArgs),
+}
+
+/// Parse the arguments, run the command, and return the exit code.
+pub fn main() -> i32 {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() { 2 } else { 0 };
+        }
+    };
+    match run(cli) {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("error: {}", one_line(&e.to_string()));
+            e.exit_code()
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Shape(args) => shape::run(args),
+        Command::Info(args) => info::run(args),
+    }
+}
+
+fn one_line(s: &str) -> String {
+    s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// A comma-separated list of angles in rad (`1.0,2.5,pi`): each is a formula
+/// without variables.
+pub(crate) fn parse_angle_list(text: &str, origin: &str) -> Result<Vec<f64>> {
+    text.split(',')
+        .filter(|s| !s.trim().is_empty())
+        .map(|s| {
+            let e = crate::expr::Expr::parse(s.trim(), &[]).map_err(|e| e.within(origin, ""))?;
+            let v: f64 = e.eval(&[]);
+            if v.is_finite() {
+                Ok(v)
+            } else {
+                Err(crate::Error::input(
+                    origin,
+                    "",
+                    format!("expected finite angles in rad, got '{s}'"),
+                ))
+            }
+        })
+        .collect()
+}

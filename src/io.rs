@@ -1,0 +1,120 @@
+//! Reading input files and writing outputs safely.
+//!
+//! JSON is read with the field path of any error (`setup.friction.mu_s`) and
+//! its line and column. Every output is written to a temporary file in the
+//! same folder and renamed into place, so a failed run leaves nothing
+//! half-written.
+
+use std::fs;
+use std::io::Write;
+use std::path::Path;
+
+use serde::de::DeserializeOwned;
+
+use crate::error::{Error, InputError, Result};
+
+/// Largest input file read, in bytes (a problem file is a few kB).
+pub const MAX_INPUT_BYTES: u64 = 256 * 1024 * 1024;
+
+/// Read a whole text file, refusing huge ones.
+pub fn read_text(path: &Path) -> Result<String> {
+    let meta = fs::metadata(path).map_err(|e| Error::io(path.display(), &e))?;
+    if meta.len() > MAX_INPUT_BYTES {
+        return Err(Error::input(
+            path.display().to_string(),
+            "",
+            format!("file larger than {} MB", MAX_INPUT_BYTES >> 20),
+        ));
+    }
+    fs::read_to_string(path).map_err(|e| Error::io(path.display(), &e))
+}
+
+/// Parse JSON text into `T`, reporting the failing field path and position.
+pub fn parse_json<T: DeserializeOwned>(text: &str, origin: &str) -> Result<T> {
+    let mut de = serde_json::Deserializer::from_str(text);
+    let value = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner();
+        let field = if path == "." { String::new() } else { path };
+        Error::Input(InputError {
+            origin: origin.to_string(),
+            field,
+            position: Some((inner.line(), inner.column())),
+            message: strip_position(&inner.to_string()),
+        })
+    })?;
+    de.end().map_err(|e| {
+        Error::input(
+            origin,
+            "",
+            format!(
+                "unexpected text after the JSON value (line {}, column {})",
+                e.line(),
+                e.column()
+            ),
+        )
+    })?;
+    Ok(value)
+}
+
+/// serde_json appends " at line L column C"; we print the position ourselves.
+fn strip_position(message: &str) -> String {
+    match message.rfind(" at line ") {
+        Some(i) => message[..i].to_string(),
+        None => message.to_string(),
+    }
+}
+
+/// Read and parse a JSON file.
+pub fn read_json<T: DeserializeOwned>(path: &Path) -> Result<T> {
+    let text = read_text(path)?;
+    parse_json(&text, &path.display().to_string())
+}
+
+/// Write `bytes` to `path` through a temporary file in the same folder.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => Path::new(".").to_path_buf(),
+    };
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_else(|| "out".into());
+    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    let result = (|| {
+        let mut file = fs::File::create(&tmp)?;
+        file.write_all(bytes)?;
+        file.sync_all()?;
+        fs::rename(&tmp, path)
+    })();
+    result.map_err(|e| {
+        let _ = fs::remove_file(&tmp);
+        Error::io(path.display(), &e)
+    })
+}
+
+/// Serialise to pretty JSON, refusing NaN or infinity (which JSON cannot hold).
+pub fn to_json_pretty<T: serde::Serialize>(value: &T) -> Result<String> {
+    let v = serde_json::to_value(value)
+        .map_err(|e| Error::Numerical(format!("could not serialise output: {e}")))?;
+    check_finite(&v, "")?;
+    serde_json::to_string_pretty(&v).map_err(|e| Error::Numerical(e.to_string()))
+}
+
+fn check_finite(v: &serde_json::Value, at: &str) -> Result<()> {
+    match v {
+        // serde_json turns NaN and inf into null; outputs never hold a null on purpose.
+        serde_json::Value::Null => Err(Error::Numerical(format!(
+            "non-finite number (NaN or inf) at {at}"
+        ))),
+        serde_json::Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .try_for_each(|(i, x)| check_finite(x, &format!("{at}[{i}]"))),
+        serde_json::Value::Object(m) => m
+            .iter()
+            .try_for_each(|(k, x)| check_finite(x, &format!("{at}.{k}"))),
+        _ => Ok(()),
+    }
+}

@@ -1,0 +1,156 @@
+//! Shapes: a polar curve R(θ) about the axle, with R', R'', R''' at any θ.
+//!
+//! [`Shape`] is the one seam every model uses. It is generic over the scalar
+//! so that the same shape serves plain runs and dual-number gradients.
+
+mod file;
+mod formula;
+mod ks;
+mod log_spline;
+mod spec;
+
+pub use file::{
+    read_shape_file, shape_file_json, write_shape_file, ShapeFile, SHAPE_FORMAT, SHAPE_SAMPLES,
+};
+pub use formula::FormulaShape;
+pub use ks::{KsShape, Profile};
+pub use log_spline::LogSpline;
+pub use spec::{build_shape, load_shape, KsSpec, ProfileSpec, ShapeSpec, SplineSpec};
+
+use crate::scalar::Scalar;
+
+/// R and its first three derivatives with respect to θ.
+#[derive(Debug, Clone, Copy)]
+pub struct Radius<D> {
+    pub r: D,
+    pub dr: D,
+    pub ddr: D,
+    pub dddr: D,
+}
+
+/// The angular range a shape is defined on, and whether it closes on itself.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Domain {
+    pub from: f64,
+    pub to: f64,
+    /// R, R', R'' equal at both ends of a full turn: the contact angle wraps.
+    pub closed: bool,
+}
+
+impl Domain {
+    /// Width of the range in rad.
+    pub fn span(&self) -> f64 {
+        self.to - self.from
+    }
+
+    /// A closed shape's angle mapped into [from, from + 2π); others unchanged.
+    pub fn wrap<D: Scalar>(&self, theta: D) -> D {
+        if !self.closed {
+            return theta;
+        }
+        let turns = ((theta.re() - self.from) / self.span()).floor();
+        if turns == 0.0 {
+            theta
+        } else {
+            theta - self.span() * turns
+        }
+    }
+
+    /// Whether θ lies on the shape (always, for a closed one).
+    pub fn contains(&self, theta: f64) -> bool {
+        self.closed || (theta >= self.from && theta <= self.to)
+    }
+
+    /// `n` evenly spaced angles from `from` to `to`, both included.
+    pub fn grid(&self, n: usize) -> impl Iterator<Item = f64> + '_ {
+        let n = n.max(2);
+        (0..n).map(move |i| self.from + self.span() * i as f64 / (n - 1) as f64)
+    }
+}
+
+/// A polar curve R(θ) > 0 about the axle.
+pub trait Shape<D: Scalar>: Send + Sync {
+    /// Where the curve is defined.
+    fn domain(&self) -> Domain;
+
+    /// R, R', R'', R''' at θ (wrapped first if the shape is closed).
+    fn radius(&self, theta: D) -> Radius<D>;
+
+    /// Angles where R''' jumps (spline knots): quadrature panels split there.
+    fn breakpoints(&self) -> Vec<f64> {
+        Vec::new()
+    }
+}
+
+/// Any shape the program can build from a file or the command line.
+#[derive(Debug, Clone)]
+pub enum AnyShape {
+    Formula(FormulaShape),
+    Spline(LogSpline<f64>),
+    Ks(KsShape),
+}
+
+impl<D: Scalar> Shape<D> for AnyShape {
+    fn domain(&self) -> Domain {
+        match self {
+            AnyShape::Formula(s) => Shape::<D>::domain(s),
+            AnyShape::Spline(s) => Shape::<D>::domain(s),
+            AnyShape::Ks(s) => Shape::<D>::domain(s),
+        }
+    }
+
+    fn radius(&self, theta: D) -> Radius<D> {
+        match self {
+            AnyShape::Formula(s) => s.radius(theta),
+            AnyShape::Spline(s) => s.radius(theta),
+            AnyShape::Ks(s) => s.radius(theta),
+        }
+    }
+
+    fn breakpoints(&self) -> Vec<f64> {
+        match self {
+            AnyShape::Formula(s) => Shape::<D>::breakpoints(s),
+            AnyShape::Spline(s) => Shape::<D>::breakpoints(s),
+            AnyShape::Ks(s) => Shape::<D>::breakpoints(s),
+        }
+    }
+}
+
+/// Number of angles at which a shape is checked for R > 0 and finiteness.
+pub const CHECK_SAMPLES: usize = 4096;
+
+/// Refuse a shape whose R is not positive and finite, or whose derivatives
+/// are not finite, anywhere on a fine grid of its range.
+pub fn check_radius(shape: &dyn Shape<f64>, field: &str) -> crate::Result<()> {
+    let domain = shape.domain();
+    for theta in domain.grid(CHECK_SAMPLES) {
+        let r = shape.radius(theta);
+        if !(r.r.is_finite() && r.r > 0.0) {
+            return Err(crate::error::field_error(
+                field,
+                format!(
+                    "R must be positive and finite on [{}, {}] rad; R({theta:.6} rad) = {} m",
+                    domain.from, domain.to, r.r
+                ),
+            ));
+        }
+        if !(r.dr.is_finite() && r.ddr.is_finite() && r.dddr.is_finite()) {
+            return Err(crate::error::field_error(
+                field,
+                format!("R', R'', R''' must be finite; they are not at θ = {theta:.6} rad"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Whether R, R', R'' agree at both ends of a full turn (relative 1e-8).
+pub fn closes_on_itself(shape: &dyn Shape<f64>, from: f64, to: f64) -> bool {
+    if ((to - from) - std::f64::consts::TAU).abs() > 1e-9 {
+        return false;
+    }
+    let (a, b) = (shape.radius(from), shape.radius(to));
+    let scale = a.r.abs().max(1e-12);
+    let near = |x: f64, y: f64| (x - y).abs() <= 1e-8 * scale.max(x.abs().max(y.abs()));
+    near(a.r, b.r) && near(a.dr, b.dr) && near(a.ddr, b.ddr)
+}
