@@ -87,10 +87,10 @@ impl Error {
     /// origin if it was left empty, so inner code need not know where it is.
     pub fn within(self, origin: &str, parent: &str) -> Self {
         match self {
+            // An error that already names its own file (a CSV a problem refers to) keeps it.
+            Error::Input(e) if !e.origin.is_empty() && e.origin != origin => Error::Input(e),
             Error::Input(mut e) => {
-                if e.origin.is_empty() {
-                    e.origin = origin.to_string();
-                }
+                e.origin = origin.to_string();
                 if !parent.is_empty() {
                     e.field = if e.field.is_empty() {
                         parent.to_string()

@@ -36,11 +36,12 @@ pub fn parse_json<T: DeserializeOwned>(text: &str, origin: &str) -> Result<T> {
         let path = e.path().to_string();
         let inner = e.into_inner();
         let field = if path == "." { String::new() } else { path };
+        let (field, message) = split_nested(field, strip_position(&inner.to_string()));
         Error::Input(InputError {
             origin: origin.to_string(),
             field,
             position: Some((inner.line(), inner.column())),
-            message: strip_position(&inner.to_string()),
+            message,
         })
     })?;
     de.end().map_err(|e| {
@@ -55,6 +56,28 @@ pub fn parse_json<T: DeserializeOwned>(text: &str, origin: &str) -> Result<T> {
         )
     })?;
     Ok(value)
+}
+
+/// Marks an error raised by a hand-written deserializer with the field path
+/// inside it, so [`parse_json`] can join it to the outer path.
+pub fn nested_error(path: &str, message: &str) -> String {
+    format!("\u{1}{path}\u{1}{}", strip_position(message))
+}
+
+fn split_nested(field: String, message: String) -> (String, String) {
+    let Some(rest) = message.strip_prefix('\u{1}') else {
+        return (field, message);
+    };
+    let Some((inner, text)) = rest.split_once('\u{1}') else {
+        return (field, message);
+    };
+    let inner = inner.trim_start_matches('.');
+    let joined = match (field.is_empty(), inner.is_empty()) {
+        (_, true) => field,
+        (true, false) => inner.to_string(),
+        (false, false) => format!("{field}.{inner}"),
+    };
+    (joined, text.to_string())
 }
 
 /// serde_json appends " at line L column C"; we print the position ourselves.

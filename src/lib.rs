@@ -20,13 +20,21 @@
 pub mod cli;
 pub mod error;
 pub mod expr;
+pub mod friction;
 pub mod geometry;
 pub mod inspect;
+pub mod integrate;
 pub mod io;
+pub mod load;
+pub mod model;
 pub mod numeric;
 pub mod plate;
+pub mod problem;
+pub mod report;
+pub mod reproduce;
 pub mod scalar;
 pub mod shape;
+pub mod simulate;
 
 pub use error::{Error, Result};
 pub use scalar::Scalar;

@@ -2,7 +2,9 @@
 //! is done by the library modules each command calls.
 
 mod info;
+mod reproduce;
 mod shape;
+mod simulate;
 
 use clap::{Parser, Subcommand};
 
@@ -25,7 +27,8 @@ sin cos tan asin acos atan atan2 sinh cosh tanh exp ln log10 sqrt abs pow min ma
 
 Start here:
   kinshape shape                      # the paper's back board wheel (eqs 31–33) → shape.json
-  kinshape info shape.json            # its mass, inertia, extremes, convexity";
+  kinshape info shape.json            # its mass, inertia, extremes, convexity
+  kinshape simulate problems/paper_ks1.json -o out/ks1   # roll it: trajectory, summary, plots";
 
 /// Top-level arguments.
 #[derive(Debug, Parser)]
@@ -39,6 +42,8 @@ pub struct Cli {
 enum Command {
     Shape(shape::ShapeArgs),
     Info(info::InfoArgs),
+    Simulate(simulate::SimulateArgs),
+    Reproduce(reproduce::ReproduceArgs),
 }
 
 /// Parse the arguments, run the command, and return the exit code.
@@ -63,6 +68,8 @@ fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Shape(args) => shape::run(args),
         Command::Info(args) => info::run(args),
+        Command::Simulate(args) => simulate::run(args),
+        Command::Reproduce(args) => reproduce::run(args),
     }
 }
 

@@ -1,0 +1,79 @@
+//! `kinshape reproduce`: the paper's cases under both model families.
+
+use std::path::PathBuf;
+
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::error::Result;
+use crate::report::reproduction::write_reproduction;
+use crate::report::write::prepare_dir;
+use crate::reproduce::{run_all, variants};
+
+const AFTER: &str =
+    "Runs problems/paper_ks1.json, paper_ks2.json, board_back.json and board_front.json under
+several readings of the paper (its equations literally, with the carrier's inertia, with its
+own friction stepping, other release angles and the printed eq 29; the exact Lagrangian model),
+compares each with the paper's reported numbers and its digitised Figures 8 and 14, and writes
+DIR/README.md (tables and conclusions), overlay plots, and DIR/<case>/<reading>/ with
+trajectory.csv and summary.json.
+
+Example:
+  kinshape reproduce -o results/reproduction --force";
+
+/// Reproduce the paper's cases and compare with its figures.
+#[derive(Debug, Args)]
+#[command(after_long_help = AFTER, after_help = "See --help for what it runs and writes.")]
+pub struct ReproduceArgs {
+    /// Output folder
+    #[arg(
+        short,
+        long,
+        value_name = "DIR",
+        default_value = "results/reproduction"
+    )]
+    output: PathBuf,
+    /// Folder with the paper's problem files
+    #[arg(long, value_name = "DIR", default_value = "problems")]
+    problems: PathBuf,
+    /// Folder with the digitised figures (fig8_ks1.csv, fig8_ks2.csv, fig14_board.csv)
+    #[arg(long, value_name = "DIR", default_value = "problems/paper_data")]
+    data: PathBuf,
+    /// Write into an output folder that already has files
+    #[arg(long)]
+    force: bool,
+}
+
+pub(crate) fn run(args: ReproduceArgs) -> Result<()> {
+    let count = variants(&args.problems)?.len();
+    prepare_dir(&args.output, args.force)?;
+    let bar = ProgressBar::new(count as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let outcomes = run_all(&args.problems, &args.data, &|label| {
+        bar.set_message(label.to_string());
+        bar.inc(1);
+    })?;
+    bar.finish_and_clear();
+    write_reproduction(&args.output, &args.data, &outcomes)?;
+    for o in &outcomes {
+        let s = &o.output.summary;
+        println!(
+            "{:<12} {:<22} {:<16} t_end {:>6.3} s  x_end {:>7.3} m  peak |a| {:>6.2} m/s²",
+            o.variant.case,
+            o.variant.slug,
+            s.stop_reason,
+            s.t_end,
+            s.x_end,
+            s.peak_a.abs()
+        );
+    }
+    println!(
+        "wrote {}/README.md and {} runs",
+        args.output.display(),
+        outcomes.len()
+    );
+    Ok(())
+}

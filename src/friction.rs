@@ -1,0 +1,146 @@
+//! Friction (paper eqs 20, 21) and the three ways of treating its jump at v = 0.
+//!
+//! μ(v) = sign(v)[μ_k + (μ_s − μ_k) e^{−C_f|v|}] + μ_k v and F_f = μ(v)·N.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{field_error, Result};
+use crate::scalar::Scalar;
+
+/// How sign(v) is handled.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Treatment {
+    /// Integrate to v = 0; from rest move only when the drive beats static friction.
+    #[default]
+    StickSlip,
+    /// sign(v) → tanh(v/ε): smooth, for gradients.
+    Smooth,
+    /// The paper's fixed-step scheme with sign(0) = 0 literally (chatters, creeps).
+    Paper,
+}
+
+/// Friction as written in a problem file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrictionSpec {
+    pub mu_s: f64,
+    pub mu_k: f64,
+    /// Stribeck decay rate, s/m.
+    pub c_f: f64,
+    #[serde(default)]
+    pub treatment: Treatment,
+    /// Smoothing velocity for `smooth`, m/s.
+    #[serde(default = "default_eps")]
+    pub eps: f64,
+    /// Normal force N, newtons (default: the vertical load Fv, as the paper).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normal_force: Option<f64>,
+}
+
+fn default_eps() -> f64 {
+    0.01
+}
+
+/// Validated friction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Friction {
+    pub mu_s: f64,
+    pub mu_k: f64,
+    pub c_f: f64,
+    pub treatment: Treatment,
+    pub eps: f64,
+    pub normal_force: Option<f64>,
+}
+
+impl FrictionSpec {
+    /// Check μ_s ≥ μ_k ≥ 0, C_f ≥ 0, ε > 0.
+    pub fn build(&self) -> Result<Friction> {
+        let nonneg = |v: f64, name: &str| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(v)
+            } else {
+                Err(field_error(
+                    name,
+                    format!("expected a finite value ≥ 0, got {v}"),
+                ))
+            }
+        };
+        let (mu_s, mu_k, c_f) = (
+            nonneg(self.mu_s, "mu_s")?,
+            nonneg(self.mu_k, "mu_k")?,
+            nonneg(self.c_f, "c_f")?,
+        );
+        if mu_s < mu_k {
+            return Err(field_error(
+                "mu_s",
+                format!("expected μ_s ≥ μ_k = {mu_k}, got {mu_s}"),
+            ));
+        }
+        if !(self.eps.is_finite() && self.eps > 0.0) {
+            return Err(field_error(
+                "eps",
+                format!("expected a smoothing velocity > 0 m/s, got {}", self.eps),
+            ));
+        }
+        if let Some(n) = self.normal_force {
+            nonneg(n, "normal_force")?;
+        }
+        Ok(Friction {
+            mu_s,
+            mu_k,
+            c_f,
+            treatment: self.treatment,
+            eps: self.eps,
+            normal_force: self.normal_force,
+        })
+    }
+}
+
+impl Friction {
+    /// No friction at all.
+    pub fn none() -> Self {
+        Friction {
+            mu_s: 0.0,
+            mu_k: 0.0,
+            c_f: 0.0,
+            treatment: Treatment::Smooth,
+            eps: 1.0,
+            normal_force: None,
+        }
+    }
+
+    /// The magnitude part μ_k + (μ_s − μ_k) e^{−C_f|v|}.
+    fn stribeck<D: Scalar>(&self, v: D) -> D {
+        (v.abs() * (-self.c_f)).exp() * (self.mu_s - self.mu_k) + self.mu_k
+    }
+
+    /// μ(v) with the sign given: `direction` = ±1 during a slip phase, or
+    /// None to use the treatment's own sign (tanh for smooth, sign(0) = 0 for paper).
+    pub fn mu<D: Scalar>(&self, v: D, direction: Option<f64>) -> D {
+        let sign = match direction {
+            Some(s) => D::from(s),
+            None => match self.treatment {
+                Treatment::Smooth => (v / self.eps).tanh(),
+                _ => D::from(signum0(v.re())),
+            },
+        };
+        sign * self.stribeck(v) + v * self.mu_k
+    }
+
+    /// Whether there is any friction.
+    pub fn is_active(&self) -> bool {
+        self.mu_s > 0.0 || self.mu_k > 0.0
+    }
+}
+
+/// sign with sign(0) = 0, as the paper's eq 20.
+pub fn signum0(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}

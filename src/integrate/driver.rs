@@ -1,0 +1,373 @@
+//! The integration loop: steps, output sampling, event location, guards.
+
+use super::steppers::{dopri, euler, rk4, Dense};
+use super::OdeSystem;
+use crate::scalar::Scalar;
+
+/// How to step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Method {
+    /// Classic 4th-order Runge–Kutta, fixed step `dt` (s).
+    Rk4 { dt: f64 },
+    /// Explicit Euler, fixed step `dt` (s).
+    Euler { dt: f64 },
+    /// Dormand–Prince 5(4), adaptive, with tolerances and a step cap (s).
+    Dopri { rtol: f64, atol: f64, max_step: f64 },
+}
+
+/// Which sign change of an event function counts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum EventDirection {
+    /// From negative to ≥ 0.
+    Rising,
+    /// From positive to ≤ 0.
+    Falling,
+    /// Either.
+    Either,
+}
+
+/// An event function g(t, y) on real parts.
+pub type EventFn<'a> = Box<dyn Fn(f64, &[f64]) -> f64 + 'a>;
+
+/// An event g(t, y) = 0 that stops the integration, g evaluated on real parts.
+pub struct Event<'a> {
+    pub function: EventFn<'a>,
+    pub direction: EventDirection,
+}
+
+impl<'a> Event<'a> {
+    /// An event from a closure.
+    pub fn new(direction: EventDirection, function: impl Fn(f64, &[f64]) -> f64 + 'a) -> Self {
+        Event {
+            function: Box::new(function),
+            direction,
+        }
+    }
+
+    fn crossed(&self, g0: f64, g1: f64) -> bool {
+        let falling = g0 > 0.0 && g1 <= 0.0;
+        let rising = g0 < 0.0 && g1 >= 0.0;
+        match self.direction {
+            EventDirection::Rising => rising,
+            EventDirection::Falling => falling,
+            EventDirection::Either => rising || falling,
+        }
+    }
+}
+
+/// Why the integration stopped.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Stop {
+    /// Reached the end time.
+    End,
+    /// The event with this index fired.
+    Event(usize),
+    /// A state became NaN or infinite at this time.
+    NonFinite(f64),
+    /// The adaptive step fell below its floor at this time.
+    StepTooSmall(f64),
+}
+
+/// The result of a run.
+#[derive(Debug, Clone)]
+pub struct Outcome<D> {
+    /// Where it stopped (time, s).
+    pub t: f64,
+    pub y: Vec<D>,
+    pub stop: Stop,
+    /// The state at each requested output time reached.
+    pub samples: Vec<(f64, Vec<D>)>,
+    /// Accepted steps.
+    pub steps: usize,
+}
+
+/// Event times are located to this tolerance in s.
+pub const EVENT_TOLERANCE: f64 = 1e-12;
+const MIN_STEP: f64 = 1e-13;
+
+fn real(y: &[impl Scalar]) -> Vec<f64> {
+    y.iter().map(|v| v.re()).collect()
+}
+
+struct Step<D> {
+    t1: f64,
+    y1: Vec<D>,
+    f1: Vec<D>,
+    dense: Dense<D>,
+}
+
+/// Integrate from (t0, y0) to t_end, sampling at `outputs` (increasing times)
+/// and stopping at the first event that fires.
+pub fn integrate<D: Scalar>(
+    sys: &dyn OdeSystem<D>,
+    method: Method,
+    t0: f64,
+    y0: Vec<D>,
+    t_end: f64,
+    outputs: &[f64],
+    events: &[Event],
+) -> Outcome<D> {
+    let n = sys.dim();
+    let mut f0 = vec![D::zero(); n];
+    sys.rhs(D::from(t0), &y0, &mut f0);
+    let mut out = Outcome {
+        t: t0,
+        y: y0,
+        stop: Stop::End,
+        samples: Vec::new(),
+        steps: 0,
+    };
+    let mut next_output = outputs.partition_point(|t| *t < t0);
+    if outputs
+        .get(next_output)
+        .is_some_and(|t| (*t - t0).abs() <= EVENT_TOLERANCE)
+    {
+        out.samples.push((outputs[next_output], out.y.clone()));
+        next_output += 1;
+    }
+    let mut g_prev: Vec<f64> = events
+        .iter()
+        .map(|e| (e.function)(t0, &real(&out.y)))
+        .collect();
+    let mut h = initial_step(method, t0, t_end);
+    let mut k = 0usize;
+    while out.t < t_end - EVENT_TOLERANCE {
+        let step = match method {
+            Method::Rk4 { dt } | Method::Euler { dt } => {
+                k += 1;
+                let t1 = (t0 + dt * k as f64).min(t_end);
+                let t1 = if t_end - t1 < 1e-9 * dt { t_end } else { t1 };
+                let hh = t1 - out.t;
+                let (y1, f1) = if matches!(method, Method::Rk4 { .. }) {
+                    rk4(sys, D::from(out.t), &out.y, &f0, hh)
+                } else {
+                    euler(sys, D::from(out.t), &out.y, &f0, hh)
+                };
+                let dense = Dense::Hermite {
+                    y0: out.y.clone(),
+                    f0: f0.clone(),
+                    y1: y1.clone(),
+                    f1: f1.clone(),
+                };
+                Step { t1, y1, f1, dense }
+            }
+            Method::Dopri {
+                rtol,
+                atol,
+                max_step,
+            } => match adaptive_step(sys, &out, &f0, &mut h, t_end, rtol, atol, max_step) {
+                Some(step) => step,
+                None => {
+                    out.stop = Stop::StepTooSmall(out.t);
+                    return out;
+                }
+            },
+        };
+        if step
+            .y1
+            .iter()
+            .chain(step.f1.iter())
+            .any(|v| !v.re().is_finite())
+        {
+            out.stop = Stop::NonFinite(step.t1);
+            return out;
+        }
+        out.steps += 1;
+        let hh = step.t1 - out.t;
+        let g1: Vec<f64> = events
+            .iter()
+            .map(|e| (e.function)(step.t1, &real(&step.y1)))
+            .collect();
+        let fired = (0..events.len())
+            .filter(|&i| events[i].crossed(g_prev[i], g1[i]))
+            .map(|i| (i, locate(&events[i], &step.dense, out.t, hh, g_prev[i])))
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        let t_stop = fired.map_or(step.t1, |(_, s)| out.t + s * hh);
+        while next_output < outputs.len() && outputs[next_output] <= t_stop + EVENT_TOLERANCE {
+            let s = ((outputs[next_output] - out.t) / hh).clamp(0.0, 1.0);
+            out.samples
+                .push((outputs[next_output], step.dense.at(D::from(s), hh)));
+            next_output += 1;
+        }
+        if let Some((index, s)) = fired {
+            out.y = step.dense.at(D::from(s), hh);
+            out.t = t_stop;
+            out.stop = Stop::Event(index);
+            return out;
+        }
+        out.t = step.t1;
+        out.y = step.y1;
+        f0 = step.f1;
+        g_prev = g1;
+    }
+    out
+}
+
+fn initial_step(method: Method, t0: f64, t_end: f64) -> f64 {
+    match method {
+        Method::Rk4 { dt } | Method::Euler { dt } => dt,
+        Method::Dopri { max_step, .. } => {
+            let h = max_step.min((t_end - t0) / 100.0).min(1e-3);
+            if h > MIN_STEP * 10.0 {
+                h
+            } else {
+                MIN_STEP * 10.0
+            }
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn adaptive_step<D: Scalar>(
+    sys: &dyn OdeSystem<D>,
+    at: &Outcome<D>,
+    f0: &[D],
+    h: &mut f64,
+    t_end: f64,
+    rtol: f64,
+    atol: f64,
+    max_step: f64,
+) -> Option<Step<D>> {
+    loop {
+        let hh = h.min(max_step).min(t_end - at.t);
+        if hh < MIN_STEP {
+            return None;
+        }
+        let attempt = dopri(sys, D::from(at.t), &at.y, f0, hh, rtol, atol);
+        let factor = if attempt.error == 0.0 {
+            5.0
+        } else {
+            (0.9 * attempt.error.powf(-0.2)).clamp(0.2, 5.0)
+        };
+        if attempt.error.is_finite() && attempt.error <= 1.0 {
+            *h = hh * factor;
+            let t1 = if t_end - (at.t + hh) < MIN_STEP {
+                t_end
+            } else {
+                at.t + hh
+            };
+            return Some(Step {
+                t1,
+                y1: attempt.y1,
+                f1: attempt.f1,
+                dense: attempt.dense,
+            });
+        }
+        *h = hh
+            * if attempt.error.is_finite() {
+                factor.min(0.9)
+            } else {
+                0.25
+            };
+    }
+}
+
+/// Root of the event function inside the step by the Illinois method on the
+/// interpolant; returns the fraction of the step.
+fn locate<D: Scalar>(event: &Event, dense: &Dense<D>, t0: f64, h: f64, g0: f64) -> f64 {
+    let g = |s: f64| (event.function)(t0 + s * h, &real(&dense.at(D::from(s), h)));
+    let (mut a, mut b) = (0.0, 1.0);
+    let (mut ga, mut gb) = (g0, g(1.0));
+    let mut side = 0;
+    for _ in 0..200 {
+        if (b - a) * h <= EVENT_TOLERANCE {
+            break;
+        }
+        let mut s = if gb != ga {
+            b - gb * (b - a) / (gb - ga)
+        } else {
+            0.5 * (a + b)
+        };
+        if !(s > a && s < b) {
+            s = 0.5 * (a + b);
+        }
+        let gs = g(s);
+        if (gs > 0.0) == (ga > 0.0) && gs != 0.0 {
+            a = s;
+            ga = gs;
+            if side == -1 {
+                gb *= 0.5;
+            }
+            side = -1;
+        } else {
+            b = s;
+            gb = gs;
+            if side == 1 {
+                ga *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    b
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// y'' = −y as (y, y').
+    struct Oscillator;
+    impl OdeSystem<f64> for Oscillator {
+        fn dim(&self) -> usize {
+            2
+        }
+        fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
+            dy[0] = y[1];
+            dy[1] = -y[0];
+        }
+    }
+
+    #[test]
+    fn oscillator_all_methods() {
+        let t_end = 10.0;
+        for (method, tol) in [
+            (
+                Method::Dopri {
+                    rtol: 1e-10,
+                    atol: 1e-12,
+                    max_step: 1.0,
+                },
+                1e-8,
+            ),
+            (Method::Rk4 { dt: 1e-3 }, 1e-10),
+            (Method::Euler { dt: 1e-5 }, 1e-3),
+        ] {
+            let out = integrate(&Oscillator, method, 0.0, vec![1.0, 0.0], t_end, &[5.0], &[]);
+            assert_eq!(out.stop, Stop::End);
+            assert!((out.t - t_end).abs() < 1e-12);
+            assert!(
+                (out.y[0] - t_end.cos()).abs() < tol,
+                "{method:?}: {}",
+                out.y[0] - t_end.cos()
+            );
+            let (ts, ys) = &out.samples[0];
+            assert_eq!(*ts, 5.0);
+            assert!(
+                (ys[0] - 5f64.cos()).abs() < tol * 10.0,
+                "{method:?} dense output"
+            );
+        }
+    }
+
+    #[test]
+    fn event_located_to_tolerance() {
+        // y = cos t first reaches 0 at π/2, falling.
+        let events = [Event::new(EventDirection::Falling, |_t, y| y[0])];
+        for method in [
+            Method::Dopri {
+                rtol: 1e-12,
+                atol: 1e-14,
+                max_step: 0.5,
+            },
+            Method::Rk4 { dt: 1e-3 },
+        ] {
+            let out = integrate(&Oscillator, method, 0.0, vec![1.0, 0.0], 10.0, &[], &events);
+            assert_eq!(out.stop, Stop::Event(0));
+            assert!(
+                (out.t - std::f64::consts::FRAC_PI_2).abs() < 1e-9,
+                "{method:?}: {}",
+                out.t - std::f64::consts::FRAC_PI_2
+            );
+        }
+    }
+}

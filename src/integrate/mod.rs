@@ -1,0 +1,18 @@
+//! Ordinary differential equations, with no knowledge of kinetic shapes:
+//! fixed-step RK4 and explicit Euler, adaptive Dormand–Prince 5(4) with dense
+//! output, output sampling and event location. Generic over the scalar so a
+//! whole run can be carried out on dual numbers; step-size and event
+//! decisions are made on the real parts.
+
+mod driver;
+mod steppers;
+
+pub use driver::{integrate, Event, EventDirection, Method, Outcome, Stop};
+
+/// dy/dt = f(t, y).
+pub trait OdeSystem<D> {
+    /// Number of state variables.
+    fn dim(&self) -> usize;
+    /// Write f(t, y) into `dy`.
+    fn rhs(&self, t: D, y: &[D], dy: &mut [D]);
+}

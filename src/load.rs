@@ -1,0 +1,203 @@
+//! Forces applied at the axle: a constant, a formula in `theta` and `t`, or a
+//! measured time series (e.g. a force plate at 50 Hz) interpolated linearly.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{field_error, Error, Result};
+use crate::expr::Expr;
+use crate::scalar::Scalar;
+
+/// Largest number of rows read from a load CSV.
+pub const MAX_ROWS: usize = 10_000_000;
+
+/// How a load is written in a problem file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(
+    untagged,
+    expecting = "a number (N), a formula in theta and t, or {\"csv\": path, \"time_column\": name, \"force_column\": name}"
+)]
+pub enum LoadSpec {
+    Constant(f64),
+    Formula(String),
+    Csv(CsvLoadSpec),
+}
+
+/// A load read from a CSV file with a header row.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CsvLoadSpec {
+    /// Path, relative to the problem file.
+    pub csv: String,
+    #[serde(default = "default_time_column")]
+    pub time_column: String,
+    pub force_column: String,
+    /// Multiplies every value (e.g. a sign, or N per unit).
+    #[serde(default = "one")]
+    pub scale: f64,
+}
+
+fn default_time_column() -> String {
+    "t".into()
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// A validated load, N.
+#[derive(Debug, Clone)]
+pub enum Load {
+    Constant(f64),
+    /// Over (theta, t).
+    Formula(Expr),
+    /// Samples (t s, F N); held at the end values outside their span.
+    Series {
+        t: Vec<f64>,
+        f: Vec<f64>,
+    },
+}
+
+impl Load {
+    /// F at contact angle θ and time t.
+    pub fn eval<D: Scalar>(&self, theta: D, t: D) -> D {
+        match self {
+            Load::Constant(c) => D::from(*c),
+            Load::Formula(e) => e.eval(&[theta, t]),
+            Load::Series { t: ts, f } => interpolate(ts, f, t),
+        }
+    }
+
+    /// Whether the load changes with time (a stuck shape may start later).
+    pub fn varies_in_time(&self) -> bool {
+        match self {
+            Load::Constant(_) => false,
+            Load::Formula(e) => e.uses("t"),
+            Load::Series { .. } => true,
+        }
+    }
+
+    /// The value if constant.
+    pub fn constant(&self) -> Option<f64> {
+        match self {
+            Load::Constant(c) => Some(*c),
+            _ => None,
+        }
+    }
+}
+
+fn interpolate<D: Scalar>(ts: &[f64], f: &[f64], t: D) -> D {
+    let x = t.re();
+    if x <= ts[0] {
+        return D::from(f[0]);
+    }
+    if x >= ts[ts.len() - 1] {
+        return D::from(f[f.len() - 1]);
+    }
+    let i = ts.partition_point(|v| *v <= x) - 1;
+    let w = (t - ts[i]) / (ts[i + 1] - ts[i]);
+    w * (f[i + 1] - f[i]) + f[i]
+}
+
+impl LoadSpec {
+    /// Validate; `base` resolves CSV paths. Errors name no origin.
+    pub fn build(&self, base: &Path) -> Result<Load> {
+        match self {
+            LoadSpec::Constant(c) if c.is_finite() => Ok(Load::Constant(*c)),
+            LoadSpec::Constant(c) => Err(field_error(
+                "",
+                format!("expected a finite force in N, got {c}"),
+            )),
+            LoadSpec::Formula(s) => Ok(Load::Formula(Expr::parse(s, &["theta", "t"])?)),
+            LoadSpec::Csv(c) => read_series(c, base),
+        }
+    }
+}
+
+fn read_series(spec: &CsvLoadSpec, base: &Path) -> Result<Load> {
+    let path = base.join(&spec.csv);
+    let (t, f) = read_two_columns(&path, &spec.time_column, &spec.force_column)
+        .map_err(|e| e.within(&path.display().to_string(), ""))?;
+    if !spec.scale.is_finite() {
+        return Err(field_error("scale", "expected a finite number"));
+    }
+    Ok(Load::Series {
+        t,
+        f: f.iter().map(|v| v * spec.scale).collect(),
+    })
+}
+
+/// Two named numeric columns of a CSV with a header row; the first must be
+/// strictly increasing. Errors name the row (1-based, header = 1) and column.
+pub fn read_two_columns(path: &Path, x_name: &str, y_name: &str) -> Result<(Vec<f64>, Vec<f64>)> {
+    let origin = path.display().to_string();
+    let text = crate::io::read_text(path)?;
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'));
+    let (_, header) = lines.next().ok_or_else(|| {
+        Error::input(
+            &origin,
+            "",
+            "expected a header row and at least two data rows; the file is empty",
+        )
+    })?;
+    let names: Vec<&str> = header
+        .split(',')
+        .map(|s| s.trim().trim_matches('"'))
+        .collect();
+    let find = |name: &str| {
+        names.iter().position(|n| *n == name).ok_or_else(|| {
+            Error::input(
+                &origin,
+                name,
+                format!("no such column; the header has {}", names.join(", ")),
+            )
+        })
+    };
+    let (xi, yi) = (find(x_name)?, find(y_name)?);
+    let (mut xs, mut ys) = (Vec::new(), Vec::new());
+    for (row, line) in lines {
+        if xs.len() >= MAX_ROWS {
+            return Err(Error::input(
+                &origin,
+                "",
+                format!("more than {MAX_ROWS} rows"),
+            ));
+        }
+        let cells: Vec<&str> = line.split(',').collect();
+        let cell = |i: usize, name: &str| -> Result<f64> {
+            let text = cells.get(i).map(|s| s.trim()).unwrap_or("");
+            text.parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| {
+                    Error::input(
+                        &origin,
+                        format!("row {} column {name}", row + 1),
+                        format!("expected a finite number, got '{text}'"),
+                    )
+                })
+        };
+        let (x, y) = (cell(xi, x_name)?, cell(yi, y_name)?);
+        if xs.last().is_some_and(|p| x <= *p) {
+            return Err(Error::input(
+                &origin,
+                format!("row {} column {x_name}", row + 1),
+                "expected strictly increasing values",
+            ));
+        }
+        xs.push(x);
+        ys.push(y);
+    }
+    if xs.len() < 2 {
+        return Err(Error::input(
+            &origin,
+            "",
+            format!("expected at least two data rows, got {}", xs.len()),
+        ));
+    }
+    Ok((xs, ys))
+}

@@ -1,0 +1,56 @@
+//! Rolling-contact kinematics shared by the models (physics.md §1, §5).
+
+use crate::geometry::{arc_rate, convexity};
+use crate::scalar::Scalar;
+use crate::shape::{Radius, Shape};
+
+/// Everything the models need about the contact at θ.
+#[derive(Debug, Clone, Copy)]
+pub struct Contact<D> {
+    pub radius: Radius<D>,
+    /// Polar tangential angle ψ = atan2(R, R') (eq 11).
+    pub psi: D,
+    /// Support distance p = R sin ψ: axle height above the contact line.
+    pub support: D,
+    /// Contact offset R cos ψ: horizontal distance from axle to contact.
+    pub offset: D,
+    /// κ = 1 + ψ' = −dφ/dθ.
+    pub kappa: D,
+    /// dp/dθ = R cos ψ · κ.
+    pub support_rate: D,
+    /// d(R cos ψ)/dθ = (R'⁴ + R³R'')/(R²+R'²)^{3/2}.
+    pub offset_rate: D,
+    /// Body rotation implied by a horizontal tangent, φ = −(θ + ψ).
+    pub phi: D,
+}
+
+/// The contact at θ.
+pub fn contact<D: Scalar>(shape: &dyn Shape<D>, theta: D) -> Contact<D> {
+    let radius = shape.radius(theta);
+    let (a, b, c) = (radius.r, radius.dr, radius.ddr);
+    let s = arc_rate(&radius);
+    let psi = a.atan2(b);
+    let support = a * a / s;
+    let offset = a * b / s;
+    let kappa = convexity(&radius);
+    let b2 = b * b;
+    Contact {
+        radius,
+        psi,
+        support,
+        offset,
+        kappa,
+        support_rate: offset * kappa,
+        offset_rate: (b2 * b2 + a * a * a * c) / (s * s * s),
+        phi: -(theta + psi),
+    }
+}
+
+/// A body-frame vector rotated into the world by φ, and its θ-derivative
+/// (dφ/dθ = −κ): (v, dv/dθ).
+pub fn rotated<D: Scalar>(body: [D; 2], phi: D, kappa: D) -> ([D; 2], [D; 2]) {
+    let (s, c) = phi.sin_cos();
+    let w = [c * body[0] - s * body[1], s * body[0] + c * body[1]];
+    // d/dφ (Rot φ · v) = ẑ × w = (−w_y, w_x); times dφ/dθ = −κ.
+    (w, [w[1] * kappa, -(w[0] * kappa)])
+}

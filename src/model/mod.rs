@@ -1,0 +1,115 @@
+//! Forward models of a shape under load: the paper's equations literally, and
+//! an exact one-degree-of-freedom Lagrangian model (physics.md §5).
+//!
+//! Both are written as M(q) q̈ = drive(t, q, q̇) − μ(v)·N·dx/dq, with q the body
+//! rotation (positive when the shape rolls toward smaller θ and pushes the
+//! output forward) and x the output travel, v = (dx/dq)·q̇. The integrator
+//! and the friction treatment are kept outside the models.
+
+pub mod contact;
+mod exact;
+mod paper;
+pub mod setup;
+
+pub use exact::ExactModel;
+pub use paper::PaperModel;
+pub use setup::{
+    CarriedMass, DirectionSpec, GroundSpec, Moves, PlatformSpec, Rig, Setup, SetupSpec, GRAVITY,
+};
+
+use serde::{Deserialize, Serialize};
+
+use crate::plate::MassProperties;
+use crate::scalar::Scalar;
+use crate::shape::Shape;
+
+/// Which model family.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ModelKind {
+    /// The paper's equations, θ used as the rotation angle.
+    Paper,
+    /// The exact Lagrangian model.
+    Exact,
+}
+
+/// Where the plate's own mass goes (its inertia J_O always counts).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PlateMass {
+    /// At the true centroid, with its weight (exact).
+    Centroid,
+    /// Lumped at the axle, no weight (paper eq 7).
+    Axle,
+    /// Left out (paper eq 19).
+    None,
+}
+
+/// Model options from the problem file.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelOptions {
+    /// Paper model: eq 17 as printed, R(Fv cos ψ + Fr sin ψ)/(2 J_G), instead of superposition.
+    #[serde(default)]
+    pub eq17_literal: bool,
+    /// Paper model, platform: add the carrier's vertical inertia m_app (R cos ψ)² to J.
+    #[serde(default)]
+    pub carrier_inertia: bool,
+    /// Where the plate mass goes; default: centroid (exact), axle on ground / none on the rig (paper).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plate_mass: Option<PlateMass>,
+}
+
+/// Kinetic and potential energy, J.
+#[derive(Debug, Clone, Copy)]
+pub struct Energies<D> {
+    pub kinetic: D,
+    pub potential: D,
+}
+
+/// A forward model.
+pub trait Model<D: Scalar>: Send + Sync {
+    /// dθ/dt given the rotation rate q̇.
+    fn theta_rate(&self, theta: D, rate: D) -> D;
+    /// dx/dq: output travel per rad of rotation.
+    fn lever(&self, theta: D) -> D;
+    /// d(dx/dq)/dθ, for the output acceleration.
+    fn lever_rate(&self, theta: D) -> D;
+    /// (drive, M): all generalised forces but friction, inertial terms
+    /// included, and the mass M(q).
+    fn drive_and_mass(&self, t: D, theta: D, rate: D) -> (D, D);
+    /// Normal force friction acts with, N.
+    fn normal_force(&self, t: D, theta: D) -> D;
+    /// T and V.
+    fn energies(&self, theta: D, rate: D) -> Energies<D>;
+    /// Physical power of the applied loads (exact kinematics), W.
+    fn applied_power(&self, t: D, theta: D, rate: D) -> D;
+    /// Which family this is.
+    fn kind(&self) -> ModelKind;
+}
+
+/// What a model is built from.
+pub struct ModelParts<'a, D> {
+    pub shape: &'a dyn Shape<D>,
+    pub plate: MassProperties<D>,
+    pub setup: &'a Setup,
+    pub options: ModelOptions,
+}
+
+/// Build a model of the given kind.
+pub fn build<'a, D: Scalar + 'a>(
+    kind: ModelKind,
+    parts: ModelParts<'a, D>,
+) -> Box<dyn Model<D> + 'a> {
+    match kind {
+        ModelKind::Paper => Box::new(PaperModel::new(parts)),
+        ModelKind::Exact => Box::new(ExactModel::new(parts)),
+    }
+}
+
+/// Applied force along travel and down, N, at (θ, t): (Fh, Fv).
+pub(crate) fn applied<D: Scalar>(setup: &Setup, t: D, theta: D) -> (D, D) {
+    let fv = setup.fv.eval(theta, t);
+    let fh = setup.fh.as_ref().map_or(D::zero(), |l| l.eval(theta, t));
+    (fh, fv)
+}

@@ -1,0 +1,119 @@
+//! The paper's equations, literally (eqs 7, 12, 16, 17, 19, 22, 30).
+//!
+//! θ (the contact angle) is used as the rotation angle, q = −θ, and the
+//! centroid is taken at the axle. Ground: J_G = J_O + m R² (eq 7) plus the
+//! carried masses (eq 30 for board and user: (m_board + m_user)(R sin ψ)²);
+//! q̈ = R(Fv cos ψ + Fh sin ψ)/J_G (eqs 12 and 16 superposed; eq 17 as
+//! printed halves this). Platform: J = J_O + m_plat (R sin ψ)² (eq 19),
+//! q̈ = Fv R[cos ψ − μ sin ψ]/J (eq 22's numerator over J). The output moves
+//! by the kinematic relation v = R sin ψ · q̇, not by integrating eq 22.
+
+use super::contact::contact;
+use super::{applied, Energies, Model, ModelKind, ModelParts, Moves, PlateMass, Rig};
+use crate::scalar::Scalar;
+
+/// The paper model.
+pub struct PaperModel<'a, D> {
+    parts: ModelParts<'a, D>,
+}
+
+impl<'a, D: Scalar> PaperModel<'a, D> {
+    pub fn new(parts: ModelParts<'a, D>) -> Self {
+        PaperModel { parts }
+    }
+
+    /// J(θ) of eq 7/30 (ground) or eq 19 (platform).
+    fn inertia(&self, theta: D) -> D {
+        let c = contact(self.parts.shape, theta);
+        let setup = self.parts.setup;
+        let j_o = self.parts.plate.inertia_axle;
+        let (r2, p2, o2) = (
+            c.radius.r * c.radius.r,
+            c.support * c.support,
+            c.offset * c.offset,
+        );
+        match setup.rig {
+            Rig::Ground => {
+                let plate = match self.parts.options.plate_mass.unwrap_or(PlateMass::Axle) {
+                    PlateMass::None => D::zero(),
+                    _ => self.parts.plate.mass,
+                };
+                let (both, _) = setup.carried(Moves::Both);
+                let (horizontal, _) = setup.carried(Moves::Horizontal);
+                let (vertical, _) = setup.carried(Moves::Vertical);
+                j_o + (plate + both) * r2 + p2 * horizontal + o2 * vertical
+            }
+            Rig::Platform {
+                platform_mass,
+                applied_mass,
+            } => {
+                let carrier = if self.parts.options.carrier_inertia {
+                    o2 * applied_mass
+                } else {
+                    D::zero()
+                };
+                let plate = match self.parts.options.plate_mass.unwrap_or(PlateMass::None) {
+                    PlateMass::None => D::zero(),
+                    _ => self.parts.plate.mass * o2,
+                };
+                j_o + p2 * platform_mass + carrier + plate
+            }
+        }
+    }
+}
+
+impl<D: Scalar> Model<D> for PaperModel<'_, D> {
+    fn theta_rate(&self, _theta: D, rate: D) -> D {
+        -rate
+    }
+
+    fn lever(&self, theta: D) -> D {
+        contact(self.parts.shape, theta).support
+    }
+
+    fn lever_rate(&self, theta: D) -> D {
+        contact(self.parts.shape, theta).support_rate
+    }
+
+    fn drive_and_mass(&self, t: D, theta: D, _rate: D) -> (D, D) {
+        let c = contact(self.parts.shape, theta);
+        let (fh, fv) = applied(self.parts.setup, t, theta);
+        // Moments about the contact: Fv R cos ψ (eq 12) and Fh R sin ψ (eq 16).
+        let moment = fv * c.offset + fh * c.support;
+        let drive = if self.parts.options.eq17_literal {
+            moment * 0.5
+        } else {
+            moment
+        };
+        (drive, self.inertia(theta))
+    }
+
+    fn normal_force(&self, t: D, theta: D) -> D {
+        match self.parts.setup.friction.and_then(|f| f.normal_force) {
+            Some(n) => D::from(n),
+            None => self.parts.setup.fv.eval(theta, t),
+        }
+    }
+
+    fn energies(&self, theta: D, rate: D) -> Energies<D> {
+        // The paper's own energy: ½ J θ̇², no potential (its loads are forces).
+        Energies {
+            kinetic: self.inertia(theta) * rate * rate * 0.5,
+            potential: D::zero(),
+        }
+    }
+
+    fn applied_power(&self, t: D, theta: D, rate: D) -> D {
+        // True power F·dO/dt, with the physical rotation rate κ q̇ implied by θ̇.
+        let c = contact(self.parts.shape, theta);
+        let (fh, fv) = applied(self.parts.setup, t, theta);
+        match self.parts.setup.rig {
+            Rig::Ground => (fh * c.support + fv * c.offset) * c.kappa * rate,
+            Rig::Platform { .. } => fv * c.offset * c.kappa * rate,
+        }
+    }
+
+    fn kind(&self) -> ModelKind {
+        ModelKind::Paper
+    }
+}

@@ -1,0 +1,291 @@
+//! The physical setups (physics.md §3): a shape on a platform rig or rolling
+//! on the ground, the loads at its axle and the masses it carries.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{field_error, Result};
+use crate::friction::{Friction, FrictionSpec};
+use crate::load::{Load, LoadSpec};
+
+/// Standard gravity, m/s².
+pub const GRAVITY: f64 = 9.81;
+
+/// How a carried mass moves with the axle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Moves {
+    /// With the axle in both directions (a GEMS shoe).
+    Both,
+    /// Horizontally only (eq 30's board and user, riding on casters).
+    Horizontal,
+    /// Vertically only (the rig's carrier and barbell on rails).
+    Vertical,
+}
+
+/// A mass carried at the axle.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CarriedMass {
+    /// kg
+    pub mass: f64,
+    pub moves: Moves,
+    /// Whether its weight presses on the shape (false when the applied load already contains it).
+    #[serde(default)]
+    pub weight_on_shape: bool,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+}
+
+/// Direction of the main load `fv`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged, expecting = "\"world\" or {\"body_angle\": rad}")]
+pub enum DirectionSpec {
+    /// "world": vertical, pressing down.
+    World(String),
+    /// Fixed in the body: the force pushes the axle along the direction at this
+    /// angle in the shape's own frame (rad, from the shape's +x axis).
+    Body { body_angle: f64 },
+}
+
+/// The verification rig (Section 4): axle on vertical rails carrying the
+/// applied load, the shape pushing a platform against friction.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlatformSpec {
+    /// kg
+    pub platform_mass: f64,
+    /// Applied load Fv = m_app g, N (carrier included).
+    pub fv: LoadSpec,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub friction: Option<FrictionSpec>,
+    /// Mass moving with the carrier, kg (default Fv/g).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub applied_mass: Option<f64>,
+}
+
+/// Rolling without slip on flat ground.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GroundSpec {
+    /// Load pressing through the axle, N (vertical unless `load_direction` says otherwise).
+    pub fv: LoadSpec,
+    /// Horizontal force at the axle, N, positive in the direction of travel.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fh: Option<LoadSpec>,
+    /// Board + user, kg: moves horizontally with the axle, weight in `fv` (eq 30).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axle_mass: Option<f64>,
+    /// Further carried masses.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub carried: Vec<CarriedMass>,
+    /// Friction resisting the carried mass (N = Fv unless given).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub friction: Option<FrictionSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub load_direction: Option<DirectionSpec>,
+}
+
+/// The `setup` section of a problem file, tagged by `kind`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum SetupSpec {
+    Platform(PlatformSpec),
+    Ground(GroundSpec),
+}
+
+impl<'de> Deserialize<'de> for SetupSpec {
+    /// By hand, so that errors inside keep their field path (serde's tagged
+    /// enums buffer their content and lose it).
+    fn deserialize<De: serde::Deserializer<'de>>(
+        deserializer: De,
+    ) -> std::result::Result<Self, De::Error> {
+        use serde::de::Error as _;
+        let mut map = serde_json::Map::<String, serde_json::Value>::deserialize(deserializer)?;
+        let kind = match map.remove("kind") {
+            Some(serde_json::Value::String(k)) => k,
+            Some(other) => {
+                return Err(De::Error::custom(crate::io::nested_error(
+                    "kind",
+                    &format!("expected \"platform\" or \"ground\", got {other}"),
+                )))
+            }
+            None => {
+                return Err(De::Error::custom(crate::io::nested_error(
+                    "kind",
+                    "missing: expected \"platform\" or \"ground\"",
+                )))
+            }
+        };
+        let value = serde_json::Value::Object(map);
+        let nested = |e: serde_path_to_error::Error<serde_json::Error>| {
+            De::Error::custom(crate::io::nested_error(
+                &e.path().to_string(),
+                &e.into_inner().to_string(),
+            ))
+        };
+        match kind.as_str() {
+            "platform" => serde_path_to_error::deserialize(value)
+                .map(SetupSpec::Platform)
+                .map_err(nested),
+            "ground" => serde_path_to_error::deserialize(value)
+                .map(SetupSpec::Ground)
+                .map_err(nested),
+            other => Err(De::Error::custom(crate::io::nested_error(
+                "kind",
+                &format!("expected \"platform\" or \"ground\", got \"{other}\""),
+            ))),
+        }
+    }
+}
+
+/// Which rig.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Rig {
+    Platform {
+        platform_mass: f64,
+        applied_mass: f64,
+    },
+    Ground,
+}
+
+/// A validated setup.
+#[derive(Debug, Clone)]
+pub struct Setup {
+    pub rig: Rig,
+    pub fv: Load,
+    pub fh: Option<Load>,
+    /// Body-frame angle of a body-fixed load, rad; None for world-vertical.
+    pub body_angle: Option<f64>,
+    pub carried: Vec<CarriedMass>,
+    pub friction: Option<Friction>,
+}
+
+fn positive(v: f64, field: &str) -> Result<f64> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(field_error(
+            field,
+            format!("expected a mass > 0 kg, got {v}"),
+        ))
+    }
+}
+
+fn friction(spec: &Option<FrictionSpec>) -> Result<Option<Friction>> {
+    spec.as_ref()
+        .map(|f| f.build().map_err(|e| e.within("", "friction")))
+        .transpose()
+}
+
+impl SetupSpec {
+    /// Validate; `base` resolves CSV paths. Field paths are relative to `setup`.
+    pub fn build(&self, base: &Path) -> Result<Setup> {
+        match self {
+            SetupSpec::Platform(PlatformSpec {
+                platform_mass,
+                fv,
+                friction: f,
+                applied_mass,
+            }) => {
+                let fv = fv.build(base).map_err(|e| e.within("", "fv"))?;
+                let applied_mass = match applied_mass {
+                    Some(m) => positive(*m, "applied_mass")?,
+                    None => fv
+                        .constant()
+                        .map(|f| f / GRAVITY)
+                        .filter(|m| *m > 0.0)
+                        .ok_or_else(|| {
+                            field_error(
+                                "applied_mass",
+                                "expected kg: needed when fv is not a positive constant",
+                            )
+                        })?,
+                };
+                Ok(Setup {
+                    rig: Rig::Platform {
+                        platform_mass: positive(*platform_mass, "platform_mass")?,
+                        applied_mass,
+                    },
+                    fv,
+                    fh: None,
+                    body_angle: None,
+                    carried: Vec::new(),
+                    friction: friction(f)?,
+                })
+            }
+            SetupSpec::Ground(GroundSpec {
+                fv,
+                fh,
+                axle_mass,
+                carried,
+                friction: f,
+                load_direction,
+            }) => {
+                let mut masses = carried.clone();
+                for (i, m) in masses.iter().enumerate() {
+                    positive(m.mass, &format!("carried[{i}].mass"))?;
+                }
+                if let Some(m) = axle_mass {
+                    masses.push(CarriedMass {
+                        mass: positive(*m, "axle_mass")?,
+                        moves: Moves::Horizontal,
+                        weight_on_shape: false,
+                        name: Some("axle_mass".into()),
+                    });
+                }
+                let body_angle = match load_direction {
+                    None => None,
+                    Some(DirectionSpec::World(s)) if s == "world" => None,
+                    Some(DirectionSpec::World(s)) => {
+                        return Err(field_error(
+                            "load_direction",
+                            format!("expected \"world\" or {{\"body_angle\": rad}}, got \"{s}\""),
+                        ))
+                    }
+                    Some(DirectionSpec::Body { body_angle }) if body_angle.is_finite() => {
+                        Some(*body_angle)
+                    }
+                    Some(DirectionSpec::Body { .. }) => {
+                        return Err(field_error(
+                            "load_direction.body_angle",
+                            "expected a finite angle in rad",
+                        ))
+                    }
+                };
+                Ok(Setup {
+                    rig: Rig::Ground,
+                    fv: fv.build(base).map_err(|e| e.within("", "fv"))?,
+                    fh: fh
+                        .as_ref()
+                        .map(|l| l.build(base).map_err(|e| e.within("", "fh")))
+                        .transpose()?,
+                    body_angle,
+                    carried: masses,
+                    friction: friction(f)?,
+                })
+            }
+        }
+    }
+}
+
+impl Setup {
+    /// Whether any load changes with time.
+    pub fn varies_in_time(&self) -> bool {
+        self.fv.varies_in_time() || self.fh.as_ref().is_some_and(Load::varies_in_time)
+    }
+
+    /// Total carried mass of one kind, and the part whose weight acts on the shape.
+    pub fn carried(&self, moves: Moves) -> (f64, f64) {
+        self.carried
+            .iter()
+            .filter(|m| m.moves == moves)
+            .fold((0.0, 0.0), |(all, w), m| {
+                (
+                    all + m.mass,
+                    w + if m.weight_on_shape { m.mass } else { 0.0 },
+                )
+            })
+    }
+}

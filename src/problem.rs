@@ -1,0 +1,255 @@
+//! Problem files: the JSON a user writes, validated into a [`Problem`].
+//!
+//! ```json
+//! {"name": "paper KS1",
+//!  "shape": {"formula": "2.75*0.0254*exp(0.32*theta+0.2*sin(theta))", "from": 0.0, "to": 6.283185307179586},
+//!  "plate": {"density": 633.0, "thickness": 0.0159},
+//!  "setup": {"kind": "platform", "platform_mass": 2.5, "fv": 120.0,
+//!            "friction": {"mu_s": 0.35, "mu_k": 0.125, "c_f": 9.0}},
+//!  "model": "paper",
+//!  "start": {"theta": 6.1, "omega": 0.0},
+//!  "duration": 1.4,
+//!  "output_rate": 100}
+//! ```
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{field_error, Error, Result};
+use crate::friction::Treatment;
+use crate::geometry::convexity;
+use crate::integrate::Method;
+use crate::model::{ModelKind, ModelOptions, Setup, SetupSpec};
+use crate::plate::{Plate, PlateSpec};
+use crate::shape::{load_shape, AnyShape, Shape, ShapeSpec};
+
+/// Longest duration accepted, s.
+pub const MAX_DURATION: f64 = 3600.0;
+/// Most output samples accepted.
+pub const MAX_SAMPLES: f64 = 1e7;
+
+/// Initial conditions.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StartSpec {
+    /// Contact angle, rad.
+    pub theta: f64,
+    /// dθ/dt, rad/s.
+    #[serde(default)]
+    pub omega: f64,
+}
+
+/// Integrator choice.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IntegratorSpec {
+    /// "dopri" (adaptive Dormand–Prince 5(4)), "rk4" or "euler" (fixed step).
+    pub method: IntegratorKind,
+    /// Fixed step, s (rk4, euler).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dt: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rtol: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub atol: Option<f64>,
+}
+
+/// Integrator names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum IntegratorKind {
+    Dopri,
+    Rk4,
+    Euler,
+}
+
+/// The file as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProblemSpec {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    pub shape: ShapeSpec,
+    pub plate: PlateSpec,
+    pub setup: SetupSpec,
+    #[serde(default = "default_model")]
+    pub model: ModelKind,
+    #[serde(default)]
+    pub model_options: ModelOptions,
+    pub start: StartSpec,
+    /// s
+    pub duration: f64,
+    /// Samples per second in the outputs.
+    #[serde(default = "default_rate")]
+    pub output_rate: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub integrator: Option<IntegratorSpec>,
+    /// Stop at the first reversal of the output velocity.
+    #[serde(default)]
+    pub stop_on_reversal: bool,
+}
+
+fn default_model() -> ModelKind {
+    ModelKind::Exact
+}
+
+fn default_rate() -> f64 {
+    100.0
+}
+
+/// A validated problem, ready to run.
+#[derive(Debug, Clone)]
+pub struct Problem {
+    pub name: String,
+    pub spec: ProblemSpec,
+    pub shape: AnyShape,
+    pub plate: Plate,
+    pub setup: Setup,
+    pub model: ModelKind,
+    pub options: ModelOptions,
+    pub theta0: f64,
+    pub omega0: f64,
+    pub duration: f64,
+    pub output_rate: f64,
+    pub method: Method,
+    pub stop_on_reversal: bool,
+    /// Folder the file was in.
+    pub base: PathBuf,
+}
+
+/// Read and validate a problem file.
+pub fn read_problem(path: &Path) -> Result<Problem> {
+    let spec: ProblemSpec = crate::io::read_json(path)?;
+    let base = path
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from("."));
+    Problem::from_spec(spec, &base, &path.display().to_string())
+}
+
+impl Problem {
+    /// Validate a parsed file; `origin` names it in errors.
+    pub fn from_spec(spec: ProblemSpec, base: &Path, origin: &str) -> Result<Problem> {
+        let shape = load_shape(&spec.shape, base, origin, "shape")?;
+        let plate = spec.plate.build().map_err(|e| e.within(origin, "plate"))?;
+        let setup = spec
+            .setup
+            .build(base)
+            .map_err(|e| e.within(origin, "setup"))?;
+        let within = |e: Error| e.within(origin, "");
+        check_run(&spec).map_err(within)?;
+        check_start(&shape, &spec.start).map_err(within)?;
+        if spec.model == ModelKind::Paper && setup.body_angle.is_some() {
+            return Err(Error::input(
+                origin,
+                "setup.load_direction",
+                "the paper model takes world-vertical loads only; use \"model\": \"exact\"",
+            ));
+        }
+        let treatment = setup.friction.map(|f| f.treatment);
+        let method = method(spec.integrator.as_ref(), treatment).map_err(within)?;
+        Ok(Problem {
+            name: spec.name.clone().unwrap_or_else(|| origin.to_string()),
+            shape,
+            plate,
+            setup,
+            model: spec.model,
+            options: spec.model_options,
+            theta0: spec.start.theta,
+            omega0: spec.start.omega,
+            duration: spec.duration,
+            output_rate: spec.output_rate,
+            method,
+            stop_on_reversal: spec.stop_on_reversal,
+            base: base.to_path_buf(),
+            spec,
+        })
+    }
+}
+
+fn check_run(spec: &ProblemSpec) -> Result<()> {
+    if !(spec.duration.is_finite() && spec.duration > 0.0 && spec.duration <= MAX_DURATION) {
+        return Err(field_error(
+            "duration",
+            format!(
+                "expected 0 < duration ≤ {MAX_DURATION} s, got {}",
+                spec.duration
+            ),
+        ));
+    }
+    if !(spec.output_rate.is_finite() && spec.output_rate > 0.0) {
+        return Err(field_error(
+            "output_rate",
+            format!("expected samples per second > 0, got {}", spec.output_rate),
+        ));
+    }
+    if spec.duration * spec.output_rate > MAX_SAMPLES {
+        return Err(field_error(
+            "output_rate",
+            format!("expected at most {MAX_SAMPLES:e} samples in all (duration × output_rate)"),
+        ));
+    }
+    if !spec.start.omega.is_finite() {
+        return Err(field_error(
+            "start.omega",
+            "expected a finite rate in rad/s",
+        ));
+    }
+    Ok(())
+}
+
+fn check_start(shape: &AnyShape, start: &StartSpec) -> Result<()> {
+    let domain = Shape::<f64>::domain(shape);
+    if !(start.theta.is_finite() && domain.contains(start.theta)) {
+        return Err(field_error(
+            "start.theta",
+            format!(
+                "expected an angle on the shape's range [{}, {}] rad, got {}",
+                domain.from, domain.to, start.theta
+            ),
+        ));
+    }
+    let k = convexity(&Shape::<f64>::radius(shape, start.theta));
+    if k <= 0.0 {
+        return Err(field_error("start.theta", format!("the shape is not convex at θ = {} rad (1 + ψ' = {k:.4}): it cannot rest on flat ground there", start.theta)));
+    }
+    Ok(())
+}
+
+/// The integrator: as asked, or fixed-step RK4 at the paper's 0.002 s for the
+/// paper's friction scheme, adaptive Dormand–Prince otherwise.
+fn method(spec: Option<&IntegratorSpec>, treatment: Option<Treatment>) -> Result<Method> {
+    let positive = |v: f64, name: &str| {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(field_error(
+                format!("integrator.{name}"),
+                format!("expected a value > 0, got {v}"),
+            ))
+        }
+    };
+    let paper_dt = 0.002;
+    Ok(match spec {
+        None if treatment == Some(Treatment::Paper) => Method::Rk4 { dt: paper_dt },
+        None => Method::Dopri {
+            rtol: 1e-10,
+            atol: 1e-12,
+            max_step: 0.005,
+        },
+        Some(s) => match s.method {
+            IntegratorKind::Rk4 => Method::Rk4 {
+                dt: positive(s.dt.unwrap_or(paper_dt), "dt")?,
+            },
+            IntegratorKind::Euler => Method::Euler {
+                dt: positive(s.dt.unwrap_or(paper_dt), "dt")?,
+            },
+            IntegratorKind::Dopri => Method::Dopri {
+                rtol: positive(s.rtol.unwrap_or(1e-10), "rtol")?,
+                atol: positive(s.atol.unwrap_or(1e-12), "atol")?,
+                max_step: 0.005,
+            },
+        },
+    })
+}

@@ -1,0 +1,9 @@
+//! Turning runs into things people read: trajectories with units, summaries,
+//! CSV files and SVG plots.
+
+pub mod plots;
+pub mod reproduction;
+pub mod trajectory;
+pub mod write;
+
+pub use trajectory::{run_problem, Row, SimOutput, Summary};

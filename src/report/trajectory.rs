@@ -1,0 +1,349 @@
+//! A run's samples as physical channels, and the summary of a run.
+
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+use crate::friction::Treatment;
+use crate::model::{self, Model, ModelKind, ModelParts};
+use crate::plate::{properties, PlateQuadrature};
+use crate::problem::Problem;
+use crate::shape::Shape;
+use crate::simulate::{initial_state, simulate, Dynamics, Run, RunSettings, Sample};
+
+/// A channel of a row (x, v, a, …).
+pub type Channel = fn(&Row) -> f64;
+
+/// One output row (SI units; see the README for the columns).
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Row {
+    pub t: f64,
+    /// Contact angle, rad.
+    pub theta: f64,
+    /// Output travel (platform, or axle on the ground), m, positive in the direction of travel.
+    pub x: f64,
+    pub v: f64,
+    /// dv/dt, m/s².
+    pub a: f64,
+    /// Eq 22's acceleration, (R sin ψ)·q̈, m/s² (paper model's own output).
+    pub a_eq22: f64,
+    /// Body rotation implied by the contact, φ = −(θ + ψ), rad.
+    pub phi: f64,
+    /// dθ/dt, rad/s.
+    pub omega: f64,
+    /// Rotation rate q̇ of the model's coordinate, rad/s.
+    pub rate: f64,
+    pub kinetic: f64,
+    pub potential: f64,
+    pub work_applied: f64,
+    pub work_friction: f64,
+    /// (T + V) − (T + V)₀ − W_applied − W_friction, J: zero for an energy-consistent model.
+    pub energy_balance: f64,
+}
+
+/// What a run reports.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    pub name: String,
+    pub model: ModelKind,
+    pub setup: &'static str,
+    pub friction: String,
+    pub integrator: String,
+    /// +1 if travel is the way the shape rolls as θ decreases, −1 otherwise.
+    pub travel_direction: f64,
+    pub stop_reason: &'static str,
+    pub stop_detail: String,
+    pub t_end: f64,
+    /// When it came to rest for good (stick–slip), s.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub t_rest: Option<f64>,
+    pub theta_end: f64,
+    pub x_end: f64,
+    pub v_end: f64,
+    pub peak_a: f64,
+    pub t_peak_a: f64,
+    pub peak_v: f64,
+    pub x_max: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub t_first_zero_a: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub t_first_zero_v: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub oscillation_amplitude: Option<f64>,
+    pub work_applied_j: f64,
+    pub work_friction_j: f64,
+    pub kinetic_end_j: f64,
+    pub potential_change_j: f64,
+    pub max_energy_balance_j: f64,
+    pub plate_mass_kg: f64,
+    pub plate_inertia_kg_m2: f64,
+    pub steps: usize,
+    pub phases: usize,
+    pub notes: Vec<String>,
+}
+
+/// A finished simulation.
+#[derive(Debug, Clone)]
+pub struct SimOutput {
+    pub rows: Vec<Row>,
+    pub summary: Summary,
+}
+
+/// Run a problem with its own model or `kind`.
+pub fn run_problem(problem: &Problem, kind: Option<ModelKind>) -> Result<SimOutput> {
+    let kind = kind.unwrap_or(problem.model);
+    let shape: &dyn Shape<f64> = &problem.shape;
+    let plate = properties::<f64>(shape, &problem.plate, &PlateQuadrature::default());
+    let model = model::build(
+        kind,
+        ModelParts {
+            shape,
+            plate,
+            setup: &problem.setup,
+            options: problem.options,
+        },
+    );
+    let settings = RunSettings {
+        duration: problem.duration,
+        output_rate: problem.output_rate,
+        method: problem.method,
+        stop_on_reversal: problem.stop_on_reversal,
+        loads_vary: problem.setup.varies_in_time(),
+    };
+    let y0 = initial_state(model.as_ref(), problem.theta0, problem.omega0);
+    let run = simulate(model.as_ref(), shape, problem.setup.friction, y0, &settings);
+    let dynamics = |direction| Dynamics {
+        model: model.as_ref(),
+        friction: problem.setup.friction,
+        direction,
+    };
+    let mut samples = run.samples.clone();
+    if samples.last().is_none_or(|s| run.end.t > s.t + 1e-12) {
+        samples.push(run.end.clone());
+    }
+    let rows: Vec<Row> = samples
+        .iter()
+        .map(|s| row(model.as_ref(), shape, &dynamics(s.direction), s))
+        .collect();
+    let (rows, direction) = orient(energy_reference(rows));
+    if let Some(bad) = rows.iter().find(|r| !row_is_finite(r)) {
+        return Err(Error::Numerical(format!(
+            "non-finite output at t = {} s in {}",
+            bad.t, problem.name
+        )));
+    }
+    let mut summary = summarise(problem, kind, &run, &rows, plate.mass, plate.inertia_axle);
+    summary.travel_direction = direction;
+    Ok(SimOutput { rows, summary })
+}
+
+/// Make x positive in the direction of travel: the sign of the first
+/// noticeable output velocity (+1: the way the shape rolls as θ decreases).
+fn orient(mut rows: Vec<Row>) -> (Vec<Row>, f64) {
+    let sign = rows
+        .iter()
+        .find(|r| r.v.abs() > 1e-9)
+        .map_or(1.0, |r| r.v.signum());
+    if sign < 0.0 {
+        for r in &mut rows {
+            r.x = -r.x;
+            r.v = -r.v;
+            r.a = -r.a;
+            r.a_eq22 = -r.a_eq22;
+        }
+    }
+    (rows, sign)
+}
+
+fn row(
+    model: &dyn Model<f64>,
+    shape: &dyn Shape<f64>,
+    dynamics: &Dynamics<f64>,
+    s: &Sample<f64>,
+) -> Row {
+    let (theta, rate, t) = (s.y[0], s.y[1], s.t);
+    let lever = model.lever(theta);
+    let accel = if s.stuck {
+        0.0
+    } else {
+        dynamics.acceleration(t, theta, rate).0
+    };
+    let omega = model.theta_rate(theta, rate);
+    let e = model.energies(theta, rate);
+    Row {
+        t,
+        theta,
+        x: s.y[2],
+        v: lever * rate,
+        a: model.lever_rate(theta) * omega * rate + lever * accel,
+        a_eq22: lever * accel,
+        phi: crate::model::contact::contact(shape, theta).phi,
+        omega,
+        rate,
+        kinetic: e.kinetic,
+        potential: e.potential,
+        work_applied: s.y[3],
+        work_friction: s.y[4],
+        energy_balance: 0.0,
+    }
+}
+
+/// Fill in the energy balance relative to the first row.
+fn energy_reference(mut rows: Vec<Row>) -> Vec<Row> {
+    if let Some(first) = rows.first().copied() {
+        let e0 = first.kinetic + first.potential;
+        for r in &mut rows {
+            r.energy_balance = r.kinetic + r.potential - e0 - r.work_applied - r.work_friction;
+        }
+    }
+    rows
+}
+
+fn row_is_finite(r: &Row) -> bool {
+    [
+        r.t,
+        r.theta,
+        r.x,
+        r.v,
+        r.a,
+        r.a_eq22,
+        r.phi,
+        r.omega,
+        r.rate,
+        r.kinetic,
+        r.potential,
+        r.work_applied,
+        r.work_friction,
+        r.energy_balance,
+    ]
+    .iter()
+    .all(|v| v.is_finite())
+}
+
+/// First time at which a channel changes sign (linear interpolation), once it
+/// has left the start: values under 1 % of its largest magnitude are start-up noise.
+pub fn first_zero(rows: &[Row], channel: impl Fn(&Row) -> f64) -> Option<f64> {
+    let largest = rows.iter().map(|r| channel(r).abs()).fold(0.0, f64::max);
+    let start = rows
+        .iter()
+        .position(|r| channel(r).abs() > (0.01 * largest).max(1e-12))?;
+    rows[start..].windows(2).find_map(|w| {
+        let (a, b) = (channel(&w[0]), channel(&w[1]));
+        (a != 0.0 && (a > 0.0) != (b > 0.0)).then(|| w[0].t + (w[1].t - w[0].t) * a / (a - b))
+    })
+}
+
+fn describe_friction(problem: &Problem) -> String {
+    match problem.setup.friction {
+        None => "none".into(),
+        Some(f) => {
+            let how = match f.treatment {
+                Treatment::StickSlip => "stick-slip".to_string(),
+                Treatment::Smooth => format!("smooth (tanh(v/{} m/s))", f.eps),
+                Treatment::Paper => "paper (sign(0) = 0, fixed step)".into(),
+            };
+            format!(
+                "μ_s = {}, μ_k = {}, C_f = {} s/m, {how}",
+                f.mu_s, f.mu_k, f.c_f
+            )
+        }
+    }
+}
+
+fn describe_method(m: crate::integrate::Method) -> String {
+    match m {
+        crate::integrate::Method::Rk4 { dt } => format!("RK4, dt = {dt} s"),
+        crate::integrate::Method::Euler { dt } => format!("explicit Euler, dt = {dt} s"),
+        crate::integrate::Method::Dopri { rtol, atol, .. } => {
+            format!("Dormand-Prince 5(4), rtol = {rtol:e}, atol = {atol:e}")
+        }
+    }
+}
+
+fn summarise(
+    problem: &Problem,
+    kind: ModelKind,
+    run: &Run<f64>,
+    rows: &[Row],
+    mass: f64,
+    inertia: f64,
+) -> Summary {
+    let last = rows
+        .last()
+        .copied()
+        .expect("a run has at least its initial row");
+    let first = rows[0];
+    let peak = rows
+        .iter()
+        .max_by(|a, b| a.a.abs().total_cmp(&b.a.abs()))
+        .copied()
+        .unwrap_or(last);
+    let t_zero_v = first_zero(rows, |r| r.v);
+    let amplitude = t_zero_v.map(|t0| {
+        let after: Vec<f64> = rows
+            .iter()
+            .filter(|r| r.t >= t0 - 1e-12)
+            .map(|r| r.x)
+            .collect();
+        let hi = after.iter().copied().fold(f64::MIN, f64::max);
+        let lo = after.iter().copied().fold(f64::MAX, f64::min);
+        0.5 * (hi - lo)
+    });
+    let mut notes = Vec::new();
+    if problem
+        .setup
+        .friction
+        .is_some_and(|f| f.treatment == Treatment::Paper)
+    {
+        notes.push("friction treatment 'paper': sign(0) = 0 with fixed steps, as the paper; the first step has no friction and the run chatters and creeps near stiction. Kept only to reproduce the paper.".into());
+    }
+    if kind == ModelKind::Paper {
+        notes.push(format!(
+            "paper model: θ is used as the rotation angle and the ½M'q̇² term is left out, so energy is not conserved: kinetic energy at the end {:.4} J against {:.4} J of work by the applied loads and {:.4} J by friction.",
+            last.kinetic, last.work_applied, last.work_friction
+        ));
+    }
+    if let crate::simulate::StopReason::Stuck { .. } = run.stop {
+        notes.push("stick-slip friction: the shape stayed at rest where static friction held; 'smooth' or 'paper' friction would let it creep.".into());
+    }
+    Summary {
+        name: problem.name.clone(),
+        model: kind,
+        setup: match problem.setup.rig {
+            crate::model::Rig::Platform { .. } => "platform",
+            crate::model::Rig::Ground => "ground",
+        },
+        friction: describe_friction(problem),
+        integrator: describe_method(problem.method),
+        travel_direction: 1.0,
+        stop_reason: run.stop.tag(),
+        stop_detail: run.stop.describe(),
+        t_end: last.t,
+        t_rest: run.rest_time,
+        theta_end: last.theta,
+        x_end: last.x,
+        v_end: last.v,
+        peak_a: peak.a,
+        t_peak_a: peak.t,
+        peak_v: rows
+            .iter()
+            .map(|r| r.v)
+            .fold(0.0, |m: f64, v| if v.abs() > m.abs() { v } else { m }),
+        x_max: rows.iter().map(|r| r.x).fold(f64::MIN, f64::max),
+        t_first_zero_a: first_zero(rows, |r| r.a),
+        t_first_zero_v: t_zero_v,
+        oscillation_amplitude: amplitude,
+        work_applied_j: last.work_applied,
+        work_friction_j: last.work_friction,
+        kinetic_end_j: last.kinetic,
+        potential_change_j: last.potential - first.potential,
+        max_energy_balance_j: rows
+            .iter()
+            .map(|r| r.energy_balance.abs())
+            .fold(0.0, f64::max),
+        plate_mass_kg: mass,
+        plate_inertia_kg_m2: inertia,
+        steps: run.steps,
+        phases: run.phases,
+        notes,
+    }
+}

@@ -1,0 +1,352 @@
+//! Reproducing the paper: its four cases under several readings of its
+//! equations, compared with its reported numbers and its digitised figures.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use crate::error::{Error, Result};
+use crate::friction::Treatment;
+use crate::model::ModelKind;
+use crate::problem::{IntegratorKind, IntegratorSpec, Problem, ProblemSpec};
+use crate::report::trajectory::Channel;
+use crate::report::{run_problem, Row, SimOutput};
+
+/// A digitised figure: named columns over time, None where not drawn.
+#[derive(Debug, Clone)]
+pub struct Curves {
+    pub t: Vec<f64>,
+    pub columns: BTreeMap<String, Vec<Option<f64>>>,
+}
+
+impl Curves {
+    /// Read a CSV with a header row; blank cells are None.
+    pub fn read(path: &Path) -> Result<Curves> {
+        let origin = path.display().to_string();
+        let text = crate::io::read_text(path)?;
+        let mut lines = text.lines();
+        let header: Vec<String> = lines
+            .next()
+            .unwrap_or("")
+            .split(',')
+            .map(|s| s.trim().to_string())
+            .collect();
+        let mut columns: Vec<Vec<Option<f64>>> = vec![Vec::new(); header.len()];
+        for (row, line) in lines.enumerate() {
+            for (i, cell) in line.split(',').enumerate().take(header.len()) {
+                let cell = cell.trim();
+                let v = if cell.is_empty() {
+                    None
+                } else {
+                    Some(cell.parse::<f64>().map_err(|_| {
+                        Error::input(
+                            &origin,
+                            format!("row {} column {}", row + 2, header[i]),
+                            "expected a number",
+                        )
+                    })?)
+                };
+                columns[i].push(v);
+            }
+        }
+        let t = columns
+            .first()
+            .map(|c| c.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
+            .unwrap_or_default();
+        Ok(Curves {
+            t,
+            columns: header.into_iter().zip(columns).skip(1).collect(),
+        })
+    }
+
+    /// (t, value) pairs of a column where drawn.
+    pub fn points(&self, name: &str) -> Vec<(f64, f64)> {
+        self.columns
+            .get(name)
+            .map(|c| {
+                self.t
+                    .iter()
+                    .zip(c)
+                    .filter_map(|(t, v)| v.map(|v| (*t, v)))
+                    .collect()
+            })
+            .unwrap_or_default()
+    }
+}
+
+/// Linear interpolation of a channel of a run at t (None outside the run).
+pub fn sample(rows: &[Row], t: f64, channel: fn(&Row) -> f64) -> Option<f64> {
+    let i = rows.partition_point(|r| r.t <= t);
+    if i == 0 || i > rows.len() || (i == rows.len() && t > rows[rows.len() - 1].t + 1e-9) {
+        return (i == rows.len() && (t - rows[i - 1].t).abs() < 1e-9)
+            .then(|| channel(&rows[i - 1]));
+    }
+    if i == rows.len() {
+        return Some(channel(&rows[i - 1]));
+    }
+    let (a, b) = (&rows[i - 1], &rows[i]);
+    let w = (t - a.t) / (b.t - a.t);
+    Some(channel(a) + w * (channel(b) - channel(a)))
+}
+
+/// RMS difference between a run's channel and a curve, over the curve's
+/// samples within the run (shifted by `offset` s), and how many there were.
+pub fn rms(
+    rows: &[Row],
+    curve: &[(f64, f64)],
+    channel: fn(&Row) -> f64,
+    offset: f64,
+) -> Option<(f64, usize)> {
+    let diffs: Vec<f64> = curve
+        .iter()
+        .filter_map(|(t, y)| sample(rows, t - offset, channel).map(|s| s - y))
+        .collect();
+    (!diffs.is_empty()).then(|| {
+        (
+            (diffs.iter().map(|d| d * d).sum::<f64>() / diffs.len() as f64).sqrt(),
+            diffs.len(),
+        )
+    })
+}
+
+/// One reading of one case.
+pub struct Variant {
+    pub case: &'static str,
+    pub slug: String,
+    pub label: String,
+    pub problem: Problem,
+    pub model: ModelKind,
+}
+
+/// A finished variant.
+pub struct Outcome {
+    pub variant: Variant,
+    pub output: SimOutput,
+    /// RMS against each digitised column compared: (column, rms, n).
+    pub fits: Vec<(String, f64, usize)>,
+}
+
+fn load_spec(dir: &Path, file: &str) -> Result<ProblemSpec> {
+    crate::io::read_json(&dir.join(file))
+}
+
+fn variant(
+    case: &'static str,
+    slug: &str,
+    label: &str,
+    dir: &Path,
+    spec: ProblemSpec,
+    model: ModelKind,
+) -> Result<Variant> {
+    let origin = format!(
+        "{} (variant {slug})",
+        dir.join(format!("{case}.json")).display()
+    );
+    let problem = Problem::from_spec(spec, dir, &origin)?;
+    Ok(Variant {
+        case,
+        slug: slug.into(),
+        label: label.into(),
+        problem,
+        model,
+    })
+}
+
+fn with(spec: &ProblemSpec, change: impl FnOnce(&mut ProblemSpec)) -> ProblemSpec {
+    let mut s = spec.clone();
+    change(&mut s);
+    s
+}
+
+fn set_friction(spec: &mut ProblemSpec, treatment: Treatment) {
+    let friction = match &mut spec.setup {
+        crate::model::SetupSpec::Platform(p) => &mut p.friction,
+        crate::model::SetupSpec::Ground(g) => &mut g.friction,
+    };
+    if let Some(f) = friction {
+        f.treatment = treatment;
+    }
+    if treatment == Treatment::Paper {
+        spec.integrator = Some(IntegratorSpec {
+            method: IntegratorKind::Rk4,
+            dt: Some(0.002),
+            rtol: None,
+            atol: None,
+        });
+    }
+}
+
+/// The readings reproduced, from the shipped problem files in `dir`.
+pub fn variants(dir: &Path) -> Result<Vec<Variant>> {
+    let ks1 = load_spec(dir, "paper_ks1.json")?;
+    let ks2 = load_spec(dir, "paper_ks2.json")?;
+    let (paper, exact) = (ModelKind::Paper, ModelKind::Exact);
+    let ci = |s: &ProblemSpec| with(s, |s| s.model_options.carrier_inertia = true);
+    let stick = |s: &ProblemSpec| with(s, |s| set_friction(s, Treatment::StickSlip));
+    let mut list = vec![
+        variant(
+            "paper_ks1",
+            "paper",
+            "paper eqs 19/22, stick-slip",
+            dir,
+            ks1.clone(),
+            paper,
+        )?,
+        variant(
+            "paper_ks1",
+            "paper-carrier",
+            "paper + carrier inertia m_app(R cos ψ)²",
+            dir,
+            ci(&ks1),
+            paper,
+        )?,
+        variant(
+            "paper_ks1",
+            "paper-carrier-scheme",
+            "paper + carrier inertia, paper's sign(0)=0 RK4 0.002 s",
+            dir,
+            with(&ci(&ks1), |s| set_friction(s, Treatment::Paper)),
+            paper,
+        )?,
+        variant(
+            "paper_ks1",
+            "exact",
+            "exact Lagrangian, stick-slip",
+            dir,
+            ks1.clone(),
+            exact,
+        )?,
+        variant(
+            "paper_ks2",
+            "paper-3.6-scheme",
+            "paper, θ₀ = 3.6, paper's sign(0)=0 RK4 0.002 s",
+            dir,
+            ks2.clone(),
+            paper,
+        )?,
+        variant(
+            "paper_ks2",
+            "paper-3.6-stick",
+            "paper, θ₀ = 3.6, stick-slip",
+            dir,
+            stick(&ks2),
+            paper,
+        )?,
+        variant(
+            "paper_ks2",
+            "paper-3.6-smooth",
+            "paper, θ₀ = 3.6, smooth friction (ε = 0.01 m/s)",
+            dir,
+            with(&ks2, |s| set_friction(s, Treatment::Smooth)),
+            paper,
+        )?,
+        variant(
+            "paper_ks2",
+            "paper-carrier-3.7",
+            "paper + carrier inertia, θ₀ = 3.7, stick-slip",
+            dir,
+            with(&ci(&stick(&ks2)), |s| s.start.theta = 3.7),
+            paper,
+        )?,
+        variant(
+            "paper_ks2",
+            "paper-4.9",
+            "paper, θ₀ = 4.9 (the text's release), stick-slip",
+            dir,
+            with(&stick(&ks2), |s| s.start.theta = 4.9),
+            paper,
+        )?,
+        variant(
+            "paper_ks2",
+            "printed-eq29-4.9",
+            "printed eq 29 R = 5 in·exp(−0.71 cos θ), θ₀ = 4.9, stick-slip",
+            dir,
+            with(&stick(&ks2), |s| {
+                s.shape.formula = Some("5.0*0.0254*exp(-0.71*cos(theta))".into());
+                s.start.theta = 4.9;
+            }),
+            paper,
+        )?,
+        variant(
+            "paper_ks2",
+            "exact-3.7",
+            "exact Lagrangian, θ₀ = 3.7, stick-slip",
+            dir,
+            with(&stick(&ks2), |s| s.start.theta = 3.7),
+            exact,
+        )?,
+    ];
+    for case in ["board_back", "board_front"] {
+        let spec = load_spec(dir, &format!("{case}.json"))?;
+        list.push(variant(
+            case,
+            "paper",
+            "paper eq 30, stick-slip, moving start",
+            dir,
+            spec.clone(),
+            paper,
+        )?);
+        list.push(variant(
+            case,
+            "exact",
+            "exact Lagrangian, stick-slip, moving start",
+            dir,
+            spec,
+            exact,
+        )?);
+    }
+    Ok(list)
+}
+
+const FIG8: [(&str, Channel); 6] = [
+    ("x_model_m", |r| r.x),
+    ("v_model_m_s", |r| r.v),
+    ("a_model_m_s2", |r| r.a),
+    ("x_measured_m", |r| r.x),
+    ("v_measured_m_s", |r| r.v),
+    ("a_measured_m_s2", |r| r.a),
+];
+
+/// Run every variant and compare with the digitised figures in `data`.
+pub fn run_all(dir: &Path, data: &Path, progress: &dyn Fn(&str)) -> Result<Vec<Outcome>> {
+    let fig8 = |case: &str| {
+        Curves::read(&data.join(format!("fig8_{}.csv", case.trim_start_matches("paper_"))))
+    };
+    let fig14 = Curves::read(&data.join("fig14_board.csv"))?;
+    let mut out = Vec::new();
+    for v in variants(dir)? {
+        progress(&format!("{} / {}", v.case, v.slug));
+        let output = run_problem(&v.problem, Some(v.model))?;
+        let fits = if v.case.starts_with("paper_ks") {
+            let curves = fig8(v.case)?;
+            FIG8.iter()
+                .filter_map(|(col, ch)| {
+                    rms(&output.rows, &curves.points(col), *ch, 0.0)
+                        .map(|(e, n)| (col.to_string(), e, n))
+                })
+                .collect()
+        } else {
+            let which = if v.case == "board_back" {
+                "back"
+            } else {
+                "front"
+            };
+            let col = format!("a_sim_{which}_KS_boost_m_s2");
+            let points = fig14.points(&col);
+            let offset = points.first().map_or(0.0, |p| p.0);
+            rms(&output.rows, &points, |r| r.a, offset)
+                .map(|(e, n)| vec![(col, e, n)])
+                .unwrap_or_default()
+        };
+        out.push(Outcome {
+            variant: v,
+            output,
+            fits,
+        });
+    }
+    Ok(out)
+}
+
+/// Where each variant's files go.
+pub fn variant_dir(root: &Path, v: &Variant) -> PathBuf {
+    root.join(v.case).join(&v.slug)
+}

@@ -1,0 +1,460 @@
+//! Forward simulation: a model, a friction treatment and an integrator joined
+//! into a run, with the stops a rolling shape needs (physics.md §4–5).
+//!
+//! State: [θ, q̇, x, W_applied, W_friction] — contact angle, rotation rate,
+//! output travel, work of the applied loads, work of friction.
+
+use crate::friction::{Friction, Treatment};
+use crate::integrate::{integrate, Event, EventDirection, Method, OdeSystem, Stop};
+use crate::model::contact::contact;
+use crate::model::Model;
+use crate::scalar::Scalar;
+use crate::shape::Shape;
+
+/// Number of state variables.
+pub const STATE: usize = 5;
+/// Below this speed (m/s) a stick–slip run counts as at rest.
+const REST_SPEED: f64 = 1e-12;
+/// Most stick–slip phases in one run (guards against chattering).
+const MAX_PHASES: usize = 100_000;
+
+/// The ODE of a model under a friction treatment; `direction` fixes sign(v)
+/// during a stick–slip phase.
+pub struct Dynamics<'a, D> {
+    pub model: &'a dyn Model<D>,
+    pub friction: Option<Friction>,
+    pub direction: Option<f64>,
+}
+
+impl<D: Scalar> Dynamics<'_, D> {
+    /// Rotation acceleration q̈ and the friction generalised force.
+    pub fn acceleration(&self, t: D, theta: D, rate: D) -> (D, D) {
+        let (drive, mass) = self.model.drive_and_mass(t, theta, rate);
+        let lever = self.model.lever(theta);
+        let friction = match &self.friction {
+            Some(f) if f.is_active() => {
+                let v = lever * rate;
+                -(f.mu(v, self.direction) * self.model.normal_force(t, theta) * lever)
+            }
+            _ => D::zero(),
+        };
+        ((drive + friction) / mass, friction)
+    }
+}
+
+impl<D: Scalar> OdeSystem<D> for Dynamics<'_, D> {
+    fn dim(&self) -> usize {
+        STATE
+    }
+
+    fn rhs(&self, t: D, y: &[D], dy: &mut [D]) {
+        let (theta, rate) = (y[0], y[1]);
+        let (accel, friction) = self.acceleration(t, theta, rate);
+        dy[0] = self.model.theta_rate(theta, rate);
+        dy[1] = accel;
+        dy[2] = self.model.lever(theta) * rate;
+        dy[3] = self.model.applied_power(t, theta, rate);
+        dy[4] = friction * rate;
+    }
+}
+
+/// Run settings.
+#[derive(Debug, Clone, Copy)]
+pub struct RunSettings {
+    /// s
+    pub duration: f64,
+    /// Samples per second.
+    pub output_rate: f64,
+    pub method: Method,
+    /// Stop when the output velocity first reverses.
+    pub stop_on_reversal: bool,
+    /// Whether the loads change with time (a stuck shape may start later).
+    pub loads_vary: bool,
+}
+
+/// Why a run ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StopReason {
+    /// Ran for the whole duration.
+    Duration,
+    /// Static friction held: the drive never beat μ_s N dx/dq.
+    Stuck { drive: f64, limit: f64 },
+    /// A corner of the radial closing edge reached the ground/platform.
+    EdgeCorner { edge_angle: f64 },
+    /// The contact reached the end of the defined range.
+    RangeEnd { theta: f64 },
+    /// The contact entered a region where 1 + ψ' ≤ 0.
+    NonConvex { theta: f64 },
+    /// The output velocity reversed.
+    Reversal,
+    /// NaN or inf at time t.
+    NonFinite { t: f64 },
+    /// The adaptive step size underflowed at t.
+    StepTooSmall { t: f64 },
+    /// Too many stick–slip phases.
+    Chatter,
+}
+
+impl StopReason {
+    /// A short machine-readable tag.
+    pub fn tag(&self) -> &'static str {
+        match self {
+            StopReason::Duration => "duration",
+            StopReason::Stuck { .. } => "stuck",
+            StopReason::EdgeCorner { .. } => "edge_corner",
+            StopReason::RangeEnd { .. } => "range_end",
+            StopReason::NonConvex { .. } => "non_convex",
+            StopReason::Reversal => "velocity_reversal",
+            StopReason::NonFinite { .. } => "non_finite",
+            StopReason::StepTooSmall { .. } => "step_too_small",
+            StopReason::Chatter => "chatter",
+        }
+    }
+
+    /// A sentence for people.
+    pub fn describe(&self) -> String {
+        match self {
+            StopReason::Duration => "ran for the whole duration".into(),
+            StopReason::Stuck { drive, limit } => format!("stuck: static friction holds (drive {drive:.4} N·m < limit μ_s·N·R sin ψ = {limit:.4} N·m)"),
+            StopReason::EdgeCorner { edge_angle } => format!("the corner of the radial edge at θ = {edge_angle:.4} rad reached the contact line"),
+            StopReason::RangeEnd { theta } => format!("the contact reached the end of the shape's range at θ = {theta:.4} rad"),
+            StopReason::NonConvex { theta } => format!("the contact entered a non-convex region (1 + ψ' ≤ 0) at θ = {theta:.4} rad; the models are not valid there"),
+            StopReason::Reversal => "the output velocity reversed".into(),
+            StopReason::NonFinite { t } => format!("a state became NaN or infinite at t = {t:.6} s"),
+            StopReason::StepTooSmall { t } => format!("the adaptive step size underflowed at t = {t:.6} s"),
+            StopReason::Chatter => format!("more than {MAX_PHASES} stick–slip phases"),
+        }
+    }
+}
+
+/// One sampled state, with the sign friction had there (None: the
+/// treatment's own) and whether it was stuck.
+#[derive(Debug, Clone)]
+pub struct Sample<D> {
+    pub t: f64,
+    pub y: Vec<D>,
+    pub direction: Option<f64>,
+    pub stuck: bool,
+}
+
+/// The raw result of a run.
+#[derive(Debug, Clone)]
+pub struct Run<D> {
+    pub samples: Vec<Sample<D>>,
+    /// The final state.
+    pub end: Sample<D>,
+    pub stop: StopReason,
+    pub steps: usize,
+    pub phases: usize,
+    /// When a stick–slip run came to rest for good, s.
+    pub rest_time: Option<f64>,
+}
+
+/// The initial state from θ and dθ/dt at the start.
+pub fn initial_state<D: Scalar>(model: &dyn Model<D>, theta: D, omega: D) -> Vec<D> {
+    let per_rate = model.theta_rate(theta, D::one());
+    vec![theta, omega / per_rate, D::zero(), D::zero(), D::zero()]
+}
+
+/// Output times k/rate up to the duration.
+pub fn output_times(settings: &RunSettings) -> Vec<f64> {
+    let n = (settings.duration * settings.output_rate + 1e-9).floor() as usize;
+    let mut times: Vec<f64> = (0..=n).map(|k| k as f64 / settings.output_rate).collect();
+    if times.last().is_some_and(|t| settings.duration - t > 1e-9) {
+        times.push(settings.duration);
+    }
+    times
+}
+
+struct Events<'a, D> {
+    shape: &'a dyn Shape<D>,
+}
+
+/// Event indices.
+const EV_SLIP_END: usize = 0;
+const EV_NONCONVEX: usize = 1;
+const EV_CORNER_TO: usize = 2;
+const EV_CORNER_FROM: usize = 3;
+const EV_RANGE_FROM: usize = 4;
+const EV_RANGE_TO: usize = 5;
+const EV_REVERSAL: usize = 6;
+
+impl<'a, D: Scalar> Events<'a, D> {
+    fn at(&self, theta: f64) -> crate::model::contact::Contact<D> {
+        contact(self.shape, D::from(theta))
+    }
+
+    /// Height above the contact line of the corner at body angle `edge`:
+    /// p − R(edge) sin(θ + ψ − edge).
+    fn corner_height(&self, theta: f64, edge: f64) -> f64 {
+        let c = self.at(theta);
+        let r_edge = self.shape.radius(D::from(edge)).r.re();
+        c.support.re() - r_edge * (theta + c.psi.re() - edge).sin()
+    }
+
+    fn list(
+        &'a self,
+        slip: Option<f64>,
+        model: &'a dyn Model<D>,
+        reversal: Option<f64>,
+    ) -> Vec<Event<'a>> {
+        let domain = self.shape.domain();
+        let open = !domain.closed;
+        let speed = move |y: &[f64]| model.lever(D::from(y[0])).re() * y[1];
+        vec![
+            Event::new(EventDirection::Falling, move |_, y| {
+                slip.map_or(1.0, |s| s * speed(y))
+            }),
+            Event::new(EventDirection::Falling, move |_, y| {
+                self.at(y[0]).kappa.re()
+            }),
+            Event::new(EventDirection::Falling, move |_, y| {
+                if open {
+                    self.corner_height(y[0], domain.to)
+                } else {
+                    1.0
+                }
+            }),
+            Event::new(EventDirection::Falling, move |_, y| {
+                if open {
+                    self.corner_height(y[0], domain.from)
+                } else {
+                    1.0
+                }
+            }),
+            Event::new(EventDirection::Falling, move |_, y| {
+                if open {
+                    y[0] - domain.from
+                } else {
+                    1.0
+                }
+            }),
+            Event::new(EventDirection::Falling, move |_, y| {
+                if open {
+                    domain.to - y[0]
+                } else {
+                    1.0
+                }
+            }),
+            Event::new(EventDirection::Falling, move |_, y| {
+                reversal.map_or(1.0, |s| s * speed(y))
+            }),
+        ]
+    }
+}
+
+/// Simulate `model` from `y0` (see [`initial_state`]).
+pub fn simulate<D: Scalar>(
+    model: &dyn Model<D>,
+    shape: &dyn Shape<D>,
+    friction: Option<Friction>,
+    y0: Vec<D>,
+    settings: &RunSettings,
+) -> Run<D> {
+    let outputs = output_times(settings);
+    let events = Events { shape };
+    let stick_slip = friction.is_some_and(|f| f.is_active() && f.treatment == Treatment::StickSlip);
+    let mut run = Run {
+        samples: Vec::new(),
+        end: Sample {
+            t: 0.0,
+            y: y0,
+            direction: None,
+            stuck: false,
+        },
+        stop: StopReason::Duration,
+        steps: 0,
+        phases: 0,
+        rest_time: None,
+    };
+    let mut reversal: Option<f64> = None;
+    loop {
+        let (t, y) = (run.end.t, run.end.y.clone());
+        let speed = model.lever(y[0]).re() * y[1].re();
+        if settings.stop_on_reversal && reversal.is_none() && speed.abs() > REST_SPEED {
+            reversal = Some(speed.signum());
+        }
+        let direction = if stick_slip {
+            match start_direction(
+                model,
+                friction.expect("stick-slip has friction"),
+                t,
+                &y,
+                speed,
+            ) {
+                Ok(d) => Some(d),
+                Err(stuck) => {
+                    if !settings.loads_vary
+                        || !wait_while_stuck(
+                            model,
+                            friction.expect("checked"),
+                            &mut run,
+                            &outputs,
+                            settings.duration,
+                        )
+                    {
+                        run.stop = stuck;
+                        hold(&mut run, &outputs, settings.duration);
+                        return run;
+                    }
+                    continue;
+                }
+            }
+        } else {
+            None
+        };
+        let mut y = y;
+        if stick_slip && speed.abs() <= REST_SPEED {
+            y[1] = D::zero();
+        }
+        let system = Dynamics {
+            model,
+            friction,
+            direction,
+        };
+        let list = events.list(if stick_slip { direction } else { None }, model, reversal);
+        let out = integrate(
+            &system,
+            settings.method,
+            t,
+            y,
+            settings.duration,
+            &outputs,
+            &list,
+        );
+        run.steps += out.steps;
+        run.phases += 1;
+        for (ts, ys) in out.samples {
+            if run.samples.last().is_none_or(|s| ts > s.t + 1e-12) {
+                run.samples.push(Sample {
+                    t: ts,
+                    y: ys,
+                    direction,
+                    stuck: false,
+                });
+            }
+        }
+        run.end = Sample {
+            t: out.t,
+            y: out.y,
+            direction,
+            stuck: false,
+        };
+        let theta = run.end.y[0].re();
+        run.stop = match out.stop {
+            Stop::End => StopReason::Duration,
+            Stop::Event(EV_SLIP_END) if run.phases < MAX_PHASES => continue,
+            Stop::Event(EV_SLIP_END) => StopReason::Chatter,
+            Stop::Event(EV_NONCONVEX) => StopReason::NonConvex { theta },
+            Stop::Event(EV_CORNER_TO) => StopReason::EdgeCorner {
+                edge_angle: shape.domain().to,
+            },
+            Stop::Event(EV_CORNER_FROM) => StopReason::EdgeCorner {
+                edge_angle: shape.domain().from,
+            },
+            Stop::Event(EV_RANGE_FROM) | Stop::Event(EV_RANGE_TO) => StopReason::RangeEnd { theta },
+            Stop::Event(EV_REVERSAL) => StopReason::Reversal,
+            Stop::Event(_) => StopReason::Duration,
+            Stop::NonFinite(t) => StopReason::NonFinite { t },
+            Stop::StepTooSmall(t) => StopReason::StepTooSmall { t },
+        };
+        return run;
+    }
+}
+
+/// From the state, the sign friction opposes in the next slip phase; Err if
+/// at rest and static friction holds.
+fn start_direction<D: Scalar>(
+    model: &dyn Model<D>,
+    friction: Friction,
+    t: f64,
+    y: &[D],
+    speed: f64,
+) -> Result<f64, StopReason> {
+    if speed.abs() > REST_SPEED {
+        return Ok(speed.signum());
+    }
+    let (drive, limit) = stiction(model, friction, t, y[0]);
+    if drive.abs() > limit {
+        Ok(drive.signum())
+    } else {
+        Err(StopReason::Stuck {
+            drive: drive.abs(),
+            limit,
+        })
+    }
+}
+
+/// Drive at rest and the static-friction limit μ_s N |dx/dq|.
+fn stiction<D: Scalar>(model: &dyn Model<D>, friction: Friction, t: f64, theta: D) -> (f64, f64) {
+    let (drive, _) = model.drive_and_mass(D::from(t), theta, D::zero());
+    let limit = friction.mu_s
+        * model.normal_force(D::from(t), theta).re().abs()
+        * model.lever(theta).re().abs();
+    (drive.re(), limit)
+}
+
+/// Hold the state while stuck under time-varying loads, until the drive
+/// beats static friction (true) or the run ends (false).
+fn wait_while_stuck<D: Scalar>(
+    model: &dyn Model<D>,
+    friction: Friction,
+    run: &mut Run<D>,
+    outputs: &[f64],
+    duration: f64,
+) -> bool {
+    let dt = 1e-3;
+    let theta = run.end.y[0];
+    let breaks = |t: f64| {
+        let (d, l) = stiction(model, friction, t, theta);
+        d.abs() - l
+    };
+    let mut t = run.end.t;
+    while t < duration {
+        let t1 = (t + dt).min(duration);
+        if breaks(t1) > 0.0 {
+            let (mut a, mut b) = (t, t1);
+            while b - a > 1e-12 {
+                let m = 0.5 * (a + b);
+                if breaks(m) > 0.0 {
+                    b = m;
+                } else {
+                    a = m;
+                }
+            }
+            push_held(run, outputs, b);
+            run.end.t = b;
+            run.end.y[1] = D::zero();
+            return true;
+        }
+        t = t1;
+    }
+    false
+}
+
+/// Fill outputs up to `until` with the current (resting) state.
+fn push_held<D: Scalar>(run: &mut Run<D>, outputs: &[f64], until: f64) {
+    let y = run.end.y.clone();
+    for &ts in outputs
+        .iter()
+        .filter(|ts| **ts >= run.end.t - 1e-12 && **ts <= until + 1e-12)
+    {
+        if run.samples.last().is_none_or(|s| ts > s.t + 1e-12) {
+            run.samples.push(Sample {
+                t: ts,
+                y: y.clone(),
+                direction: None,
+                stuck: true,
+            });
+        }
+    }
+}
+
+fn hold<D: Scalar>(run: &mut Run<D>, outputs: &[f64], duration: f64) {
+    run.rest_time = Some(run.end.t);
+    push_held(run, outputs, duration);
+    if let Some(last) = run.samples.last() {
+        run.end.t = last.t.max(run.end.t);
+    }
+    run.end.stuck = true;
+}

@@ -1,0 +1,587 @@
+//! Forward dynamics against invariants and closed forms: energy, a circle at
+//! rest, the log spiral, integrator agreement, events, and dual derivatives.
+
+mod common;
+use common::*;
+
+use kinshape::friction::{Friction, Treatment};
+use kinshape::integrate::Method;
+use kinshape::load::Load;
+use kinshape::model::{
+    self, CarriedMass, ModelKind, ModelOptions, ModelParts, Moves, PlateMass, Rig, Setup,
+};
+use kinshape::plate::{uniform_properties, PlateQuadrature};
+use kinshape::shape::{Domain, Radius, Shape};
+use kinshape::simulate::{initial_state, simulate, Run, RunSettings, StopReason};
+use kinshape::Scalar;
+use num_dual::Dual64;
+
+fn ground(fv: f64, fh: f64, carried: Vec<CarriedMass>, friction: Option<Friction>) -> Setup {
+    Setup {
+        rig: Rig::Ground,
+        fv: Load::Constant(fv),
+        fh: Some(Load::Constant(fh)),
+        body_angle: None,
+        carried,
+        friction,
+    }
+}
+
+fn platform(fv: f64, friction: Option<Friction>) -> Setup {
+    Setup {
+        rig: Rig::Platform {
+            platform_mass: 2.5,
+            applied_mass: fv / 9.81,
+        },
+        fv: Load::Constant(fv),
+        fh: None,
+        body_angle: None,
+        carried: Vec::new(),
+        friction,
+    }
+}
+
+fn smooth() -> Option<Friction> {
+    Some(Friction {
+        mu_s: 0.35,
+        mu_k: 0.125,
+        c_f: 9.0,
+        treatment: Treatment::Smooth,
+        eps: 0.01,
+        normal_force: None,
+    })
+}
+
+fn settings(duration: f64, method: Method) -> RunSettings {
+    RunSettings {
+        duration,
+        output_rate: 200.0,
+        method,
+        stop_on_reversal: false,
+        loads_vary: false,
+    }
+}
+
+const DOPRI: Method = Method::Dopri {
+    rtol: 1e-11,
+    atol: 1e-13,
+    max_step: 0.005,
+};
+
+fn run<D: Scalar>(
+    kind: ModelKind,
+    shape: &dyn Shape<D>,
+    setup: &Setup,
+    options: ModelOptions,
+    theta0: f64,
+    omega0: f64,
+    s: &RunSettings,
+) -> Run<D> {
+    let plate = uniform_properties::<D>(shape, 633.0, 0.0159, &PlateQuadrature::default());
+    let m = model::build(
+        kind,
+        ModelParts {
+            shape,
+            plate,
+            setup,
+            options,
+        },
+    );
+    let y0 = initial_state(m.as_ref(), D::from(theta0), D::from(omega0));
+    simulate(m.as_ref(), shape, setup.friction, y0, s)
+}
+
+/// Max |T + V − W − (T + V)₀| over the samples, and the largest energy scale.
+fn energy_drift(
+    kind: ModelKind,
+    shape: &dyn Shape<f64>,
+    setup: &Setup,
+    options: ModelOptions,
+    r: &Run<f64>,
+) -> (f64, f64) {
+    let plate = uniform_properties::<f64>(shape, 633.0, 0.0159, &PlateQuadrature::default());
+    let m = model::build(
+        kind,
+        ModelParts {
+            shape,
+            plate,
+            setup,
+            options,
+        },
+    );
+    let e = |y: &[f64]| {
+        let en = m.energies(y[0], y[1]);
+        en.kinetic + en.potential - y[3] - y[4]
+    };
+    let e0 = e(&r.samples[0].y);
+    let drift = r
+        .samples
+        .iter()
+        .map(|s| (e(&s.y) - e0).abs())
+        .fold(0.0, f64::max);
+    let scale = r
+        .samples
+        .iter()
+        .map(|s| m.energies(s.y[0], s.y[1]).kinetic.abs().max(s.y[3].abs()))
+        .fold(0.0, f64::max);
+    (drift, scale)
+}
+
+#[test]
+fn exact_model_conserves_energy_without_friction() {
+    let all_kinds = vec![
+        CarriedMass {
+            mass: 3.0,
+            moves: Moves::Both,
+            weight_on_shape: true,
+            name: None,
+        },
+        CarriedMass {
+            mass: 20.0,
+            moves: Moves::Horizontal,
+            weight_on_shape: false,
+            name: None,
+        },
+        CarriedMass {
+            mass: 5.0,
+            moves: Moves::Vertical,
+            weight_on_shape: true,
+            name: None,
+        },
+    ];
+    let cases: Vec<(&str, kinshape::shape::AnyShape, Setup, f64)> = vec![
+        (
+            "KS1 ground, all carried kinds, Fh",
+            ks1(),
+            ground(200.0, 15.0, all_kinds.clone(), None),
+            5.5,
+        ),
+        ("KS1 platform", ks1(), platform(120.0, None), 6.1),
+        (
+            "KS2 ground, closed, rolls past 2π",
+            ks2(),
+            ground(150.0, 0.0, all_kinds, None),
+            4.0,
+        ),
+    ];
+    for (name, shape, setup, theta0) in cases {
+        let shape = &shape;
+        let options = ModelOptions::default();
+        let r = run::<f64>(
+            ModelKind::Exact,
+            shape,
+            &setup,
+            options,
+            theta0,
+            0.0,
+            &settings(1.5, DOPRI),
+        );
+        let (drift, scale) = energy_drift(ModelKind::Exact, shape, &setup, options, &r);
+        assert!(
+            scale > 0.1,
+            "{name}: the shape should move (scale {scale} J)"
+        );
+        assert!(
+            drift < 1e-8 * scale,
+            "{name}: energy drift {drift:e} J of {scale} J (stop: {:?})",
+            r.stop
+        );
+    }
+}
+
+#[test]
+fn closed_shape_wraps_past_its_range() {
+    let setup = ground(
+        150.0,
+        0.0,
+        vec![CarriedMass {
+            mass: 5.0,
+            moves: Moves::Both,
+            weight_on_shape: false,
+            name: None,
+        }],
+        None,
+    );
+    let r = run::<f64>(
+        ModelKind::Exact,
+        &ks2(),
+        &setup,
+        ModelOptions::default(),
+        4.0,
+        0.0,
+        &settings(3.0, DOPRI),
+    );
+    assert_eq!(r.stop, StopReason::Duration);
+    let theta_max = r.samples.iter().map(|s| s.y[0]).fold(f64::MIN, f64::max);
+    assert!(
+        theta_max > TAU,
+        "KS2 rolls on past θ = 2π: max θ = {theta_max}"
+    );
+}
+
+#[test]
+fn a_circle_does_not_roll() {
+    let circle = formula("0.1", 0.0, TAU);
+    for kind in [ModelKind::Paper, ModelKind::Exact] {
+        for setup in [
+            ground(
+                500.0,
+                0.0,
+                vec![CarriedMass {
+                    mass: 50.0,
+                    moves: Moves::Horizontal,
+                    weight_on_shape: false,
+                    name: None,
+                }],
+                None,
+            ),
+            platform(120.0, None),
+        ] {
+            let r = run::<f64>(
+                kind,
+                &circle,
+                &setup,
+                ModelOptions::default(),
+                1.0,
+                0.0,
+                &settings(2.0, DOPRI),
+            );
+            for s in &r.samples {
+                assert!(
+                    s.y[1].abs() < 1e-14 && s.y[2].abs() < 1e-14 && (s.y[0] - 1.0).abs() < 1e-14,
+                    "{kind:?}: moved {:?}",
+                    s.y
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn log_spiral_models_differ_only_by_the_half_m_prime_term() {
+    let spiral = formula("0.08*exp(0.3*theta)", 0.0, TAU);
+    let setup = platform(120.0, None);
+    let plate = uniform_properties::<f64>(&spiral, 633.0, 0.0159, &PlateQuadrature::default());
+    let exact_opts = ModelOptions {
+        plate_mass: Some(PlateMass::None),
+        ..Default::default()
+    };
+    let paper_opts = ModelOptions {
+        carrier_inertia: true,
+        ..Default::default()
+    };
+    let exact = model::build(
+        ModelKind::Exact,
+        ModelParts {
+            shape: &spiral,
+            plate,
+            setup: &setup,
+            options: exact_opts,
+        },
+    );
+    let paper = model::build(
+        ModelKind::Paper,
+        ModelParts {
+            shape: &spiral,
+            plate,
+            setup: &setup,
+            options: paper_opts,
+        },
+    );
+    for theta in [1.0, 2.5, 4.0, 5.5] {
+        let r = Shape::<f64>::radius(&spiral, theta);
+        assert!(kinshape::geometry::psi_prime(&r).abs() < 1e-14, "ψ' = 0");
+        let rate = 3.0;
+        assert!(
+            (exact.theta_rate(theta, rate) - paper.theta_rate(theta, rate)).abs() < 1e-13,
+            "φ̇ = −θ̇ on a log spiral"
+        );
+        let (de, me) = exact.drive_and_mass(0.0, theta, rate);
+        let (dp, mp) = paper.drive_and_mass(0.0, theta, rate);
+        assert!(rel(me, mp) < 1e-13, "same inertia: {me} vs {mp}");
+        // d/dφ = −d/dθ here (κ = 1).
+        let h = 1e-6;
+        let dm_dphi = -(exact.drive_and_mass(0.0, theta + h, 0.0).1
+            - exact.drive_and_mass(0.0, theta - h, 0.0).1)
+            / (2.0 * h);
+        assert!(
+            (de - dp + 0.5 * dm_dphi * rate * rate).abs() < 1e-6 * dp.abs(),
+            "θ = {theta}: exact − paper = −½M'q̇²"
+        );
+        let (d0, _) = exact.drive_and_mass(0.0, theta, 0.0);
+        assert!(
+            (d0 - paper.drive_and_mass(0.0, theta, 0.0).0).abs() < 1e-12 * d0.abs(),
+            "equal at rest"
+        );
+    }
+}
+
+#[test]
+fn adaptive_and_fixed_step_agree() {
+    let setup = platform(120.0, smooth());
+    let reference = run::<f64>(
+        ModelKind::Exact,
+        &ks1(),
+        &setup,
+        ModelOptions::default(),
+        6.1,
+        0.0,
+        &settings(
+            0.8,
+            Method::Dopri {
+                rtol: 1e-12,
+                atol: 1e-14,
+                max_step: 0.002,
+            },
+        ),
+    );
+    let adaptive = run::<f64>(
+        ModelKind::Exact,
+        &ks1(),
+        &setup,
+        ModelOptions::default(),
+        6.1,
+        0.0,
+        &settings(
+            0.8,
+            Method::Dopri {
+                rtol: 1e-8,
+                atol: 1e-10,
+                max_step: 0.005,
+            },
+        ),
+    );
+    let fixed = run::<f64>(
+        ModelKind::Exact,
+        &ks1(),
+        &setup,
+        ModelOptions::default(),
+        6.1,
+        0.0,
+        &settings(0.8, Method::Rk4 { dt: 2e-4 }),
+    );
+    let x_ref = reference.end.y[2];
+    assert!(x_ref > 0.3, "KS1 pushes the platform: {x_ref}");
+    assert!(
+        (adaptive.end.y[2] - x_ref).abs() < 1e-6,
+        "adaptive {:e}",
+        adaptive.end.y[2] - x_ref
+    );
+    assert!(
+        (fixed.end.y[2] - x_ref).abs() < 1e-7,
+        "rk4 {:e}",
+        fixed.end.y[2] - x_ref
+    );
+}
+
+#[test]
+fn paper_fixed_step_converges_at_fourth_order() {
+    // Friction off: tanh(v/0.01) makes the start stiff, which is a statement about friction, not the scheme.
+    let setup = platform(120.0, None);
+    let end = |method| {
+        run::<f64>(
+            ModelKind::Paper,
+            &ks1(),
+            &setup,
+            ModelOptions::default(),
+            6.1,
+            0.0,
+            &settings(0.6, method),
+        )
+        .end
+        .y[2]
+    };
+    let reference = end(Method::Dopri {
+        rtol: 1e-12,
+        atol: 1e-14,
+        max_step: 0.001,
+    });
+    let e1 = (end(Method::Rk4 { dt: 0.002 }) - reference).abs();
+    let e2 = (end(Method::Rk4 { dt: 0.001 }) - reference).abs();
+    let ratio = e1 / e2;
+    eprintln!("paper model, x(0.6 s) error: dt 0.002 s {e1:e} m, dt 0.001 s {e2:e} m");
+    assert!(e1 < 1e-5, "dt = 0.002 s is accurate to {e1:e} m");
+    assert!(
+        (10.0..24.0).contains(&ratio),
+        "RK4 error ratio for halving dt: {ratio} (expected ≈16)"
+    );
+    let f1 = (end(Method::Euler { dt: 0.0004 }) - reference).abs();
+    let f2 = (end(Method::Euler { dt: 0.0002 }) - reference).abs();
+    assert!(
+        (1.6..2.5).contains(&(f1 / f2)),
+        "Euler error ratio {} (expected ≈2)",
+        f1 / f2
+    );
+}
+
+#[test]
+fn edge_corner_event_is_located_precisely() {
+    // KS1 released at 6.1 rad: the corner of the radial edge at 2π touches near θ = 1.6.
+    let setup = platform(120.0, None);
+    let stop = |rtol: f64| {
+        run::<f64>(
+            ModelKind::Exact,
+            &ks1(),
+            &setup,
+            ModelOptions::default(),
+            6.1,
+            0.0,
+            &settings(
+                3.0,
+                Method::Dopri {
+                    rtol,
+                    atol: rtol * 1e-2,
+                    max_step: 0.005,
+                },
+            ),
+        )
+    };
+    let (a, b) = (stop(1e-11), stop(1e-13));
+    assert_eq!(a.stop, StopReason::EdgeCorner { edge_angle: TAU });
+    assert!(
+        (a.end.t - b.end.t).abs() < 1e-9,
+        "event time {} vs {}",
+        a.end.t,
+        b.end.t
+    );
+    let theta = a.end.y[0];
+    assert!(
+        (1.4..1.8).contains(&theta),
+        "corner touches near θ = 1.6, got {theta}"
+    );
+    let r = Shape::<f64>::radius(&ks1(), theta);
+    let psi = kinshape::geometry::psi(&r);
+    let corner = kinshape::geometry::support_distance(&r)
+        - Shape::<f64>::radius(&ks1(), TAU).r * (theta + psi - TAU).sin();
+    assert!(
+        corner.abs() < 1e-9,
+        "corner height at the event {corner:e} m"
+    );
+}
+
+/// R = a exp(b θ + c sin θ) with c a scalar (possibly dual) parameter.
+struct Wobbly<D> {
+    c: D,
+}
+
+impl<D: Scalar> Shape<D> for Wobbly<D> {
+    fn domain(&self) -> Domain {
+        Domain {
+            from: 0.0,
+            to: TAU,
+            closed: false,
+        }
+    }
+    fn radius(&self, theta: D) -> Radius<D> {
+        let (s, co) = theta.sin_cos();
+        let g = self.c * s + theta * 0.32;
+        let (g1, g2, g3) = (self.c * co + 0.32, -(self.c * s), -(self.c * co));
+        let r = g.exp() * 0.06985;
+        Radius {
+            r,
+            dr: r * g1,
+            ddr: r * (g2 + g1 * g1),
+            dddr: r * (g3 + g1 * g2 * 3.0 + g1 * g1 * g1),
+        }
+    }
+}
+
+#[test]
+fn dual_derivatives_of_travel_match_finite_differences() {
+    let s = settings(0.5, Method::Rk4 { dt: 1e-3 });
+    let setups = [
+        ("platform", platform(120.0, smooth()), 6.1),
+        (
+            "ground",
+            ground(
+                300.0,
+                0.0,
+                vec![CarriedMass {
+                    mass: 40.0,
+                    moves: Moves::Horizontal,
+                    weight_on_shape: false,
+                    name: None,
+                }],
+                smooth(),
+            ),
+            5.0,
+        ),
+    ];
+    for (name, setup, theta0) in &setups {
+        for kind in [ModelKind::Paper, ModelKind::Exact] {
+            let c = 0.2;
+            let dual = run::<Dual64>(
+                kind,
+                &Wobbly {
+                    c: Dual64::from_re(c).derivative(),
+                },
+                setup,
+                ModelOptions::default(),
+                *theta0,
+                0.0,
+                &s,
+            );
+            let x = |c: f64| {
+                run::<f64>(
+                    kind,
+                    &Wobbly { c },
+                    setup,
+                    ModelOptions::default(),
+                    *theta0,
+                    0.0,
+                    &s,
+                )
+                .end
+                .y[2]
+            };
+            let h = 1e-6;
+            let fd = (x(c + h) - x(c - h)) / (2.0 * h);
+            let ad = dual.end.y[2].eps;
+            assert!(
+                (dual.end.y[2].re - x(c)).abs() < 1e-13,
+                "{name} {kind:?}: dual value = f64 value"
+            );
+            assert!(
+                (ad - fd).abs() < 1e-6 * fd.abs().max(1e-3),
+                "{name} {kind:?}: dx/dc dual {ad} vs FD {fd}"
+            );
+        }
+    }
+}
+
+#[test]
+fn stick_slip_stays_put_below_static_friction() {
+    // KS2 at 3.6 rad: |cot ψ| = 0.71 |sin 3.6| = 0.31 < μ_s = 0.35.
+    let friction = Some(Friction {
+        mu_s: 0.35,
+        mu_k: 0.125,
+        c_f: 9.0,
+        treatment: Treatment::StickSlip,
+        eps: 0.01,
+        normal_force: None,
+    });
+    let r = run::<f64>(
+        ModelKind::Paper,
+        &ks2(),
+        &platform(120.0, friction),
+        ModelOptions::default(),
+        3.6,
+        0.0,
+        &settings(1.0, DOPRI),
+    );
+    assert!(matches!(r.stop, StopReason::Stuck { .. }), "{:?}", r.stop);
+    assert!(r.samples.iter().all(|s| s.y[2] == 0.0));
+    // Released at 4.9 it moves, swings back through θ = 2π and stops or reverses.
+    let r = run::<f64>(
+        ModelKind::Paper,
+        &ks2(),
+        &platform(120.0, friction),
+        ModelOptions::default(),
+        4.9,
+        0.0,
+        &settings(2.0, DOPRI),
+    );
+    assert!(r.phases >= 2, "stick–slip phases: {}", r.phases);
+    let x_max = r.samples.iter().map(|s| s.y[2].abs()).fold(0.0, f64::max);
+    assert!(x_max > 0.1);
+}
