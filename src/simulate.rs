@@ -7,7 +7,7 @@
 use crate::friction::{Friction, Treatment};
 use crate::integrate::{integrate, Event, EventDirection, Method, OdeSystem, Stop};
 use crate::model::contact::contact;
-use crate::model::Model;
+use crate::model::{Forces, Model};
 use crate::scalar::Scalar;
 use crate::shape::Shape;
 
@@ -27,18 +27,22 @@ pub struct Dynamics<'a, D> {
 }
 
 impl<D: Scalar> Dynamics<'_, D> {
-    /// Rotation acceleration q̈ and the friction generalised force.
-    pub fn acceleration(&self, t: D, theta: D, rate: D) -> (D, D) {
-        let (drive, mass) = self.model.drive_and_mass(t, theta, rate);
-        let lever = self.model.lever(theta);
+    /// The model's terms, rotation acceleration q̈ and the friction generalised force.
+    pub fn evaluate(&self, t: D, theta: D, rate: D) -> (Forces<D>, D, D) {
+        let f = self.model.forces(t, theta, rate);
         let friction = match &self.friction {
-            Some(f) if f.is_active() => {
-                let v = lever * rate;
-                -(f.mu(v, self.direction) * self.model.normal_force(t, theta) * lever)
+            Some(fr) if fr.is_active() => {
+                -(fr.mu(f.lever * rate, self.direction) * f.normal * f.lever)
             }
             _ => D::zero(),
         };
-        ((drive + friction) / mass, friction)
+        (f, (f.drive + friction) / f.mass, friction)
+    }
+
+    /// Rotation acceleration q̈ and the friction generalised force.
+    pub fn acceleration(&self, t: D, theta: D, rate: D) -> (D, D) {
+        let (_, accel, friction) = self.evaluate(t, theta, rate);
+        (accel, friction)
     }
 }
 
@@ -48,13 +52,12 @@ impl<D: Scalar> OdeSystem<D> for Dynamics<'_, D> {
     }
 
     fn rhs(&self, t: D, y: &[D], dy: &mut [D]) {
-        let (theta, rate) = (y[0], y[1]);
-        let (accel, friction) = self.acceleration(t, theta, rate);
-        dy[0] = self.model.theta_rate(theta, rate);
+        let (f, accel, friction) = self.evaluate(t, y[0], y[1]);
+        dy[0] = f.theta_rate;
         dy[1] = accel;
-        dy[2] = self.model.lever(theta) * rate;
-        dy[3] = self.model.applied_power(t, theta, rate);
-        dy[4] = friction * rate;
+        dy[2] = f.lever * y[1];
+        dy[3] = f.applied_power;
+        dy[4] = friction * y[1];
     }
 }
 

@@ -12,7 +12,7 @@
 //! The plate's centroid adds ẑ × c (c rotated with the body).
 
 use super::contact::{contact, rotated, Contact};
-use super::{Energies, Model, ModelKind, ModelParts, Moves, PlateMass, Rig, GRAVITY};
+use super::{Energies, Forces, Model, ModelKind, ModelParts, Moves, PlateMass, Rig, GRAVITY};
 use crate::scalar::Scalar;
 
 /// The exact model.
@@ -158,33 +158,25 @@ impl<'a, D: Scalar> ExactModel<'a, D> {
 }
 
 impl<D: Scalar> Model<D> for ExactModel<'_, D> {
-    fn theta_rate(&self, theta: D, rate: D) -> D {
-        -rate / contact(self.parts.shape, theta).kappa
-    }
-
-    fn lever(&self, theta: D) -> D {
-        contact(self.parts.shape, theta).support
-    }
-
-    fn lever_rate(&self, theta: D) -> D {
-        contact(self.parts.shape, theta).support_rate
-    }
-
-    fn drive_and_mass(&self, t: D, theta: D, rate: D) -> (D, D) {
+    fn forces(&self, t: D, theta: D, rate: D) -> Forces<D> {
         let m = self.motion(theta);
         let (mass, mass_theta) = self.mass(&m);
         let (_, potential_theta) = self.potential(&m);
         let to_phi = -m.c.kappa;
-        let drive = self.applied_force(t, theta, &m)
-            - potential_theta / to_phi
-            - mass_theta / to_phi * rate * rate * 0.5;
-        (drive, mass)
-    }
-
-    fn normal_force(&self, t: D, theta: D) -> D {
-        match self.parts.setup.friction.and_then(|f| f.normal_force) {
+        let applied = self.applied_force(t, theta, &m);
+        let drive = applied - potential_theta / to_phi - mass_theta / to_phi * rate * rate * 0.5;
+        let normal = match self.parts.setup.friction.and_then(|f| f.normal_force) {
             Some(n) => D::from(n),
             None => self.parts.setup.fv.eval(theta, t),
+        };
+        Forces {
+            theta_rate: rate / to_phi,
+            lever: m.c.support,
+            lever_rate: m.c.support_rate,
+            drive,
+            mass,
+            normal,
+            applied_power: applied * rate,
         }
     }
 
@@ -195,10 +187,6 @@ impl<D: Scalar> Model<D> for ExactModel<'_, D> {
             kinetic: mass * rate * rate * 0.5,
             potential: self.potential(&m).0,
         }
-    }
-
-    fn applied_power(&self, t: D, theta: D, rate: D) -> D {
-        self.applied_force(t, theta, &self.motion(theta)) * rate
     }
 
     fn kind(&self) -> ModelKind {

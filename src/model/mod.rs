@@ -67,25 +67,51 @@ pub struct Energies<D> {
     pub potential: D,
 }
 
-/// A forward model.
-pub trait Model<D: Scalar>: Send + Sync {
-    /// dθ/dt given the rotation rate q̇.
-    fn theta_rate(&self, theta: D, rate: D) -> D;
+/// Everything the equations of motion need at one (t, θ, q̇), computed once.
+#[derive(Debug, Clone, Copy)]
+pub struct Forces<D> {
+    /// dθ/dt.
+    pub theta_rate: D,
     /// dx/dq: output travel per rad of rotation.
-    fn lever(&self, theta: D) -> D;
-    /// d(dx/dq)/dθ, for the output acceleration.
-    fn lever_rate(&self, theta: D) -> D;
-    /// (drive, M): all generalised forces but friction, inertial terms
-    /// included, and the mass M(q).
-    fn drive_and_mass(&self, t: D, theta: D, rate: D) -> (D, D);
+    pub lever: D,
+    /// d(dx/dq)/dθ.
+    pub lever_rate: D,
+    /// All generalised forces but friction, inertial terms included.
+    pub drive: D,
+    /// M(q).
+    pub mass: D,
     /// Normal force friction acts with, N.
-    fn normal_force(&self, t: D, theta: D) -> D;
+    pub normal: D,
+    /// Physical power of the applied loads (exact kinematics), W.
+    pub applied_power: D,
+}
+
+/// A forward model: M(q) q̈ = drive − μ(v)·N·dx/dq.
+pub trait Model<D: Scalar>: Send + Sync {
+    /// The terms of the equation of motion at (t, θ, q̇).
+    fn forces(&self, t: D, theta: D, rate: D) -> Forces<D>;
     /// T and V.
     fn energies(&self, theta: D, rate: D) -> Energies<D>;
-    /// Physical power of the applied loads (exact kinematics), W.
-    fn applied_power(&self, t: D, theta: D, rate: D) -> D;
     /// Which family this is.
     fn kind(&self) -> ModelKind;
+
+    /// dθ/dt given the rotation rate q̇.
+    fn theta_rate(&self, theta: D, rate: D) -> D {
+        self.forces(D::zero(), theta, rate).theta_rate
+    }
+    /// dx/dq.
+    fn lever(&self, theta: D) -> D {
+        self.forces(D::zero(), theta, D::zero()).lever
+    }
+    /// (drive, M).
+    fn drive_and_mass(&self, t: D, theta: D, rate: D) -> (D, D) {
+        let f = self.forces(t, theta, rate);
+        (f.drive, f.mass)
+    }
+    /// Normal force for friction, N.
+    fn normal_force(&self, t: D, theta: D) -> D {
+        self.forces(t, theta, D::zero()).normal
+    }
 }
 
 /// What a model is built from.

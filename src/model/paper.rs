@@ -8,8 +8,8 @@
 //! q̈ = Fv R[cos ψ − μ sin ψ]/J (eq 22's numerator over J). The output moves
 //! by the kinematic relation v = R sin ψ · q̇, not by integrating eq 22.
 
-use super::contact::contact;
-use super::{applied, Energies, Model, ModelKind, ModelParts, Moves, PlateMass, Rig};
+use super::contact::{contact, Contact};
+use super::{applied, Energies, Forces, Model, ModelKind, ModelParts, Moves, PlateMass, Rig};
 use crate::scalar::Scalar;
 
 /// The paper model.
@@ -23,8 +23,7 @@ impl<'a, D: Scalar> PaperModel<'a, D> {
     }
 
     /// J(θ) of eq 7/30 (ground) or eq 19 (platform).
-    fn inertia(&self, theta: D) -> D {
-        let c = contact(self.parts.shape, theta);
+    fn inertia(&self, c: &Contact<D>) -> D {
         let setup = self.parts.setup;
         let j_o = self.parts.plate.inertia_axle;
         let (r2, p2, o2) = (
@@ -63,21 +62,10 @@ impl<'a, D: Scalar> PaperModel<'a, D> {
 }
 
 impl<D: Scalar> Model<D> for PaperModel<'_, D> {
-    fn theta_rate(&self, _theta: D, rate: D) -> D {
-        -rate
-    }
-
-    fn lever(&self, theta: D) -> D {
-        contact(self.parts.shape, theta).support
-    }
-
-    fn lever_rate(&self, theta: D) -> D {
-        contact(self.parts.shape, theta).support_rate
-    }
-
-    fn drive_and_mass(&self, t: D, theta: D, _rate: D) -> (D, D) {
+    fn forces(&self, t: D, theta: D, rate: D) -> Forces<D> {
         let c = contact(self.parts.shape, theta);
-        let (fh, fv) = applied(self.parts.setup, t, theta);
+        let setup = self.parts.setup;
+        let (fh, fv) = applied(setup, t, theta);
         // Moments about the contact: Fv R cos ψ (eq 12) and Fh R sin ψ (eq 16).
         let moment = fv * c.offset + fh * c.support;
         let drive = if self.parts.options.eq17_literal {
@@ -85,31 +73,31 @@ impl<D: Scalar> Model<D> for PaperModel<'_, D> {
         } else {
             moment
         };
-        (drive, self.inertia(theta))
-    }
-
-    fn normal_force(&self, t: D, theta: D) -> D {
-        match self.parts.setup.friction.and_then(|f| f.normal_force) {
-            Some(n) => D::from(n),
-            None => self.parts.setup.fv.eval(theta, t),
+        // True power F·dO/dt, with the physical rotation rate κ q̇ implied by θ̇.
+        let applied_power = match setup.rig {
+            Rig::Ground => moment * c.kappa * rate,
+            Rig::Platform { .. } => fv * c.offset * c.kappa * rate,
+        };
+        Forces {
+            theta_rate: -rate,
+            lever: c.support,
+            lever_rate: c.support_rate,
+            drive,
+            mass: self.inertia(&c),
+            normal: setup
+                .friction
+                .and_then(|f| f.normal_force)
+                .map_or(fv, D::from),
+            applied_power,
         }
     }
 
     fn energies(&self, theta: D, rate: D) -> Energies<D> {
         // The paper's own energy: ½ J θ̇², no potential (its loads are forces).
-        Energies {
-            kinetic: self.inertia(theta) * rate * rate * 0.5,
-            potential: D::zero(),
-        }
-    }
-
-    fn applied_power(&self, t: D, theta: D, rate: D) -> D {
-        // True power F·dO/dt, with the physical rotation rate κ q̇ implied by θ̇.
         let c = contact(self.parts.shape, theta);
-        let (fh, fv) = applied(self.parts.setup, t, theta);
-        match self.parts.setup.rig {
-            Rig::Ground => (fh * c.support + fv * c.offset) * c.kappa * rate,
-            Rig::Platform { .. } => fv * c.offset * c.kappa * rate,
+        Energies {
+            kinetic: self.inertia(&c) * rate * rate * 0.5,
+            potential: D::zero(),
         }
     }
 

@@ -161,20 +161,16 @@ fn row(
     s: &Sample<f64>,
 ) -> Row {
     let (theta, rate, t) = (s.y[0], s.y[1], s.t);
-    let lever = model.lever(theta);
-    let accel = if s.stuck {
-        0.0
-    } else {
-        dynamics.acceleration(t, theta, rate).0
-    };
-    let omega = model.theta_rate(theta, rate);
+    let (f, accel, _) = dynamics.evaluate(t, theta, rate);
+    let accel = if s.stuck { 0.0 } else { accel };
+    let (lever, omega) = (f.lever, f.theta_rate);
     let e = model.energies(theta, rate);
     Row {
         t,
         theta,
         x: s.y[2],
         v: lever * rate,
-        a: model.lever_rate(theta) * omega * rate + lever * accel,
+        a: f.lever_rate * omega * rate + lever * accel,
         a_eq22: lever * accel,
         phi: crate::model::contact::contact(shape, theta).phi,
         omega,
