@@ -18,6 +18,7 @@
 //! ```
 
 pub mod cli;
+pub mod design;
 pub mod error;
 pub mod expr;
 pub mod friction;

@@ -192,57 +192,50 @@ impl<'a, D: Scalar> Events<'a, D> {
     fn corner_height(&self, theta: f64, edge: f64) -> f64 {
         let c = self.at(theta);
         let r_edge = self.shape.radius(D::from(edge)).r.re();
-        c.support.re() - r_edge * (theta + c.psi.re() - edge).sin()
+        c.support.re() - r_edge * (theta + c.psi().re() - edge).sin()
     }
 
+    /// The events that can fire in this run, each with its kind.
     fn list(
         &'a self,
         slip: Option<f64>,
         model: &'a dyn Model<D>,
         reversal: Option<f64>,
-    ) -> Vec<Event<'a>> {
+    ) -> (Vec<usize>, Vec<Event<'a>>) {
         let domain = self.shape.domain();
-        let open = !domain.closed;
         let speed = move |y: &[f64]| model.lever(D::from(y[0])).re() * y[1];
-        vec![
-            Event::new(EventDirection::Falling, move |_, y| {
-                slip.map_or(1.0, |s| s * speed(y))
-            }),
-            Event::new(EventDirection::Falling, move |_, y| {
-                self.at(y[0]).kappa.re()
-            }),
-            Event::new(EventDirection::Falling, move |_, y| {
-                if open {
-                    self.corner_height(y[0], domain.to)
-                } else {
-                    1.0
-                }
-            }),
-            Event::new(EventDirection::Falling, move |_, y| {
-                if open {
-                    self.corner_height(y[0], domain.from)
-                } else {
-                    1.0
-                }
-            }),
-            Event::new(EventDirection::Falling, move |_, y| {
-                if open {
-                    y[0] - domain.from
-                } else {
-                    1.0
-                }
-            }),
-            Event::new(EventDirection::Falling, move |_, y| {
-                if open {
-                    domain.to - y[0]
-                } else {
-                    1.0
-                }
-            }),
-            Event::new(EventDirection::Falling, move |_, y| {
-                reversal.map_or(1.0, |s| s * speed(y))
-            }),
-        ]
+        let mut kinds = vec![EV_NONCONVEX];
+        let mut list = vec![Event::new(EventDirection::Falling, move |_, y| {
+            self.at(y[0]).kappa.re()
+        })];
+        if let Some(s) = slip {
+            kinds.push(EV_SLIP_END);
+            list.push(Event::new(EventDirection::Falling, move |_, y| {
+                s * speed(y)
+            }));
+        }
+        if !domain.closed {
+            kinds.extend([EV_CORNER_TO, EV_CORNER_FROM, EV_RANGE_FROM, EV_RANGE_TO]);
+            list.push(Event::new(EventDirection::Falling, move |_, y| {
+                self.corner_height(y[0], domain.to)
+            }));
+            list.push(Event::new(EventDirection::Falling, move |_, y| {
+                self.corner_height(y[0], domain.from)
+            }));
+            list.push(Event::new(EventDirection::Falling, move |_, y| {
+                y[0] - domain.from
+            }));
+            list.push(Event::new(EventDirection::Falling, move |_, y| {
+                domain.to - y[0]
+            }));
+        }
+        if let Some(s) = reversal {
+            kinds.push(EV_REVERSAL);
+            list.push(Event::new(EventDirection::Falling, move |_, y| {
+                s * speed(y)
+            }));
+        }
+        (kinds, list)
     }
 }
 
@@ -254,7 +247,25 @@ pub fn simulate<D: Scalar>(
     y0: Vec<D>,
     settings: &RunSettings,
 ) -> Run<D> {
-    let outputs = output_times(settings);
+    simulate_at(
+        model,
+        shape,
+        friction,
+        y0,
+        settings,
+        &output_times(settings),
+    )
+}
+
+/// Simulate, sampling at the given increasing times (s).
+pub fn simulate_at<D: Scalar>(
+    model: &dyn Model<D>,
+    shape: &dyn Shape<D>,
+    friction: Option<Friction>,
+    y0: Vec<D>,
+    settings: &RunSettings,
+    outputs: &[f64],
+) -> Run<D> {
     let events = Events { shape };
     let stick_slip = friction.is_some_and(|f| f.is_active() && f.treatment == Treatment::StickSlip);
     let mut run = Run {
@@ -292,12 +303,12 @@ pub fn simulate<D: Scalar>(
                             model,
                             friction.expect("checked"),
                             &mut run,
-                            &outputs,
+                            outputs,
                             settings.duration,
                         )
                     {
                         run.stop = stuck;
-                        hold(&mut run, &outputs, settings.duration);
+                        hold(&mut run, outputs, settings.duration);
                         return run;
                     }
                     continue;
@@ -315,14 +326,14 @@ pub fn simulate<D: Scalar>(
             friction,
             direction,
         };
-        let list = events.list(if stick_slip { direction } else { None }, model, reversal);
+        let (kinds, list) = events.list(if stick_slip { direction } else { None }, model, reversal);
         let out = integrate(
             &system,
             settings.method,
             t,
             y,
             settings.duration,
-            &outputs,
+            outputs,
             &list,
         );
         run.steps += out.steps;
@@ -344,7 +355,11 @@ pub fn simulate<D: Scalar>(
             stuck: false,
         };
         let theta = run.end.y[0].re();
-        run.stop = match out.stop {
+        let stop = match out.stop {
+            Stop::Event(i) => Stop::Event(kinds[i]),
+            other => other,
+        };
+        run.stop = match stop {
             Stop::End => StopReason::Duration,
             Stop::Event(EV_SLIP_END) if run.phases < MAX_PHASES => continue,
             Stop::Event(EV_SLIP_END) => StopReason::Chatter,

@@ -1,6 +1,7 @@
 //! The `kinshape` command line: argument parsing and printing only; the work
 //! is done by the library modules each command calls.
 
+mod design;
 mod info;
 mod reproduce;
 mod shape;
@@ -44,6 +45,7 @@ enum Command {
     Info(info::InfoArgs),
     Simulate(simulate::SimulateArgs),
     Reproduce(reproduce::ReproduceArgs),
+    Design(design::DesignArgs),
 }
 
 /// Parse the arguments, run the command, and return the exit code.
@@ -70,6 +72,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Info(args) => info::run(args),
         Command::Simulate(args) => simulate::run(args),
         Command::Reproduce(args) => reproduce::run(args),
+        Command::Design(args) => design::run(args),
     }
 }
 

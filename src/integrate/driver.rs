@@ -93,7 +93,8 @@ struct Step<D> {
     t1: f64,
     y1: Vec<D>,
     f1: Vec<D>,
-    dense: Dense<D>,
+    /// The adaptive method's own interpolant; fixed steps build one on demand.
+    dense: Option<Dense<D>>,
 }
 
 /// Integrate from (t0, y0) to t_end, sampling at `outputs` (increasing times)
@@ -143,13 +144,12 @@ pub fn integrate<D: Scalar>(
                 } else {
                     euler(sys, D::from(out.t), &out.y, &f0, hh)
                 };
-                let dense = Dense::Hermite {
-                    y0: out.y.clone(),
-                    f0: f0.clone(),
-                    y1: y1.clone(),
-                    f1: f1.clone(),
-                };
-                Step { t1, y1, f1, dense }
+                Step {
+                    t1,
+                    y1,
+                    f1,
+                    dense: None,
+                }
             }
             Method::Dopri {
                 rtol,
@@ -174,23 +174,47 @@ pub fn integrate<D: Scalar>(
         }
         out.steps += 1;
         let hh = step.t1 - out.t;
+        let y1_real = real(&step.y1);
         let g1: Vec<f64> = events
             .iter()
-            .map(|e| (e.function)(step.t1, &real(&step.y1)))
+            .map(|e| (e.function)(step.t1, &y1_real))
             .collect();
-        let fired = (0..events.len())
+        let crossed: Vec<usize> = (0..events.len())
             .filter(|&i| events[i].crossed(g_prev[i], g1[i]))
-            .map(|i| (i, locate(&events[i], &step.dense, out.t, hh, g_prev[i])))
+            .collect();
+        let wants_output =
+            next_output < outputs.len() && outputs[next_output] <= step.t1 + EVENT_TOLERANCE;
+        if crossed.is_empty() && !wants_output {
+            out.t = step.t1;
+            out.y = step.y1;
+            f0 = step.f1;
+            g_prev = g1;
+            continue;
+        }
+        // Only now build the interpolant (cubic Hermite for fixed steps).
+        let dense = step.dense.unwrap_or_else(|| Dense::Hermite {
+            y0: out.y.clone(),
+            f0: f0.clone(),
+            y1: step.y1.clone(),
+            f1: step.f1.clone(),
+        });
+        let fired = crossed
+            .iter()
+            .map(|&i| (i, locate(&events[i], &dense, out.t, hh, g_prev[i])))
             .min_by(|a, b| a.1.total_cmp(&b.1));
         let t_stop = fired.map_or(step.t1, |(_, s)| out.t + s * hh);
         while next_output < outputs.len() && outputs[next_output] <= t_stop + EVENT_TOLERANCE {
             let s = ((outputs[next_output] - out.t) / hh).clamp(0.0, 1.0);
-            out.samples
-                .push((outputs[next_output], step.dense.at(D::from(s), hh)));
+            let y = if s == 1.0 {
+                step.y1.clone()
+            } else {
+                dense.at(D::from(s), hh)
+            };
+            out.samples.push((outputs[next_output], y));
             next_output += 1;
         }
         if let Some((index, s)) = fired {
-            out.y = step.dense.at(D::from(s), hh);
+            out.y = dense.at(D::from(s), hh);
             out.t = t_stop;
             out.stop = Stop::Event(index);
             return out;
@@ -250,7 +274,7 @@ fn adaptive_step<D: Scalar>(
                 t1,
                 y1: attempt.y1,
                 f1: attempt.f1,
-                dense: attempt.dense,
+                dense: Some(attempt.dense),
             });
         }
         *h = hh

@@ -8,8 +8,8 @@ use crate::shape::{Radius, Shape};
 #[derive(Debug, Clone, Copy)]
 pub struct Contact<D> {
     pub radius: Radius<D>,
-    /// Polar tangential angle ψ = atan2(R, R') (eq 11).
-    pub psi: D,
+    /// The contact angle θ.
+    pub theta: D,
     /// Support distance p = R sin ψ: axle height above the contact line.
     pub support: D,
     /// Contact offset R cos ψ: horizontal distance from axle to contact.
@@ -20,8 +20,19 @@ pub struct Contact<D> {
     pub support_rate: D,
     /// d(R cos ψ)/dθ = (R'⁴ + R³R'')/(R²+R'²)^{3/2}.
     pub offset_rate: D,
+}
+
+impl<D: Scalar> Contact<D> {
+    /// Polar tangential angle ψ = atan2(R, R') (eq 11); computed on demand
+    /// since the paper model never needs it.
+    pub fn psi(&self) -> D {
+        self.radius.r.atan2(self.radius.dr)
+    }
+
     /// Body rotation implied by a horizontal tangent, φ = −(θ + ψ).
-    pub phi: D,
+    pub fn phi(&self) -> D {
+        -(self.theta + self.psi())
+    }
 }
 
 /// The contact at θ.
@@ -29,20 +40,18 @@ pub fn contact<D: Scalar>(shape: &dyn Shape<D>, theta: D) -> Contact<D> {
     let radius = shape.radius(theta);
     let (a, b, c) = (radius.r, radius.dr, radius.ddr);
     let s = arc_rate(&radius);
-    let psi = a.atan2(b);
     let support = a * a / s;
     let offset = a * b / s;
     let kappa = convexity(&radius);
     let b2 = b * b;
     Contact {
         radius,
-        psi,
+        theta,
         support,
         offset,
         kappa,
         support_rate: offset * kappa,
         offset_rate: (b2 * b2 + a * a * a * c) / (s * s * s),
-        phi: -(theta + psi),
     }
 }
 

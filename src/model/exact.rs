@@ -85,7 +85,7 @@ impl<'a, D: Scalar> ExactModel<'a, D> {
 
     fn motion(&self, theta: D) -> Motion<D> {
         let c = contact(self.parts.shape, theta);
-        let (cw, cw_rate) = rotated(self.centroid, c.phi, c.kappa);
+        let (cw, cw_rate) = rotated(self.centroid, c.phi(), c.kappa);
         let ground = matches!(self.parts.setup.rig, Rig::Ground);
         let (axle, axle_rate) = if ground {
             ([c.support, -c.offset], [c.support_rate, -c.offset_rate])
@@ -148,7 +148,7 @@ impl<'a, D: Scalar> ExactModel<'a, D> {
         let force = match setup.body_angle {
             // The load pushes the axle along a body-fixed direction; world angle β + φ, travel x flipped.
             Some(beta) => {
-                let (s, c) = (m.c.phi + beta).sin_cos();
+                let (s, c) = (m.c.phi() + beta).sin_cos();
                 [-(fv * c) + fh, fv * s]
             }
             None => [fh, -fv],

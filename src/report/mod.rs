@@ -1,6 +1,7 @@
 //! Turning runs into things people read: trajectories with units, summaries,
 //! CSV files and SVG plots.
 
+pub mod design;
 pub mod plots;
 pub mod reproduction;
 pub mod trajectory;

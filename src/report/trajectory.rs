@@ -172,7 +172,7 @@ fn row(
         v: lever * rate,
         a: f.lever_rate * omega * rate + lever * accel,
         a_eq22: lever * accel,
-        phi: crate::model::contact::contact(shape, theta).phi,
+        phi: crate::model::contact::contact(shape, theta).phi(),
         omega,
         rate,
         kinetic: e.kinetic,

@@ -1,0 +1,148 @@
+//! `kinshape design`: a shape that makes a target motion.
+
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::design::{build_design, choose_start, run_design};
+use crate::error::{Error, Result};
+use crate::problem::{read_problem, Problem, ProblemSpec};
+use crate::report::design::write_design;
+use crate::report::write::prepare_dir;
+
+const AFTER: &str =
+    "The problem file is a simulate problem with a `design` section (see the README): design
+variables are ln R at spline knots (periodic for closed wheels, open for spirals ending in a
+radial edge) and optionally the release angle; targets are trajectory channels (x m, v m/s,
+a m/s², theta rad, omega rad/s, theta_ddot rad/s²) as samples, a CSV, a formula in t, or the
+motion of a reference shape, final values, or a static force profile Fr(θ) under Fv(θ);
+constraints are r_min, r_max, convexity, the cutting tool's radius, max mass and fixed radii.
+
+The forward model runs on dual numbers for an exact Jacobian; each Gauss–Newton step is a QP
+solved by clarabel within a trust region. x is positive in the direction the shape travels
+as θ decreases.
+
+Writes DIR/shape.json (usable by info, simulate and export), DIR/trajectory.csv,
+DIR/summary.json, and plots of target against achieved.
+
+Without a file it runs the built-in example, a GEMS-like shoe wheel (problems/gems_default.json).
+
+Examples:
+  kinshape design                                   # the built-in example → out/design
+  kinshape design problems/bench_recover_ks2.json -o out/bench";
+
+/// The built-in default problem.
+pub const DEFAULT_PROBLEM: &str = include_str!("../../problems/gems_default.json");
+
+/// Design a shape for a target motion.
+#[derive(Debug, Args)]
+#[command(after_long_help = AFTER, after_help = "See --help for targets, constraints and outputs.")]
+pub struct DesignArgs {
+    /// Problem file with a `design` section (default: the built-in example)
+    problem: Option<PathBuf>,
+    /// Output folder
+    #[arg(short, long, value_name = "DIR", default_value = "out/design")]
+    output: PathBuf,
+    /// Print the summary as JSON
+    #[arg(long)]
+    json: bool,
+    /// Write into an output folder that already has files
+    #[arg(long)]
+    force: bool,
+}
+
+fn load(args: &DesignArgs) -> Result<(Problem, String)> {
+    match &args.problem {
+        Some(path) => Ok((read_problem(path)?, path.display().to_string())),
+        None => {
+            let origin = "built-in example (problems/gems_default.json)";
+            let spec: ProblemSpec = crate::io::parse_json(DEFAULT_PROBLEM, origin)?;
+            Ok((
+                Problem::from_spec(spec, Path::new("problems"), origin)?,
+                origin.to_string(),
+            ))
+        }
+    }
+}
+
+pub(crate) fn run(args: DesignArgs) -> Result<()> {
+    let (problem, origin) = load(&args)?;
+    let spec = problem
+        .spec
+        .design
+        .clone()
+        .ok_or_else(|| Error::input(&origin, "design", "expected a design section"))?;
+    let (design, p0) = build_design(&problem, &spec, &origin)?;
+    prepare_dir(&args.output, args.force)?;
+    let start = choose_start(&design, &spec, p0);
+    let bar = ProgressBar::new(spec.solver.max_iterations as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} iterations {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    if args.json {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    let quiet = args.json;
+    let outcome = run_design(
+        &design,
+        &spec,
+        start.p,
+        &start.label,
+        start.objectives,
+        |it| {
+            bar.set_position(it.iteration as u64);
+            if !quiet {
+                let line = format!(
+                "iter {:>3}  objective {:.4e}  RMS error {:.4e}  step {:.3e}  trust radius {:.3e}  violation {:.2e}{}",
+                it.iteration, it.objective, it.rms, it.step, it.radius, it.violation, if it.accepted { "" } else { "  (rejected)" }
+            );
+                if bar.is_hidden() {
+                    eprintln!("{line}");
+                } else {
+                    bar.println(line);
+                }
+            }
+        },
+    )?;
+    bar.finish_and_clear();
+    write_design(&args.output, &design, &outcome)?;
+    let s = &outcome.summary;
+    if args.json {
+        println!("{}", crate::io::to_json_pretty(s)?);
+        return Ok(());
+    }
+    println!("{}: {}", s.name, s.stop_reason);
+    println!(
+        "  start       {} (objective at the problem's shape {:.4e}{}; started at {:.4e})",
+        s.start,
+        s.objective_initial,
+        s.objective_warm_start
+            .map_or(String::new(), |w| format!(", at the warm start {w:.4e}")),
+        s.objective_start
+    );
+    println!("  result      objective {:.4e}, RMS error {:.4e} (target units: m for x), {} iterations, {} forward sims, {} Jacobians, {:.3} s", s.objective_final, s.rms_error, s.iterations, s.forward_sims, s.jacobians, s.wall_s);
+    for c in &s.constraints {
+        println!(
+            "  constraint  {:<22} worst {:>11.4e}{} {}{}",
+            c.name,
+            c.worst,
+            c.at_theta
+                .map_or(String::new(), |t| format!(" at θ = {t:.3} rad")),
+            if c.ok { "ok" } else { "VIOLATED" },
+            if c.binding { " (binding)" } else { "" }
+        );
+    }
+    for sc in &s.scenarios {
+        println!(
+            "  scenario    {:<22} weight {:.3}, RMS error {:.4e}",
+            sc.name, sc.weight, sc.rms_error
+        );
+    }
+    println!(
+        "wrote {}/shape.json, trajectory.csv, summary.json and plots",
+        args.output.display()
+    );
+    Ok(())
+}

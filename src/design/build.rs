@@ -1,0 +1,417 @@
+//! Turning a problem file's `design` section into a [`DesignProblem`].
+
+use std::sync::Arc;
+
+use super::problem::{DesignProblem, Scenario, Target, TargetKind};
+use super::spec::{ChannelName, DesignSpec, TargetSpec};
+use crate::error::{field_error, Error, Result};
+use crate::expr::Expr;
+use crate::model::{self, ModelParts, SetupSpec};
+use crate::numeric::spline::SplineBasis;
+use crate::plate::{properties, PlateQuadrature};
+use crate::problem::Problem;
+use crate::shape::{load_shape, Shape};
+use crate::simulate::{initial_state, simulate_at, Dynamics, RunSettings};
+
+const TAU: f64 = std::f64::consts::TAU;
+/// Most knots accepted.
+pub const MAX_KNOTS: usize = 256;
+/// Most target samples accepted.
+pub const MAX_TARGET_SAMPLES: usize = 1_000_000;
+
+/// Build the design problem and its default start (the problem's shape at the knots).
+pub fn build_design(
+    problem: &Problem,
+    spec: &DesignSpec,
+    origin: &str,
+) -> Result<(DesignProblem, Vec<f64>)> {
+    let at = |e: Error, field: &str| e.within(origin, &format!("design.{field}"));
+    let domain = Shape::<f64>::domain(&problem.shape);
+    let periodic = spec.periodic.unwrap_or(domain.closed);
+    let (from, to) = (
+        spec.from.unwrap_or(domain.from),
+        spec.to.unwrap_or(if periodic {
+            domain.from + TAU
+        } else {
+            domain.to
+        }),
+    );
+    check_knots(spec, periodic, from, to).map_err(|e| at(e, ""))?;
+    let n = spec.knots;
+    let knots: Vec<f64> = if periodic {
+        (0..n).map(|j| from + TAU * j as f64 / n as f64).collect()
+    } else {
+        (0..n)
+            .map(|j| from + (to - from) * j as f64 / (n - 1) as f64)
+            .collect()
+    };
+    let basis = Arc::new(
+        if periodic {
+            SplineBasis::periodic(&knots, TAU)
+        } else {
+            SplineBasis::open(&knots)
+        }
+        .map_err(|e| at(e, "knots"))?,
+    );
+    let scenarios = scenarios(problem, spec).map_err(|e| e.within(origin, "design.scenarios"))?;
+    let mut targets = Vec::new();
+    for (i, t) in spec.targets.iter().enumerate() {
+        targets.push(target(problem, t, from, to).map_err(|e| at(e, &format!("targets[{i}]")))?);
+    }
+    if targets.is_empty() {
+        return Err(Error::input(
+            origin,
+            "design.targets",
+            "expected at least one target",
+        ));
+    }
+    let mut times: Vec<f64> = targets
+        .iter()
+        .flat_map(|t| match &t.kind {
+            TargetKind::Series { times, .. } => times.clone(),
+            TargetKind::Final { at: Some(a), .. } => vec![*a],
+            _ => Vec::new(),
+        })
+        .collect();
+    times.sort_by(|a, b| a.total_cmp(b));
+    times.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
+    let has_final = targets
+        .iter()
+        .any(|t| matches!(t.kind, TargetKind::Final { at: None, .. }));
+    let duration = if has_final {
+        problem.duration
+    } else {
+        times.last().copied().unwrap_or(problem.duration)
+    };
+    let samples = spec.constraints.samples.clamp(2, 100_000);
+    let constraint_angles: Vec<f64> = if periodic {
+        (0..samples)
+            .map(|i| from + TAU * i as f64 / samples as f64)
+            .collect()
+    } else {
+        (0..samples)
+            .map(|i| from + (to - from) * i as f64 / (samples - 1) as f64)
+            .collect()
+    };
+    check_constraints(spec).map_err(|e| at(e, "constraints"))?;
+    let points = spec.quadrature_points.clamp(1, 32);
+    let dynamic = targets
+        .iter()
+        .any(|t| !matches!(t.kind, TargetKind::Force { .. }));
+    let design = DesignProblem {
+        problem: problem.clone(),
+        basis: basis.clone(),
+        scenarios,
+        targets,
+        times,
+        duration,
+        constraint_angles,
+        constraints: spec.constraints.clone(),
+        release_angle: spec.release_angle,
+        quadrature: PlateQuadrature::new(n, points),
+        dynamic,
+    };
+    let mut p0: Vec<f64> = knots
+        .iter()
+        .map(|t| Shape::<f64>::radius(&problem.shape, *t).r.ln())
+        .collect();
+    if spec.release_angle {
+        p0.push(problem.theta0);
+    }
+    Ok((design, p0))
+}
+
+fn check_knots(spec: &DesignSpec, periodic: bool, from: f64, to: f64) -> Result<()> {
+    let min = if periodic { 3 } else { 4 };
+    if spec.knots < min || spec.knots > MAX_KNOTS {
+        return Err(field_error(
+            "knots",
+            format!("expected {min} to {MAX_KNOTS} knots, got {}", spec.knots),
+        ));
+    }
+    let valid_open = from.is_finite() && to.is_finite() && from < to && to - from <= TAU + 1e-9;
+    if !periodic && !valid_open {
+        return Err(field_error(
+            "to",
+            format!("expected from < to within one turn, got {from}..{to} rad"),
+        ));
+    }
+    Ok(())
+}
+
+fn check_constraints(spec: &DesignSpec) -> Result<()> {
+    let c = &spec.constraints;
+    let positive = |v: Option<f64>, name: &str| match v {
+        Some(x) if !(x.is_finite() && x > 0.0) => {
+            Err(field_error(name, format!("expected a value > 0, got {x}")))
+        }
+        _ => Ok(()),
+    };
+    positive(c.r_min, "r_min")?;
+    positive(c.r_max, "r_max")?;
+    positive(c.min_curvature_radius, "min_curvature_radius")?;
+    positive(c.max_mass, "max_mass")?;
+    if let (Some(a), Some(b)) = (c.r_min, c.r_max) {
+        if a >= b {
+            return Err(field_error(
+                "r_min",
+                format!("expected r_min < r_max, got {a} m ≥ {b} m"),
+            ));
+        }
+    }
+    for (i, f) in c.fixed_radii.iter().enumerate() {
+        if !(f.r.is_finite() && f.r > 0.0 && f.theta.is_finite()) {
+            return Err(field_error(
+                format!("fixed_radii[{i}]"),
+                "expected a finite angle and a radius > 0 m",
+            ));
+        }
+        if c.r_min.is_some_and(|m| f.r < m) || c.r_max.is_some_and(|m| f.r > m) {
+            return Err(field_error(
+                format!("fixed_radii[{i}].r"),
+                "contradicts r_min/r_max",
+            ));
+        }
+    }
+    if !(spec.solver.rms_tolerance.is_finite() && spec.solver.rms_tolerance >= 0.0) {
+        return Err(field_error("solver.rms_tolerance", "expected a value ≥ 0"));
+    }
+    Ok(())
+}
+
+fn scenarios(problem: &Problem, spec: &DesignSpec) -> Result<Vec<Scenario>> {
+    if spec.scenarios.is_empty() {
+        return Ok(vec![Scenario {
+            name: "nominal".into(),
+            weight: 1.0,
+            setup: problem.setup.clone(),
+        }]);
+    }
+    spec.scenarios
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            if !(s.weight.is_finite() && s.weight > 0.0) {
+                return Err(field_error(
+                    format!("[{i}].weight"),
+                    "expected a weight > 0",
+                ));
+            }
+            let mut setup = problem.spec.setup.clone();
+            match &mut setup {
+                SetupSpec::Platform(p) => {
+                    if let Some(fv) = &s.fv {
+                        p.fv = fv.clone();
+                    }
+                    if s.fh.is_some() || s.axle_mass.is_some() {
+                        return Err(field_error(
+                            format!("[{i}]"),
+                            "a platform setup takes only fv",
+                        ));
+                    }
+                }
+                SetupSpec::Ground(g) => {
+                    if let Some(fv) = &s.fv {
+                        g.fv = fv.clone();
+                    }
+                    if let Some(fh) = &s.fh {
+                        g.fh = Some(fh.clone());
+                    }
+                    if let Some(m) = s.axle_mass {
+                        g.axle_mass = Some(m);
+                    }
+                }
+            }
+            let built = setup
+                .build(&problem.base)
+                .map_err(|e| e.within("", &format!("[{i}]")))?;
+            Ok(Scenario {
+                name: s.name.clone(),
+                weight: s.weight,
+                setup: built,
+            })
+        })
+        .collect()
+}
+
+fn times_of(spec: &TargetSpec) -> Result<Vec<f64>> {
+    let t = spec
+        .times
+        .ok_or_else(|| field_error("times", "expected {\"from\": s, \"to\": s, \"step\": s}"))?;
+    if !(t.step.is_finite()
+        && t.step > 0.0
+        && t.from.is_finite()
+        && t.to.is_finite()
+        && t.from >= 0.0
+        && t.to >= t.from)
+    {
+        return Err(field_error(
+            "times",
+            "expected 0 ≤ from ≤ to and step > 0 (s)",
+        ));
+    }
+    let n = ((t.to - t.from) / t.step + 1e-9).floor() as usize + 1;
+    if n > MAX_TARGET_SAMPLES {
+        return Err(field_error(
+            "times",
+            format!("more than {MAX_TARGET_SAMPLES} samples"),
+        ));
+    }
+    Ok((0..n).map(|k| t.from + t.step * k as f64).collect())
+}
+
+fn target(problem: &Problem, spec: &TargetSpec, from: f64, to: f64) -> Result<Target> {
+    if !(spec.weight.is_finite() && spec.weight > 0.0) {
+        return Err(field_error("weight", "expected a weight > 0"));
+    }
+    let sources = [
+        spec.samples.is_some(),
+        spec.csv.is_some(),
+        spec.formula.is_some(),
+        spec.simulate.is_some(),
+        spec.final_value.is_some(),
+        spec.force_profile.is_some(),
+    ];
+    if sources.iter().filter(|s| **s).count() != 1 {
+        return Err(field_error(
+            "",
+            "expected exactly one of samples, csv, formula, simulate, final_value, force_profile",
+        ));
+    }
+    let weight = spec.weight;
+    if let Some(f) = &spec.force_profile {
+        let fr = f.fr.build().map_err(|e| e.within("", "force_profile.fr"))?;
+        let fv = f.fv.build().map_err(|e| e.within("", "force_profile.fv"))?;
+        let n = f.samples.clamp(2, 100_000);
+        let angles: Vec<f64> = (0..n)
+            .map(|i| from + (to - from) * i as f64 / (n - 1) as f64)
+            .collect();
+        let mut ratio = Vec::with_capacity(n);
+        for a in &angles {
+            let v: f64 = fv.eval(*a);
+            if !(v.is_finite() && v != 0.0) {
+                return Err(field_error(
+                    "force_profile.fv",
+                    format!("Fv must not vanish; Fv({a:.4} rad) = {v} N"),
+                ));
+            }
+            ratio.push(fr.eval(*a) / v);
+        }
+        return Ok(Target {
+            kind: TargetKind::Force { angles, ratio },
+            weight,
+        });
+    }
+    let channel = spec.channel.ok_or_else(|| {
+        field_error(
+            "channel",
+            "expected one of x, v, a, theta, omega, theta_ddot",
+        )
+    })?;
+    if let Some(value) = spec.final_value {
+        if !value.is_finite() || spec.at.is_some_and(|a| !(a.is_finite() && a >= 0.0)) {
+            return Err(field_error("final_value", "expected finite numbers"));
+        }
+        return Ok(Target {
+            kind: TargetKind::Final {
+                channel,
+                at: spec.at,
+                value,
+            },
+            weight,
+        });
+    }
+    let (times, values) = if let Some(s) = &spec.samples {
+        if s.t.len() != s.value.len() || s.t.is_empty() {
+            return Err(field_error(
+                "samples",
+                "expected t and value of the same, non-zero length",
+            ));
+        }
+        (s.t.clone(), s.value.clone())
+    } else if let Some(c) = &spec.csv {
+        crate::load::read_two_columns(&problem.base.join(&c.csv), &c.time_column, &c.value_column)?
+    } else if let Some(f) = &spec.formula {
+        let e = Expr::parse(f, &["t"]).map_err(|e| e.within("", "formula"))?;
+        let times = times_of(spec)?;
+        let values = times.iter().map(|t| e.eval1(*t)).collect();
+        (times, values)
+    } else {
+        let times = times_of(spec)?;
+        let values = simulate_reference(problem, spec, channel, &times)?;
+        (times, values)
+    };
+    if let Some(i) = (0..times.len()).find(|&i| {
+        !(times[i].is_finite() && values[i].is_finite())
+            || times[i] < 0.0
+            || (i > 0 && times[i] <= times[i - 1])
+    }) {
+        return Err(field_error(
+            format!("samples[{i}]"),
+            "expected finite values at strictly increasing times ≥ 0 s",
+        ));
+    }
+    Ok(Target {
+        kind: TargetKind::Series {
+            channel,
+            times,
+            values,
+        },
+        weight,
+    })
+}
+
+/// Target values from simulating a reference shape under the problem's own setup.
+fn simulate_reference(
+    problem: &Problem,
+    spec: &TargetSpec,
+    channel: ChannelName,
+    times: &[f64],
+) -> Result<Vec<f64>> {
+    let shape = load_shape(
+        spec.simulate.as_ref().expect("checked"),
+        &problem.base,
+        "",
+        "simulate",
+    )?;
+    let shape: &dyn Shape<f64> = &shape;
+    let plate = properties::<f64>(shape, &problem.plate, &PlateQuadrature::default());
+    let m = model::build(
+        problem.model,
+        ModelParts {
+            shape,
+            plate,
+            setup: &problem.setup,
+            options: problem.options,
+        },
+    );
+    let settings = RunSettings {
+        duration: times.last().copied().unwrap_or(0.0),
+        output_rate: problem.output_rate,
+        method: problem.method,
+        stop_on_reversal: false,
+        loads_vary: problem.setup.varies_in_time(),
+    };
+    let y0 = initial_state(m.as_ref(), problem.theta0, problem.omega0);
+    let run = simulate_at(
+        m.as_ref(),
+        shape,
+        problem.setup.friction,
+        y0,
+        &settings,
+        times,
+    );
+    let dynamics = Dynamics {
+        model: m.as_ref(),
+        friction: problem.setup.friction,
+        direction: None,
+    };
+    Ok(times
+        .iter()
+        .map(|t| {
+            let i = run.samples.partition_point(|s| s.t < t - 1e-9);
+            let s = run.samples.get(i).unwrap_or(&run.end);
+            super::problem::channel_value(channel, &dynamics, shape, s)
+        })
+        .collect())
+}

@@ -1,0 +1,303 @@
+//! Inverse design: the shape that makes a target motion, under manufacturing
+//! constraints (ln R spline → forward model on duals → Gauss–Newton SQP).
+
+pub mod build;
+pub mod problem;
+pub mod spec;
+pub mod sqp;
+pub mod warm_start;
+
+pub use build::build_design;
+pub use problem::{DesignProblem, Scenario, Target, TargetKind};
+pub use spec::DesignSpec;
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::error::Result;
+use crate::shape::{AnyShape, LogSpline, ShapeSpec, SplineSpec};
+use sqp::{residual_rms, solve, Iteration, LeastSquares, SqpResult, SqpSettings, SqpStop};
+
+/// One constraint group's worst value at the solution.
+#[derive(Debug, Clone, Serialize)]
+pub struct ConstraintReport {
+    pub name: String,
+    /// Smallest g over the group (≥ 0 means met), in the group's own units.
+    pub worst: f64,
+    /// Angle (rad) where it is worst, if the group is over angles.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub at_theta: Option<f64>,
+    pub ok: bool,
+    /// Active at the solution with a positive multiplier.
+    pub binding: bool,
+}
+
+/// What a design run reports.
+#[derive(Debug, Clone, Serialize)]
+pub struct DesignSummary {
+    pub name: String,
+    pub converged: bool,
+    pub stop_reason: String,
+    /// RMS target error, in the targets' units (m for x).
+    pub rms_error: f64,
+    pub rms_tolerance: f64,
+    /// ½‖r‖² at the problem's own shape.
+    pub objective_initial: f64,
+    /// ½‖r‖² at the warm start from the KS equation, if one was made.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub objective_warm_start: Option<f64>,
+    /// ½‖r‖² where the solver started (the better of the two).
+    pub objective_start: f64,
+    pub objective_final: f64,
+    pub start: String,
+    pub iterations: usize,
+    pub forward_sims: usize,
+    pub jacobians: usize,
+    pub wall_s: f64,
+    pub knots: usize,
+    pub periodic: bool,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub release_angle: Option<f64>,
+    pub constraints_ok: bool,
+    pub constraints: Vec<ConstraintReport>,
+    pub scenarios: Vec<ScenarioReport>,
+}
+
+/// Per-scenario RMS at the solution.
+#[derive(Debug, Clone, Serialize)]
+pub struct ScenarioReport {
+    pub name: String,
+    pub weight: f64,
+    pub rms_error: f64,
+}
+
+/// The result of a design run.
+pub struct DesignOutcome {
+    pub summary: DesignSummary,
+    pub p: Vec<f64>,
+    pub shape: AnyShape,
+    pub shape_spec: ShapeSpec,
+    pub result: SqpResult,
+}
+
+impl DesignProblem {
+    /// Solver settings from the spec.
+    pub fn sqp_settings(&self, spec: &DesignSpec) -> SqpSettings {
+        let settings = SqpSettings {
+            max_iterations: spec.solver.max_iterations,
+            rms_tolerance: spec.solver.rms_tolerance,
+            initial_radius: spec.solver.initial_radius,
+            ..SqpSettings::default()
+        };
+        if self.dynamic {
+            settings
+        } else {
+            // Only static targets: linear least squares in ln R, solved in one unrestricted step.
+            SqpSettings {
+                initial_radius: 1e6,
+                max_radius: 1e6,
+                ..settings
+            }
+        }
+    }
+
+    /// The finished shape as a shape definition (knot angles and radii).
+    pub fn shape_spec(&self, p: &[f64]) -> ShapeSpec {
+        let r = p[..self.knots()].iter().map(|v| v.exp()).collect();
+        let periodic = self.basis.period().is_some();
+        ShapeSpec {
+            spline: Some(SplineSpec {
+                theta: self.basis.knots().to_vec(),
+                r,
+                periodic,
+            }),
+            ..Default::default()
+        }
+    }
+
+    fn reports(&self, result: &SqpResult) -> Vec<ConstraintReport> {
+        let c = &result.constraints;
+        let mut out: Vec<ConstraintReport> = c
+            .groups
+            .iter()
+            .map(|(name, start, len)| {
+                let (k, worst) = c.ineq[*start..start + len].iter().enumerate().fold(
+                    (0, f64::MAX),
+                    |acc, (k, v)| if *v < acc.1 { (k, *v) } else { acc },
+                );
+                let angle =
+                    (*len == self.constraint_angles.len()).then(|| self.constraint_angles[k]);
+                let binding = result
+                    .binding
+                    .iter()
+                    .any(|b| *b >= *start && *b < start + len);
+                ConstraintReport {
+                    name: name.clone(),
+                    worst,
+                    at_theta: angle,
+                    ok: worst >= -1e-9,
+                    binding,
+                }
+            })
+            .collect();
+        for (i, h) in c.eq.iter().enumerate() {
+            out.push(ConstraintReport {
+                name: format!("fixed_radius[{i}]"),
+                worst: -h.abs(),
+                at_theta: self.constraints.fixed_radii.get(i).map(|f| f.theta),
+                ok: h.abs() <= 1e-9,
+                binding: true,
+            });
+        }
+        out
+    }
+}
+
+/// Where a design starts: parameters, a label, and ½‖r‖² at the problem's
+/// shape and at the warm start (when asked for one).
+pub struct Start {
+    pub p: Vec<f64>,
+    pub label: String,
+    pub objectives: (Option<f64>, Option<f64>),
+}
+
+/// The problem's shape at the knots, or the KS-equation warm start when
+/// asked for and better (with no more constraint violation).
+pub fn choose_start(design: &DesignProblem, spec: &DesignSpec, p0: Vec<f64>) -> Start {
+    let objective = |p: &[f64]| 0.5 * design.residuals(p).iter().map(|r| r * r).sum::<f64>();
+    if spec.initial == spec::Initial::WarmStart {
+        if let Some(w) = warm_start::warm_start(design, &p0) {
+            let (f0, fw) = (objective(&p0), objective(&w));
+            let objectives = (Some(f0), Some(fw));
+            if fw < f0
+                && design.constraints(&w).violation() <= design.constraints(&p0).violation() + 1e-12
+            {
+                return Start {
+                    p: w,
+                    label: "warm start from the KS equation".into(),
+                    objectives,
+                };
+            }
+            return Start {
+                p: p0,
+                label: "the problem's shape at the knots (better than the warm start)".into(),
+                objectives,
+            };
+        }
+    }
+    Start {
+        p: p0,
+        label: "the problem's shape at the knots".into(),
+        objectives: (None, None),
+    }
+}
+
+/// Run a design from the start parameters, reporting each iteration.
+/// `objectives` are ½‖r‖² at the problem's shape and (if made) at the warm start.
+pub fn run_design(
+    design: &DesignProblem,
+    spec: &DesignSpec,
+    p0: Vec<f64>,
+    start: &str,
+    objectives: (Option<f64>, Option<f64>),
+    observe: impl FnMut(&Iteration),
+) -> Result<DesignOutcome> {
+    let clock = Instant::now();
+    let settings = design.sqp_settings(spec);
+    let result = solve(design, &p0, &settings, observe);
+    let wall_s = clock.elapsed().as_secs_f64();
+    let constraints = design.reports(&result);
+    let constraints_ok = constraints.iter().all(|c| c.ok);
+    let rms_error = residual_rms(&result.residuals);
+    let converged = result.stop == SqpStop::Converged;
+    let stop_reason = describe_stop(&result, &constraints, rms_error, settings.rms_tolerance);
+    let scenarios = design
+        .scenarios
+        .iter()
+        .map(|s| {
+            let single = DesignProblem::residuals_for(design, s, &result.p);
+            ScenarioReport {
+                name: s.name.clone(),
+                weight: s.weight,
+                rms_error: residual_rms(&single),
+            }
+        })
+        .collect();
+    let shape_spec = design.shape_spec(&result.p);
+    let shape = AnyShape::Spline(LogSpline::new(
+        design.basis.clone(),
+        result.p[..design.knots()].to_vec(),
+    ));
+    let summary = DesignSummary {
+        name: design.problem.name.clone(),
+        converged,
+        stop_reason,
+        rms_error,
+        rms_tolerance: settings.rms_tolerance,
+        objective_initial: objectives.0.unwrap_or(result.objective_initial),
+        objective_warm_start: objectives.1,
+        objective_start: result.objective_initial,
+        objective_final: result.objective,
+        start: start.to_string(),
+        iterations: result.iterations,
+        forward_sims: result.forward_sims,
+        jacobians: result.jacobians,
+        wall_s,
+        knots: design.knots(),
+        periodic: design.basis.period().is_some(),
+        release_angle: design.release_angle.then(|| design.release(&result.p)),
+        constraints_ok,
+        constraints,
+        scenarios,
+    };
+    Ok(DesignOutcome {
+        summary,
+        p: result.p.clone(),
+        shape,
+        shape_spec,
+        result,
+    })
+}
+
+impl DesignProblem {
+    /// Residuals of one scenario alone (for per-scenario reports).
+    pub fn residuals_for(&self, scenario: &Scenario, p: &[f64]) -> Vec<f64> {
+        let single = DesignProblem {
+            scenarios: vec![Scenario {
+                weight: 1.0,
+                ..scenario.clone()
+            }],
+            ..self.clone()
+        };
+        single.residuals(p)
+    }
+}
+
+fn describe_stop(
+    result: &SqpResult,
+    constraints: &[ConstraintReport],
+    rms: f64,
+    tolerance: f64,
+) -> String {
+    let binding: Vec<String> = constraints
+        .iter()
+        .filter(|c| c.binding)
+        .map(|c| match c.at_theta {
+            Some(t) => format!("{} (at θ = {t:.3} rad)", c.name),
+            None => c.name.clone(),
+        })
+        .collect();
+    let bound = if binding.is_empty() {
+        String::new()
+    } else {
+        format!("; binding constraint: {}", binding.join(", "))
+    };
+    match &result.stop {
+        SqpStop::Converged => format!("converged: RMS error {rms:.3e} < {tolerance:.3e}{bound}"),
+        SqpStop::SmallStep => format!("local minimum: the trust region shrank to nothing with RMS error {rms:.3e} (tolerance {tolerance:.3e}){bound}"),
+        SqpStop::Stagnated => format!("stagnated: steps stopped improving the objective at RMS error {rms:.3e} (tolerance {tolerance:.3e}){bound}"),
+        SqpStop::MaxIterations => format!("iteration cap reached at RMS error {rms:.3e} (tolerance {tolerance:.3e}){bound}"),
+        SqpStop::QpFailure(e) => format!("QP solver failed ({e}) at RMS error {rms:.3e}{bound}"),
+    }
+}

@@ -1,0 +1,452 @@
+//! The design problem as constrained least squares: ln R at spline knots (and
+//! optionally the release angle) → simulated channels − targets.
+//!
+//! Residuals are computed by the same generic forward model as `simulate`;
+//! run on num-dual's static dual vectors (16 directions per pass, passes and
+//! load cases in parallel with rayon) they give the exact Jacobian.
+
+use std::sync::Arc;
+
+use nalgebra::DMatrix;
+use num_dual::DualSVec64;
+use rayon::prelude::*;
+
+use super::spec::{ChannelName, ConstraintSpec};
+use super::sqp::{Constraints, Groups, LeastSquares};
+use crate::model::{self, Model, ModelKind, ModelParts, Setup};
+use crate::numeric::spline::SplineBasis;
+use crate::plate::{properties, Plate, PlateQuadrature};
+use crate::problem::Problem;
+use crate::scalar::Scalar;
+use crate::shape::{LogSpline, Shape};
+use crate::simulate::{initial_state, simulate_at, Dynamics, Run, RunSettings, Sample, StopReason};
+
+/// Directions per dual pass.
+pub const CHUNK: usize = 16;
+type Dual = DualSVec64<CHUNK>;
+
+/// A load case.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    pub name: String,
+    pub weight: f64,
+    pub setup: Setup,
+}
+
+/// What a target compares.
+#[derive(Debug, Clone)]
+pub enum TargetKind {
+    /// A channel at given times.
+    Series {
+        channel: ChannelName,
+        times: Vec<f64>,
+        values: Vec<f64>,
+    },
+    /// A channel at the end of the run (or at a time).
+    Final {
+        channel: ChannelName,
+        at: Option<f64>,
+        value: f64,
+    },
+    /// (ln R)' = Fr/Fv at angles: the static kinetic-shape target.
+    Force { angles: Vec<f64>, ratio: Vec<f64> },
+}
+
+/// A weighted target.
+#[derive(Debug, Clone)]
+pub struct Target {
+    pub kind: TargetKind,
+    pub weight: f64,
+}
+
+/// The assembled design problem.
+#[derive(Clone)]
+pub struct DesignProblem {
+    pub problem: Problem,
+    pub basis: Arc<SplineBasis>,
+    pub scenarios: Vec<Scenario>,
+    pub targets: Vec<Target>,
+    /// Sorted union of all series target times, s.
+    pub times: Vec<f64>,
+    pub duration: f64,
+    pub constraint_angles: Vec<f64>,
+    pub constraints: ConstraintSpec,
+    pub release_angle: bool,
+    pub quadrature: PlateQuadrature,
+    /// Whether any target needs a simulation.
+    pub dynamic: bool,
+}
+
+impl DesignProblem {
+    /// Number of knots.
+    pub fn knots(&self) -> usize {
+        self.basis.knots().len()
+    }
+
+    /// The shape for parameters p (ln R at the knots, then the release angle).
+    pub fn shape<D: Scalar>(&self, p: &[D]) -> LogSpline<D> {
+        LogSpline::new(self.basis.clone(), p[..self.knots()].to_vec())
+    }
+
+    /// The release angle for parameters p.
+    pub fn release<D: Scalar>(&self, p: &[D]) -> D {
+        if self.release_angle {
+            p[self.knots()]
+        } else {
+            D::from(self.problem.theta0)
+        }
+    }
+
+    fn settings(&self) -> RunSettings {
+        RunSettings {
+            duration: self.duration,
+            output_rate: self.problem.output_rate,
+            method: self.problem.method,
+            stop_on_reversal: false,
+            loads_vary: self.problem.setup.varies_in_time(),
+        }
+    }
+
+    /// Simulate a scenario with parameters p, sampled at the target times.
+    pub fn run<D: Scalar>(
+        &self,
+        setup: &Setup,
+        p: &[D],
+        kind: ModelKind,
+    ) -> (Run<D>, LogSpline<D>) {
+        let shape = self.shape(p);
+        let run = {
+            let plate = self.plate_properties(&shape);
+            let m = model::build(
+                kind,
+                ModelParts {
+                    shape: &shape,
+                    plate,
+                    setup,
+                    options: self.problem.options,
+                },
+            );
+            let y0 = initial_state(m.as_ref(), self.release(p), D::from(self.problem.omega0));
+            simulate_at(
+                m.as_ref(),
+                &shape,
+                setup.friction,
+                y0,
+                &self.settings(),
+                &self.times,
+            )
+        };
+        (run, shape)
+    }
+
+    fn plate_properties<D: Scalar>(&self, shape: &LogSpline<D>) -> crate::plate::MassProperties<D> {
+        properties::<D>(shape, &self.problem.plate, &self.quadrature)
+    }
+
+    /// Residuals of one scenario (series and final targets), unweighted by the scenario.
+    fn scenario_residuals<D: Scalar>(&self, setup: &Setup, p: &[D]) -> Vec<D> {
+        if !self.dynamic {
+            return Vec::new();
+        }
+        let (run, shape) = self.run(setup, p, self.problem.model);
+        if matches!(
+            run.stop,
+            StopReason::NonConvex { .. }
+                | StopReason::NonFinite { .. }
+                | StopReason::StepTooSmall { .. }
+                | StopReason::Chatter
+        ) {
+            // Not a shape the model can roll: no residuals, so the solver rejects the step.
+            return vec![D::from(f64::NAN); self.residual_count()];
+        }
+        let plate = self.plate_properties(&shape);
+        let m = model::build(
+            self.problem.model,
+            ModelParts {
+                shape: &shape,
+                plate,
+                setup,
+                options: self.problem.options,
+            },
+        );
+        let dynamics = Dynamics {
+            model: m.as_ref(),
+            friction: setup.friction,
+            direction: None,
+        };
+        let sample_at = |t: f64| -> &Sample<D> {
+            let i = run.samples.partition_point(|s| s.t < t - 1e-9);
+            run.samples
+                .get(i)
+                .filter(|s| (s.t - t).abs() < 1e-9)
+                .unwrap_or(&run.end)
+        };
+        let mut out = Vec::new();
+        for target in &self.targets {
+            let w = target.weight;
+            match &target.kind {
+                TargetKind::Series {
+                    channel,
+                    times,
+                    values,
+                } => {
+                    for (t, v) in times.iter().zip(values) {
+                        out.push(
+                            (channel_value(*channel, &dynamics, &shape, sample_at(*t)) - *v) * w,
+                        );
+                    }
+                }
+                TargetKind::Final { channel, at, value } => {
+                    let s = at.map_or(&run.end, sample_at);
+                    out.push((channel_value(*channel, &dynamics, &shape, s) - *value) * w);
+                }
+                TargetKind::Force { .. } => {}
+            }
+        }
+        out
+    }
+
+    /// Number of residuals one scenario contributes.
+    pub fn residual_count(&self) -> usize {
+        self.targets
+            .iter()
+            .map(|t| match &t.kind {
+                TargetKind::Series { times, .. } => times.len(),
+                TargetKind::Final { .. } => 1,
+                TargetKind::Force { .. } => 0,
+            })
+            .sum()
+    }
+
+    /// Static (force-profile) residuals: (ln R)' − Fr/Fv.
+    fn force_residuals<D: Scalar>(&self, p: &[D]) -> Vec<D> {
+        let shape = self.shape(p);
+        let mut out = Vec::new();
+        for target in &self.targets {
+            if let TargetKind::Force { angles, ratio } = &target.kind {
+                for (a, g) in angles.iter().zip(ratio) {
+                    let r = Shape::<D>::radius(&shape, D::from(*a));
+                    out.push((r.dr / r.r - *g) * target.weight);
+                }
+            }
+        }
+        out
+    }
+
+    /// All residuals for scalar parameters, scenarios weighted by √weight.
+    pub fn residuals_generic<D: Scalar>(&self, p: &[D]) -> Vec<D> {
+        let per: Vec<Vec<D>> = self
+            .scenarios
+            .par_iter()
+            .map(|s| {
+                self.scenario_residuals(&s.setup, p)
+                    .into_iter()
+                    .map(|r| r * s.weight.sqrt())
+                    .collect()
+            })
+            .collect();
+        let mut out: Vec<D> = per.into_iter().flatten().collect();
+        out.extend(self.force_residuals(p));
+        out
+    }
+
+    /// Constraint values (g ≥ 0, h = 0) for scalar parameters, and the group layout.
+    pub fn constraints_generic<D: Scalar>(&self, p: &[D]) -> (Vec<D>, Vec<D>, Groups) {
+        let shape = self.shape(p);
+        let c = &self.constraints;
+        let mut ineq = Vec::new();
+        let mut groups = Vec::new();
+        let mut group = |name: &str, values: Vec<D>, ineq: &mut Vec<D>| {
+            groups.push((name.to_string(), ineq.len(), values.len()));
+            ineq.extend(values);
+        };
+        let at: Vec<_> = self
+            .constraint_angles
+            .iter()
+            .map(|a| Shape::<D>::radius(&shape, D::from(*a)))
+            .collect();
+        if let Some(r_min) = c.r_min {
+            group(
+                "r_min",
+                at.iter().map(|r| r.r.ln() - r_min.ln()).collect(),
+                &mut ineq,
+            );
+        }
+        if let Some(r_max) = c.r_max {
+            group(
+                "r_max",
+                at.iter().map(|r| -r.r.ln() + r_max.ln()).collect(),
+                &mut ineq,
+            );
+        }
+        // With S = ln R: (R² + 2R'² − R R'')/R² = 1 + S'² − S''.
+        let slopes = |r: &crate::shape::Radius<D>| {
+            let s1 = r.dr / r.r;
+            (s1, r.ddr / r.r - s1 * s1)
+        };
+        if c.convex {
+            group(
+                "convex",
+                at.iter()
+                    .map(|r| {
+                        let (s1, s2) = slopes(r);
+                        s1 * s1 + 1.0 - s2 - c.convexity_margin
+                    })
+                    .collect(),
+                &mut ineq,
+            );
+        }
+        if let Some(tool) = c.min_curvature_radius {
+            // ρ ≥ tool ⟺ (1 + S'²)^{3/2} − (tool/R)(1 + S'² − S'') ≥ 0.
+            group(
+                "min_curvature_radius",
+                at.iter()
+                    .map(|r| {
+                        let (s1, s2) = slopes(r);
+                        let w = s1 * s1 + 1.0;
+                        w * w.sqrt() - (w - s2) * tool / r.r
+                    })
+                    .collect(),
+                &mut ineq,
+            );
+        }
+        if let Some(max_mass) = c.max_mass {
+            let m = self.plate_properties(&shape).mass;
+            group("max_mass", vec![(-m + max_mass) / max_mass], &mut ineq);
+        }
+        let eq = c
+            .fixed_radii
+            .iter()
+            .map(|f| Shape::<D>::radius(&shape, D::from(f.theta)).r.ln() - f.r.ln())
+            .collect();
+        (ineq, eq, groups)
+    }
+
+    /// Seeded dual parameters for the chunk starting at `start`.
+    fn seeded(&self, p: &[f64], start: usize) -> Vec<Dual> {
+        p.iter()
+            .enumerate()
+            .map(|(j, v)| {
+                let d = Dual::from_re(*v);
+                if j >= start && j < start + CHUNK {
+                    d.derivative(j - start)
+                } else {
+                    d
+                }
+            })
+            .collect()
+    }
+
+    /// Values and Jacobian of a vector function, by dual passes over parameter chunks.
+    fn differentiate(
+        &self,
+        p: &[f64],
+        f: impl Fn(&[Dual]) -> Vec<Dual> + Sync,
+    ) -> (Vec<f64>, DMatrix<f64>) {
+        let n = p.len();
+        let starts: Vec<usize> = (0..n).step_by(CHUNK).collect();
+        let passes: Vec<Vec<Dual>> = starts.par_iter().map(|&s| f(&self.seeded(p, s))).collect();
+        let m = passes.first().map_or(0, Vec::len);
+        let values = passes
+            .first()
+            .map(|v| v.iter().map(|d| d.re).collect())
+            .unwrap_or_default();
+        let mut jac = DMatrix::zeros(m, n);
+        for (pass, &start) in passes.iter().zip(&starts) {
+            for (i, d) in pass.iter().enumerate() {
+                let eps = d.eps.unwrap_generic(nalgebra::Const::<CHUNK>, nalgebra::U1);
+                for k in 0..CHUNK.min(n - start) {
+                    jac[(i, start + k)] = eps[k];
+                }
+            }
+        }
+        (values, jac)
+    }
+}
+
+/// The value of a channel at a sample.
+pub fn channel_value<D: Scalar>(
+    channel: ChannelName,
+    dynamics: &Dynamics<D>,
+    shape: &dyn Shape<D>,
+    s: &Sample<D>,
+) -> D {
+    let (theta, rate) = (s.y[0], s.y[1]);
+    match channel {
+        ChannelName::X => s.y[2],
+        ChannelName::Theta => theta,
+        _ => {
+            let (f, accel, _) = dynamics.evaluate(D::from(s.t), theta, rate);
+            let accel = if s.stuck { D::zero() } else { accel };
+            match channel {
+                ChannelName::V => f.lever * rate,
+                ChannelName::Omega => f.theta_rate,
+                ChannelName::A => f.lever_rate * f.theta_rate * rate + f.lever * accel,
+                _ => theta_ddot(dynamics.model, shape, theta, rate, accel, f.theta_rate),
+            }
+        }
+    }
+}
+
+/// d²θ/dt²: −q̈ for the paper model; for the exact model θ̇ = −q̇/κ, so
+/// θ̈ = −q̈/κ + q̇ κ' θ̇/κ² with κ' = ψ''.
+fn theta_ddot<D: Scalar>(
+    model: &dyn Model<D>,
+    shape: &dyn Shape<D>,
+    theta: D,
+    rate: D,
+    accel: D,
+    theta_rate: D,
+) -> D {
+    match model.kind() {
+        ModelKind::Paper => -accel,
+        ModelKind::Exact => {
+            let r = shape.radius(theta);
+            let kappa = crate::geometry::convexity(&r);
+            -accel / kappa + rate * crate::geometry::psi_second(&r) * theta_rate / (kappa * kappa)
+        }
+    }
+}
+
+impl LeastSquares for DesignProblem {
+    fn dim(&self) -> usize {
+        self.knots() + usize::from(self.release_angle)
+    }
+
+    fn residuals(&self, p: &[f64]) -> Vec<f64> {
+        self.residuals_generic(p)
+    }
+
+    fn jacobian(&self, p: &[f64]) -> (Vec<f64>, DMatrix<f64>) {
+        self.differentiate(p, |q| self.residuals_generic(q))
+    }
+
+    fn constraints(&self, p: &[f64]) -> Constraints {
+        let (_, _, groups) = self.constraints_generic(p);
+        let n_ineq = groups.iter().map(|g| g.2).sum::<usize>();
+        let (values, jac) = self.differentiate(p, |q| {
+            let (mut g, h, _) = self.constraints_generic(q);
+            g.extend(h);
+            g
+        });
+        let n = p.len();
+        let ineq_jac = jac.rows(0, n_ineq).into_owned();
+        let eq_jac = if values.len() > n_ineq {
+            jac.rows(n_ineq, values.len() - n_ineq).into_owned()
+        } else {
+            DMatrix::zeros(0, n)
+        };
+        Constraints {
+            ineq: values[..n_ineq].to_vec(),
+            ineq_jac,
+            eq: values[n_ineq..].to_vec(),
+            eq_jac,
+            groups,
+        }
+    }
+}
+
+/// Whether a plate is given directly (its mass then does not change with the shape).
+pub fn plate_is_given(plate: &Plate) -> bool {
+    matches!(plate, Plate::Given { .. })
+}

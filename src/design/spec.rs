@@ -1,0 +1,276 @@
+//! The `design` section of a problem file.
+//!
+//! ```json
+//! "design": {
+//!   "knots": 16, "periodic": true,
+//!   "targets": [{"channel": "x", "simulate": {"formula": "0.127*exp(-0.71*cos(theta))"},
+//!                "times": {"from": 0.008333333333333333, "to": 0.8, "step": 0.008333333333333333}}],
+//!   "constraints": {"r_min": 0.02, "r_max": 0.40, "convex": true, "samples": 256},
+//!   "solver": {"rms_tolerance": 0.0005}
+//! }
+//! ```
+
+use serde::{Deserialize, Serialize};
+
+use crate::load::LoadSpec;
+use crate::shape::{ProfileSpec, ShapeSpec};
+
+/// Design variables, targets, constraints and solver settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DesignSpec {
+    /// Number of spline knots in ln R (3..=256).
+    pub knots: usize,
+    /// A closed wheel (period 2π); default: closed if the start shape spans 2π and closes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub periodic: Option<bool>,
+    /// Knot range of an open shape, rad (default: the start shape's range).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub from: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub to: Option<f64>,
+    /// Where to start: "shape" (the problem's shape at the knots, default) or
+    /// "warm_start" (from the KS equation and the target motion; the better of the two is used).
+    #[serde(default)]
+    pub initial: Initial,
+    pub targets: Vec<TargetSpec>,
+    #[serde(default)]
+    pub constraints: ConstraintSpec,
+    #[serde(default)]
+    pub solver: SolverSpec,
+    /// Also optimise the release angle start.theta.
+    #[serde(default)]
+    pub release_angle: bool,
+    /// Load cases for robust design; the objective sums over them with weights.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub scenarios: Vec<ScenarioSpec>,
+    /// Gauss–Legendre points per knot interval for the plate's J_O.
+    #[serde(default = "default_points")]
+    pub quadrature_points: usize,
+}
+
+fn default_points() -> usize {
+    4
+}
+
+/// The start of the design.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Initial {
+    #[default]
+    Shape,
+    WarmStart,
+}
+
+/// Channels a target can name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ChannelName {
+    /// Output travel, m.
+    X,
+    /// m/s
+    V,
+    /// m/s²
+    A,
+    /// Contact angle, rad.
+    Theta,
+    /// dθ/dt, rad/s.
+    Omega,
+    /// d²θ/dt², rad/s².
+    ThetaDdot,
+}
+
+/// Evenly spaced times from `from` to `to` (both included) every `step` s.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimesSpec {
+    pub from: f64,
+    pub to: f64,
+    pub step: f64,
+}
+
+/// Samples of a target channel.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SamplesSpec {
+    pub t: Vec<f64>,
+    pub value: Vec<f64>,
+}
+
+/// A target channel from a CSV file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CsvTargetSpec {
+    pub csv: String,
+    #[serde(default = "default_time")]
+    pub time_column: String,
+    pub value_column: String,
+}
+
+fn default_time() -> String {
+    "t".into()
+}
+
+/// A static force target: the shape whose KS reaction is Fr under Fv.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ForceProfileSpec {
+    pub fr: ProfileSpec,
+    pub fv: ProfileSpec,
+    /// Angles compared, evenly over the knot range.
+    #[serde(default = "default_force_samples")]
+    pub samples: usize,
+}
+
+fn default_force_samples() -> usize {
+    256
+}
+
+/// One target, weighted. Exactly one source: `samples`, `csv`, `formula`
+/// (in t, with `times`), `simulate` (a reference shape under the same setup,
+/// with `times`), `final_value`, or `force_profile`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TargetSpec {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub channel: Option<ChannelName>,
+    #[serde(default = "one")]
+    pub weight: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub samples: Option<SamplesSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub csv: Option<CsvTargetSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub formula: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub simulate: Option<ShapeSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub times: Option<TimesSpec>,
+    /// The channel's value at the end of the run (or at `at` s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub final_value: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub at: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub force_profile: Option<ForceProfileSpec>,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// A radius the shape must have at an angle (a hub, a roller seat).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FixedRadius {
+    pub theta: f64,
+    pub r: f64,
+}
+
+/// Manufacturing constraints, enforced at `samples` angles.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConstraintSpec {
+    /// Smallest radius (hub), m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub r_min: Option<f64>,
+    /// Largest radius (envelope), m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub r_max: Option<f64>,
+    /// Convex everywhere (required to roll on flat ground).
+    #[serde(default = "yes")]
+    pub convex: bool,
+    /// Required (R² + 2R'² − R R'')/R² at the samples, so that the shape stays
+    /// convex between them too.
+    #[serde(default = "default_margin")]
+    pub convexity_margin: f64,
+    /// Cutting tool radius, m: the radius of curvature must not be smaller.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_curvature_radius: Option<f64>,
+    /// kg
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_mass: Option<f64>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub fixed_radii: Vec<FixedRadius>,
+    #[serde(default = "default_samples")]
+    pub samples: usize,
+}
+
+fn yes() -> bool {
+    true
+}
+
+fn default_margin() -> f64 {
+    0.1
+}
+
+fn default_samples() -> usize {
+    256
+}
+
+impl Default for ConstraintSpec {
+    fn default() -> Self {
+        ConstraintSpec {
+            r_min: None,
+            r_max: None,
+            convex: true,
+            convexity_margin: 0.1,
+            min_curvature_radius: None,
+            max_mass: None,
+            fixed_radii: Vec::new(),
+            samples: 256,
+        }
+    }
+}
+
+/// Solver settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverSpec {
+    #[serde(default = "default_iterations")]
+    pub max_iterations: usize,
+    /// Converged when the RMS target error (in the targets' units) is below this.
+    #[serde(default = "default_tolerance")]
+    pub rms_tolerance: f64,
+    /// Initial trust radius on ln R.
+    #[serde(default = "default_radius")]
+    pub initial_radius: f64,
+}
+
+fn default_iterations() -> usize {
+    60
+}
+
+fn default_tolerance() -> f64 {
+    1e-4
+}
+
+fn default_radius() -> f64 {
+    1.0
+}
+
+impl Default for SolverSpec {
+    fn default() -> Self {
+        SolverSpec {
+            max_iterations: 60,
+            rms_tolerance: 1e-4,
+            initial_radius: 1.0,
+        }
+    }
+}
+
+/// A load case for robust design: overrides of the setup.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioSpec {
+    pub name: String,
+    #[serde(default = "one")]
+    pub weight: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fv: Option<LoadSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fh: Option<LoadSpec>,
+    /// Replaces the ground setup's axle_mass (board + user), kg.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axle_mass: Option<f64>,
+}

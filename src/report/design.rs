@@ -1,0 +1,162 @@
+//! Writing a design run: shape.json, trajectory.csv, summary.json and plots
+//! of target against achieved.
+
+use std::path::Path;
+
+use super::plots::{line_plot, Series};
+use super::write::trajectory_csv;
+use crate::design::{DesignOutcome, DesignProblem, TargetKind};
+use crate::error::Result;
+use crate::io::{to_json_pretty, write_atomic};
+use crate::shape::{write_shape_file, Shape};
+
+/// A channel's name, target points and achieved points.
+pub type SeriesPlot = (String, Vec<(f64, f64)>, Vec<(f64, f64)>);
+
+/// Target and achieved values of each series target for the first scenario.
+pub fn target_series(design: &DesignProblem, outcome: &DesignOutcome) -> Vec<SeriesPlot> {
+    let Some(first) = design.scenarios.first() else {
+        return Vec::new();
+    };
+    let r = design.residuals_for(first, &outcome.p);
+    let mut at = 0;
+    let mut out = Vec::new();
+    for target in &design.targets {
+        match &target.kind {
+            TargetKind::Series {
+                channel,
+                times,
+                values,
+            } => {
+                let achieved = times
+                    .iter()
+                    .zip(values)
+                    .enumerate()
+                    .map(|(k, (t, v))| {
+                        (
+                            *t,
+                            v + r.get(at + k).copied().unwrap_or(0.0) / target.weight,
+                        )
+                    })
+                    .collect();
+                out.push((
+                    format!("{channel:?}").to_lowercase(),
+                    times.iter().copied().zip(values.iter().copied()).collect(),
+                    achieved,
+                ));
+                at += times.len();
+            }
+            TargetKind::Final { .. } => at += 1,
+            TargetKind::Force { .. } => {}
+        }
+    }
+    out
+}
+
+fn units(channel: &str) -> &'static str {
+    match channel {
+        "x" => "x (m)",
+        "v" => "v (m/s)",
+        "a" => "a (m/s²)",
+        "theta" => "θ (rad)",
+        "omega" => "dθ/dt (rad/s)",
+        _ => "d²θ/dt² (rad/s²)",
+    }
+}
+
+/// Write every output of a design run into `dir`.
+pub fn write_design(dir: &Path, design: &DesignProblem, outcome: &DesignOutcome) -> Result<()> {
+    let summary = to_json_pretty(&outcome.summary)?;
+    let mut problem = design.problem.clone();
+    problem.shape = outcome.shape.clone();
+    problem.duration = design.duration;
+    if let Some(release) = outcome.summary.release_angle {
+        problem.theta0 = release;
+    }
+    let trajectory = super::run_problem(&problem, None)?;
+    let mut plots = Vec::new();
+    for (i, (channel, target, achieved)) in target_series(design, outcome).into_iter().enumerate() {
+        let svg = line_plot(
+            &format!("{}: target against achieved", design.problem.name),
+            "t (s)",
+            units(&channel),
+            &[
+                Series {
+                    label: "target",
+                    points: target,
+                    dashed: false,
+                },
+                Series {
+                    label: "achieved",
+                    points: achieved,
+                    dashed: true,
+                },
+            ],
+        )?;
+        plots.push((format!("target_{i}_{channel}.svg"), svg));
+    }
+    let domain = Shape::<f64>::domain(&outcome.shape);
+    let grid: Vec<f64> = domain.grid(721).collect();
+    let radius = |s: &dyn Shape<f64>| {
+        grid.iter()
+            .map(|t| (*t, s.radius(*t).r))
+            .collect::<Vec<_>>()
+    };
+    plots.push((
+        "radius.svg".into(),
+        line_plot(
+            "R(θ): designed against start",
+            "θ (rad)",
+            "R (m)",
+            &[
+                Series {
+                    label: "designed",
+                    points: radius(&outcome.shape),
+                    dashed: false,
+                },
+                Series {
+                    label: "problem's shape",
+                    points: radius(&design.problem.shape),
+                    dashed: true,
+                },
+            ],
+        )?,
+    ));
+    let fv: f64 = design.problem.setup.fv.eval(domain.from, 0.0);
+    let force = grid.iter().map(|t| {
+        let r = Shape::<f64>::radius(&outcome.shape, *t);
+        (*t, fv * r.dr / r.r)
+    });
+    plots.push((
+        "force.svg".into(),
+        line_plot(
+            &format!("static reaction Fr(θ) = Fv R'/R under Fv = {fv:.1} N"),
+            "θ (rad)",
+            "Fr (N)",
+            &[Series {
+                label: "designed",
+                points: force.collect(),
+                dashed: false,
+            }],
+        )?,
+    ));
+    write_shape_file(
+        &dir.join("shape.json"),
+        &outcome.shape,
+        Some(&outcome.shape_spec),
+        Some(&design.problem.name),
+    )?;
+    write_atomic(
+        &dir.join("trajectory.csv"),
+        trajectory_csv(&trajectory.rows).as_bytes(),
+    )?;
+    write_atomic(
+        &dir.join("simulation.json"),
+        to_json_pretty(&trajectory.summary)?.as_bytes(),
+    )?;
+    write_atomic(&dir.join("summary.json"), summary.as_bytes())?;
+    for (name, svg) in plots {
+        write_atomic(&dir.join(name), svg.as_bytes())?;
+    }
+    Ok(())
+}

@@ -1,0 +1,69 @@
+//! The design Jacobian from dual numbers against finite differences.
+
+use std::path::Path;
+
+use kinshape::design::build_design;
+use kinshape::design::sqp::LeastSquares;
+use kinshape::problem::read_problem;
+
+fn bench() -> (kinshape::design::DesignProblem, Vec<f64>) {
+    let problem = read_problem(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/bench_recover_ks2.json"),
+    )
+    .unwrap();
+    let spec = problem.spec.design.clone().unwrap();
+    build_design(&problem, &spec, "bench").unwrap()
+}
+
+fn check(design: &kinshape::design::DesignProblem, p: &[f64]) {
+    let (r, jac) = design.jacobian(p);
+    let plain = design.residuals(p);
+    for (a, b) in r.iter().zip(&plain) {
+        assert!((a - b).abs() < 1e-14, "dual value equals f64 value");
+    }
+    let h = 1e-6;
+    for j in 0..p.len() {
+        let mut up = p.to_vec();
+        up[j] += h;
+        let mut down = p.to_vec();
+        down[j] -= h;
+        let (ru, rd) = (design.residuals(&up), design.residuals(&down));
+        let scale = jac.column(j).iter().map(|v| v.abs()).fold(1e-6, f64::max);
+        for i in 0..r.len() {
+            let fd = (ru[i] - rd[i]) / (2.0 * h);
+            assert!(
+                (fd - jac[(i, j)]).abs() < 1e-6 * scale + 1e-9,
+                "∂r{i}/∂p{j}: dual {} vs FD {fd}",
+                jac[(i, j)]
+            );
+        }
+    }
+    let c = design.constraints(p);
+    for j in 0..p.len() {
+        let mut up = p.to_vec();
+        up[j] += h;
+        let mut down = p.to_vec();
+        down[j] -= h;
+        let (cu, cd) = (design.constraints(&up), design.constraints(&down));
+        for i in 0..c.ineq.len() {
+            let fd = (cu.ineq[i] - cd.ineq[i]) / (2.0 * h);
+            assert!(
+                (fd - c.ineq_jac[(i, j)]).abs() < 1e-6 * fd.abs().max(1.0),
+                "constraint {i} ({}), p{j}",
+                c.group_of(i)
+            );
+        }
+    }
+}
+
+#[test]
+fn benchmark_jacobian_matches_finite_differences() {
+    let (design, p0) = bench();
+    check(&design, &p0);
+    let wobbled: Vec<f64> = p0
+        .iter()
+        .enumerate()
+        .map(|(j, v)| v + 0.05 * (j as f64 * 1.3).sin())
+        .collect();
+    check(&design, &wobbled);
+}

@@ -1,0 +1,174 @@
+//! Inverse design: the benchmark, round trips, the static force target, and
+//! an infeasible request.
+
+use std::path::Path;
+
+use kinshape::design::{build_design, choose_start, run_design, DesignOutcome};
+use kinshape::problem::{read_problem, Problem, ProblemSpec};
+use kinshape::shape::Shape;
+
+fn problems() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("problems")
+}
+
+fn solve(problem: &Problem) -> DesignOutcome {
+    let spec = problem.spec.design.clone().expect("design section");
+    let (design, p0) = build_design(problem, &spec, "test").expect("design builds");
+    let start = choose_start(&design, &spec, p0);
+    run_design(
+        &design,
+        &spec,
+        start.p,
+        &start.label,
+        start.objectives,
+        |_| {},
+    )
+    .expect("design runs")
+}
+
+fn from_json(text: &str) -> Problem {
+    let spec: ProblemSpec = kinshape::io::parse_json(text, "inline").unwrap();
+    Problem::from_spec(spec, &problems(), "inline").unwrap()
+}
+
+#[test]
+fn recover_ks2_converges_with_constraints_met() {
+    let problem = read_problem(&problems().join("bench_recover_ks2.json")).unwrap();
+    let out = solve(&problem);
+    let s = &out.summary;
+    eprintln!(
+        "recover_ks2: {} — RMS {:.4} mm in {} iterations",
+        s.stop_reason,
+        s.rms_error * 1e3,
+        s.iterations
+    );
+    assert!(s.converged, "{}", s.stop_reason);
+    assert!(s.rms_error < 5e-4, "RMS {} m", s.rms_error);
+    assert!(s.constraints_ok);
+    for c in &s.constraints {
+        assert!(c.worst >= 0.0, "{} violated: {}", c.name, c.worst);
+    }
+}
+
+#[test]
+fn infeasible_request_stops_with_the_binding_constraint_and_a_feasible_shape() {
+    let mut spec: ProblemSpec =
+        kinshape::io::read_json(&problems().join("bench_recover_ks2.json")).unwrap();
+    let design = spec.design.as_mut().unwrap();
+    design.constraints.r_max = Some(0.16);
+    design.solver.max_iterations = 25;
+    let problem = Problem::from_spec(spec, &problems(), "inline").unwrap();
+    let out = solve(&problem);
+    let s = &out.summary;
+    assert!(!s.converged, "{}", s.stop_reason);
+    assert!(
+        s.stop_reason.contains("r_max"),
+        "stop reason should name the binding constraint: {}",
+        s.stop_reason
+    );
+    assert!(
+        s.constraints_ok,
+        "the shape returned satisfies the constraints"
+    );
+    let r_max = |n: usize| {
+        (0..n)
+            .map(|i| {
+                Shape::<f64>::radius(&out.shape, std::f64::consts::TAU * i as f64 / n as f64).r
+            })
+            .fold(0.0, f64::max)
+    };
+    assert!(
+        r_max(256) <= 0.16 * (1.0 + 1e-9),
+        "R max at the 256 constraint angles {}",
+        r_max(256)
+    );
+    assert!(
+        r_max(7200) <= 0.16 * 1.001,
+        "R max between them {}",
+        r_max(7200)
+    );
+}
+
+#[test]
+fn static_force_target_reproduces_the_ks_shape_in_one_step() {
+    let problem = from_json(
+        r#"{"shape": {"formula": "0.077*exp(0.1*theta)", "from": 0, "to": 6.283185307179586},
+            "plate": {"density": 633, "thickness": 0.0159},
+            "setup": {"kind": "ground", "fv": 800},
+            "start": {"theta": 3.0}, "duration": 1,
+            "design": {"knots": 16, "periodic": false,
+                       "targets": [{"force_profile": {"fr": "200*theta/(2*pi)+100", "fv": 800}}],
+                       "constraints": {"fixed_radii": [{"theta": 0, "r": 0.077}]},
+                       "solver": {"rms_tolerance": 1e-8}}}"#,
+    );
+    let out = solve(&problem);
+    // One Gauss–Newton step solves it; a second only polishes the interior-point QP's last digits.
+    assert!(
+        out.summary.converged && out.summary.iterations <= 2,
+        "a linear least-squares problem: {} iterations, {}",
+        out.summary.iterations,
+        out.summary.stop_reason
+    );
+    let pi = std::f64::consts::PI;
+    for i in 0..200 {
+        let theta = std::f64::consts::TAU * i as f64 / 199.0;
+        let eq33 = 0.077 * ((theta * theta / 2.0 + pi * theta) / (8.0 * pi)).exp();
+        let r = Shape::<f64>::radius(&out.shape, theta).r;
+        assert!((r / eq33 - 1.0).abs() < 1e-6, "θ = {theta}: {r} vs {eq33}");
+    }
+}
+
+/// A round trip: simulate a known spline shape, then design from a different
+/// start to the motion it made.
+fn round_trip(model: &str, setup: &str, theta0: f64) {
+    let known = r#"{"spline": {"theta": [0, 0.785398, 1.570796, 2.356194, 3.141593, 3.926991, 4.712389, 5.497787],
+                               "r": [0.10, 0.105, 0.118, 0.135, 0.15, 0.148, 0.13, 0.11], "periodic": true}}"#;
+    let text = format!(
+        r#"{{"shape": {{"formula": "0.12*exp(0.1*cos(theta-1))", "from": 0, "to": 6.283185307179586}},
+            "plate": {{"density": 633, "thickness": 0.0159}},
+            "setup": {setup}, "model": "{model}",
+            "start": {{"theta": {theta0}}}, "duration": 0.5,
+            "integrator": {{"method": "rk4", "dt": 0.001}},
+            "design": {{"knots": 8, "periodic": true,
+                       "targets": [{{"channel": "x", "simulate": {known}, "times": {{"from": 0.02, "to": 0.5, "step": 0.02}}}}],
+                       "constraints": {{"r_min": 0.05, "r_max": 0.3}},
+                       "solver": {{"rms_tolerance": 2e-4, "max_iterations": 40}}}}}}"#
+    );
+    let out = solve(&from_json(&text));
+    let s = &out.summary;
+    eprintln!(
+        "{model} / {setup}: {} in {} iterations, RMS {:.3e} m",
+        s.stop_reason, s.iterations, s.rms_error
+    );
+    assert!(
+        s.converged && s.rms_error < 2e-4,
+        "{model}: {}",
+        s.stop_reason
+    );
+}
+
+#[test]
+fn round_trip_platform_paper_and_exact() {
+    let rig = r#"{"kind": "platform", "platform_mass": 2.5, "fv": 120, "friction": {"mu_s": 0.35, "mu_k": 0.125, "c_f": 9, "treatment": "smooth"}}"#;
+    round_trip("paper", rig, 2.0);
+    round_trip("exact", rig, 2.0);
+}
+
+#[test]
+fn round_trip_ground_paper_and_exact() {
+    let ground = r#"{"kind": "ground", "fv": 300, "axle_mass": 20, "friction": {"mu_s": 0.05, "mu_k": 0.03, "c_f": 5, "treatment": "smooth"}}"#;
+    round_trip("paper", ground, 2.0);
+    round_trip("exact", ground, 2.0);
+}
+
+#[test]
+fn the_built_in_example_converges() {
+    let spec: ProblemSpec = kinshape::io::read_json(&problems().join("gems_default.json")).unwrap();
+    let problem = Problem::from_spec(spec, &problems(), "gems").unwrap();
+    let out = solve(&problem);
+    assert!(out.summary.converged, "{}", out.summary.stop_reason);
+    assert!(
+        out.summary.objective_warm_start.unwrap() < out.summary.objective_initial,
+        "the warm start improves on the start shape"
+    );
+}
