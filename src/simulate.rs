@@ -11,8 +11,10 @@ use crate::model::{Forces, Model};
 use crate::scalar::Scalar;
 use crate::shape::Shape;
 
-/// Number of state variables.
+/// Number of state variables with the work integrals.
 pub const STATE: usize = 5;
+/// Number of state variables of the motion alone (θ, q̇, x): what design needs.
+pub const MOTION_STATE: usize = 3;
 /// Below this speed (m/s) a stick–slip run counts as at rest.
 const REST_SPEED: f64 = 1e-12;
 /// Most stick–slip phases in one run (guards against chattering).
@@ -24,6 +26,8 @@ pub struct Dynamics<'a, D> {
     pub model: &'a dyn Model<D>,
     pub friction: Option<Friction>,
     pub direction: Option<f64>,
+    /// Integrate the work of the loads and of friction too (states 4 and 5).
+    pub energy: bool,
 }
 
 impl<D: Scalar> Dynamics<'_, D> {
@@ -48,7 +52,11 @@ impl<D: Scalar> Dynamics<'_, D> {
 
 impl<D: Scalar> OdeSystem<D> for Dynamics<'_, D> {
     fn dim(&self) -> usize {
-        STATE
+        if self.energy {
+            STATE
+        } else {
+            MOTION_STATE
+        }
     }
 
     fn rhs(&self, t: D, y: &[D], dy: &mut [D]) {
@@ -56,8 +64,10 @@ impl<D: Scalar> OdeSystem<D> for Dynamics<'_, D> {
         dy[0] = f.theta_rate;
         dy[1] = accel;
         dy[2] = f.lever * y[1];
-        dy[3] = f.applied_power;
-        dy[4] = friction * y[1];
+        if self.energy {
+            dy[3] = f.applied_power;
+            dy[4] = friction * y[1];
+        }
     }
 }
 
@@ -325,6 +335,7 @@ pub fn simulate_at<D: Scalar>(
             model,
             friction,
             direction,
+            energy: y.len() >= STATE,
         };
         let (kinds, list) = events.list(if stick_slip { direction } else { None }, model, reversal);
         let out = integrate(

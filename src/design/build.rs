@@ -405,6 +405,7 @@ fn simulate_reference(
         model: m.as_ref(),
         friction: problem.setup.friction,
         direction: None,
+        energy: true,
     };
     Ok(times
         .iter()

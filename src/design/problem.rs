@@ -21,8 +21,9 @@ use crate::scalar::Scalar;
 use crate::shape::{LogSpline, Shape};
 use crate::simulate::{initial_state, simulate_at, Dynamics, Run, RunSettings, Sample, StopReason};
 
-/// Directions per dual pass.
-pub const CHUNK: usize = 16;
+/// Directions per dual pass: two passes of 8 for the common 16 knots run in
+/// parallel on two cores.
+pub const CHUNK: usize = 8;
 type Dual = DualSVec64<CHUNK>;
 
 /// A load case.
@@ -126,7 +127,8 @@ impl DesignProblem {
                     options: self.problem.options,
                 },
             );
-            let y0 = initial_state(m.as_ref(), self.release(p), D::from(self.problem.omega0));
+            let mut y0 = initial_state(m.as_ref(), self.release(p), D::from(self.problem.omega0));
+            y0.truncate(crate::simulate::MOTION_STATE);
             simulate_at(
                 m.as_ref(),
                 &shape,
@@ -173,6 +175,7 @@ impl DesignProblem {
             model: m.as_ref(),
             friction: setup.friction,
             direction: None,
+            energy: true,
         };
         let sample_at = |t: f64| -> &Sample<D> {
             let i = run.samples.partition_point(|s| s.t < t - 1e-9);

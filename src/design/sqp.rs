@@ -192,6 +192,14 @@ fn csc(m: &DMatrix<f64>, upper: bool) -> CscMatrix<f64> {
     CscMatrix::new(rows, cols, colptr, rowval, nzval)
 }
 
+/// The inequality rows worth giving the QP: a row can only become active
+/// inside ‖d‖₂ ≤ Δ if g ≤ ‖G_i‖₂Δ.
+fn candidate_rows(c: &Constraints, radius: f64) -> Vec<usize> {
+    (0..c.ineq.len())
+        .filter(|&i| c.ineq[i] <= c.ineq_jac.row(i).norm() * radius * 1.0001 + 1e-300)
+        .collect()
+}
+
 fn solve_qp(
     r: &[f64],
     jac: &DMatrix<f64>,
@@ -218,10 +226,7 @@ fn solve_qp(
     p.view_mut((0, 0), (n, n)).copy_from(&hessian);
     let mut q: Vec<f64> = gradient.iter().copied().collect();
     q.push(penalty);
-    // A row can only become active inside ‖d‖₂ ≤ Δ if g ≤ ‖G_i‖₂ Δ.
-    let rows: Vec<usize> = (0..c.ineq.len())
-        .filter(|&i| c.ineq[i] <= c.ineq_jac.row(i).norm() * radius * 1.0001 + 1e-300)
-        .collect();
+    let rows = candidate_rows(c, radius);
     let (ne, ni) = (c.eq.len(), rows.len());
     let m = ne + ni + 1 + n + 1;
     let mut a = DMatrix::zeros(m, nv);

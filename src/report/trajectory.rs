@@ -115,6 +115,7 @@ pub fn run_problem(problem: &Problem, kind: Option<ModelKind>) -> Result<SimOutp
         model: model.as_ref(),
         friction: problem.setup.friction,
         direction,
+        energy: true,
     };
     let mut samples = run.samples.clone();
     if samples.last().is_none_or(|s| run.end.t > s.t + 1e-12) {
