@@ -172,3 +172,22 @@ fn the_built_in_example_converges() {
         "the warm start improves on the start shape"
     );
 }
+
+#[test]
+fn release_angle_and_load_cases_are_design_variables_and_scenarios() {
+    let text = r#"{"shape": {"formula": "0.12*exp(0.1*cos(theta-1))", "from": 0, "to": 6.283185307179586},
+        "plate": {"density": 633, "thickness": 0.0159},
+        "setup": {"kind": "ground", "fv": 300, "axle_mass": 20, "friction": {"mu_s": 0.05, "mu_k": 0.03, "c_f": 5, "treatment": "smooth"}},
+        "model": "exact", "start": {"theta": 2.2}, "duration": 0.5,
+        "integrator": {"method": "rk4", "dt": 0.001},
+        "design": {"knots": 8, "periodic": true, "release_angle": true,
+                   "targets": [{"channel": "x", "simulate": {"formula": "0.12*exp(0.15*cos(theta-1.3))"}, "times": {"from": 0.05, "to": 0.5, "step": 0.05}}],
+                   "scenarios": [{"name": "light", "fv": 250}, {"name": "heavy", "fv": 350, "weight": 2}],
+                   "solver": {"rms_tolerance": 1e-6, "max_iterations": 30}}}"#;
+    let out = solve(&from_json(text));
+    let s = &out.summary;
+    assert_eq!(s.scenarios.len(), 2);
+    assert!(s.release_angle.is_some_and(|a| (a - 2.2).abs() > 1e-6), "the release angle moved: {:?}", s.release_angle);
+    assert!(s.objective_final < s.objective_start, "{}", s.stop_reason);
+    assert!(s.scenarios.iter().all(|sc| sc.rms_error.is_finite()));
+}
