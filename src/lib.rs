@@ -20,6 +20,7 @@
 pub mod cli;
 pub mod design;
 pub mod error;
+pub mod export;
 pub mod expr;
 pub mod friction;
 pub mod geometry;

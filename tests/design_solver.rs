@@ -187,7 +187,11 @@ fn release_angle_and_load_cases_are_design_variables_and_scenarios() {
     let out = solve(&from_json(text));
     let s = &out.summary;
     assert_eq!(s.scenarios.len(), 2);
-    assert!(s.release_angle.is_some_and(|a| (a - 2.2).abs() > 1e-6), "the release angle moved: {:?}", s.release_angle);
+    assert!(
+        s.release_angle.is_some_and(|a| (a - 2.2).abs() > 1e-6),
+        "the release angle moved: {:?}",
+        s.release_angle
+    );
     assert!(s.objective_final < s.objective_start, "{}", s.stop_reason);
     assert!(s.scenarios.iter().all(|sc| sc.rms_error.is_finite()));
 }

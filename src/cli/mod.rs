@@ -2,6 +2,7 @@
 //! is done by the library modules each command calls.
 
 mod design;
+mod export;
 mod info;
 mod reproduce;
 mod shape;
@@ -46,6 +47,7 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     Reproduce(reproduce::ReproduceArgs),
     Design(design::DesignArgs),
+    Export(export::ExportArgs),
 }
 
 /// Parse the arguments, run the command, and return the exit code.
@@ -73,6 +75,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Simulate(args) => simulate::run(args),
         Command::Reproduce(args) => reproduce::run(args),
         Command::Design(args) => design::run(args),
+        Command::Export(args) => export::run(args),
     }
 }
 

@@ -1,0 +1,88 @@
+//! Files for making: DXF and SVG at 1:1 scale for cutting, STL for printing,
+//! CSV of the outline. Millimetres throughout.
+
+pub mod dxf;
+pub mod outline;
+pub mod stl;
+pub mod svg;
+
+use crate::error::{field_error, Result};
+use crate::shape::AnyShape;
+use outline::{min_radius_mm, offset, outline, Outline};
+
+/// What to make.
+#[derive(Debug, Clone)]
+pub struct ExportSettings {
+    /// Axle hole diameter, mm (0: none).
+    pub axle_diameter: f64,
+    /// Cutting kerf, mm: the outline moves out by half, the hole in by half.
+    pub kerf: f64,
+    /// Largest chord deviation from the true curve, mm.
+    pub tolerance: f64,
+    /// Plate thickness for the STL, mm.
+    pub thickness: f64,
+    pub label: String,
+}
+
+/// The cut geometry: outline (with kerf), hole radius (with kerf), and the
+/// outline before kerf (for reports and tests).
+#[derive(Debug, Clone)]
+pub struct Cut {
+    pub outline: Outline,
+    pub cut_points: Vec<[f64; 2]>,
+    pub hole_radius: f64,
+    pub min_radius: f64,
+}
+
+/// Validate the settings against the shape and build the cut geometry.
+pub fn cut(shape: &AnyShape, s: &ExportSettings) -> Result<Cut> {
+    for (value, name) in [(s.kerf, "--kerf"), (s.axle_diameter, "--axle-diameter")] {
+        if !(value.is_finite() && value >= 0.0) {
+            return Err(field_error(
+                name,
+                format!("expected a value ≥ 0 mm, got {value}"),
+            ));
+        }
+    }
+    if !(s.thickness.is_finite() && s.thickness > 0.0) {
+        return Err(field_error(
+            "--thickness",
+            format!("expected a thickness > 0 mm, got {}", s.thickness),
+        ));
+    }
+    let outline = outline(shape, s.tolerance)?;
+    let min_radius = min_radius_mm(shape);
+    let hole_radius = if s.axle_diameter > 0.0 {
+        0.5 * (s.axle_diameter - s.kerf)
+    } else {
+        0.0
+    };
+    if s.axle_diameter > 0.0 && hole_radius <= 0.0 {
+        return Err(field_error(
+            "--kerf",
+            format!(
+                "a kerf of {} mm leaves no axle hole of {} mm",
+                s.kerf, s.axle_diameter
+            ),
+        ));
+    }
+    if hole_radius + 1.0 > min_radius {
+        return Err(field_error("--axle-diameter", format!("an axle hole of {} mm needs R ≥ {:.2} mm everywhere (1 mm wall); the shape's smallest radius is {min_radius:.2} mm", s.axle_diameter, hole_radius + 1.0)));
+    }
+    let cut_points = offset(&outline.points, 0.5 * s.kerf);
+    Ok(Cut {
+        outline,
+        cut_points,
+        hole_radius,
+        min_radius,
+    })
+}
+
+/// CSV of the cut outline, x and y in mm.
+pub fn outline_csv(cut: &Cut) -> String {
+    let mut out = String::from("x_mm,y_mm\n");
+    for p in &cut.cut_points {
+        out.push_str(&format!("{:.6},{:.6}\n", p[0], p[1]));
+    }
+    out
+}
