@@ -67,7 +67,8 @@ pub(crate) fn run(args: SimulateArgs) -> Result<()> {
     let problem = read_problem(&args.problem)?;
     let out = run_problem(&problem, args.model.map(Into::into))?;
     prepare_dir(&args.output, args.force)?;
-    write_simulation(&args.output, &out)?;
+    let fv: f64 = problem.setup.fv.eval(problem.theta0, 0.0);
+    write_simulation(&args.output, &out, &problem.shape, fv)?;
     let s = &out.summary;
     if args.json {
         println!("{}", crate::io::to_json_pretty(s)?);
@@ -105,7 +106,7 @@ pub(crate) fn run(args: SimulateArgs) -> Result<()> {
         println!("  note: {note}");
     }
     println!(
-        "wrote {}/trajectory.csv, summary.json, x.svg, v.svg, a.svg, theta.svg",
+        "wrote {}/trajectory.csv, summary.json, report.html and plots (x, v, a, theta, radius, force)",
         args.output.display()
     );
     Ok(())

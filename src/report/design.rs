@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+use super::html::{report_html, Page, Scene};
 use super::plots::{line_plot, Series};
 use super::write::trajectory_csv;
 use crate::design::{DesignOutcome, DesignProblem, TargetKind};
@@ -62,6 +63,68 @@ fn units(channel: &str) -> &'static str {
         "omega" => "dθ/dt (rad/s)",
         _ => "d²θ/dt² (rad/s²)",
     }
+}
+
+/// The design summary as (quantity, value with unit) rows.
+fn design_table(s: &crate::design::DesignSummary) -> Vec<(String, String)> {
+    let mut t = vec![
+        ("converged".to_string(), s.converged.to_string()),
+        ("stop".into(), s.stop_reason.clone()),
+        (
+            "RMS target error".into(),
+            format!("{:.4e} (target units: m for x)", s.rms_error),
+        ),
+        (
+            "objective at the problem's shape".into(),
+            format!("{:.4e}", s.objective_initial),
+        ),
+        (
+            "objective at the start".into(),
+            format!("{:.4e} ({})", s.objective_start, s.start),
+        ),
+        (
+            "objective at the end".into(),
+            format!("{:.4e}", s.objective_final),
+        ),
+        (
+            "iterations, simulations, Jacobians".into(),
+            format!("{}, {}, {}", s.iterations, s.forward_sims, s.jacobians),
+        ),
+        ("wall time".into(), format!("{:.3} s", s.wall_s)),
+        (
+            "knots".into(),
+            format!(
+                "{} ({})",
+                s.knots,
+                if s.periodic { "periodic" } else { "open" }
+            ),
+        ),
+    ];
+    if let Some(w) = s.objective_warm_start {
+        t.push(("objective at the warm start".into(), format!("{w:.4e}")));
+    }
+    if let Some(a) = s.release_angle {
+        t.push(("release angle".into(), format!("{a:.4} rad")));
+    }
+    for c in &s.constraints {
+        t.push((
+            format!("constraint {}", c.name),
+            format!(
+                "worst {:.4e}{}{}",
+                c.worst,
+                c.at_theta
+                    .map_or(String::new(), |a| format!(" at θ = {a:.3} rad")),
+                if c.ok { ", met" } else { ", VIOLATED" }
+            ),
+        ));
+    }
+    for sc in &s.scenarios {
+        t.push((
+            format!("scenario {}", sc.name),
+            format!("weight {}, RMS error {:.4e}", sc.weight, sc.rms_error),
+        ));
+    }
+    t
 }
 
 /// Write every output of a design run into `dir`.
@@ -140,6 +203,36 @@ pub fn write_design(dir: &Path, design: &DesignProblem, outcome: &DesignOutcome)
             }],
         )?,
     ));
+    let mut table = design_table(&outcome.summary);
+    table.extend(
+        super::write::summary_table(&trajectory.summary)
+            .into_iter()
+            .map(|(k, v)| (format!("designed shape: {k}"), v)),
+    );
+    let mut figures: Vec<(String, String)> = plots
+        .iter()
+        .map(|(n, svg)| (n.trim_end_matches(".svg").to_string(), svg.clone()))
+        .collect();
+    for (n, svg) in super::write::plots(&trajectory)? {
+        figures.push((
+            format!("designed shape: {}", n.trim_end_matches(".svg")),
+            svg,
+        ));
+    }
+    let page = Page {
+        title: &design.problem.name,
+        shape: &outcome.shape,
+        rows: &trajectory.rows,
+        scene: if trajectory.summary.setup == "ground" {
+            Scene::Ground
+        } else {
+            Scene::Platform
+        },
+        travel_direction: trajectory.summary.travel_direction,
+        table,
+        plots: figures,
+    };
+    write_atomic(&dir.join("report.html"), report_html(&page).as_bytes())?;
     write_shape_file(
         &dir.join("shape.json"),
         &outcome.shape,

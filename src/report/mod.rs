@@ -2,6 +2,7 @@
 //! CSV files and SVG plots.
 
 pub mod design;
+pub mod html;
 pub mod plots;
 pub mod reproduction;
 pub mod trajectory;

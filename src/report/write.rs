@@ -3,10 +3,12 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+use super::html::{report_html, Page, Scene};
 use super::plots::{line_plot, Series};
-use super::trajectory::{Row, SimOutput};
+use super::trajectory::{Row, SimOutput, Summary};
 use crate::error::{Error, Result};
 use crate::io::{to_json_pretty, write_atomic};
+use crate::shape::{AnyShape, Shape};
 
 /// Column names of trajectory.csv, in order.
 pub const COLUMNS: &str = "t,theta,x,v,a,a_eq22,phi,omega,rate,kinetic,potential,work_applied,work_friction,energy_balance";
@@ -78,10 +80,134 @@ pub fn plots(out: &SimOutput) -> Result<Vec<(&'static str, String)>> {
     ])
 }
 
-/// Write trajectory.csv, summary.json and the plots into `dir`.
-pub fn write_simulation(dir: &Path, out: &SimOutput) -> Result<()> {
+/// R(θ) and the static reaction Fr(θ) = Fv R'/R of a shape, as plots.
+pub fn shape_plots(shape: &AnyShape, fv: f64) -> Result<Vec<(&'static str, String)>> {
+    let domain = Shape::<f64>::domain(shape);
+    let grid: Vec<f64> = domain.grid(721).collect();
+    let radius = grid
+        .iter()
+        .map(|t| (*t, Shape::<f64>::radius(shape, *t).r))
+        .collect();
+    let force = grid
+        .iter()
+        .map(|t| {
+            let r = Shape::<f64>::radius(shape, *t);
+            (*t, fv * r.dr / r.r)
+        })
+        .collect();
+    Ok(vec![
+        (
+            "radius.svg",
+            line_plot(
+                "R(θ)",
+                "θ (rad)",
+                "R (m)",
+                &[Series {
+                    label: "shape",
+                    points: radius,
+                    dashed: false,
+                }],
+            )?,
+        ),
+        (
+            "force.svg",
+            line_plot(
+                &format!("static reaction Fr(θ) = Fv R'/R under Fv = {fv:.1} N"),
+                "θ (rad)",
+                "Fr (N)",
+                &[Series {
+                    label: "shape",
+                    points: force,
+                    dashed: false,
+                }],
+            )?,
+        ),
+    ])
+}
+
+/// The summary as (quantity, value with unit) rows for the report table.
+pub fn summary_table(s: &Summary) -> Vec<(String, String)> {
+    let mut t = vec![
+        ("model".to_string(), format!("{:?}", s.model).to_lowercase()),
+        ("setup".into(), s.setup.to_string()),
+        ("friction".into(), s.friction.clone()),
+        ("integrator".into(), s.integrator.clone()),
+        ("stop".into(), s.stop_detail.clone()),
+        ("end time".into(), format!("{:.4} s", s.t_end)),
+        ("travel at the end".into(), format!("{:.4} m", s.x_end)),
+        (
+            "contact angle at the end".into(),
+            format!("{:.4} rad", s.theta_end),
+        ),
+        ("velocity at the end".into(), format!("{:.4} m/s", s.v_end)),
+        (
+            "peak |a|".into(),
+            format!("{:.4} m/s² at {:.4} s", s.peak_a.abs(), s.t_peak_a),
+        ),
+        ("peak |v|".into(), format!("{:.4} m/s", s.peak_v.abs())),
+        (
+            "work by the loads".into(),
+            format!("{:.4} J", s.work_applied_j),
+        ),
+        (
+            "work by friction".into(),
+            format!("{:.4} J", s.work_friction_j),
+        ),
+        (
+            "kinetic energy at the end".into(),
+            format!("{:.4} J", s.kinetic_end_j),
+        ),
+        (
+            "worst energy balance".into(),
+            format!("{:.3e} J", s.max_energy_balance_j),
+        ),
+        (
+            "plate mass, inertia".into(),
+            format!(
+                "{:.4} kg, {:.4e} kg·m²",
+                s.plate_mass_kg, s.plate_inertia_kg_m2
+            ),
+        ),
+    ];
+    if let Some(x) = s.t_first_zero_a {
+        t.push(("first a = 0".into(), format!("{x:.4} s")));
+    }
+    if let Some(x) = s.t_first_zero_v {
+        t.push(("first v = 0".into(), format!("{x:.4} s")));
+    }
+    for n in &s.notes {
+        t.push(("note".into(), n.clone()));
+    }
+    t
+}
+
+/// The report page of a simulation.
+pub fn simulation_page(out: &SimOutput, shape: &AnyShape, figures: &[(&str, String)]) -> String {
+    let page = Page {
+        title: &out.summary.name,
+        shape,
+        rows: &out.rows,
+        scene: if out.summary.setup == "ground" {
+            Scene::Ground
+        } else {
+            Scene::Platform
+        },
+        travel_direction: out.summary.travel_direction,
+        table: summary_table(&out.summary),
+        plots: figures
+            .iter()
+            .map(|(n, svg)| (n.trim_end_matches(".svg").to_string(), svg.clone()))
+            .collect(),
+    };
+    report_html(&page)
+}
+
+/// Write trajectory.csv, summary.json, the plots and report.html into `dir`.
+pub fn write_simulation(dir: &Path, out: &SimOutput, shape: &AnyShape, fv: f64) -> Result<()> {
     let summary = to_json_pretty(&out.summary)?;
-    let figures = plots(out)?;
+    let mut figures = plots(out)?;
+    figures.extend(shape_plots(shape, fv)?);
+    let html = simulation_page(out, shape, &figures);
     write_atomic(
         &dir.join("trajectory.csv"),
         trajectory_csv(&out.rows).as_bytes(),
@@ -90,5 +216,5 @@ pub fn write_simulation(dir: &Path, out: &SimOutput) -> Result<()> {
     for (name, svg) in figures {
         write_atomic(&dir.join(name), svg.as_bytes())?;
     }
-    Ok(())
+    write_atomic(&dir.join("report.html"), html.as_bytes())
 }

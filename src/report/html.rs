@@ -1,0 +1,201 @@
+//! `report.html`: one self-contained page (no network) with the shape drawn
+//! to scale, the plots inline, a summary table with units, and an animation
+//! of the wheel rolling (or turning against the platform) driven by the
+//! computed trajectory, with play/pause and a time slider.
+//!
+//! Opened as `report.html#selftest` the page plays itself for a moment and
+//! writes what it saw into `#selftest` (frames advanced, script errors), which
+//! the headless-browser check in `tests/browser/` reads.
+
+use std::fmt::Write as _;
+
+use super::trajectory::Row;
+use crate::shape::{AnyShape, Shape};
+
+/// Which rig the animation draws.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scene {
+    Ground,
+    Platform,
+}
+
+/// Everything the page shows.
+pub struct Page<'a> {
+    pub title: &'a str,
+    pub shape: &'a AnyShape,
+    pub rows: &'a [Row],
+    pub scene: Scene,
+    /// +1 if the rows' x is the raw travel, −1 if flipped (see `Summary::travel_direction`).
+    pub travel_direction: f64,
+    /// (quantity, value with unit).
+    pub table: Vec<(String, String)>,
+    /// (caption, SVG document).
+    pub plots: Vec<(String, String)>,
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// Numbers for the page's script, finite by construction (rows are checked upstream).
+fn js_array(values: impl Iterator<Item = f64>) -> String {
+    let v: Vec<String> = values
+        .map(|x| {
+            if x.is_finite() {
+                format!("{x:.6e}")
+            } else {
+                "0".into()
+            }
+        })
+        .collect();
+    format!("[{}]", v.join(","))
+}
+
+fn outline_mm(shape: &AnyShape) -> (Vec<f64>, Vec<f64>) {
+    let domain = Shape::<f64>::domain(shape);
+    let mut xs = Vec::new();
+    let mut ys = Vec::new();
+    for t in domain.grid(721) {
+        let r = Shape::<f64>::radius(shape, t).r * 1000.0;
+        xs.push(r * t.cos());
+        ys.push(r * t.sin());
+    }
+    if !domain.closed && domain.span() < std::f64::consts::TAU - 1e-9 {
+        xs.push(0.0);
+        ys.push(0.0);
+    }
+    (xs, ys)
+}
+
+/// The page.
+pub fn report_html(page: &Page) -> String {
+    let (ox, oy) = outline_mm(page.shape);
+    let support: Vec<f64> = page
+        .rows
+        .iter()
+        .map(|r| {
+            crate::geometry::support_distance(&Shape::<f64>::radius(page.shape, r.theta)) * 1000.0
+        })
+        .collect();
+    let mut html = String::new();
+    let _ = write!(
+        html,
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title>\n",
+        escape(page.title)
+    );
+    html.push_str("<style>body{font-family:sans-serif;max-width:1100px;margin:1em auto;padding:0 1em}table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:2px 8px;text-align:left}figure{display:inline-block;margin:0.5em}canvas{border:1px solid #ccc;background:#fff}.plots svg{max-width:100%;height:auto}</style></head><body>\n");
+    let _ = writeln!(html, "<h1>{}</h1>", escape(page.title));
+    html.push_str(
+        "<h2>Motion</h2>\n<canvas id=\"scene\" width=\"900\" height=\"420\"></canvas><br>\n",
+    );
+    html.push_str("<button id=\"play\">play</button> <input id=\"slider\" type=\"range\" min=\"0\" value=\"0\" style=\"width:600px\"> <span id=\"clock\">t = 0.000 s</span>\n");
+    html.push_str("<pre id=\"selftest\"></pre>\n<h2>Summary</h2>\n<table><tr><th>quantity</th><th>value</th></tr>\n");
+    for (k, v) in &page.table {
+        let _ = writeln!(
+            html,
+            "<tr><td>{}</td><td>{}</td></tr>",
+            escape(k),
+            escape(v)
+        );
+    }
+    html.push_str("</table>\n<h2>Plots</h2>\n<div class=\"plots\">\n");
+    for (caption, svg) in &page.plots {
+        let body = svg.find("<svg").map_or(svg.as_str(), |i| &svg[i..]);
+        let _ = writeln!(
+            html,
+            "<figure>{body}<figcaption>{}</figcaption></figure>",
+            escape(caption)
+        );
+    }
+    html.push_str("</div>\n<script>\n\"use strict\";\n");
+    let _ = writeln!(
+        html,
+        "const OX = {}, OY = {};",
+        js_array(ox.into_iter()),
+        js_array(oy.into_iter())
+    );
+    let _ = writeln!(
+        html,
+        "const T = {}, X = {}, PHI = {}, P = {};",
+        js_array(page.rows.iter().map(|r| r.t)),
+        js_array(
+            page.rows
+                .iter()
+                .map(|r| r.x * page.travel_direction * 1000.0)
+        ),
+        js_array(page.rows.iter().map(|r| r.phi)),
+        js_array(support.into_iter())
+    );
+    let _ = writeln!(html, "const GROUND = {};", page.scene == Scene::Ground);
+    html.push_str(ANIMATION);
+    html.push_str("</script>\n</body></html>\n");
+    html
+}
+
+/// The page's script: draw frame k, play/pause, slider, and the self-test.
+const ANIMATION: &str = r##"
+let errors = 0;
+window.addEventListener("error", () => { errors += 1; });
+const canvas = document.getElementById("scene"), ctx = canvas.getContext("2d");
+const slider = document.getElementById("slider"), clock = document.getElementById("clock"), button = document.getElementById("play");
+slider.max = String(T.length - 1);
+let rmax = 1; for (let i = 0; i < OX.length; i++) rmax = Math.max(rmax, Math.hypot(OX[i], OY[i]));
+const xmin = Math.min(...X), xmax = Math.max(...X);
+const scale = Math.min(canvas.height * 0.8 / (2 * rmax), canvas.width * 0.9 / (2 * rmax + (GROUND ? (xmax - xmin) : 0)));
+let frame = 0, playing = false, frames_drawn = 0;
+function draw(k) {
+  frame = k;
+  ctx.clearRect(0, 0, canvas.width, canvas.height);
+  const groundY = canvas.height * 0.85;
+  // Raw travel: the axle moves against world x on the ground (rolling as θ decreases moves it to −x).
+  const ax = GROUND ? canvas.width / 2 - (X[k] - (xmin + xmax) / 2) * scale : canvas.width / 2;
+  const ay = groundY - P[k] * scale;
+  ctx.strokeStyle = "#444"; ctx.beginPath(); ctx.moveTo(0, groundY); ctx.lineTo(canvas.width, groundY); ctx.stroke();
+  if (!GROUND) {
+    // The platform moves by +x under the turning shape.
+    const px = canvas.width / 2 + X[k] * scale;
+    ctx.fillStyle = "#cde"; ctx.fillRect(px - rmax * scale, groundY, 2 * rmax * scale, 12);
+    ctx.fillStyle = "#567"; ctx.fillRect(px - 2, groundY, 4, 12);
+  }
+  const c = Math.cos(PHI[k]), s = Math.sin(PHI[k]);
+  ctx.fillStyle = "#f4d9a8"; ctx.strokeStyle = "#000"; ctx.beginPath();
+  for (let i = 0; i < OX.length; i++) {
+    const wx = c * OX[i] - s * OY[i], wy = s * OX[i] + c * OY[i];
+    const px = ax + wx * scale, py = ay - wy * scale;
+    if (i === 0) ctx.moveTo(px, py); else ctx.lineTo(px, py);
+  }
+  ctx.closePath(); ctx.fill(); ctx.stroke();
+  ctx.fillStyle = "#00f"; ctx.beginPath(); ctx.arc(ax, ay, 3, 0, 2 * Math.PI); ctx.fill();
+  // Scale bar: the drawing is to scale.
+  const bar = 50 * scale; ctx.strokeStyle = "#000"; ctx.beginPath(); ctx.moveTo(20, 20); ctx.lineTo(20 + bar, 20); ctx.moveTo(20, 15); ctx.lineTo(20, 25); ctx.moveTo(20 + bar, 15); ctx.lineTo(20 + bar, 25); ctx.stroke();
+  ctx.fillStyle = "#000"; ctx.font = "12px sans-serif"; ctx.fillText("50 mm", 26 + bar, 24);
+  slider.value = String(k);
+  clock.textContent = "t = " + T[k].toFixed(3) + " s, x = " + (X[k]).toFixed(1) + " mm";
+  frames_drawn += 1;
+}
+let start = null, t0 = 0;
+function tick(now) {
+  if (!playing) return;
+  if (start === null) { start = now; t0 = T[frame]; }
+  const t = t0 + (now - start) / 1000;
+  let k = frame; while (k + 1 < T.length && T[k + 1] <= t) k++;
+  draw(k);
+  if (k + 1 >= T.length) { playing = false; button.textContent = "play"; return; }
+  requestAnimationFrame(tick);
+}
+button.addEventListener("click", () => {
+  playing = !playing; button.textContent = playing ? "pause" : "play";
+  if (playing) { if (frame + 1 >= T.length) draw(0); start = null; requestAnimationFrame(tick); }
+});
+slider.addEventListener("input", () => { playing = false; button.textContent = "play"; draw(Number(slider.value)); });
+draw(0);
+if (location.hash === "#selftest") {
+  button.click();
+  setTimeout(() => {
+    document.getElementById("selftest").textContent = "selftest frame=" + frame + " frames_drawn=" + frames_drawn + " errors=" + errors + (frame > 0 && errors === 0 ? " ok" : " FAILED");
+  }, 1500);
+}
+"##;
