@@ -143,6 +143,7 @@ impl Problem {
         let within = |e: Error| e.within(origin, "");
         check_run(&spec).map_err(within)?;
         check_start(&shape, &spec.start).map_err(within)?;
+        check_loads(&setup, &shape, &spec).map_err(within)?;
         if spec.model == ModelKind::Paper && setup.body_angle.is_some() {
             return Err(Error::input(
                 origin,
@@ -198,6 +199,30 @@ fn check_run(spec: &ProblemSpec) -> Result<()> {
             "start.omega",
             "expected a finite rate in rad/s",
         ));
+    }
+    Ok(())
+}
+
+/// Loads must be finite over the whole run: at the start angle for every
+/// time, and over the shape's range at the start and the end.
+fn check_loads(setup: &Setup, shape: &AnyShape, spec: &ProblemSpec) -> Result<()> {
+    let domain = Shape::<f64>::domain(shape);
+    let loads = [
+        ("setup.fv", Some(&setup.fv)),
+        ("setup.fh", setup.fh.as_ref()),
+    ];
+    for (field, load) in loads {
+        let Some(load) = load else { continue };
+        let times = (0..=2000).map(|k| (spec.start.theta, spec.duration * k as f64 / 2000.0));
+        let angles = domain
+            .grid(512)
+            .flat_map(|a| [(a, 0.0), (a, spec.duration)]);
+        for (theta, t) in times.chain(angles) {
+            let f: f64 = load.eval(theta, t);
+            if !f.is_finite() {
+                return Err(field_error(field, format!("expected a finite force in N over the run; it is {f} at θ = {theta:.4} rad, t = {t:.4} s")));
+            }
+        }
     }
     Ok(())
 }

@@ -338,7 +338,11 @@ fn target(problem: &Problem, spec: &TargetSpec, from: f64, to: f64) -> Result<Ta
         (times, values)
     } else {
         let times = times_of(spec)?;
-        let values = simulate_reference(problem, spec, channel, &times)?;
+        let reference = spec
+            .simulate
+            .as_ref()
+            .ok_or_else(|| field_error("simulate", "expected a shape"))?;
+        let values = simulate_reference(problem, reference, channel, &times)?;
         (times, values)
     };
     if let Some(i) = (0..times.len()).find(|&i| {
@@ -364,16 +368,11 @@ fn target(problem: &Problem, spec: &TargetSpec, from: f64, to: f64) -> Result<Ta
 /// Target values from simulating a reference shape under the problem's own setup.
 fn simulate_reference(
     problem: &Problem,
-    spec: &TargetSpec,
+    reference: &crate::shape::ShapeSpec,
     channel: ChannelName,
     times: &[f64],
 ) -> Result<Vec<f64>> {
-    let shape = load_shape(
-        spec.simulate.as_ref().expect("checked"),
-        &problem.base,
-        "",
-        "simulate",
-    )?;
+    let shape = load_shape(reference, &problem.base, "", "simulate")?;
     let shape: &dyn Shape<f64> = &shape;
     let plate = properties::<f64>(shape, &problem.plate, &PlateQuadrature::default());
     let m = model::build(

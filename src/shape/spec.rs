@@ -146,14 +146,11 @@ pub fn build_shape(spec: &ShapeSpec, base: &Path) -> Result<AnyShape> {
             "from/to go with formula (a spline or ks sets its own range)",
         ));
     }
-    let shape = match kinds[0] {
-        "formula" => formula_shape(spec)?,
-        "spline" => spline_shape(spec.spline.as_ref().expect("kind checked"))
-            .map_err(|e| e.within("", "spline"))?,
-        "ks" => {
-            ks_shape(spec.ks.as_ref().expect("kind checked")).map_err(|e| e.within("", "ks"))?
-        }
-        _ => return file_shape(spec.file.as_deref().unwrap_or_default(), base),
+    let shape = match (&spec.spline, &spec.ks, &spec.file) {
+        (Some(spline), _, _) => spline_shape(spline).map_err(|e| e.within("", "spline"))?,
+        (_, Some(ks), _) => ks_shape(ks).map_err(|e| e.within("", "ks"))?,
+        (_, _, Some(file)) => return file_shape(file, base),
+        _ => formula_shape(spec)?,
     };
     check_radius(&shape, kinds[0])?;
     Ok(shape)

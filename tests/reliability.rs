@@ -1,0 +1,149 @@
+//! Attacks on the inputs: a corpus of bad problem files (tests/bad_inputs/),
+//! an unwritable output folder, and property tests that random input never
+//! panics and random valid shapes and loads never produce NaN.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use kinshape::problem::{Problem, ProblemSpec};
+use proptest::prelude::*;
+
+fn corpus() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad_inputs")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!(
+        "kinshape-reliability-{name}-{}",
+        std::process::id()
+    ));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+#[test]
+fn every_bad_input_in_the_corpus_gets_a_clear_one_line_error_and_no_output() {
+    let dir = scratch("corpus");
+    for entry in std::fs::read_dir(corpus()).unwrap() {
+        let path = entry.unwrap().path();
+        std::fs::copy(&path, dir.join(path.file_name().unwrap())).unwrap();
+    }
+    let manifest = std::fs::read_to_string(corpus().join("manifest.txt")).unwrap();
+    let mut checked = 0;
+    for line in manifest
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
+    {
+        let parts: Vec<&str> = line.split('|').map(str::trim).collect();
+        let (file, command, needle) = (parts[0], parts[1], parts[2]);
+        let out = Command::new(env!("CARGO_BIN_EXE_kinshape"))
+            .args([command, file, "-o", "out"])
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr).to_string();
+        assert_eq!(
+            out.status.code(),
+            Some(2),
+            "{file}: exit code; stderr: {err}"
+        );
+        assert!(
+            err.starts_with("error: ") && err.trim().lines().count() == 1,
+            "{file}: one line: {err}"
+        );
+        assert!(
+            err.contains(needle),
+            "{file}: the message should name {needle:?}: {err}"
+        );
+        assert!(
+            err.contains(file) || err.contains(".csv") || err.contains("nowhere.json"),
+            "{file}: the message should name the file: {err}"
+        );
+        assert!(
+            !err.contains("panicked") && !err.contains("RUST_BACKTRACE"),
+            "{file}: {err}"
+        );
+        assert!(!dir.join("out").exists(), "{file}: output written");
+        checked += 1;
+    }
+    assert!(checked >= 50, "corpus of {checked} cases");
+}
+
+#[test]
+fn an_unwritable_output_folder_is_refused() {
+    let dir = scratch("unwritable");
+    std::fs::write(dir.join("blocker"), "a file, not a folder").unwrap();
+    let problem = Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/paper_ks1.json");
+    let out = Command::new(env!("CARGO_BIN_EXE_kinshape"))
+        .args(["simulate", problem.to_str().unwrap(), "-o", "blocker/out"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("blocker"), "{err}");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+    #[test]
+    fn random_bytes_never_panic_the_problem_parser(bytes in proptest::collection::vec(any::<u8>(), 0..400)) {
+        let text = String::from_utf8_lossy(&bytes);
+        if let Ok(spec) = kinshape::io::parse_json::<ProblemSpec>(&text, "fuzz") {
+            let _ = Problem::from_spec(spec, Path::new("."), "fuzz");
+        }
+    }
+
+    #[test]
+    fn random_json_like_text_never_panics(text in r#"\{("[a-z_]{1,12}": ?(-?[0-9.e]{1,8}|"[a-z0-9*+()/. ]{0,20}"|\{\}|\[\]|true|null), ?){0,6}\}"#) {
+        if let Ok(spec) = kinshape::io::parse_json::<ProblemSpec>(&text, "fuzz") {
+            let _ = Problem::from_spec(spec, Path::new("."), "fuzz");
+        }
+    }
+
+    #[test]
+    fn random_formulas_never_panic(text in r"[-+*/^(), 0-9.a-z]{0,40}") {
+        if let Ok(e) = kinshape::expr::Expr::parse(&text, &["theta", "t"]) {
+            let _: f64 = e.eval(&[1.3, 0.2]);
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    #[test]
+    fn random_valid_shapes_and_loads_never_produce_nan(
+        radii in proptest::collection::vec(0.05f64..0.2, 6..10),
+        fv in 10.0f64..500.0,
+        mass in 0.5f64..5.0,
+        theta0 in 0.0f64..6.28,
+        exact in any::<bool>(),
+        ground in any::<bool>(),
+    ) {
+        let n = radii.len();
+        let theta: Vec<f64> = (0..n).map(|j| std::f64::consts::TAU * j as f64 / n as f64).collect();
+        let setup = if ground {
+            format!(r#"{{"kind": "ground", "fv": {fv}, "axle_mass": {mass}, "friction": {{"mu_s": 0.1, "mu_k": 0.05, "c_f": 5, "treatment": "smooth"}}}}"#)
+        } else {
+            format!(r#"{{"kind": "platform", "platform_mass": {mass}, "fv": {fv}, "friction": {{"mu_s": 0.35, "mu_k": 0.125, "c_f": 9}}}}"#)
+        };
+        let text = format!(
+            r#"{{"shape": {{"spline": {{"theta": {theta:?}, "r": {radii:?}, "periodic": true}}}},
+                "plate": {{"density": 633, "thickness": 0.0159}}, "setup": {setup},
+                "model": "{}", "start": {{"theta": {theta0}}}, "duration": 0.5}}"#,
+            if exact { "exact" } else { "paper" }
+        );
+        let spec: ProblemSpec = kinshape::io::parse_json(&text, "prop").unwrap();
+        // A start in a hollow is refused, which is right; everything else must run clean.
+        if let Ok(problem) = Problem::from_spec(spec, Path::new("."), "prop") {
+            let out = kinshape::report::run_problem(&problem, None).expect("a valid problem runs");
+            for r in &out.rows {
+                prop_assert!([r.t, r.theta, r.x, r.v, r.a, r.kinetic, r.potential].iter().all(|v| v.is_finite()));
+            }
+            prop_assert!(out.summary.t_end > 0.0);
+        }
+    }
+}
