@@ -119,7 +119,7 @@ proptest! {
         radii in proptest::collection::vec(0.05f64..0.2, 6..10),
         fv in 10.0f64..500.0,
         mass in 0.5f64..5.0,
-        theta0 in 0.0f64..6.28,
+        theta0 in 0.0f64..std::f64::consts::TAU,
         exact in any::<bool>(),
         ground in any::<bool>(),
     ) {
