@@ -22,6 +22,7 @@ pub mod design;
 pub mod error;
 pub mod export;
 pub mod expr;
+pub mod fit;
 pub mod friction;
 pub mod geometry;
 pub mod inspect;

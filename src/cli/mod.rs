@@ -3,6 +3,7 @@
 
 mod design;
 mod export;
+mod fit;
 mod info;
 mod reproduce;
 mod shape;
@@ -48,6 +49,7 @@ enum Command {
     Reproduce(reproduce::ReproduceArgs),
     Design(design::DesignArgs),
     Export(export::ExportArgs),
+    Fit(fit::FitArgs),
 }
 
 /// Parse the arguments, run the command, and return the exit code.
@@ -76,6 +78,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Reproduce(args) => reproduce::run(args),
         Command::Design(args) => design::run(args),
         Command::Export(args) => export::run(args),
+        Command::Fit(args) => fit::run(args),
     }
 }
 

@@ -1,0 +1,77 @@
+//! `kinshape fit`: calibrate model parameters to a measured trajectory.
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use crate::error::Result;
+use crate::fit::{fit, read_measured, FitProblem, PARAMETERS};
+use crate::problem::read_problem;
+
+const AFTER: &str = "Fits the named parameters of the problem's model so that its trajectory matches the
+measured one (least squares, the design's Gauss–Newton solver with μ ≥ 0, masses > 0 and
+μ_s ≥ μ_k enforced), starting from the values in the problem file. Each value is reported with
+its standard error from the Jacobian at the solution (σ²(JᵀJ)⁻¹, σ² = ‖r‖²/(m − n)).
+
+Parameters: mu_s, mu_k, c_f (s/m), platform_mass (kg), applied_mass (kg), axle_mass (kg),
+fv_offset (N, added to a constant or measured Fv).
+
+The measured CSV has a header with a time column (s) and the fitted column: x (m, the
+default), v (m/s), a (m/s²) or theta (rad), with x positive in the direction of travel as
+`simulate` writes it.
+
+Examples:
+  kinshape fit problems/paper_ks1.json --measured problems/data/ks1_motion.csv --params mu_s,mu_k,c_f
+  kinshape fit problems/paper_ks2.json --measured run/trajectory.csv --params mu_k --json";
+
+/// Fit model parameters to a measured trajectory.
+#[derive(Debug, Args)]
+#[command(after_long_help = AFTER, after_help = "See --help for the parameters and the CSV.")]
+pub struct FitArgs {
+    /// Problem file (its values are the starting point)
+    problem: PathBuf,
+    /// Measured trajectory CSV
+    #[arg(long, value_name = "FILE")]
+    measured: PathBuf,
+    /// Comma-separated parameter names
+    #[arg(long, value_name = "NAMES", value_delimiter = ',')]
+    params: Vec<String>,
+    /// Column of the CSV to fit (x, v, a or theta)
+    #[arg(long, default_value = "x")]
+    column: String,
+    /// Time column of the CSV
+    #[arg(long, default_value = "t")]
+    time_column: String,
+    /// Most Gauss–Newton iterations
+    #[arg(long, default_value_t = 40)]
+    max_iterations: usize,
+    /// Print {"params": {NAME: {"value", "std"}}, "rms_residual", …} as JSON
+    #[arg(long)]
+    json: bool,
+}
+
+pub(crate) fn run(args: FitArgs) -> Result<()> {
+    let problem = read_problem(&args.problem)?;
+    let measured = read_measured(&args.measured, &args.time_column, &args.column)?;
+    let fp = FitProblem::new(problem, &args.params, measured)?;
+    let report = fit(&fp, args.max_iterations)?;
+    if args.json {
+        println!("{}", crate::io::to_json_pretty(&report)?);
+        return Ok(());
+    }
+    println!(
+        "fit of {} to {} samples of {}: {} after {} iterations, RMS residual {:.4e} (units of {})",
+        args.problem.display(),
+        report.samples,
+        args.measured.display(),
+        report.stop_reason,
+        report.iterations,
+        report.rms_residual,
+        args.column
+    );
+    for (name, e) in &report.params {
+        let what = PARAMETERS.iter().find(|p| p.0 == name).map_or("", |p| p.1);
+        println!("  {name:<14} {:>12.6} ± {:<10.3e} {what}", e.value, e.std);
+    }
+    Ok(())
+}

@@ -1,0 +1,358 @@
+//! Calibration: fit model parameters (friction, masses, a load offset) to a
+//! measured trajectory with the design's Gauss–Newton solver, and report each
+//! value with its standard error from the Jacobian at the solution,
+//! cov = σ²(JᵀJ)⁻¹ with σ² = ‖r‖²/(m − n).
+
+use std::path::Path;
+
+use nalgebra::DMatrix;
+use serde::Serialize;
+
+use crate::design::sqp::{residual_rms, solve, Constraints, LeastSquares, SqpSettings, SqpStop};
+use crate::error::{field_error, Error, Result};
+use crate::load::Load;
+use crate::model::Rig;
+use crate::problem::Problem;
+use crate::report::run_problem;
+use crate::report::trajectory::Row;
+use crate::reproduce::sample;
+
+/// Parameters `fit` can estimate.
+pub const PARAMETERS: &[(&str, &str)] = &[
+    ("mu_s", "static friction coefficient"),
+    ("mu_k", "kinetic friction coefficient"),
+    ("c_f", "Stribeck decay rate, s/m"),
+    ("platform_mass", "platform mass, kg"),
+    ("applied_mass", "mass moving with the rig's carrier, kg"),
+    ("axle_mass", "board + user mass on the ground, kg"),
+    ("fv_offset", "constant added to the load Fv, N"),
+];
+
+/// A measured channel.
+#[derive(Debug, Clone)]
+pub struct Measured {
+    pub t: Vec<f64>,
+    pub value: Vec<f64>,
+    pub channel: fn(&Row) -> f64,
+}
+
+/// The calibration problem. Parameters are scaled by their start values so the
+/// trust region is a relative change.
+pub struct FitProblem {
+    pub problem: Problem,
+    pub names: Vec<String>,
+    pub start: Vec<f64>,
+    pub measured: Measured,
+}
+
+impl FitProblem {
+    /// Check the names and read their start values from the problem.
+    pub fn new(problem: Problem, names: &[String], measured: Measured) -> Result<Self> {
+        if names.is_empty() {
+            return Err(field_error("--params", "expected at least one parameter"));
+        }
+        let mut start = Vec::new();
+        for name in names {
+            start.push(current(&problem, name)?);
+        }
+        if measured.t.len() <= names.len() {
+            return Err(field_error(
+                "--measured",
+                format!(
+                    "expected more samples ({}) than parameters ({})",
+                    measured.t.len(),
+                    names.len()
+                ),
+            ));
+        }
+        Ok(FitProblem {
+            problem,
+            names: names.to_vec(),
+            start,
+            measured,
+        })
+    }
+
+    /// The problem with parameters p (in physical units).
+    pub fn apply(&self, p: &[f64]) -> Problem {
+        let mut problem = self.problem.clone();
+        for (name, value) in self.names.iter().zip(p) {
+            set(&mut problem, name, *value);
+        }
+        problem
+    }
+
+    fn physical(&self, q: &[f64]) -> Vec<f64> {
+        q.iter()
+            .zip(&self.start)
+            .map(|(q, s)| q * scale(*s))
+            .collect()
+    }
+}
+
+fn scale(start: f64) -> f64 {
+    if start.abs() > 1e-12 {
+        start.abs()
+    } else {
+        1.0
+    }
+}
+
+fn current(problem: &Problem, name: &str) -> Result<f64> {
+    let s = &problem.setup;
+    let friction = |f: fn(&crate::friction::Friction) -> f64| {
+        s.friction
+            .as_ref()
+            .map(f)
+            .ok_or_else(|| field_error("--params", format!("{name}: the problem has no friction")))
+    };
+    match name {
+        "mu_s" => friction(|f| f.mu_s),
+        "mu_k" => friction(|f| f.mu_k),
+        "c_f" => friction(|f| f.c_f),
+        "platform_mass" | "applied_mass" => match s.rig {
+            Rig::Platform {
+                platform_mass,
+                applied_mass,
+            } => Ok(if name == "platform_mass" {
+                platform_mass
+            } else {
+                applied_mass
+            }),
+            Rig::Ground => Err(field_error(
+                "--params",
+                format!("{name} needs a platform setup"),
+            )),
+        },
+        "axle_mass" => s
+            .carried
+            .iter()
+            .find(|m| m.name.as_deref() == Some("axle_mass"))
+            .map(|m| m.mass)
+            .ok_or_else(|| {
+                field_error("--params", "axle_mass needs a ground setup with axle_mass")
+            }),
+        "fv_offset" => match &s.fv {
+            Load::Constant(_) | Load::Series { .. } => Ok(0.0),
+            Load::Formula(_) => Err(field_error(
+                "--params",
+                "fv_offset needs fv as a number or a CSV series",
+            )),
+        },
+        _ => Err(field_error(
+            "--params",
+            format!(
+                "unknown parameter '{name}': expected one of {}",
+                PARAMETERS
+                    .iter()
+                    .map(|p| p.0)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        )),
+    }
+}
+
+fn set(problem: &mut Problem, name: &str, value: f64) {
+    let s = &mut problem.setup;
+    match name {
+        "mu_s" | "mu_k" | "c_f" => {
+            if let Some(f) = s.friction.as_mut() {
+                match name {
+                    "mu_s" => f.mu_s = value,
+                    "mu_k" => f.mu_k = value,
+                    _ => f.c_f = value,
+                }
+            }
+        }
+        "platform_mass" | "applied_mass" => {
+            if let Rig::Platform {
+                platform_mass,
+                applied_mass,
+            } = &mut s.rig
+            {
+                if name == "platform_mass" {
+                    *platform_mass = value;
+                } else {
+                    *applied_mass = value;
+                }
+            }
+        }
+        "axle_mass" => {
+            if let Some(m) = s
+                .carried
+                .iter_mut()
+                .find(|m| m.name.as_deref() == Some("axle_mass"))
+            {
+                m.mass = value;
+            }
+        }
+        // `apply` starts from the original problem, so the offset is added once.
+        "fv_offset" => {
+            s.fv = match &s.fv {
+                Load::Constant(c) => Load::Constant(c + value),
+                Load::Series { t, f } => Load::Series {
+                    t: t.clone(),
+                    f: f.iter().map(|v| v + value).collect(),
+                },
+                other => other.clone(),
+            };
+        }
+        _ => {}
+    }
+}
+
+impl LeastSquares for FitProblem {
+    fn dim(&self) -> usize {
+        self.names.len()
+    }
+
+    fn residuals(&self, q: &[f64]) -> Vec<f64> {
+        let problem = self.apply(&self.physical(q));
+        let nan = || vec![f64::NAN; self.measured.t.len()];
+        let Ok(out) = run_problem(&problem, None) else {
+            return nan();
+        };
+        // Past the end of a run (stopped by an edge or at rest) the state is held.
+        let last = out.rows.last().map_or(f64::NAN, self.measured.channel);
+        self.measured
+            .t
+            .iter()
+            .zip(&self.measured.value)
+            .map(|(t, v)| sample(&out.rows, *t, self.measured.channel).unwrap_or(last) - v)
+            .collect()
+    }
+
+    /// Central differences: a handful of parameters, and friction's sign makes
+    /// the trajectory only piecewise smooth in them.
+    fn jacobian(&self, q: &[f64]) -> (Vec<f64>, DMatrix<f64>) {
+        let r = self.residuals(q);
+        let mut jac = DMatrix::zeros(r.len(), q.len());
+        for j in 0..q.len() {
+            let h = 1e-5 * q[j].abs().max(1e-3);
+            let (mut up, mut down) = (q.to_vec(), q.to_vec());
+            up[j] += h;
+            down[j] -= h;
+            let (ru, rd) = (self.residuals(&up), self.residuals(&down));
+            for i in 0..r.len() {
+                jac[(i, j)] = (ru[i] - rd[i]) / (2.0 * h);
+            }
+        }
+        (r, jac)
+    }
+
+    /// Friction coefficients and masses stay physical: p ≥ 0 (masses > 0), μ_s ≥ μ_k.
+    fn constraints(&self, q: &[f64]) -> Constraints {
+        let n = q.len();
+        let mut c = Constraints::none(n);
+        let mut rows = Vec::new();
+        for (j, name) in self.names.iter().enumerate() {
+            if name != "fv_offset" {
+                let floor = if name.ends_with("mass") { 1e-3 } else { 0.0 };
+                let mut g = vec![0.0; n];
+                g[j] = scale(self.start[j]);
+                rows.push((q[j] * scale(self.start[j]) - floor, g));
+            }
+        }
+        if let (Some(s), Some(k)) = (
+            self.names.iter().position(|n| n == "mu_s"),
+            self.names.iter().position(|n| n == "mu_k"),
+        ) {
+            let mut g = vec![0.0; n];
+            g[s] = scale(self.start[s]);
+            g[k] = -scale(self.start[k]);
+            rows.push((q[s] * scale(self.start[s]) - q[k] * scale(self.start[k]), g));
+        }
+        c.ineq = rows.iter().map(|r| r.0).collect();
+        c.ineq_jac = DMatrix::from_fn(rows.len(), n, |i, j| rows[i].1[j]);
+        c.groups = vec![("physical".into(), 0, rows.len())];
+        c
+    }
+}
+
+/// A fitted parameter.
+#[derive(Debug, Clone, Serialize)]
+pub struct Estimate {
+    pub value: f64,
+    pub std: f64,
+}
+
+/// What `fit --json` prints.
+#[derive(Debug, Clone, Serialize)]
+pub struct FitReport {
+    pub params: std::collections::BTreeMap<String, Estimate>,
+    pub rms_residual: f64,
+    pub converged: bool,
+    pub stop_reason: String,
+    pub iterations: usize,
+    pub samples: usize,
+}
+
+/// Fit and report.
+pub fn fit(fp: &FitProblem, max_iterations: usize) -> Result<FitReport> {
+    let q0 = vec![1.0; fp.dim()];
+    let settings = SqpSettings {
+        max_iterations,
+        rms_tolerance: 0.0,
+        initial_radius: 0.3,
+        stagnation: (3, 1e-10),
+        ..SqpSettings::default()
+    };
+    let result = solve(fp, &q0, &settings, |_| {});
+    if result.residuals.iter().any(|r| !r.is_finite()) {
+        return Err(Error::Numerical(
+            "the model could not be run at the fitted parameters".into(),
+        ));
+    }
+    let (_, jac) = fp.jacobian(&result.p);
+    let (m, n) = (result.residuals.len(), fp.dim());
+    let sigma2 = result.residuals.iter().map(|r| r * r).sum::<f64>() / (m - n).max(1) as f64;
+    let info = jac.transpose() * &jac;
+    let cov = info.clone().try_inverse().unwrap_or_else(|| {
+        info.pseudo_inverse(1e-14)
+            .unwrap_or_else(|_| DMatrix::zeros(n, n))
+    }) * sigma2;
+    let p = fp.physical(&result.p);
+    let params = fp
+        .names
+        .iter()
+        .enumerate()
+        .map(|(j, name)| {
+            (
+                name.clone(),
+                Estimate {
+                    value: p[j],
+                    std: cov[(j, j)].max(0.0).sqrt() * scale(fp.start[j]),
+                },
+            )
+        })
+        .collect();
+    let stop_reason = match &result.stop {
+        SqpStop::Converged => "converged".to_string(),
+        SqpStop::SmallStep => "local minimum (the trust region shrank to nothing)".into(),
+        SqpStop::Stagnated => "stagnated: steps stopped improving the fit".into(),
+        SqpStop::MaxIterations => "iteration cap".into(),
+        SqpStop::QpFailure(e) => format!("QP failure: {e}"),
+    };
+    let converged = !matches!(result.stop, SqpStop::MaxIterations | SqpStop::QpFailure(_));
+    Ok(FitReport {
+        params,
+        rms_residual: residual_rms(&result.residuals),
+        converged,
+        stop_reason,
+        iterations: result.iterations,
+        samples: m,
+    })
+}
+
+/// Read a measured channel from a CSV.
+pub fn read_measured(path: &Path, time_column: &str, column: &str) -> Result<Measured> {
+    let (t, value) = crate::load::read_two_columns(path, time_column, column)?;
+    let channel: fn(&Row) -> f64 = match column {
+        "v" => |r| r.v,
+        "a" => |r| r.a,
+        "theta" => |r| r.theta,
+        _ => |r| r.x,
+    };
+    Ok(Measured { t, value, channel })
+}

@@ -1,0 +1,70 @@
+//! `fit` recovers known parameters from a synthetic noisy trajectory, within
+//! the uncertainty it reports.
+
+use std::path::Path;
+
+use kinshape::fit::{fit, FitProblem, Measured};
+use kinshape::problem::{Problem, ProblemSpec};
+
+const TRUTH: &str = r#"{"name": "KS1 smooth", "shape": {"formula": "2.75*0.0254*exp(0.32*theta+0.2*sin(theta))", "from": 0.0, "to": 6.283185307179586},
+ "plate": {"density": 633.0, "thickness": 0.0159},
+ "setup": {"kind": "platform", "platform_mass": 2.5, "fv": 120.0, "friction": {"mu_s": 0.35, "mu_k": 0.125, "c_f": 9.0, "treatment": "smooth"}},
+ "model": "exact", "start": {"theta": 6.1, "omega": 0.0}, "duration": 0.9, "output_rate": 120}"#;
+
+fn problem(text: &str) -> Problem {
+    let spec: ProblemSpec = kinshape::io::parse_json(text, "test").unwrap();
+    Problem::from_spec(spec, Path::new("."), "test").unwrap()
+}
+
+/// Gaussian noise from a fixed-seed generator (Box–Muller on an LCG).
+fn noise(n: usize, sigma: f64) -> Vec<f64> {
+    let mut state: u64 = 0x2545_f491_4f6c_dd1d;
+    let mut uniform = || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    };
+    (0..n)
+        .map(|_| sigma * (-2.0 * uniform().ln()).sqrt() * (std::f64::consts::TAU * uniform()).cos())
+        .collect()
+}
+
+#[test]
+fn fit_recovers_friction_within_its_reported_uncertainty() {
+    let truth = kinshape::report::run_problem(&problem(TRUTH), None).unwrap();
+    let sigma = 5e-4;
+    let e = noise(truth.rows.len(), sigma);
+    let measured = Measured {
+        t: truth.rows.iter().map(|r| r.t).collect(),
+        value: truth.rows.iter().zip(&e).map(|(r, e)| r.x + e).collect(),
+        channel: |r| r.x,
+    };
+    let guess = TRUTH.replace(
+        r#""mu_s": 0.35, "mu_k": 0.125, "c_f": 9.0"#,
+        r#""mu_s": 0.3, "mu_k": 0.1, "c_f": 7.0"#,
+    );
+    let names: Vec<String> = ["mu_s", "mu_k", "c_f"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let fp = FitProblem::new(problem(&guess), &names, measured).unwrap();
+    let report = fit(&fp, 60).unwrap();
+    eprintln!("{report:?}");
+    assert!(
+        (report.rms_residual - sigma).abs() < 0.2 * sigma,
+        "residual ≈ the noise: {} vs {sigma}",
+        report.rms_residual
+    );
+    for (name, value) in [("mu_s", 0.35), ("mu_k", 0.125), ("c_f", 9.0)] {
+        let est = &report.params[name];
+        eprintln!("{name}: {} ± {} (truth {value})", est.value, est.std);
+        assert!(est.std > 0.0 && est.std.is_finite());
+        assert!(
+            (est.value - value).abs() < 3.0 * est.std,
+            "{name}: {} ± {} does not cover {value}",
+            est.value,
+            est.std
+        );
+    }
+}
