@@ -20,6 +20,7 @@
 pub mod cli;
 pub mod design;
 pub mod error;
+pub mod examples;
 pub mod export;
 pub mod expr;
 pub mod fit;
@@ -37,6 +38,7 @@ pub mod report;
 pub mod reproduce;
 pub mod scalar;
 pub mod shape;
+pub mod signal;
 pub mod simulate;
 
 pub use error::{Error, Result};

@@ -122,7 +122,7 @@ pub(crate) fn run(args: DesignArgs) -> Result<()> {
             .map_or(String::new(), |w| format!(", at the warm start {w:.4e}")),
         s.objective_start
     );
-    println!("  result      objective {:.4e}, RMS error {:.4e} (target units: m for x), {} iterations, {} forward sims, {} Jacobians, {:.3} s", s.objective_final, s.rms_error, s.iterations, s.forward_sims, s.jacobians, s.wall_s);
+    println!("  result      objective {:.4e}, RMS error {:.4e} (in the targets' units: m for x, rad for angles), {} iterations, {} forward sims, {} Jacobians, {:.3} s", s.objective_final, s.rms_error, s.iterations, s.forward_sims, s.jacobians, s.wall_s);
     for c in &s.constraints {
         println!(
             "  constraint  {:<22} worst {:>11.4e}{} {}{}",

@@ -2,6 +2,7 @@
 //! is done by the library modules each command calls.
 
 mod design;
+mod examples;
 mod export;
 mod fit;
 mod info;
@@ -50,6 +51,8 @@ enum Command {
     Design(design::DesignArgs),
     Export(export::ExportArgs),
     Fit(fit::FitArgs),
+    /// Write the synthetic example measurement files (problems/data/)
+    ExampleData(examples::ExampleArgs),
 }
 
 /// Parse the arguments, run the command, and return the exit code.
@@ -79,6 +82,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Design(args) => design::run(args),
         Command::Export(args) => export::run(args),
         Command::Fit(args) => fit::run(args),
+        Command::ExampleData(args) => examples::run(args),
     }
 }
 

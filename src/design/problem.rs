@@ -378,6 +378,7 @@ pub fn channel_value<D: Scalar>(
     match channel {
         ChannelName::X => s.y[2],
         ChannelName::Theta => theta,
+        ChannelName::Phi => crate::model::contact::contact(shape, theta).phi(),
         _ => {
             let (f, accel, _) = dynamics.evaluate(D::from(s.t), theta, rate);
             let accel = if s.stuck { D::zero() } else { accel };

@@ -78,6 +78,8 @@ pub enum ChannelName {
     Omega,
     /// d²θ/dt², rad/s².
     ThetaDdot,
+    /// Body rotation φ = −(θ + ψ), rad: e.g. a crutch's angle.
+    Phi,
 }
 
 /// Evenly spaced times from `from` to `to` (both included) every `step` s.

@@ -61,6 +61,7 @@ fn units(channel: &str) -> &'static str {
         "a" => "a (m/s²)",
         "theta" => "θ (rad)",
         "omega" => "dθ/dt (rad/s)",
+        "phi" => "φ (rad)",
         _ => "d²θ/dt² (rad/s²)",
     }
 }
@@ -72,7 +73,10 @@ fn design_table(s: &crate::design::DesignSummary) -> Vec<(String, String)> {
         ("stop".into(), s.stop_reason.clone()),
         (
             "RMS target error".into(),
-            format!("{:.4e} (target units: m for x)", s.rms_error),
+            format!(
+                "{:.4e} (in the targets' units: m for x, rad for angles)",
+                s.rms_error
+            ),
         ),
         (
             "objective at the problem's shape".into(),

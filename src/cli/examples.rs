@@ -1,0 +1,36 @@
+//! `kinshape example-data`: the synthetic measurement files in problems/data/.
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use crate::error::{Error, Result};
+
+const AFTER: &str = "Writes, from documented synthetic models (no external data; see problems/data/README.md):
+  wii_board.csv    t (s), back_N, front_N: Wii Balance Board loads, 50 Hz, 5 N steps, 800 N user rocking every 2.6 s
+  gems_stance.csv  t (s), fv (N): one 0.6 s stance of a 75 kg walker, double hump peaking ≈ 1.1 body weight, 100 Hz
+  ks1_motion.csv   t (s), x (m), v (m/s), a (m/s²): the KS1 platform simulated (exact model) at 120 Hz with
+                   0.5 mm marker noise; v and a by a zero-phase first-order Butterworth at 10 Hz, as the paper
+
+Example:
+  kinshape example-data -o problems/data";
+
+/// Write the example measurement files.
+#[derive(Debug, Args)]
+#[command(after_long_help = AFTER, after_help = "See --help for the files and their models.")]
+pub struct ExampleArgs {
+    /// Output folder
+    #[arg(short, long, value_name = "DIR", default_value = "problems/data")]
+    output: PathBuf,
+    /// Folder with paper_ks1.json
+    #[arg(long, value_name = "DIR", default_value = "problems")]
+    problems: PathBuf,
+}
+
+pub(crate) fn run(args: ExampleArgs) -> Result<()> {
+    std::fs::create_dir_all(&args.output).map_err(|e| Error::io(args.output.display(), &e))?;
+    for name in crate::examples::write_examples(&args.output, &args.problems)? {
+        println!("wrote {}/{name}", args.output.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,110 @@
+//! Example measurement files the program makes itself from documented
+//! synthetic models (no external data), for the shipped problems and the
+//! README tour. A fixed-seed generator keeps them reproducible.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use crate::error::Result;
+use crate::io::write_atomic;
+use crate::signal::{differentiate, filtfilt_lowpass};
+
+/// A small deterministic generator (64-bit LCG) with uniform and Gaussian draws.
+pub struct Noise(u64);
+
+impl Noise {
+    pub fn new(seed: u64) -> Self {
+        Noise(seed)
+    }
+
+    /// Uniform on (0, 1).
+    pub fn uniform(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((self.0 >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+
+    /// Normal with standard deviation `sigma` (Box–Muller).
+    pub fn gaussian(&mut self, sigma: f64) -> f64 {
+        sigma * (-2.0 * self.uniform().ln()).sqrt() * (std::f64::consts::TAU * self.uniform()).cos()
+    }
+}
+
+/// Vertical ground reaction of a walker over one stance, N: a double hump
+/// with peaks ≈ 1.1 body weight and a 0.8 BW valley at mid-stance.
+pub fn stance_force(body_mass: f64, t: f64, stance: f64) -> f64 {
+    let w = body_mass * crate::model::GRAVITY;
+    if !(0.0..=stance).contains(&t) {
+        return 0.0;
+    }
+    let s = std::f64::consts::PI * t / stance;
+    w * (1.178 * s.sin() + 0.378 * (3.0 * s).sin())
+}
+
+/// Wii Balance Board loads under the back and front wheels while a user of
+/// `weight` N rocks with a 2.6 s period: 50 Hz, quantised to 5 N (the board's
+/// resolution) with ±2 N of noise.
+pub fn wii_board_csv(weight: f64, seconds: f64, noise: &mut Noise) -> String {
+    let mut out = String::from("t,back_N,front_N\n");
+    let n = (seconds * 50.0) as usize;
+    for k in 0..=n {
+        let t = k as f64 / 50.0;
+        let share = 0.5 + 0.45 * (std::f64::consts::TAU * t / 2.6).sin();
+        let mut q = |f: f64| (((f + 4.0 * (noise.uniform() - 0.5)) / 5.0).round() * 5.0).max(0.0);
+        let (back, front) = (q(weight * share), q(weight * (1.0 - share)));
+        let _ = writeln!(out, "{t:.2},{back:.0},{front:.0}");
+    }
+    out
+}
+
+/// A force-plate stance for a 75 kg walker: 100 Hz, ±5 N noise.
+pub fn stance_csv(body_mass: f64, stance: f64, noise: &mut Noise) -> String {
+    let mut out = String::from("t,fv\n");
+    let n = (stance * 100.0).round() as usize;
+    for k in 0..=n {
+        let t = k as f64 / 100.0;
+        let f = (stance_force(body_mass, t, stance) + 5.0 * (2.0 * noise.uniform() - 1.0)).max(0.0);
+        let _ = writeln!(out, "{t:.2},{f:.1}");
+    }
+    out
+}
+
+/// Motion capture of a platform at 120 Hz: x(t) from a simulated trajectory
+/// plus 0.5 mm marker noise, v and a by the paper's processing (first-order
+/// Butterworth 10 Hz, zero phase, then central differences).
+pub fn motion_csv(t: &[f64], x: &[f64], noise: &mut Noise) -> String {
+    let (t, x) = crate::signal::resample(t, x, 1.0 / 120.0);
+    let measured: Vec<f64> = x.iter().map(|v| v + noise.gaussian(5e-4)).collect();
+    let v = filtfilt_lowpass(&differentiate(&measured, 1.0 / 120.0), 10.0, 120.0);
+    let a = differentiate(&v, 1.0 / 120.0);
+    let mut out = String::from("t,x,v,a\n");
+    for i in 0..t.len() {
+        let _ = writeln!(
+            out,
+            "{:.6},{:.6},{:.6},{:.6}",
+            t[i], measured[i], v[i], a[i]
+        );
+    }
+    out
+}
+
+/// Write every example file into `dir`, simulating KS1 from `problems`.
+pub fn write_examples(dir: &Path, problems: &Path) -> Result<Vec<String>> {
+    let mut noise = Noise::new(20161208);
+    let ks1 = crate::problem::read_problem(&problems.join("paper_ks1.json"))?;
+    let run = crate::report::run_problem(&ks1, Some(crate::model::ModelKind::Exact))?;
+    let (t, x): (Vec<f64>, Vec<f64>) = run.rows.iter().map(|r| (r.t, r.x)).unzip();
+    let files = [
+        ("wii_board.csv", wii_board_csv(800.0, 6.0, &mut noise)),
+        ("gems_stance.csv", stance_csv(75.0, 0.6, &mut noise)),
+        ("ks1_motion.csv", motion_csv(&t, &x, &mut noise)),
+    ];
+    let mut names = Vec::new();
+    for (name, text) in files {
+        write_atomic(&dir.join(name), text.as_bytes())?;
+        names.push(name.to_string());
+    }
+    Ok(names)
+}
