@@ -36,6 +36,7 @@ pub mod plate;
 pub mod problem;
 pub mod report;
 pub mod reproduce;
+pub mod ride;
 pub mod scalar;
 pub mod shape;
 pub mod signal;

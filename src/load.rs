@@ -36,6 +36,9 @@ pub struct CsvLoadSpec {
     /// Multiplies every value (e.g. a sign, or N per unit).
     #[serde(default = "one")]
     pub scale: f64,
+    /// Seconds subtracted from the file's times: the run's t = 0 is the file's `time_offset`.
+    #[serde(default)]
+    pub time_offset: f64,
 }
 
 fn default_time_column() -> String {

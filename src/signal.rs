@@ -4,7 +4,7 @@
 
 /// Linear interpolation of (t, y) at uniform times from t₀ every `dt` s.
 pub fn resample(t: &[f64], y: &[f64], dt: f64) -> (Vec<f64>, Vec<f64>) {
-    if t.len() < 2 || !(dt > 0.0) {
+    if t.len() < 2 || dt.is_nan() || dt <= 0.0 {
         return (t.to_vec(), y.to_vec());
     }
     let n = ((t[t.len() - 1] - t[0]) / dt + 1e-9).floor() as usize + 1;

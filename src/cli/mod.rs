@@ -7,6 +7,7 @@ mod export;
 mod fit;
 mod info;
 mod reproduce;
+mod ride;
 mod shape;
 mod simulate;
 
@@ -53,6 +54,7 @@ enum Command {
     Fit(fit::FitArgs),
     /// Write the synthetic example measurement files (problems/data/)
     ExampleData(examples::ExampleArgs),
+    Ride(ride::RideArgs),
 }
 
 /// Parse the arguments, run the command, and return the exit code.
@@ -83,6 +85,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Export(args) => export::run(args),
         Command::Fit(args) => fit::run(args),
         Command::ExampleData(args) => examples::run(args),
+        Command::Ride(args) => ride::run(args),
     }
 }
 

@@ -1,0 +1,394 @@
+//! The kinetic board end to end (paper Section 5): two wheels engaged one
+//! after the other under measured loads, the board coasting on its rollers
+//! between engagements.
+//!
+//! A wheel engages when its measured load rises above a threshold while the
+//! board rolls; it then rolls (ground setup, board + user carried
+//! horizontally, eq 30) from its start angle at the board's speed until its
+//! radial edge meets the ground (the rollers take over) or its load falls
+//! below the threshold, and its spring resets it. Between engagements the
+//! board coasts: (m_board + m_user) v̇ = −μ(v)·N with N the board's and
+//! user's weight, with the same friction law (eq 20) and its own
+//! coefficients (rollers and casters roll far more freely than the paper's
+//! engaged-wheel friction, which would stop the board in a quarter second).
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{field_error, Error, Result};
+use crate::friction::{Friction, FrictionSpec};
+use crate::load::{read_two_columns, Load};
+use crate::model::{CarriedMass, ModelKind, Moves, Rig, Setup, GRAVITY};
+use crate::plate::{Plate, PlateSpec};
+use crate::problem::{Problem, ProblemSpec, StartSpec};
+use crate::report::run_problem;
+use crate::report::trajectory::Row;
+use crate::shape::{load_shape, AnyShape, ShapeSpec};
+
+/// One wheel of the board.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WheelSpec {
+    pub name: String,
+    pub shape: ShapeSpec,
+    pub plate: PlateSpec,
+    /// Column of the loads CSV pressing on this wheel, N.
+    pub load_column: String,
+    /// Contact angle the spring resets it to, rad.
+    pub start_theta: f64,
+}
+
+/// The `ride` problem file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RideSpec {
+    pub name: String,
+    /// kg
+    pub board_mass: f64,
+    /// kg
+    pub user_mass: f64,
+    pub friction: FrictionSpec,
+    /// Rolling resistance while coasting on the rollers (default: `friction`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coast_friction: Option<FrictionSpec>,
+    /// CSV of the loads, relative to the file.
+    pub loads: String,
+    #[serde(default = "default_time")]
+    pub time_column: String,
+    pub wheels: Vec<WheelSpec>,
+    /// A wheel engages above this load, N.
+    pub engage_above: f64,
+    /// Board speed at t = 0, m/s.
+    pub initial_speed: f64,
+    /// s
+    pub duration: f64,
+    #[serde(default = "default_model")]
+    pub model: ModelKind,
+}
+
+fn default_time() -> String {
+    "t".into()
+}
+
+fn default_model() -> ModelKind {
+    ModelKind::Paper
+}
+
+/// A validated wheel with its measured load.
+pub struct Wheel {
+    name: String,
+    shape: AnyShape,
+    shape_spec: ShapeSpec,
+    plate: Plate,
+    plate_spec: PlateSpec,
+    t: Vec<f64>,
+    load: Vec<f64>,
+    start_theta: f64,
+}
+
+impl Wheel {
+    fn load_at(&self, t: f64) -> f64 {
+        Load::Series {
+            t: self.t.clone(),
+            f: self.load.clone(),
+        }
+        .eval(0.0, t)
+    }
+}
+
+/// One sample of the ride.
+#[derive(Debug, Clone, Serialize)]
+pub struct RideRow {
+    pub t: f64,
+    pub x: f64,
+    pub v: f64,
+    pub a: f64,
+    /// The engaged wheel, or "coast".
+    pub phase: String,
+}
+
+/// What a ride reports.
+#[derive(Debug, Clone, Serialize)]
+pub struct RideSummary {
+    pub name: String,
+    pub model: ModelKind,
+    pub distance_m: f64,
+    pub mean_speed_m_s: f64,
+    pub engagements: Vec<Engagement>,
+}
+
+/// One wheel engagement.
+#[derive(Debug, Clone, Serialize)]
+pub struct Engagement {
+    pub wheel: String,
+    pub t_start: f64,
+    pub t_end: f64,
+    pub stop: String,
+    pub peak_a: f64,
+    pub speed_gain: f64,
+}
+
+/// Read and validate a ride file.
+pub fn read_ride(path: &Path) -> Result<(RideSpec, Vec<Wheel>)> {
+    let origin = path.display().to_string();
+    let spec: RideSpec = crate::io::read_json(path)?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    for (v, name) in [
+        (spec.board_mass, "board_mass"),
+        (spec.user_mass, "user_mass"),
+        (spec.duration, "duration"),
+        (spec.engage_above, "engage_above"),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(Error::input(
+                &origin,
+                name,
+                format!("expected a value > 0, got {v}"),
+            ));
+        }
+    }
+    if !(spec.initial_speed.is_finite() && spec.initial_speed >= 0.0) {
+        return Err(Error::input(
+            &origin,
+            "initial_speed",
+            "expected a speed ≥ 0 m/s",
+        ));
+    }
+    spec.friction
+        .build()
+        .map_err(|e| e.within(&origin, "friction"))?;
+    if let Some(c) = &spec.coast_friction {
+        c.build().map_err(|e| e.within(&origin, "coast_friction"))?;
+    }
+    let mut wheels = Vec::new();
+    for (i, w) in spec.wheels.iter().enumerate() {
+        let field = format!("wheels[{i}]");
+        let shape = load_shape(&w.shape, base, &origin, &format!("{field}.shape"))?;
+        let plate = w
+            .plate
+            .build()
+            .map_err(|e| e.within(&origin, &format!("{field}.plate")))?;
+        let (t, load) =
+            read_two_columns(&base.join(&spec.loads), &spec.time_column, &w.load_column)?;
+        wheels.push(Wheel {
+            name: w.name.clone(),
+            shape,
+            shape_spec: w.shape.clone(),
+            plate,
+            plate_spec: w.plate.clone(),
+            t,
+            load,
+            start_theta: w.start_theta,
+        });
+    }
+    if wheels.is_empty() {
+        return Err(Error::input(
+            &origin,
+            "wheels",
+            "expected at least one wheel",
+        ));
+    }
+    check_wheels(&wheels).map_err(|e| e.within(&origin, ""))?;
+    Ok((spec, wheels))
+}
+
+/// Coasting on the rollers: RK4 on v with (m_board + m_user) v̇ = −μ(v)·N.
+fn coast(v: f64, dt: f64, friction: &Friction, mass: f64) -> (f64, f64) {
+    let normal = mass * GRAVITY;
+    let accel = |v: f64| {
+        if v > 0.0 {
+            -friction.mu(v, Some(1.0)) * normal / mass
+        } else {
+            0.0
+        }
+    };
+    let (k1, k2) = (accel(v), accel(v + 0.5 * dt * accel(v)));
+    let k3 = accel(v + 0.5 * dt * k2);
+    let k4 = accel(v + dt * k3);
+    let v1 = (v + dt * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0).max(0.0);
+    (v1, accel(v))
+}
+
+fn engage(spec: &RideSpec, wheel: &Wheel, t0: f64, v0: f64, until: f64) -> Result<Vec<Row>> {
+    let shift: Vec<f64> = wheel.t.iter().map(|t| t - t0).collect();
+    let setup = Setup {
+        rig: Rig::Ground,
+        fv: Load::Series {
+            t: shift,
+            f: wheel.load.clone(),
+        },
+        fh: None,
+        body_angle: None,
+        carried: vec![CarriedMass {
+            mass: spec.board_mass + spec.user_mass,
+            moves: Moves::Horizontal,
+            weight_on_shape: false,
+            name: Some("axle_mass".into()),
+        }],
+        friction: Some(spec.friction.build()?),
+    };
+    let r = crate::shape::Shape::<f64>::radius(&wheel.shape, wheel.start_theta);
+    let lever = crate::geometry::support_distance(&r);
+    // v = lever·q̇; θ̇ = −q̇ (paper) or −q̇/κ (exact).
+    let per_rate = if spec.model == ModelKind::Exact {
+        crate::geometry::convexity(&r)
+    } else {
+        1.0
+    };
+    let spec_stub = ProblemSpec {
+        name: Some(wheel.name.clone()),
+        shape: wheel.shape_spec.clone(),
+        plate: wheel.plate_spec.clone(),
+        setup: crate::model::SetupSpec::Ground(crate::model::GroundSpec {
+            fv: crate::load::LoadSpec::Constant(0.0),
+            fh: None,
+            axle_mass: None,
+            carried: Vec::new(),
+            friction: None,
+            load_direction: None,
+        }),
+        model: spec.model,
+        model_options: Default::default(),
+        start: StartSpec {
+            theta: wheel.start_theta,
+            omega: -v0 / (lever * per_rate),
+        },
+        duration: (until - t0).max(1e-3),
+        output_rate: 100.0,
+        integrator: None,
+        stop_on_reversal: false,
+        design: None,
+    };
+    let problem = Problem {
+        name: wheel.name.clone(),
+        shape: wheel.shape.clone(),
+        plate: wheel.plate,
+        setup,
+        model: spec.model,
+        options: Default::default(),
+        theta0: wheel.start_theta,
+        omega0: spec_stub.start.omega,
+        duration: spec_stub.duration,
+        output_rate: 100.0,
+        method: crate::integrate::Method::Dopri {
+            rtol: 1e-9,
+            atol: 1e-12,
+            max_step: 0.005,
+        },
+        stop_on_reversal: false,
+        base: std::path::PathBuf::from("."),
+        spec: spec_stub,
+    };
+    Ok(run_problem(&problem, None)?.rows)
+}
+
+/// Simulate the ride.
+pub fn ride(spec: &RideSpec, wheels: &[Wheel]) -> Result<(Vec<RideRow>, RideSummary)> {
+    let friction = spec
+        .coast_friction
+        .as_ref()
+        .unwrap_or(&spec.friction)
+        .build()?;
+    let mass = spec.board_mass + spec.user_mass;
+    let dt = 0.01;
+    let (mut t, mut x, mut v) = (0.0, 0.0, spec.initial_speed);
+    let mut rows = vec![RideRow {
+        t,
+        x,
+        v,
+        a: 0.0,
+        phase: "coast".into(),
+    }];
+    let mut engagements = Vec::new();
+    // A wheel may engage again only after its load has fallen below the threshold.
+    let mut armed: Vec<bool> = wheels
+        .iter()
+        .map(|w| w.load_at(0.0) <= spec.engage_above)
+        .collect();
+    while t < spec.duration - 1e-9 {
+        let ready = (0..wheels.len())
+            .filter(|&i| armed[i] && wheels[i].load_at(t) > spec.engage_above)
+            .max_by(|a, b| wheels[*a].load_at(t).total_cmp(&wheels[*b].load_at(t)));
+        if let (Some(i), true) = (ready, v > 1e-4) {
+            let w = &wheels[i];
+            let mut until = t;
+            while until < spec.duration && w.load_at(until) > spec.engage_above {
+                until += dt;
+            }
+            let phase = engage(spec, w, t, v, until.min(spec.duration))?;
+            let (x0, v_start, t_start) = (x, v, t);
+            let mut peak: f64 = 0.0;
+            for r in phase.iter().skip(1) {
+                peak = peak.max(r.a.abs());
+                rows.push(RideRow {
+                    t: t_start + r.t,
+                    x: x0 + r.x,
+                    v: r.v,
+                    a: r.a,
+                    phase: w.name.clone(),
+                });
+            }
+            if let Some(last) = phase.last() {
+                t = t_start + last.t.max(dt);
+                x = x0 + last.x;
+                v = last.v.max(0.0);
+            }
+            armed[i] = false;
+            engagements.push(Engagement {
+                wheel: w.name.clone(),
+                t_start,
+                t_end: t,
+                stop: "rollers or unloaded".into(),
+                peak_a: peak,
+                speed_gain: v - v_start,
+            });
+            continue;
+        }
+        let (v1, a) = coast(v, dt, &friction, mass);
+        x += 0.5 * (v + v1) * dt;
+        v = v1;
+        t += dt;
+        for (k, w) in wheels.iter().enumerate() {
+            if w.load_at(t) <= spec.engage_above {
+                armed[k] = true;
+            }
+        }
+        rows.push(RideRow {
+            t,
+            x,
+            v,
+            a,
+            phase: "coast".into(),
+        });
+    }
+    if rows
+        .iter()
+        .any(|r| !(r.x.is_finite() && r.v.is_finite() && r.a.is_finite()))
+    {
+        return Err(Error::Numerical("non-finite state in the ride".into()));
+    }
+    let distance = rows.last().map_or(0.0, |r| r.x);
+    let summary = RideSummary {
+        name: spec.name.clone(),
+        model: spec.model,
+        distance_m: distance,
+        mean_speed_m_s: distance / t.max(1e-9),
+        engagements,
+    };
+    Ok((rows, summary))
+}
+
+/// Refuse a wheel whose start angle is off its shape.
+pub fn check_wheels(wheels: &[Wheel]) -> Result<()> {
+    for w in wheels {
+        let d = crate::shape::Shape::<f64>::domain(&w.shape);
+        if !d.contains(w.start_theta) {
+            return Err(field_error(
+                format!("wheels.{}.start_theta", w.name),
+                format!("expected an angle on [{}, {}] rad", d.from, d.to),
+            ));
+        }
+    }
+    Ok(())
+}
