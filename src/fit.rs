@@ -345,6 +345,43 @@ pub fn fit(fp: &FitProblem, max_iterations: usize) -> Result<FitReport> {
     })
 }
 
+/// Velocity or acceleration from measured positions, processed as the paper
+/// did: resampled to `rate_hz`, differentiated, low-passed with a zero-phase
+/// first-order Butterworth at `cutoff_hz`, differentiated again for a.
+pub fn derive(
+    measured: &Measured,
+    channel: &str,
+    rate_hz: f64,
+    cutoff_hz: f64,
+) -> Result<Measured> {
+    if !(rate_hz.is_finite()
+        && rate_hz > 0.0
+        && cutoff_hz.is_finite()
+        && cutoff_hz > 0.0
+        && cutoff_hz < rate_hz / 2.0)
+    {
+        return Err(field_error(
+            "--filter-hz",
+            format!("expected 0 < cutoff < rate/2 = {} Hz", rate_hz / 2.0),
+        ));
+    }
+    let dt = 1.0 / rate_hz;
+    let (t, x) = crate::signal::resample(&measured.t, &measured.value, dt);
+    let v =
+        crate::signal::filtfilt_lowpass(&crate::signal::differentiate(&x, dt), cutoff_hz, rate_hz);
+    let (value, channel): (Vec<f64>, fn(&Row) -> f64) = match channel {
+        "v" => (v, |r| r.v),
+        "a" => (crate::signal::differentiate(&v, dt), |r| r.a),
+        other => {
+            return Err(field_error(
+                "--derive",
+                format!("expected v or a, got {other}"),
+            ))
+        }
+    };
+    Ok(Measured { t, value, channel })
+}
+
 /// Read a measured channel from a CSV; rows where either cell is blank (a
 /// curve not drawn, a marker lost) are skipped.
 pub fn read_measured(path: &Path, time_column: &str, column: &str) -> Result<Measured> {

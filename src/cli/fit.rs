@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use clap::Args;
 
 use crate::error::Result;
-use crate::fit::{fit, read_measured, FitProblem, PARAMETERS};
+use crate::fit::{derive, fit, read_measured, FitProblem, PARAMETERS};
 use crate::problem::read_problem;
 
 const AFTER: &str = "Fits the named parameters of the problem's model so that its trajectory matches the
@@ -22,7 +22,8 @@ default), v (m/s), a (m/s²) or theta (rad), with x positive in the direction of
 
 Examples:
   kinshape fit problems/paper_ks1.json --measured problems/data/ks1_motion.csv --params mu_s,mu_k,c_f
-  kinshape fit problems/paper_ks2.json --measured run/trajectory.csv --params mu_k --json";
+  kinshape fit problems/paper_ks2.json --measured run/trajectory.csv --params mu_k --json
+  kinshape fit problems/paper_ks1.json --measured problems/data/ks1_motion.csv --params mu_k --derive v --filter-hz 10";
 
 /// Fit model parameters to a measured trajectory.
 #[derive(Debug, Args)]
@@ -42,6 +43,16 @@ pub struct FitArgs {
     /// Time column of the CSV
     #[arg(long, default_value = "t")]
     time_column: String,
+    /// Fit v or a derived from the measured positions (resampled, differentiated,
+    /// zero-phase low-passed as the paper did) instead of the column itself
+    #[arg(long, value_name = "v|a")]
+    derive: Option<String>,
+    /// Resampling rate for --derive, Hz
+    #[arg(long, value_name = "HZ", default_value_t = 120.0)]
+    rate_hz: f64,
+    /// Low-pass cutoff for --derive, Hz (the paper: first-order Butterworth, 10 Hz)
+    #[arg(long, value_name = "HZ", default_value_t = 10.0)]
+    filter_hz: f64,
     /// Most Gauss–Newton iterations
     #[arg(long, default_value_t = 40)]
     max_iterations: usize,
@@ -52,7 +63,10 @@ pub struct FitArgs {
 
 pub(crate) fn run(args: FitArgs) -> Result<()> {
     let problem = read_problem(&args.problem)?;
-    let measured = read_measured(&args.measured, &args.time_column, &args.column)?;
+    let mut measured = read_measured(&args.measured, &args.time_column, &args.column)?;
+    if let Some(channel) = &args.derive {
+        measured = derive(&measured, channel, args.rate_hz, args.filter_hz)?;
+    }
     let fp = FitProblem::new(problem, &args.params, measured)?;
     let report = fit(&fp, args.max_iterations)?;
     if args.json {
