@@ -81,7 +81,7 @@ pub(crate) fn run(args: FitArgs) -> Result<()> {
         report.stop_reason,
         report.iterations,
         report.rms_residual,
-        args.column
+        args.derive.as_deref().unwrap_or(&args.column)
     );
     for (name, e) in &report.params {
         let what = PARAMETERS.iter().find(|p| p.0 == name).map_or("", |p| p.1);
