@@ -40,6 +40,28 @@ pub struct Row {
     pub energy_balance: f64,
 }
 
+impl Row {
+    /// The channels in the order of trajectory.csv's columns.
+    pub fn values(&self) -> [f64; 14] {
+        [
+            self.t,
+            self.theta,
+            self.x,
+            self.v,
+            self.a,
+            self.a_eq22,
+            self.phi,
+            self.omega,
+            self.rate,
+            self.kinetic,
+            self.potential,
+            self.work_applied,
+            self.work_friction,
+            self.energy_balance,
+        ]
+    }
+}
+
 /// What a run reports.
 #[derive(Debug, Clone, Serialize)]
 pub struct Summary {
@@ -196,24 +218,7 @@ fn energy_reference(mut rows: Vec<Row>) -> Vec<Row> {
 }
 
 fn row_is_finite(r: &Row) -> bool {
-    [
-        r.t,
-        r.theta,
-        r.x,
-        r.v,
-        r.a,
-        r.a_eq22,
-        r.phi,
-        r.omega,
-        r.rate,
-        r.kinetic,
-        r.potential,
-        r.work_applied,
-        r.work_friction,
-        r.energy_balance,
-    ]
-    .iter()
-    .all(|v| v.is_finite())
+    r.values().iter().all(|v| v.is_finite())
 }
 
 /// First time at which a channel changes sign (linear interpolation), once it

@@ -19,22 +19,7 @@ pub fn trajectory_csv(rows: &[Row]) -> String {
     out.push_str(COLUMNS);
     out.push('\n');
     for r in rows {
-        let values = [
-            r.t,
-            r.theta,
-            r.x,
-            r.v,
-            r.a,
-            r.a_eq22,
-            r.phi,
-            r.omega,
-            r.rate,
-            r.kinetic,
-            r.potential,
-            r.work_applied,
-            r.work_friction,
-            r.energy_balance,
-        ];
+        let values = r.values();
         let line: Vec<String> = values.iter().map(|v| format!("{v:.12e}")).collect();
         let _ = writeln!(out, "{}", line.join(","));
     }
