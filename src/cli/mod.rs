@@ -31,9 +31,12 @@ sin cos tan asin acos atan atan2 sinh cosh tanh exp ln log10 sqrt abs pow min ma
 `-theta^2` means −(θ²).
 
 Start here:
-  kinshape shape                      # the paper's back board wheel (eqs 31–33) → shape.json
-  kinshape info shape.json            # its mass, inertia, extremes, convexity
-  kinshape simulate problems/paper_ks1.json -o out/ks1   # roll it: trajectory, summary, plots";
+  kinshape design                                   # design the built-in GEMS-like shoe wheel → out/design/
+  kinshape export out/design/shape.json --dxf wheel.dxf --svg wheel.svg   # files to cut it
+  kinshape shape                                    # the paper's back board wheel (eqs 31–33) → shape.json
+  kinshape info shape.json                          # its mass, inertia, extremes, convexity
+  kinshape simulate problems/paper_ks1.json -o out/ks1   # roll it: trajectory, summary, report.html
+  kinshape reproduce -o results/reproduction --force     # the paper's cases against its figures";
 
 /// Top-level arguments.
 #[derive(Debug, Parser)]
