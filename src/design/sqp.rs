@@ -260,6 +260,10 @@ fn solve_qp(
     let qp_settings = DefaultSettingsBuilder::default()
         .verbose(false)
         .max_iter(200)
+        .equilibrate_enable(false)
+        .tol_gap_abs(1e-7)
+        .tol_gap_rel(1e-7)
+        .tol_feas(1e-7)
         .build()
         .map_err(|e| format!("{e:?}"))?;
     let mut solver =
