@@ -101,7 +101,7 @@ impl Default for SqpSettings {
             accept_ratio: 1e-4,
             damping: 1e-9,
             feasibility_tolerance: 1e-9,
-            stagnation: (4, 1e-9),
+            stagnation: (4, 1e-6),
         }
     }
 }
@@ -200,6 +200,8 @@ fn candidate_rows(c: &Constraints, radius: f64) -> Vec<usize> {
         .collect()
 }
 
+/// The QP for one step: first to 1e-7 without equilibration (fast), and if
+/// clarabel cannot solve that, once more with its careful defaults.
 fn solve_qp(
     r: &[f64],
     jac: &DMatrix<f64>,
@@ -207,6 +209,20 @@ fn solve_qp(
     radius: f64,
     damping: f64,
     penalty: f64,
+) -> Result<Step, String> {
+    solve_qp_with(r, jac, c, radius, damping, penalty, true)
+        .or_else(|_| solve_qp_with(r, jac, c, radius, damping, penalty, false))
+}
+
+#[allow(clippy::too_many_arguments)]
+fn solve_qp_with(
+    r: &[f64],
+    jac: &DMatrix<f64>,
+    c: &Constraints,
+    radius: f64,
+    damping: f64,
+    penalty: f64,
+    fast: bool,
 ) -> Result<Step, String> {
     let n = jac.ncols();
     let jt = jac.transpose();
@@ -257,13 +273,14 @@ fn solve_qp(
         SupportedConeT::NonnegativeConeT(ni + 1),
         SupportedConeT::SecondOrderConeT(n + 1),
     ];
+    let tolerance = if fast { 1e-7 } else { 1e-8 };
     let qp_settings = DefaultSettingsBuilder::default()
         .verbose(false)
         .max_iter(200)
-        .equilibrate_enable(false)
-        .tol_gap_abs(1e-7)
-        .tol_gap_rel(1e-7)
-        .tol_feas(1e-7)
+        .equilibrate_enable(!fast)
+        .tol_gap_abs(tolerance)
+        .tol_gap_rel(tolerance)
+        .tol_feas(tolerance)
         .build()
         .map_err(|e| format!("{e:?}"))?;
     let mut solver =
