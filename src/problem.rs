@@ -121,6 +121,43 @@ pub struct Problem {
     pub base: PathBuf,
 }
 
+impl Problem {
+    /// This problem's setup as an f64 model of `kind` for `shape` (its own or
+    /// a reference shape), with the plate's mass properties.
+    pub fn model_for<'a>(
+        &'a self,
+        shape: &'a dyn Shape<f64>,
+        kind: ModelKind,
+    ) -> (
+        Box<dyn crate::model::Model<f64> + 'a>,
+        crate::plate::MassProperties<f64>,
+    ) {
+        let plate = crate::plate::properties::<f64>(
+            shape,
+            &self.plate,
+            &crate::plate::PlateQuadrature::default(),
+        );
+        let parts = crate::model::ModelParts {
+            shape,
+            plate,
+            setup: &self.setup,
+            options: self.options,
+        };
+        (crate::model::build(kind, parts), plate)
+    }
+
+    /// Run settings of this problem over `duration` s.
+    pub fn run_settings(&self, duration: f64) -> crate::simulate::RunSettings {
+        crate::simulate::RunSettings {
+            duration,
+            output_rate: self.output_rate,
+            method: self.method,
+            stop_on_reversal: self.stop_on_reversal,
+            loads_vary: self.setup.varies_in_time(),
+        }
+    }
+}
+
 /// Read and validate a problem file.
 pub fn read_problem(path: &Path) -> Result<Problem> {
     let spec: ProblemSpec = crate::io::read_json(path)?;

@@ -6,12 +6,12 @@ use super::problem::{DesignProblem, Scenario, Target, TargetKind};
 use super::spec::{ChannelName, DesignSpec, TargetSpec};
 use crate::error::{field_error, Error, Result};
 use crate::expr::Expr;
-use crate::model::{self, ModelParts, SetupSpec};
+use crate::model::SetupSpec;
 use crate::numeric::spline::SplineBasis;
-use crate::plate::{properties, PlateQuadrature};
+use crate::plate::PlateQuadrature;
 use crate::problem::Problem;
 use crate::shape::{load_shape, Shape};
-use crate::simulate::{initial_state, simulate_at, Dynamics, RunSettings};
+use crate::simulate::{initial_state, simulate_at, Dynamics};
 
 const TAU: f64 = std::f64::consts::TAU;
 /// Most knots accepted.
@@ -374,22 +374,10 @@ fn simulate_reference(
 ) -> Result<Vec<f64>> {
     let shape = load_shape(reference, &problem.base, "", "simulate")?;
     let shape: &dyn Shape<f64> = &shape;
-    let plate = properties::<f64>(shape, &problem.plate, &PlateQuadrature::default());
-    let m = model::build(
-        problem.model,
-        ModelParts {
-            shape,
-            plate,
-            setup: &problem.setup,
-            options: problem.options,
-        },
-    );
-    let settings = RunSettings {
-        duration: times.last().copied().unwrap_or(0.0),
-        output_rate: problem.output_rate,
-        method: problem.method,
+    let (m, _) = problem.model_for(shape, problem.model);
+    let settings = crate::simulate::RunSettings {
         stop_on_reversal: false,
-        loads_vary: problem.setup.varies_in_time(),
+        ..problem.run_settings(times.last().copied().unwrap_or(0.0))
     };
     let y0 = initial_state(m.as_ref(), problem.theta0, problem.omega0);
     let run = simulate_at(

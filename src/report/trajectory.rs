@@ -4,11 +4,10 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::friction::Treatment;
-use crate::model::{self, Model, ModelKind, ModelParts};
-use crate::plate::{properties, PlateQuadrature};
+use crate::model::{Model, ModelKind};
 use crate::problem::Problem;
 use crate::shape::Shape;
-use crate::simulate::{initial_state, simulate, Dynamics, Run, RunSettings, Sample};
+use crate::simulate::{initial_state, simulate, Dynamics, Run, Sample};
 
 /// A channel of a row (x, v, a, …).
 pub type Channel = fn(&Row) -> f64;
@@ -114,23 +113,8 @@ pub struct SimOutput {
 pub fn run_problem(problem: &Problem, kind: Option<ModelKind>) -> Result<SimOutput> {
     let kind = kind.unwrap_or(problem.model);
     let shape: &dyn Shape<f64> = &problem.shape;
-    let plate = properties::<f64>(shape, &problem.plate, &PlateQuadrature::default());
-    let model = model::build(
-        kind,
-        ModelParts {
-            shape,
-            plate,
-            setup: &problem.setup,
-            options: problem.options,
-        },
-    );
-    let settings = RunSettings {
-        duration: problem.duration,
-        output_rate: problem.output_rate,
-        method: problem.method,
-        stop_on_reversal: problem.stop_on_reversal,
-        loads_vary: problem.setup.varies_in_time(),
-    };
+    let (model, plate) = problem.model_for(shape, kind);
+    let settings = problem.run_settings(problem.duration);
     let y0 = initial_state(model.as_ref(), problem.theta0, problem.omega0);
     let run = simulate(model.as_ref(), shape, problem.setup.friction, y0, &settings);
     let dynamics = |direction| Dynamics {
