@@ -3,7 +3,6 @@
 
 use std::path::Path;
 
-use super::html::{report_html, Page, Scene};
 use super::plots::{line_plot, Series};
 use super::write::trajectory_csv;
 use crate::design::{DesignOutcome, DesignProblem, TargetKind};
@@ -223,20 +222,14 @@ pub fn write_design(dir: &Path, design: &DesignProblem, outcome: &DesignOutcome)
             svg,
         ));
     }
-    let page = Page {
-        title: &design.problem.name,
-        shape: &outcome.shape,
-        rows: &trajectory.rows,
-        scene: if trajectory.summary.setup == "ground" {
-            Scene::Ground
-        } else {
-            Scene::Platform
-        },
-        travel_direction: trajectory.summary.travel_direction,
+    let html = super::write::run_page(
+        &design.problem.name,
+        &trajectory,
+        &outcome.shape,
         table,
-        plots: figures,
-    };
-    write_atomic(&dir.join("report.html"), report_html(&page).as_bytes())?;
+        figures,
+    );
+    write_atomic(&dir.join("report.html"), html.as_bytes())?;
     write_shape_file(
         &dir.join("shape.json"),
         &outcome.shape,

@@ -166,25 +166,43 @@ pub fn summary_table(s: &Summary) -> Vec<(String, String)> {
     t
 }
 
-/// The report page of a simulation.
-pub fn simulation_page(out: &SimOutput, shape: &AnyShape, figures: &[(&str, String)]) -> String {
-    let page = Page {
-        title: &out.summary.name,
+/// The report page of a run: its animation and `table` and `plots` (caption, SVG).
+pub fn run_page(
+    title: &str,
+    out: &SimOutput,
+    shape: &AnyShape,
+    table: Vec<(String, String)>,
+    plots: Vec<(String, String)>,
+) -> String {
+    let scene = if out.summary.setup == "ground" {
+        Scene::Ground
+    } else {
+        Scene::Platform
+    };
+    report_html(&Page {
+        title,
         shape,
         rows: &out.rows,
-        scene: if out.summary.setup == "ground" {
-            Scene::Ground
-        } else {
-            Scene::Platform
-        },
+        scene,
         travel_direction: out.summary.travel_direction,
-        table: summary_table(&out.summary),
-        plots: figures
-            .iter()
-            .map(|(n, svg)| (n.trim_end_matches(".svg").to_string(), svg.clone()))
-            .collect(),
-    };
-    report_html(&page)
+        table,
+        plots,
+    })
+}
+
+/// The report page of a simulation.
+pub fn simulation_page(out: &SimOutput, shape: &AnyShape, figures: &[(&str, String)]) -> String {
+    let plots = figures
+        .iter()
+        .map(|(n, svg)| (n.trim_end_matches(".svg").to_string(), svg.clone()))
+        .collect();
+    run_page(
+        &out.summary.name,
+        out,
+        shape,
+        summary_table(&out.summary),
+        plots,
+    )
 }
 
 /// Write trajectory.csv, summary.json, the plots and report.html into `dir`.
