@@ -5,8 +5,8 @@ use std::hint::black_box;
 use std::path::Path;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use kinshape::design::sqp::LeastSquares;
 use kinshape::design::{build_design, run_design, DesignProblem};
+use kinshape::optim::LeastSquares;
 use kinshape::problem::read_problem;
 
 fn bench_problem() -> (DesignProblem, kinshape::design::DesignSpec, Vec<f64>) {
@@ -19,8 +19,15 @@ fn bench_problem() -> (DesignProblem, kinshape::design::DesignSpec, Vec<f64>) {
 
 fn recover_ks2(c: &mut Criterion) {
     let (design, spec, p0) = bench_problem();
-    let outcome =
-        run_design(&design, &spec, p0.clone(), "bench", (None, None), |_| {}).expect("solves");
+    let outcome = run_design(
+        &design,
+        &spec,
+        p0.clone(),
+        "bench",
+        (None, None),
+        kinshape::optim::Silent,
+    )
+    .expect("solves");
     let s = &outcome.summary;
     println!(
         "recover_ks2: converged {} ({}), RMS {:.4} mm, {} iterations, {} forward sims, {} Jacobians, constraints ok {}",
@@ -40,10 +47,17 @@ fn recover_ks2(c: &mut Criterion) {
     });
     group.bench_function("whole solve to RMS < 0.5 mm", |b| {
         b.iter(|| {
-            run_design(&design, &spec, p0.clone(), "bench", (None, None), |_| {})
-                .expect("solves")
-                .summary
-                .rms_error
+            run_design(
+                &design,
+                &spec,
+                p0.clone(),
+                "bench",
+                (None, None),
+                kinshape::optim::Silent,
+            )
+            .expect("solves")
+            .summary
+            .rms_error
         })
     });
     group.finish();

@@ -8,10 +8,10 @@ use std::path::Path;
 use nalgebra::DMatrix;
 use serde::Serialize;
 
-use crate::design::sqp::{residual_rms, solve, Constraints, LeastSquares, SqpSettings, SqpStop};
 use crate::error::{field_error, Error, Result};
 use crate::load::Load;
 use crate::model::Rig;
+use crate::optim::{self, rms as residual_rms, Constraints, Group, LeastSquares, Settings};
 use crate::problem::Problem;
 use crate::report::run_problem;
 use crate::report::trajectory::Row;
@@ -265,7 +265,11 @@ impl LeastSquares for FitProblem {
         }
         c.ineq = rows.iter().map(|r| r.0).collect();
         c.ineq_jac = DMatrix::from_fn(rows.len(), n, |i, j| rows[i].1[j]);
-        c.groups = vec![("physical".into(), 0, rows.len())];
+        c.groups = vec![Group {
+            name: "physical".into(),
+            start: 0,
+            len: rows.len(),
+        }];
         c
     }
 }
@@ -291,14 +295,17 @@ pub struct FitReport {
 /// Fit and report.
 pub fn fit(fp: &FitProblem, max_iterations: usize) -> Result<FitReport> {
     let q0 = vec![1.0; fp.dim()];
-    let settings = SqpSettings {
+    let settings = Settings {
         max_iterations,
         rms_tolerance: 0.0,
-        initial_radius: 0.3,
+        max_step: 0.3,
+        // Central differences: the Jacobian is good to ~1e-8, so the
+        // curvature probe for the geodesic acceleration is not worth a run.
+        geodesic_acceleration: false,
         stagnation: (3, 1e-10),
-        ..SqpSettings::default()
+        ..Settings::default()
     };
-    let result = solve(fp, &q0, &settings, |_| {});
+    let result = optim::solve(fp, &q0, &settings, optim::Silent);
     if result.residuals.iter().any(|r| !r.is_finite()) {
         return Err(Error::Numerical(
             "the model could not be run at the fitted parameters".into(),
@@ -327,14 +334,8 @@ pub fn fit(fp: &FitProblem, max_iterations: usize) -> Result<FitReport> {
             )
         })
         .collect();
-    let stop_reason = match &result.stop {
-        SqpStop::Converged => "converged".to_string(),
-        SqpStop::SmallStep => "local minimum (the trust region shrank to nothing)".into(),
-        SqpStop::Stagnated => "stagnated: steps stopped improving the fit".into(),
-        SqpStop::MaxIterations => "iteration cap".into(),
-        SqpStop::QpFailure(e) => format!("QP failure: {e}"),
-    };
-    let converged = !matches!(result.stop, SqpStop::MaxIterations | SqpStop::QpFailure(_));
+    let stop_reason = result.stop.to_string();
+    let converged = result.converged(settings.feasibility_tolerance);
     Ok(FitReport {
         params,
         rms_residual: residual_rms(&result.residuals),

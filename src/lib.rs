@@ -32,6 +32,7 @@ pub mod io;
 pub mod load;
 pub mod model;
 pub mod numeric;
+pub mod optim;
 pub mod plate;
 pub mod problem;
 pub mod report;

@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use kinshape::design::build_design;
-use kinshape::design::sqp::LeastSquares;
+use kinshape::optim::LeastSquares;
 use kinshape::problem::read_problem;
 
 fn bench() -> (kinshape::design::DesignProblem, Vec<f64>) {

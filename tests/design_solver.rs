@@ -21,7 +21,7 @@ fn solve(problem: &Problem) -> DesignOutcome {
         start.p,
         &start.label,
         start.objectives,
-        |_| {},
+        kinshape::optim::Silent,
     )
     .expect("design runs")
 }

@@ -2,8 +2,8 @@
 
 use std::path::Path;
 
-use kinshape::design::sqp::residual_rms;
 use kinshape::design::{build_design, choose_start, run_design};
+use kinshape::optim::rms as residual_rms;
 use kinshape::problem::{Problem, ProblemSpec};
 
 #[test]
@@ -21,7 +21,7 @@ fn robust_design_has_a_lower_worst_case_error_than_the_nominal_design() {
             start.p,
             &start.label,
             start.objectives,
-            |_| {},
+            kinshape::optim::Silent,
         )
         .unwrap();
         (design, out)

@@ -19,8 +19,8 @@ a m/s², theta rad, omega rad/s, theta_ddot rad/s²) as samples, a CSV, a formul
 motion of a reference shape, final values, or a static force profile Fr(θ) under Fv(θ);
 constraints are r_min, r_max, convexity, the cutting tool's radius, max mass and fixed radii.
 
-The forward model runs on dual numbers for an exact Jacobian; each Gauss–Newton step is a QP
-solved by clarabel within a trust region. x is positive in the direction the shape travels
+The forward model runs on dual numbers for an exact Jacobian; the solver is Levenberg–Marquardt
+with geodesic acceleration, and a step is a QP (clarabel) only when a constraint is within reach. x is positive in the direction the shape travels
 as θ decreases.
 
 Writes DIR/shape.json (usable by info, simulate and export), DIR/trajectory.csv,
@@ -91,12 +91,15 @@ pub(crate) fn run(args: DesignArgs) -> Result<()> {
         start.p,
         &start.label,
         start.objectives,
-        |it| {
+        |it: &crate::optim::Iteration| {
             bar.set_position(it.iteration as u64);
             if !quiet {
                 let line = format!(
-                "iter {:>3}  objective {:.4e}  RMS error {:.4e}  step {:.3e}  trust radius {:.3e}  violation {:.2e}{}",
-                it.iteration, it.objective, it.rms, it.step, it.radius, it.violation, if it.accepted { "" } else { "  (rejected)" }
+                "iter {:>3}  objective {:.4e}  RMS error {:.4e}  step {:.3e}  damping {:.2e}  violation {:.2e}{}{}{}",
+                it.iteration, it.objective, it.rms, it.step, it.damping, it.violation,
+                if it.accelerated { "  accelerated" } else { "" },
+                if it.qp { "  QP" } else { "" },
+                if it.accepted { "" } else { "  (no step accepted)" }
             );
                 if bar.is_hidden() {
                     eprintln!("{line}");

@@ -110,6 +110,7 @@ pub fn build_design(
         release_angle: spec.release_angle,
         quadrature: PlateQuadrature::new(n, points),
         dynamic,
+        smoothing: spec.solver.smoothing * (n * n) as f64,
     };
     let mut p0: Vec<f64> = knots
         .iter()
@@ -175,6 +176,18 @@ fn check_constraints(spec: &DesignSpec) -> Result<()> {
     }
     if !(spec.solver.rms_tolerance.is_finite() && spec.solver.rms_tolerance >= 0.0) {
         return Err(field_error("solver.rms_tolerance", "expected a value ≥ 0"));
+    }
+    if !(spec.solver.initial_radius.is_finite() && spec.solver.initial_radius > 0.0) {
+        return Err(field_error(
+            "solver.initial_radius",
+            "expected a step cap > 0 (ln R units)",
+        ));
+    }
+    if !(spec.solver.smoothing.is_finite() && spec.solver.smoothing >= 0.0) {
+        return Err(field_error("solver.smoothing", "expected a value ≥ 0"));
+    }
+    if spec.solver.max_iterations == 0 {
+        return Err(field_error("solver.max_iterations", "expected at least 1"));
     }
     Ok(())
 }

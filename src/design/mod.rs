@@ -4,7 +4,6 @@
 pub mod build;
 pub mod problem;
 pub mod spec;
-pub mod sqp;
 pub mod warm_start;
 
 pub use build::build_design;
@@ -16,8 +15,10 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::error::Result;
+use crate::optim::{
+    self, rms as residual_rms, LeastSquares, Observer, Outcome, Settings, StopReason,
+};
 use crate::shape::{AnyShape, LogSpline, ShapeSpec, SplineSpec};
-use sqp::{residual_rms, solve, Iteration, LeastSquares, SqpResult, SqpSettings, SqpStop};
 
 /// One constraint group's worst value at the solution.
 #[derive(Debug, Clone, Serialize)]
@@ -37,8 +38,14 @@ pub struct ConstraintReport {
 #[derive(Debug, Clone, Serialize)]
 pub struct DesignSummary {
     pub name: String,
+    /// The solver stopped at a point that meets its convergence test (target
+    /// reached or first-order stationary) with the constraints met.
     pub converged: bool,
+    /// The RMS error is within `rms_tolerance` with the constraints met.
+    pub target_met: bool,
     pub stop_reason: String,
+    /// Machine-readable stop reason (`target_reached`, `stationary`, …).
+    pub stop: String,
     /// RMS target error, in the targets' units (m for x).
     pub rms_error: f64,
     pub rms_tolerance: f64,
@@ -54,6 +61,10 @@ pub struct DesignSummary {
     pub iterations: usize,
     pub forward_sims: usize,
     pub jacobians: usize,
+    /// QPs solved (steps where a constraint was within reach).
+    pub qps: usize,
+    /// Scaled gradient of the Lagrangian at the solution (0 at a stationary point).
+    pub stationarity: f64,
     pub wall_s: f64,
     pub knots: usize,
     pub periodic: bool,
@@ -78,25 +89,25 @@ pub struct DesignOutcome {
     pub p: Vec<f64>,
     pub shape: AnyShape,
     pub shape_spec: ShapeSpec,
-    pub result: SqpResult,
+    pub result: Outcome,
 }
 
 impl DesignProblem {
     /// Solver settings from the spec.
-    pub fn sqp_settings(&self, spec: &DesignSpec) -> SqpSettings {
-        let settings = SqpSettings {
+    pub fn solver_settings(&self, spec: &DesignSpec) -> Settings {
+        let settings = Settings {
             max_iterations: spec.solver.max_iterations,
             rms_tolerance: spec.solver.rms_tolerance,
-            initial_radius: spec.solver.initial_radius,
-            ..SqpSettings::default()
+            max_step: spec.solver.initial_radius,
+            ..Settings::default()
         };
         if self.dynamic {
             settings
         } else {
             // Only static targets: linear least squares in ln R, solved in one unrestricted step.
-            SqpSettings {
-                initial_radius: 1e6,
-                max_radius: 1e6,
+            Settings {
+                max_step: 1e6,
+                initial_damping: 1e-12,
                 ..settings
             }
         }
@@ -116,12 +127,13 @@ impl DesignProblem {
         }
     }
 
-    fn reports(&self, result: &SqpResult) -> Vec<ConstraintReport> {
+    fn reports(&self, result: &Outcome) -> Vec<ConstraintReport> {
         let c = &result.constraints;
         let mut out: Vec<ConstraintReport> = c
             .groups
             .iter()
-            .map(|(name, start, len)| {
+            .map(|group| {
+                let (start, len, name) = (&group.start, &group.len, &group.name);
                 let (k, worst) = c.ineq[*start..start + len].iter().enumerate().fold(
                     (0, f64::MAX),
                     |acc, (k, v)| if *v < acc.1 { (k, *v) } else { acc },
@@ -201,16 +213,17 @@ pub fn run_design(
     p0: Vec<f64>,
     start: &str,
     objectives: (Option<f64>, Option<f64>),
-    observe: impl FnMut(&Iteration),
+    observer: impl Observer,
 ) -> Result<DesignOutcome> {
     let clock = Instant::now();
-    let settings = design.sqp_settings(spec);
-    let result = solve(design, &p0, &settings, observe);
+    let settings = design.solver_settings(spec);
+    let result = optim::solve(design, &p0, &settings, observer);
     let wall_s = clock.elapsed().as_secs_f64();
     let constraints = design.reports(&result);
     let constraints_ok = constraints.iter().all(|c| c.ok);
     let rms_error = residual_rms(&result.residuals);
-    let converged = result.stop == SqpStop::Converged;
+    let converged = result.converged(settings.feasibility_tolerance);
+    let target_met = rms_error <= settings.rms_tolerance && constraints_ok;
     let stop_reason = describe_stop(&result, &constraints, rms_error, settings.rms_tolerance);
     let scenarios = design
         .scenarios
@@ -232,7 +245,9 @@ pub fn run_design(
     let summary = DesignSummary {
         name: design.problem.name.clone(),
         converged,
+        target_met,
         stop_reason,
+        stop: result.stop.tag().to_string(),
         rms_error,
         rms_tolerance: settings.rms_tolerance,
         objective_initial: objectives.0.unwrap_or(result.objective_initial),
@@ -241,8 +256,10 @@ pub fn run_design(
         objective_final: result.objective,
         start: start.to_string(),
         iterations: result.iterations,
-        forward_sims: result.forward_sims,
-        jacobians: result.jacobians,
+        forward_sims: result.work.residuals,
+        jacobians: result.work.jacobians,
+        qps: result.work.qps,
+        stationarity: result.stationarity,
         wall_s,
         knots: design.knots(),
         periodic: design.basis.period().is_some(),
@@ -275,7 +292,7 @@ impl DesignProblem {
 }
 
 fn describe_stop(
-    result: &SqpResult,
+    result: &Outcome,
     constraints: &[ConstraintReport],
     rms: f64,
     tolerance: f64,
@@ -293,11 +310,14 @@ fn describe_stop(
     } else {
         format!("; binding constraint: {}", binding.join(", "))
     };
-    match &result.stop {
-        SqpStop::Converged => format!("converged: RMS error {rms:.3e} < {tolerance:.3e}{bound}"),
-        SqpStop::SmallStep => format!("local minimum: the trust region shrank to nothing with RMS error {rms:.3e} (tolerance {tolerance:.3e}){bound}"),
-        SqpStop::Stagnated => format!("stagnated: steps stopped improving the objective at RMS error {rms:.3e} (tolerance {tolerance:.3e}){bound}"),
-        SqpStop::MaxIterations => format!("iteration cap reached at RMS error {rms:.3e} (tolerance {tolerance:.3e}){bound}"),
-        SqpStop::QpFailure(e) => format!("QP solver failed ({e}) at RMS error {rms:.3e}{bound}"),
-    }
+    let against = if result.stop == StopReason::TargetReached {
+        format!("RMS error {rms:.3e} ≤ {tolerance:.3e}")
+    } else if tolerance == 0.0 {
+        format!("RMS error {rms:.3e}")
+    } else if rms <= tolerance {
+        format!("RMS error {rms:.3e} (target {tolerance:.3e} met)")
+    } else {
+        format!("RMS error {rms:.3e} (target {tolerance:.3e} not met)")
+    };
+    format!("{}: {against}{bound}", result.stop)
 }

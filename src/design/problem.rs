@@ -2,7 +2,7 @@
 //! optionally the release angle) → simulated channels − targets.
 //!
 //! Residuals are computed by the same generic forward model as `simulate`;
-//! run on num-dual's static dual vectors (16 directions per pass, passes and
+//! run on num-dual's static dual vectors ([`CHUNK`] directions per pass, passes and
 //! load cases in parallel with rayon) they give the exact Jacobian.
 
 use std::sync::Arc;
@@ -12,9 +12,9 @@ use num_dual::DualSVec64;
 use rayon::prelude::*;
 
 use super::spec::{ChannelName, ConstraintSpec};
-use super::sqp::{Constraints, Groups, LeastSquares};
 use crate::model::{self, Model, ModelKind, ModelParts, Setup};
 use crate::numeric::spline::SplineBasis;
+use crate::optim::{Constraints, Group, LeastSquares};
 use crate::plate::{properties, Plate, PlateQuadrature};
 use crate::problem::Problem;
 use crate::scalar::Scalar;
@@ -76,6 +76,9 @@ pub struct DesignProblem {
     pub quadrature: PlateQuadrature,
     /// Whether any target needs a simulation.
     pub dynamic: bool,
+    /// Weight of the outline's bending in the solver's damping metric
+    /// (`solver.smoothing` × knots²).
+    pub smoothing: f64,
 }
 
 impl DesignProblem {
@@ -254,13 +257,17 @@ impl DesignProblem {
     }
 
     /// Constraint values (g ≥ 0, h = 0) for scalar parameters, and the group layout.
-    pub fn constraints_generic<D: Scalar>(&self, p: &[D]) -> (Vec<D>, Vec<D>, Groups) {
+    pub fn constraints_generic<D: Scalar>(&self, p: &[D]) -> (Vec<D>, Vec<D>, Vec<Group>) {
         let shape = self.shape(p);
         let c = &self.constraints;
         let mut ineq = Vec::new();
         let mut groups = Vec::new();
         let mut group = |name: &str, values: Vec<D>, ineq: &mut Vec<D>| {
-            groups.push((name.to_string(), ineq.len(), values.len()));
+            groups.push(Group {
+                name: name.to_string(),
+                start: ineq.len(),
+                len: values.len(),
+            });
             ineq.extend(values);
         };
         let at: Vec<_> = self
@@ -425,9 +432,50 @@ impl LeastSquares for DesignProblem {
         self.differentiate(p, |q| self.residuals_generic(q))
     }
 
+    /// Damp rough steps harder: M = I + w·mean over the constraint angles of
+    /// ∇S''ᵀ∇S'' (S = ln R, linear in the knot values), so a step that
+    /// bends the outline costs more damping than one that moves it evenly.
+    /// The residuals see only the arc the contact visits; this keeps the
+    /// rest, and the wiggles that the Jacobian's small singular values
+    /// allow, from swinging into the convexity constraint.
+    fn damping_metric(&self) -> Option<DMatrix<f64>> {
+        let n = self.dim();
+        let k = self.knots();
+        let weight = self.smoothing;
+        let mut m = DMatrix::identity(n, n);
+        if weight == 0.0 || !self.dynamic {
+            return Some(m);
+        }
+        let columns: Vec<crate::numeric::spline::CubicSpline<f64>> = (0..k)
+            .map(|j| {
+                let mut e = vec![0.0; k];
+                e[j] = 1.0;
+                crate::numeric::spline::CubicSpline::new(self.basis.clone(), e)
+            })
+            .collect();
+        let angles = &self.constraint_angles;
+        let mut rough = DMatrix::zeros(k, k);
+        for &a in angles {
+            let row: Vec<f64> = columns.iter().map(|c| c.eval(a).d2).collect();
+            for i in 0..k {
+                for j in 0..k {
+                    rough[(i, j)] += row[i] * row[j];
+                }
+            }
+        }
+        rough /= angles.len().max(1) as f64;
+        let top = rough.diagonal().max().max(1e-300);
+        for i in 0..k {
+            for j in 0..k {
+                m[(i, j)] += weight * rough[(i, j)] / top;
+            }
+        }
+        Some(m)
+    }
+
     fn constraints(&self, p: &[f64]) -> Constraints {
         let (_, _, groups) = self.constraints_generic(p);
-        let n_ineq = groups.iter().map(|g| g.2).sum::<usize>();
+        let n_ineq = groups.iter().map(|g| g.len).sum::<usize>();
         let (values, jac) = self.differentiate(p, |q| {
             let (mut g, h, _) = self.constraints_generic(q);
             g.extend(h);

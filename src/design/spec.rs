@@ -234,9 +234,20 @@ pub struct SolverSpec {
     /// Converged when the RMS target error (in the targets' units) is below this.
     #[serde(default = "default_tolerance")]
     pub rms_tolerance: f64,
-    /// Initial trust radius on ln R.
+    /// Longest step on the ln R knot values (2-norm): a cap on every step.
     #[serde(default = "default_radius")]
     pub initial_radius: f64,
+    /// How much harder the solver damps steps that bend the outline than
+    /// steps that move it evenly, in units of knots²: the damping metric is
+    /// I + smoothing·n²·(mean ∇S''ᵀ∇S'', normalised). 0 damps all knots
+    /// alike. It shapes the path, not the answer: the damping vanishes as
+    /// the solver converges.
+    #[serde(default = "default_smoothing")]
+    pub smoothing: f64,
+}
+
+fn default_smoothing() -> f64 {
+    1.0
 }
 
 fn default_iterations() -> usize {
@@ -257,6 +268,7 @@ impl Default for SolverSpec {
             max_iterations: 60,
             rms_tolerance: 1e-4,
             initial_radius: 1.0,
+            smoothing: 1.0,
         }
     }
 }

@@ -1,0 +1,151 @@
+//! Why a solve stopped, and what it returns.
+
+use std::fmt;
+
+use super::Constraints;
+
+/// Why the solver stopped. One type for every caller (design, fit), with one
+/// meaning of "converged": [`StopReason::is_converged`].
+#[derive(Debug, Clone, PartialEq)]
+pub enum StopReason {
+    /// √(mean r²) fell to the requested tolerance with the constraints met.
+    TargetReached,
+    /// First-order optimality: the scaled gradient of the Lagrangian is below
+    /// its tolerance with the constraints met (a local minimum).
+    Stationary,
+    /// Accepted steps became negligible next to the parameters, and the
+    /// objective's actual and predicted decrease with them.
+    SmallStep,
+    /// Accepted steps kept lowering the objective by less than the
+    /// stagnation fraction: progress too slow to be worth continuing.
+    Stagnated,
+    /// No damped step from the current point lowered the merit function.
+    NoDescent,
+    /// The iteration cap was reached.
+    MaxIterations,
+    /// Stopped by the caller's observer (an interrupt) between iterations.
+    Interrupted,
+    /// The residuals or constraints were not finite at the start, or the QP
+    /// solver failed.
+    Failed(String),
+}
+
+impl StopReason {
+    /// Converged means: the target was reached, or a first-order stationary
+    /// point (or a fixed point of the iteration) was found, with the
+    /// constraints met. Every caller reads convergence through this.
+    pub fn is_converged(&self) -> bool {
+        matches!(
+            self,
+            StopReason::TargetReached | StopReason::Stationary | StopReason::SmallStep
+        )
+    }
+
+    /// A short machine-readable tag.
+    pub fn tag(&self) -> &'static str {
+        match self {
+            StopReason::TargetReached => "target_reached",
+            StopReason::Stationary => "stationary",
+            StopReason::SmallStep => "small_step",
+            StopReason::Stagnated => "stagnated",
+            StopReason::NoDescent => "no_descent",
+            StopReason::MaxIterations => "max_iterations",
+            StopReason::Interrupted => "interrupted",
+            StopReason::Failed(_) => "failed",
+        }
+    }
+}
+
+impl fmt::Display for StopReason {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            StopReason::TargetReached => write!(f, "target reached"),
+            StopReason::Stationary => write!(f, "local minimum (first-order optimality)"),
+            StopReason::SmallStep => write!(f, "local minimum (steps became negligible)"),
+            StopReason::Stagnated => write!(f, "stagnated (steps stopped improving the objective)"),
+            StopReason::NoDescent => write!(f, "no damped step lowered the objective"),
+            StopReason::MaxIterations => write!(f, "iteration cap reached"),
+            StopReason::Interrupted => write!(f, "interrupted"),
+            StopReason::Failed(e) => write!(f, "failed: {e}"),
+        }
+    }
+}
+
+/// One iteration (linearisation), for progress lines and the history.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Iteration {
+    /// 1-based count of linearisations.
+    pub iteration: usize,
+    /// ½‖r‖² after the iteration.
+    pub objective: f64,
+    /// √(mean r²) after the iteration.
+    pub rms: f64,
+    /// 2-norm of the step taken (of the last one tried if none was accepted).
+    pub step: f64,
+    /// The Levenberg–Marquardt damping λ after the iteration.
+    pub damping: f64,
+    /// Constraint violation after the iteration.
+    pub violation: f64,
+    /// Whether a step was accepted.
+    pub accepted: bool,
+    /// Steps tried (damped retries included).
+    pub trials: usize,
+    /// Whether the accepted step carried geodesic acceleration.
+    pub accelerated: bool,
+    /// Whether a QP was solved (some constraint was within reach).
+    pub qp: bool,
+}
+
+/// Counts of the work a solve did.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Work {
+    /// Residual evaluations (forward simulations), acceleration probes included.
+    pub residuals: usize,
+    /// Jacobian evaluations.
+    pub jacobians: usize,
+    /// QPs solved.
+    pub qps: usize,
+    /// Seconds in residual evaluations.
+    pub residual_s: f64,
+    /// Seconds in Jacobian evaluations.
+    pub jacobian_s: f64,
+    /// Seconds in constraint evaluations.
+    pub constraint_s: f64,
+    /// Seconds in QPs and linear solves.
+    pub linear_s: f64,
+}
+
+/// The result of a solve.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// The best feasible point found (or the least infeasible one if none was).
+    pub p: Vec<f64>,
+    /// ½‖r‖² at `p`.
+    pub objective: f64,
+    /// r(p).
+    pub residuals: Vec<f64>,
+    /// The constraints at `p`.
+    pub constraints: Constraints,
+    /// Why the solver stopped.
+    pub stop: StopReason,
+    /// Linearisations made.
+    pub iterations: usize,
+    /// Work done.
+    pub work: Work,
+    /// ½‖r‖² at the start.
+    pub objective_initial: f64,
+    /// Inequality rows active at `p` with positive multipliers: the binding constraints.
+    pub binding: Vec<usize>,
+    /// The scaled gradient of the Lagrangian at `p` (the stationarity measure).
+    pub stationarity: f64,
+    /// Every iteration.
+    pub history: Vec<Iteration>,
+}
+
+impl Outcome {
+    /// Converged in the one sense [`StopReason::is_converged`] gives, with the
+    /// constraints met.
+    pub fn converged(&self, feasibility_tolerance: f64) -> bool {
+        self.stop.is_converged() && self.constraints.violation() <= feasibility_tolerance
+    }
+}
