@@ -473,6 +473,18 @@ impl LeastSquares for DesignProblem {
         Some(m)
     }
 
+    fn constraint_values(&self, p: &[f64]) -> Constraints {
+        let (ineq, eq, groups) = self.constraints_generic(p);
+        let n = p.len();
+        Constraints {
+            ineq,
+            ineq_jac: DMatrix::zeros(0, n),
+            eq,
+            eq_jac: DMatrix::zeros(0, n),
+            groups,
+        }
+    }
+
     fn constraints(&self, p: &[f64]) -> Constraints {
         let (_, _, groups) = self.constraints_generic(p);
         let n_ineq = groups.iter().map(|g| g.len).sum::<usize>();

@@ -38,6 +38,12 @@ pub trait LeastSquares: Sync {
     fn constraints(&self, p: &[f64]) -> Constraints {
         Constraints::none(p.len())
     }
+    /// Constraint values at p; the Jacobians may be left empty (0 rows).
+    /// The solver uses this for trial points and asks for [`Self::constraints`]
+    /// only where it keeps a step. Defaults to the full evaluation.
+    fn constraint_values(&self, p: &[f64]) -> Constraints {
+        self.constraints(p)
+    }
     /// The metric M (symmetric positive definite, n × n) in which the
     /// Levenberg–Marquardt damping measures a step: H = JᵀJ + λ·s·M. `None`
     /// (the default) is the identity, right when all parameters share a unit.

@@ -125,7 +125,7 @@ struct Direction {
 /// A step tried and its outcome.
 struct Trial {
     p: Vec<f64>,
-    c: Constraints,
+    r: Vec<f64>,
     objective: f64,
     ratio: f64,
     predicted_objective: f64,
@@ -159,6 +159,13 @@ impl Solver<'_> {
     fn constraints(&mut self, p: &[f64]) -> Constraints {
         let clock = Instant::now();
         let c = self.problem.constraints(p);
+        self.work.constraint_s += clock.elapsed().as_secs_f64();
+        c
+    }
+
+    fn constraint_values(&mut self, p: &[f64]) -> Constraints {
+        let clock = Instant::now();
+        let c = self.problem.constraint_values(p);
         self.work.constraint_s += clock.elapsed().as_secs_f64();
         c
     }
@@ -408,13 +415,13 @@ impl Solver<'_> {
         // repairs the constraints' curvature (the usual SOC convention).
         let planned = s.clone();
         let mut p: Vec<f64> = state.p.iter().zip(&s).map(|(p, s)| p + s).collect();
-        let mut c = self.constraints(&p);
+        let mut c = self.constraint_values(&p);
         if dir.qp {
             // Second-order correction: the constraints are cheap next to a
             // simulation, so pull the active rows back onto their
             // linearised values before simulating (against the Maratos effect).
             if let Some(corrected) = self.second_order_correction(state, dir, &s, &c) {
-                let c2 = self.constraints(&corrected);
+                let c2 = self.constraint_values(&corrected);
                 if c2.violation() < c.violation() {
                     s = corrected.iter().zip(&state.p).map(|(a, b)| a - b).collect();
                     p = corrected;
@@ -446,7 +453,7 @@ impl Solver<'_> {
         Some(Trial {
             size: norm(&s),
             p,
-            c,
+            r,
             objective,
             ratio,
             predicted_objective,
@@ -662,17 +669,26 @@ pub fn solve(
                 state.growth = 2.0;
                 accelerated = t.accelerated;
                 last_size = t.size;
-                let (r, jac) = solver.linearise(&t.p);
+                // The trial's constraints are values only: the full set
+                // (with Jacobians) is made once a step is kept.
+                let c = solver.constraints(&t.p);
                 let s: Vec<f64> = t.p.iter().zip(&state.p).map(|(a, b)| a - b).collect();
-                if solver.feasible(&state.c) && solver.feasible(&t.c) {
+                if solver.feasible(&state.c) && solver.feasible(&c) {
                     // Multipliers of an elastic (infeasible) QP price the
                     // slack, not the curvature: learn only between feasible points.
-                    update_curvature(&mut state.curvature, &s, &state.c, &t.c, &step_multipliers);
+                    update_curvature(&mut state.curvature, &s, &state.c, &c, &step_multipliers);
+                }
+                if rms(&t.r) <= settings.rms_tolerance && solver.feasible(&c) {
+                    // Done: no Jacobian is needed at the last point.
+                    stop = StopReason::TargetReached;
+                    state.r = t.r;
+                } else {
+                    let (r, jac) = solver.linearise(&t.p);
+                    state.r = r;
+                    state.jac = jac;
                 }
                 state.p = t.p;
-                state.r = r;
-                state.jac = jac;
-                state.c = t.c;
+                state.c = c;
                 state.objective = t.objective;
                 state.slow = if actual_rel.abs() < settings.stagnation.1 {
                     state.slow + 1
@@ -718,7 +734,10 @@ pub fn solve(
         };
         observer.observe(&it);
         history.push(it);
-        if matches!(stop, StopReason::SmallStep | StopReason::NoDescent) {
+        if matches!(
+            stop,
+            StopReason::SmallStep | StopReason::NoDescent | StopReason::TargetReached
+        ) {
             break;
         }
         if state.slow >= settings.stagnation.0 {
