@@ -267,13 +267,14 @@ impl Solver<'_> {
     /// equalities and the inequality rows active now (z ≥ 0: rows whose
     /// fitted multiplier comes out negative are dropped and the fit redone).
     /// Independent of the QP's tolerance and of the damping.
-    fn stationarity(state: &State, g: &DVector<f64>) -> f64 {
+    fn stationarity(state: &State, g: &DVector<f64>) -> (f64, Vec<(usize, f64)>) {
         let c = &state.c;
         let mut active: Vec<usize> = (0..c.ineq.len())
             .filter(|&i| c.ineq[i].abs() <= NEAR_ACTIVE * c.ineq_jac.row(i).norm().max(1.0))
             .collect();
         let n = g.len();
         let mut grad = g.clone();
+        let mut fitted = Vec::new();
         for _ in 0..4 {
             let rows = active.len() + c.eq.len();
             if rows == 0 {
@@ -292,6 +293,7 @@ impl Solver<'_> {
             let negative: Vec<usize> = (0..active.len()).filter(|&k| z[k] < 0.0).collect();
             if negative.is_empty() {
                 grad = g - &a * &z;
+                fitted = active.iter().enumerate().map(|(k, i)| (*i, z[k])).collect();
                 break;
             }
             active = active
@@ -305,11 +307,12 @@ impl Solver<'_> {
             .map(|j| state.jac.column(j).norm())
             .fold(0.0, f64::max);
         let scale = column * norm(&state.r);
-        if scale > 0.0 {
+        let measure = if scale > 0.0 {
             grad.amax() / scale
         } else {
             0.0
-        }
+        };
+        (measure, fitted)
     }
 
     /// Phase: the geodesic acceleration a = −H⁻¹Jᵀr_vv along v, with r_vv
@@ -607,8 +610,12 @@ pub fn solve(
             };
             if trials == 0 {
                 // Phase: stationarity, with the multipliers of this step.
-                stationarity = Solver::stationarity(&state, &g);
-                multipliers = dir.ineq_multipliers.clone();
+                let (measure, fitted) = Solver::stationarity(&state, &g);
+                stationarity = measure;
+                // Binding: rows with a positive multiplier, fitted on the
+                // active rows or given by this step's QP.
+                multipliers = fitted;
+                multipliers.extend(dir.ineq_multipliers.iter().copied());
                 if dir.qp {
                     state.penalty = dir
                         .ineq_multipliers
