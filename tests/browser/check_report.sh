@@ -2,11 +2,16 @@
 # Renders report.html from a simulation and a design in headless Chromium and
 # checks that the page's script runs without errors and the animation
 # advances when played (the page's own #selftest writes what it saw).
-# Skips with a notice when Chromium is not installed.
+# Skips with a notice when Chromium is not installed, except under CI
+# (CI=true), where a missing browser fails the check: .ci/run installs it.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 browser=$(command -v chromium || command -v chromium-browser || true)
 if [ -z "$browser" ]; then
+  if [ "${CI:-}" = "true" ]; then
+    echo "report browser check: FAILED (no chromium under CI; .ci/run should have installed it)"
+    exit 1
+  fi
   echo "report browser check: skipped (no chromium on this machine; apt-get install chromium to run it)"
   exit 0
 fi
