@@ -13,7 +13,7 @@ use std::time::Instant;
 
 use nalgebra::{DMatrix, DVector};
 
-use super::step::{polish, solve_qp, DampedSystem};
+use super::step::{polish, solve_qp, DampedSystem, QpStep};
 use super::{Constraints, Iteration, LeastSquares, Outcome, Settings, StopReason, Work};
 
 /// Receives every iteration, and may ask the solver to stop between them.
@@ -120,6 +120,27 @@ struct Direction {
     system: DampedSystem,
     /// The λ this step was made with (raised to fit the step cap).
     damping: f64,
+}
+
+impl Direction {
+    /// The QP's step, polished on its active set where that holds.
+    fn from_qp(
+        step: QpStep,
+        system: DampedSystem,
+        damping: f64,
+        c: &Constraints,
+        tol: f64,
+    ) -> Self {
+        let step = polish(&system, c, &step, tol).unwrap_or(step);
+        Direction {
+            v: step.d,
+            ineq_multipliers: step.ineq_multipliers,
+            eq_multipliers: step.eq_multipliers,
+            qp: true,
+            system,
+            damping,
+        }
+    }
 }
 
 /// A step tried and its outcome.
@@ -231,15 +252,7 @@ impl Solver<'_> {
                 .filter(|i| !rows.contains(i) && broken(&step.d, *i))
                 .collect();
             if extra.is_empty() {
-                let step = polish(&system, c, &step, tol).unwrap_or(step);
-                return Ok(Direction {
-                    v: step.d,
-                    ineq_multipliers: step.ineq_multipliers,
-                    eq_multipliers: step.eq_multipliers,
-                    qp: true,
-                    system,
-                    damping,
-                });
+                return Ok(Direction::from_qp(step, system, damping, c, tol));
             }
             rows.extend(extra);
             rows.sort_unstable();
@@ -252,14 +265,7 @@ impl Solver<'_> {
             elastic,
         )?;
         self.work.qps += 1;
-        Ok(Direction {
-            v: step.d,
-            ineq_multipliers: step.ineq_multipliers,
-            eq_multipliers: step.eq_multipliers,
-            qp: true,
-            system,
-            damping,
-        })
+        Ok(Direction::from_qp(step, system, damping, c, tol))
     }
 
     /// The scaled gradient of the Lagrangian, ‖Jᵀr − Gᵀz − Eᵀy‖∞ /
