@@ -42,6 +42,7 @@ pub mod scalar;
 pub mod shape;
 pub mod signal;
 pub mod simulate;
+pub mod spec;
 
 pub use error::{Error, Result};
 pub use scalar::Scalar;

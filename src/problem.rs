@@ -88,9 +88,9 @@ pub struct ProblemSpec {
     /// Stop at the first reversal of the output velocity.
     #[serde(default)]
     pub stop_on_reversal: bool,
-    /// Inverse design: see [`crate::design::DesignSpec`].
+    /// Inverse design: see [`crate::spec::DesignSpec`].
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub design: Option<crate::design::DesignSpec>,
+    pub design: Option<crate::spec::DesignSpec>,
 }
 
 fn default_model() -> ModelKind {

@@ -6,8 +6,8 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::error::Result;
-use crate::report::reproduction::write_reproduction;
 use crate::report::write::prepare_dir;
+use crate::reproduce::report::write_reproduction;
 use crate::reproduce::{run_all, variants};
 
 const AFTER: &str =

@@ -3,7 +3,6 @@
 use std::sync::Arc;
 
 use super::problem::{DesignProblem, Scenario, Target, TargetKind};
-use super::spec::{ChannelName, DesignSpec, TargetSpec};
 use crate::error::{field_error, Error, Result};
 use crate::expr::Expr;
 use crate::model::SetupSpec;
@@ -12,6 +11,7 @@ use crate::plate::PlateQuadrature;
 use crate::problem::Problem;
 use crate::shape::{load_shape, Shape};
 use crate::simulate::{initial_state, simulate_at, Dynamics};
+use crate::spec::design::{ChannelName, DesignSpec, TargetSpec};
 
 const TAU: f64 = std::f64::consts::TAU;
 /// Most knots accepted.

@@ -3,12 +3,11 @@
 
 pub mod build;
 pub mod problem;
-pub mod spec;
 pub mod warm_start;
 
+pub use crate::spec::DesignSpec;
 pub use build::build_design;
 pub use problem::{DesignProblem, Scenario, Target, TargetKind};
-pub use spec::DesignSpec;
 
 use std::time::Instant;
 
@@ -178,7 +177,7 @@ pub struct Start {
 /// asked for and better (with no more constraint violation).
 pub fn choose_start(design: &DesignProblem, spec: &DesignSpec, p0: Vec<f64>) -> Start {
     let objective = |p: &[f64]| 0.5 * design.residuals(p).iter().map(|r| r * r).sum::<f64>();
-    if spec.initial == spec::Initial::WarmStart {
+    if spec.initial == crate::spec::design::Initial::WarmStart {
         if let Some(w) = warm_start::warm_start(design, &p0) {
             let (f0, fw) = (objective(&p0), objective(&w));
             let objectives = (Some(f0), Some(fw));

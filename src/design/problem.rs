@@ -11,7 +11,6 @@ use nalgebra::DMatrix;
 use num_dual::DualSVec64;
 use rayon::prelude::*;
 
-use super::spec::{ChannelName, ConstraintSpec};
 use crate::model::{self, Model, ModelKind, ModelParts, Setup};
 use crate::numeric::spline::SplineBasis;
 use crate::optim::{Constraints, Group, LeastSquares};
@@ -20,6 +19,7 @@ use crate::problem::Problem;
 use crate::scalar::Scalar;
 use crate::shape::{LogSpline, Shape};
 use crate::simulate::{initial_state, simulate_at, Dynamics, Run, RunSettings, Sample, StopReason};
+use crate::spec::design::{ChannelName, ConstraintSpec};
 
 /// Directions per dual pass: two passes of 8 for the common 16 knots run in
 /// parallel on two cores.

@@ -8,10 +8,10 @@
 //! with p the start shape's support distance.
 
 use super::problem::{DesignProblem, TargetKind};
-use super::spec::ChannelName;
 use crate::geometry::support_distance;
 use crate::model::{Moves, Rig};
 use crate::shape::Shape;
+use crate::spec::design::ChannelName;
 
 /// Warm-start parameters, or None without an x target to work from.
 pub fn warm_start(design: &DesignProblem, p0: &[f64]) -> Option<Vec<f64>> {

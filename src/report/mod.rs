@@ -4,7 +4,6 @@
 pub mod design;
 pub mod html;
 pub mod plots;
-pub mod reproduction;
 pub mod trajectory;
 pub mod write;
 

@@ -1,5 +1,8 @@
 //! Reproducing the paper: its four cases under several readings of its
 //! equations, compared with its reported numbers and its digitised figures.
+//! `report.rs` writes the outcome (tables, plots, README).
+
+pub mod report;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

@@ -4,11 +4,11 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use super::plots::{line_plot, Series};
-use super::trajectory::{first_zero, Channel, Row};
+use super::{variant_dir, Curves, Outcome};
 use crate::error::Result;
 use crate::io::write_atomic;
-use crate::reproduce::{variant_dir, Curves, Outcome};
+use crate::report::plots::{line_plot, Series};
+use crate::report::trajectory::{first_zero, Channel, Row};
 
 fn fmt(v: Option<f64>, digits: usize) -> String {
     v.map_or("—".into(), |v| format!("{v:.digits$}"))
@@ -255,7 +255,7 @@ pub fn write_reproduction(root: &Path, data: &Path, outcomes: &[Outcome]) -> Res
         std::fs::create_dir_all(&dir).map_err(|e| crate::Error::io(dir.display(), &e))?;
         write_atomic(
             &dir.join("trajectory.csv"),
-            super::write::trajectory_csv(&o.output.rows).as_bytes(),
+            crate::report::write::trajectory_csv(&o.output.rows).as_bytes(),
         )?;
         write_atomic(
             &dir.join("summary.json"),
