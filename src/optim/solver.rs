@@ -13,7 +13,7 @@ use std::time::Instant;
 
 use nalgebra::{DMatrix, DVector};
 
-use super::step::{polish, solve_qp, DampedSystem, QpStep};
+use super::step::{active_set_qp, polish, solve_qp, DampedSystem, QpStep};
 use super::{Constraints, Iteration, LeastSquares, Outcome, Settings, StopReason, Work};
 
 /// Receives every iteration, and may ask the solver to stop between them.
@@ -69,6 +69,8 @@ struct State {
     p: Vec<f64>,
     r: Vec<f64>,
     jac: DMatrix<f64>,
+    /// The last iteration's first trial was accepted.
+    took_first_trial: bool,
     c: Constraints,
     objective: f64,
     /// λ and Nielsen's growth factor ν.
@@ -147,6 +149,8 @@ impl Direction {
 struct Trial {
     p: Vec<f64>,
     r: Vec<f64>,
+    /// The Jacobian at `p`, when the trial was evaluated as a linearisation.
+    jac: Option<DMatrix<f64>>,
     objective: f64,
     ratio: f64,
     predicted_objective: f64,
@@ -243,6 +247,22 @@ impl Solver<'_> {
                 system,
                 damping,
             });
+        }
+        if self.feasible(c) {
+            let clock = Instant::now();
+            let found = active_set_qp(&system, c, self.settings.max_step, tol);
+            self.work.active_set_s += clock.elapsed().as_secs_f64();
+            if let Some(step) = found {
+                self.work.qps += 1;
+                return Ok(Direction {
+                    v: step.d,
+                    ineq_multipliers: step.ineq_multipliers,
+                    eq_multipliers: step.eq_multipliers,
+                    qp: true,
+                    system,
+                    damping,
+                });
+            }
         }
         let elastic = state.penalty.max(1.0) * 1e3;
         for _ in 0..WORKING_SET_ROUNDS {
@@ -438,7 +458,22 @@ impl Solver<'_> {
                 }
             }
         }
-        let r = self.residuals(&p);
+        // The model's prediction, before the evaluation, decides how to
+        // evaluate: a Jacobian pass gives the residuals too, so when the
+        // last step was taken at once (it probably will be again) and the
+        // target is not predicted to be reached (then no Jacobian is
+        // needed), evaluate the trial as the next linearisation.
+        let sv = DVector::from_column_slice(&planned);
+        let predicted_objective =
+            0.5 * model_r.norm_squared() + 0.5 * sv.dot(&(&state.curvature * &sv));
+        let predicted_rms = (2.0 * predicted_objective / state.r.len().max(1) as f64).sqrt();
+        let speculate = state.took_first_trial && predicted_rms > 1.5 * self.settings.rms_tolerance;
+        let (r, jac) = if speculate {
+            let (r, jac) = self.linearise(&p);
+            (r, Some(jac))
+        } else {
+            (self.residuals(&p), None)
+        };
         let objective = half_norm2(&r);
         let finite = objective.is_finite() && c.ineq.iter().chain(&c.eq).all(|v| v.is_finite());
         let merit = if finite {
@@ -448,9 +483,6 @@ impl Solver<'_> {
         };
         // The model of the Lagrangian: the constraints' curvature along s
         // is what the second-order correction will cost the objective.
-        let sv = DVector::from_column_slice(&planned);
-        let predicted_objective =
-            0.5 * model_r.norm_squared() + 0.5 * sv.dot(&(&state.curvature * &sv));
         let predicted = state.objective - predicted_objective
             + state.penalty * (state.c.violation() - state.c.linearised_violation(&planned));
         let actual = state.merit() - merit;
@@ -463,6 +495,7 @@ impl Solver<'_> {
             size: norm(&s),
             p,
             r,
+            jac,
             objective,
             ratio,
             predicted_objective,
@@ -550,6 +583,7 @@ pub fn solve(
     let objective_initial = half_norm2(&r);
     let mut state = State {
         p: p0.to_vec(),
+        took_first_trial: true,
         metric: DMatrix::identity(p0.len(), p0.len()),
         shape: normalised_metric(problem, p0.len()),
         scale: 0.0,
@@ -668,6 +702,7 @@ pub fn solve(
             break;
         }
         let was_accepted = accepted.is_some();
+        state.took_first_trial = was_accepted && trials == 1;
         let mut accelerated = false;
         match accepted {
             Some(t) => {
@@ -696,7 +731,10 @@ pub fn solve(
                     stop = StopReason::TargetReached;
                     state.r = t.r;
                 } else {
-                    let (r, jac) = solver.linearise(&t.p);
+                    let (r, jac) = match t.jac {
+                        Some(jac) => (t.r, jac),
+                        None => solver.linearise(&t.p),
+                    };
                     state.r = r;
                     state.jac = jac;
                 }

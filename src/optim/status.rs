@@ -113,6 +113,8 @@ pub struct Work {
     pub constraint_s: f64,
     /// Seconds in QPs and linear solves.
     pub linear_s: f64,
+    /// Of `linear_s`, seconds in the dense active-set QP.
+    pub active_set_s: f64,
 }
 
 /// The result of a solve.

@@ -141,14 +141,61 @@ fn solve_qp_with(
     })
 }
 
-/// Polish a QP step on its active set: solve the equality-constrained QP
-/// min ½dᵀHd + gᵀd s.t. G_A d = −g_A, E d = −h exactly by its KKT system.
-/// The interior-point answer is good to its tolerance (~1e-7); near a
-/// solution the steps are smaller than that, and only the exact one still
-/// points the right way. Returns `None` when the polished step breaks a row
-/// or gives a negative multiplier (the active set was not the right one).
-pub fn polish(system: &DampedSystem, c: &Constraints, step: &QpStep, tol: f64) -> Option<QpStep> {
+/// The equality-constrained QP min ½dᵀHd + gᵀd s.t. G_A d = −g_A (rows
+/// `active`), E d = −h, by its KKT system. Returns d, the multipliers z of
+/// the active rows (Hd + g = G_Aᵀz + Eᵀy) and y of the equalities.
+fn solve_kkt(
+    system: &DampedSystem,
+    c: &Constraints,
+    active: &[usize],
+) -> Option<(Vec<f64>, Vec<f64>, Vec<f64>)> {
     let n = system.gradient.len();
+    let (na, ne) = (active.len(), c.eq.len());
+    let m = na + ne;
+    if m == 0 {
+        let d = system.solve_negative(&system.gradient);
+        return Some((d.iter().copied().collect(), Vec::new(), Vec::new()));
+    }
+    if m >= n {
+        return None;
+    }
+    let mut k = DMatrix::zeros(n + m, n + m);
+    let mut rhs = DVector::zeros(n + m);
+    k.view_mut((0, 0), (n, n)).copy_from(&system.hessian);
+    for j in 0..n {
+        rhs[j] = -system.gradient[j];
+    }
+    let mut put = |row: usize, jac: &DMatrix<f64>, i: usize, value: f64| {
+        for j in 0..n {
+            k[(n + row, j)] = jac[(i, j)];
+            k[(j, n + row)] = jac[(i, j)];
+        }
+        rhs[n + row] = -value;
+    };
+    for (row, &i) in active.iter().enumerate() {
+        put(row, &c.ineq_jac, i, c.ineq[i]);
+    }
+    for i in 0..ne {
+        put(na + i, &c.eq_jac, i, c.eq[i]);
+    }
+    let x = k.lu().solve(&rhs)?;
+    if !x.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    Some((
+        x.rows(0, n).iter().copied().collect(),
+        (0..na).map(|r| -x[n + r]).collect(),
+        (0..ne).map(|i| -x[n + na + i]).collect(),
+    ))
+}
+
+/// Polish a QP step on its active set: solve the equality-constrained QP on
+/// the rows with a positive multiplier exactly by its KKT system. The
+/// interior-point answer is good to its tolerance (~1e-7); near a solution
+/// the steps are smaller than that, and only the exact one still points
+/// the right way. Returns `None` when the polished step breaks a row or
+/// gives a negative multiplier (the active set was not the right one).
+pub fn polish(system: &DampedSystem, c: &Constraints, step: &QpStep, tol: f64) -> Option<QpStep> {
     let top = step
         .ineq_multipliers
         .iter()
@@ -162,38 +209,10 @@ pub fn polish(system: &DampedSystem, c: &Constraints, step: &QpStep, tol: f64) -
         })
         .map(|m| m.0)
         .collect();
-    let (na, ne) = (active.len(), c.eq.len());
-    let m = na + ne;
-    if m == 0 || m >= n {
+    if active.is_empty() && c.eq.is_empty() {
         return None;
     }
-    let mut k = DMatrix::zeros(n + m, n + m);
-    let mut rhs = DVector::zeros(n + m);
-    k.view_mut((0, 0), (n, n)).copy_from(&system.hessian);
-    for j in 0..n {
-        rhs[j] = -system.gradient[j];
-    }
-    for (row, &i) in active.iter().enumerate() {
-        for j in 0..n {
-            k[(n + row, j)] = c.ineq_jac[(i, j)];
-            k[(j, n + row)] = c.ineq_jac[(i, j)];
-        }
-        rhs[n + row] = -c.ineq[i];
-    }
-    for i in 0..ne {
-        for j in 0..n {
-            k[(n + na + i, j)] = c.eq_jac[(i, j)];
-            k[(j, n + na + i)] = c.eq_jac[(i, j)];
-        }
-        rhs[n + na + i] = -c.eq[i];
-    }
-    let x = k.lu().solve(&rhs)?;
-    if !x.iter().all(|v| v.is_finite()) {
-        return None;
-    }
-    let d: Vec<f64> = x.rows(0, n).iter().copied().collect();
-    // Stationarity H d + g = Aᵀ(−x_m): the multipliers of g ≥ 0 rows are −x.
-    let z: Vec<f64> = (0..na).map(|r| -x[n + r]).collect();
+    let (d, z, y) = solve_kkt(system, c, &active)?;
     if z.iter().any(|v| *v < 0.0)
         || (0..c.ineq.len()).any(|i| c.linearised_ineq(i, &d) < -tol.max(1e-9))
     {
@@ -201,9 +220,59 @@ pub fn polish(system: &DampedSystem, c: &Constraints, step: &QpStep, tol: f64) -
     }
     Some(QpStep {
         d,
-        ineq_multipliers: active.iter().copied().zip(z).collect(),
-        eq_multipliers: (0..ne).map(|i| -x[n + na + i]).collect(),
+        ineq_multipliers: active.into_iter().zip(z).collect(),
+        eq_multipliers: y,
     })
+}
+
+/// A primal active-set solve of the QP from a feasible point (no elastic
+/// slack needed): start from no active rows, add the most broken row or
+/// drop the most negative multiplier, one at a time, until the KKT point of
+/// the working set keeps every row. Dense and exact, it is far cheaper than
+/// an interior-point solve for the 16–256 variables and handful of active
+/// rows of a design step. `None` (then clarabel decides) when it does not
+/// settle within its rounds, the working set becomes degenerate, or the
+/// step exceeds `max_step`.
+pub fn active_set_qp(
+    system: &DampedSystem,
+    c: &Constraints,
+    max_step: f64,
+    tol: f64,
+) -> Option<QpStep> {
+    let n = system.gradient.len();
+    let mut working: Vec<usize> = Vec::new();
+    let tol = tol.max(1e-9) * 1e-3;
+    for _ in 0..4 * n + 8 {
+        let (d, z, y) = solve_kkt(system, c, &working)?;
+        if let Some((k, _)) = z
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| **v < -1e-12)
+            .min_by(|a, b| a.1.total_cmp(b.1))
+        {
+            working.remove(k);
+            continue;
+        }
+        let worst = (0..c.ineq.len())
+            .filter(|i| !working.contains(i))
+            .map(|i| (i, c.linearised_ineq(i, &d)))
+            .filter(|(_, v)| *v < -tol)
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        match worst {
+            Some((i, _)) => working.push(i),
+            None => {
+                if d.iter().map(|x| x * x).sum::<f64>().sqrt() > max_step {
+                    return None;
+                }
+                return Some(QpStep {
+                    d,
+                    ineq_multipliers: working.into_iter().zip(z).collect(),
+                    eq_multipliers: y,
+                });
+            }
+        }
+    }
+    None
 }
 
 /// Column-major CSC of a dense matrix, only its upper triangle if asked.
