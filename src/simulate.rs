@@ -6,7 +6,7 @@
 
 use crate::friction::{Friction, Treatment};
 use crate::integrate::{integrate, Event, EventDirection, Method, OdeSystem, Stop};
-use crate::model::contact::contact;
+use crate::model::contact::{contact_at, Contact};
 use crate::model::{Forces, Model};
 use crate::scalar::Scalar;
 use crate::shape::Shape;
@@ -193,16 +193,17 @@ const EV_RANGE_TO: usize = 5;
 const EV_REVERSAL: usize = 6;
 
 impl<'a, D: Scalar> Events<'a, D> {
-    fn at(&self, theta: f64) -> crate::model::contact::Contact<D> {
-        contact(self.shape, D::from(theta))
+    /// The contact in real numbers: events need no derivatives.
+    fn at(&self, theta: f64) -> Contact<f64> {
+        contact_at(self.shape.radius_real(theta), theta)
     }
 
     /// Height above the contact line of the corner at body angle `edge`:
     /// p − R(edge) sin(θ + ψ − edge).
     fn corner_height(&self, theta: f64, edge: f64) -> f64 {
         let c = self.at(theta);
-        let r_edge = self.shape.radius(D::from(edge)).r.re();
-        c.support.re() - r_edge * (theta + c.psi().re() - edge).sin()
+        let r_edge = self.shape.radius_real(edge).r;
+        c.support - r_edge * (theta + c.psi() - edge).sin()
     }
 
     /// The events that can fire in this run, each with its kind.
@@ -216,7 +217,7 @@ impl<'a, D: Scalar> Events<'a, D> {
         let speed = move |y: &[f64]| model.lever(D::from(y[0])).re() * y[1];
         let mut kinds = vec![EV_NONCONVEX];
         let mut list = vec![Event::new(EventDirection::Falling, move |_, y| {
-            self.at(y[0]).kappa.re()
+            self.at(y[0]).kappa
         })];
         if let Some(s) = slip {
             kinds.push(EV_SLIP_END);

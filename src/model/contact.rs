@@ -37,7 +37,11 @@ impl<D: Scalar> Contact<D> {
 
 /// The contact at θ.
 pub fn contact<D: Scalar>(shape: &dyn Shape<D>, theta: D) -> Contact<D> {
-    let radius = shape.radius(theta);
+    contact_at(shape.radius(theta), theta)
+}
+
+/// The contact at θ from R and its derivatives there.
+pub fn contact_at<D: Scalar>(radius: Radius<D>, theta: D) -> Contact<D> {
     let (a, b, c) = (radius.r, radius.dr, radius.ddr);
     let s = arc_rate(&radius);
     let support = a * a / s;

@@ -31,6 +31,23 @@ pub struct SplineBasis {
     period: Option<f64>,
     /// second_derivatives = curvature_map · values
     curvature_map: DMatrix<f64>,
+    /// The spacing, when the knots are evenly spaced (with the period's
+    /// wrap for a periodic spline): then a piece is found without search.
+    spacing: Option<f64>,
+}
+
+/// The common spacing of `knots` (and of the wrap to `k0 + period`), if any.
+fn even_spacing(knots: &[f64], period: Option<f64>) -> Option<f64> {
+    let n = knots.len();
+    let h = match period {
+        Some(p) => p / n as f64,
+        None => (knots[n - 1] - knots[0]) / (n - 1) as f64,
+    };
+    let even = knots
+        .iter()
+        .enumerate()
+        .all(|(i, k)| (k - (knots[0] + h * i as f64)).abs() <= 1e-12 * h.abs().max(1.0));
+    (even && h > 0.0).then_some(h)
 }
 
 impl SplineBasis {
@@ -43,6 +60,7 @@ impl SplineBasis {
             knots: knots.to_vec(),
             period: None,
             curvature_map: map,
+            spacing: even_spacing(knots, None),
         })
     }
 
@@ -60,6 +78,7 @@ impl SplineBasis {
             knots: knots.to_vec(),
             period: Some(period),
             curvature_map: map,
+            spacing: even_spacing(knots, Some(period)),
         })
     }
 
@@ -93,7 +112,26 @@ impl SplineBasis {
     /// Interval index and its end knots for a (wrapped) abscissa.
     fn interval(&self, x: f64) -> (usize, f64, f64) {
         let n = self.knots.len();
-        let i = self.knots.partition_point(|k| *k <= x).saturating_sub(1);
+        let i = match self.spacing {
+            // The same piece the search finds: the last knot ≤ x (floor).
+            Some(h) => {
+                let guess = ((x - self.knots[0]) / h).floor();
+                let mut i = if guess.is_finite() && guess > 0.0 {
+                    (guess as usize).min(n - 1)
+                } else {
+                    0
+                };
+                // Rounding at a knot: settle on the search's answer.
+                while i + 1 < n && self.knots[i + 1] <= x {
+                    i += 1;
+                }
+                while i > 0 && self.knots[i] > x {
+                    i -= 1;
+                }
+                i
+            }
+            None => self.knots.partition_point(|k| *k <= x).saturating_sub(1),
+        };
         match self.period {
             Some(p) => (
                 i,
@@ -292,6 +330,28 @@ mod tests {
             assert!((p.value - f(t)).abs() < 1e-12);
             assert!((p.d3 + 1.8).abs() < 1e-10);
         }
+    }
+
+    #[test]
+    fn even_knots_find_the_same_piece_as_the_search() {
+        let period = 2.0 * std::f64::consts::PI;
+        let x: Vec<f64> = (0..16).map(|i| period * i as f64 / 16.0).collect();
+        let even = SplineBasis::periodic(&x, period).unwrap();
+        assert!(even.spacing.is_some());
+        let mut searched = even.clone();
+        searched.spacing = None;
+        let open = SplineBasis::open(&x).unwrap();
+        let mut open_searched = open.clone();
+        open_searched.spacing = None;
+        for k in 0..2000 {
+            let t = -0.5 + 7.5 * k as f64 / 1999.0;
+            let t = if k % 7 == 0 { x[k % 16] } else { t };
+            let w = even.wrap(t);
+            assert_eq!(even.interval(w), searched.interval(w), "{t}");
+            assert_eq!(open.interval(t), open_searched.interval(t), "{t}");
+        }
+        let uneven = SplineBasis::open(&[0.0, 0.3, 1.0, 1.4]).unwrap();
+        assert!(uneven.spacing.is_none());
     }
 
     #[test]

@@ -12,6 +12,8 @@ use crate::scalar::Scalar;
 #[derive(Debug, Clone)]
 pub struct LogSpline<V> {
     spline: CubicSpline<V>,
+    /// The same spline through the real parts, for [`Shape::radius_real`].
+    real: CubicSpline<f64>,
     domain: Domain,
 }
 
@@ -25,7 +27,9 @@ impl<V: Scalar> LogSpline<V> {
             Some(p) => (from + p, (p - std::f64::consts::TAU).abs() < 1e-9),
             None => (knots[knots.len() - 1], false),
         };
+        let real = log_r.iter().map(|v| v.re()).collect();
         LogSpline {
+            real: CubicSpline::new(basis.clone(), real),
             spline: CubicSpline::new(basis, log_r),
             domain: Domain { from, to, closed },
         }
@@ -53,18 +57,26 @@ impl<V: Scalar, D: Scalar + From<V>> Shape<D> for LogSpline<V> {
     }
 
     fn radius(&self, theta: D) -> Radius<D> {
-        let s = self.spline.eval(theta);
-        let r = s.value.exp();
-        // Derivatives of exp(S): R' = R S', R'' = R(S'' + S'²), R''' = R(S''' + 3S'S'' + S'³).
-        Radius {
-            r,
-            dr: r * s.d1,
-            ddr: r * (s.d2 + s.d1 * s.d1),
-            dddr: r * (s.d3 + s.d1 * s.d2 * 3.0 + s.d1 * s.d1 * s.d1),
-        }
+        exp_of(self.spline.eval(theta))
+    }
+
+    fn radius_real(&self, theta: f64) -> Radius<f64> {
+        exp_of(self.real.eval(theta))
     }
 
     fn breakpoints(&self) -> Vec<f64> {
         self.knots().to_vec()
+    }
+}
+
+/// R and its derivatives from S = ln R and its derivatives.
+fn exp_of<D: Scalar>(s: crate::numeric::spline::SplinePoint<D>) -> Radius<D> {
+    let r = s.value.exp();
+    // Derivatives of exp(S): R' = R S', R'' = R(S'' + S'²), R''' = R(S''' + 3S'S'' + S'³).
+    Radius {
+        r,
+        dr: r * s.d1,
+        ddr: r * (s.d2 + s.d1 * s.d1),
+        dddr: r * (s.d3 + s.d1 * s.d2 * 3.0 + s.d1 * s.d1 * s.d1),
     }
 }

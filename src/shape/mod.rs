@@ -76,6 +76,19 @@ pub trait Shape<D: Scalar>: Send + Sync {
     /// R, R', R'', R''' at θ (wrapped first if the shape is closed).
     fn radius(&self, theta: D) -> Radius<D>;
 
+    /// The real parts of [`Shape::radius`] at a real θ: what event functions
+    /// need. Shapes whose values are dual numbers override it so that an
+    /// event check costs a plain evaluation, not a differentiated one.
+    fn radius_real(&self, theta: f64) -> Radius<f64> {
+        let r = self.radius(D::from(theta));
+        Radius {
+            r: r.r.re(),
+            dr: r.dr.re(),
+            ddr: r.ddr.re(),
+            dddr: r.dddr.re(),
+        }
+    }
+
     /// Angles where R''' jumps (spline knots): quadrature panels split there.
     fn breakpoints(&self) -> Vec<f64> {
         Vec::new()
