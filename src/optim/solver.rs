@@ -57,6 +57,11 @@ pub fn rms(r: &[f64]) -> f64 {
 /// A row this close to its bound (relative to its gradient) counts as
 /// active when the multipliers are fitted for the stationarity test.
 const NEAR_ACTIVE: f64 = 1e-6;
+/// Most that λ falls after one very good step (ratio ≈ 1). Nielsen's rule
+/// caps it at 3; the curvature-aware metric damps weakly determined, rough
+/// directions hard, and a faster release reaches them sooner (recover_ks2
+/// at 16/32/64 knots: 5/15/12 iterations, against 5/21/24 with 3).
+const MAX_DAMPING_DROP: f64 = 30.0;
 /// Smallest damping λ kept.
 const MIN_DAMPING: f64 = 1e-12;
 /// Finite-difference step (in units of v) for the second directional derivative.
@@ -712,7 +717,9 @@ pub fn solve(
                     (state.objective - t.predicted_objective) / state.objective.max(1e-300);
                 let p_norm = norm(&t.p);
                 state.damping = (state.damping
-                    * (1.0 / 3.0f64).max(1.0 - (2.0 * t.ratio - 1.0).powi(3)))
+                    * MAX_DAMPING_DROP
+                        .recip()
+                        .max(1.0 - (2.0 * t.ratio - 1.0).powi(3)))
                 .max(MIN_DAMPING);
                 state.growth = 2.0;
                 accelerated = t.accelerated;
