@@ -195,3 +195,49 @@ fn release_angle_and_load_cases_are_design_variables_and_scenarios() {
     assert!(s.objective_final < s.objective_start, "{}", s.stop_reason);
     assert!(s.scenarios.iter().all(|sc| sc.rms_error.is_finite()));
 }
+
+#[test]
+fn multi_start_is_deterministic_and_keeps_the_best_feasible_start() {
+    let mut spec: ProblemSpec =
+        kinshape::io::read_json(&problems().join("bench_recover_ks2.json")).unwrap();
+    let design = spec.design.as_mut().unwrap();
+    design.solver.starts = 4;
+    design.solver.max_iterations = 12;
+    let problem = Problem::from_spec(spec, &problems(), "inline").unwrap();
+    let (a, b) = (solve(&problem), solve(&problem));
+    assert_eq!(a.p, b.p, "the same starts give the same result");
+    let s = &a.summary;
+    assert_eq!(s.starts.len(), 4);
+    assert_eq!(s.starts.iter().filter(|x| x.kept).count(), 1);
+    let kept = s.starts.iter().find(|x| x.kept).unwrap();
+    assert!((kept.objective_final - s.objective_final).abs() <= 1e-15 * s.objective_final.max(1.0));
+    for other in s.starts.iter().filter(|x| x.feasible) {
+        assert!(kept.objective_final <= other.objective_final, "{other:?}");
+    }
+    assert!(s.starts[0].label.contains("given"));
+}
+
+#[test]
+fn summary_says_which_arc_the_targets_shape() {
+    let problem = read_problem(&problems().join("bench_recover_ks2.json")).unwrap();
+    let out = solve(&problem);
+    let d = &out.summary.determined;
+    // The benchmark's contact starts at θ0 = 4.9 and rolls toward larger θ
+    // past 2π (../shared/bench/recover_ks2.md: it sweeps [4.90, 6.94]).
+    let w = &d.swept[0];
+    assert!((w.from - 4.9).abs() < 0.01, "{w:?}");
+    assert!(w.to > std::f64::consts::TAU && w.to < 7.0, "{w:?}");
+    // θ = π is nowhere near the arc: that knot is free; the knot at 5.5 is shaped.
+    assert!(d
+        .knots_free
+        .iter()
+        .any(|k| (k - std::f64::consts::PI).abs() < 1e-9));
+    assert!(d
+        .knots_shaped
+        .iter()
+        .any(|k| (k - 5.497787143782138).abs() < 1e-9));
+    assert_eq!(d.knots_shaped.len() + d.knots_free.len(), 16);
+    // Six directions the motion does not see (the brief's six zero singular values).
+    assert_eq!(d.undetermined_directions, 6, "{:?}", d.singular_values);
+    assert!((d.singular_values[0] - 1.0).abs() < 1e-12);
+}

@@ -143,6 +143,31 @@ pub(crate) fn run(args: DesignArgs) -> Result<()> {
             sc.name, sc.weight, sc.rms_error
         );
     }
+    for st in &s.starts {
+        println!(
+            "  from        {:<40} {:<15} RMS error {:.4e} in {} iterations{}{}",
+            st.label,
+            st.stop,
+            st.rms_error,
+            st.iterations,
+            if st.feasible { "" } else { ", infeasible" },
+            if st.kept { "  ← kept" } else { "" }
+        );
+    }
+    let d = &s.determined;
+    for w in &d.swept {
+        println!(
+            "  shaped      {}: the contact swept θ = {:.3} to {:.3} rad; {} of {} knots shaped by the targets",
+            w.scenario,
+            w.from,
+            w.to,
+            d.knots_shaped.len(),
+            d.knots_shaped.len() + d.knots_free.len()
+        );
+    }
+    if !d.knots_free.is_empty() || d.undetermined_directions > 0 {
+        println!("  free        {}", d.held_by);
+    }
     println!(
         "wrote {}/shape.json, trajectory.csv, summary.json and plots",
         args.output.display()

@@ -16,6 +16,8 @@ use crate::spec::design::{ChannelName, DesignSpec, TargetSpec};
 const TAU: f64 = std::f64::consts::TAU;
 /// Most knots accepted.
 pub const MAX_KNOTS: usize = 256;
+/// Most starts of a multi-start solve.
+pub const MAX_STARTS: usize = 64;
 /// Most target samples accepted.
 pub const MAX_TARGET_SAMPLES: usize = 1_000_000;
 
@@ -185,6 +187,12 @@ fn check_constraints(spec: &DesignSpec) -> Result<()> {
     }
     if !(spec.solver.smoothing.is_finite() && spec.solver.smoothing >= 0.0) {
         return Err(field_error("solver.smoothing", "expected a value ≥ 0"));
+    }
+    if !(1..=MAX_STARTS).contains(&spec.solver.starts) {
+        return Err(field_error(
+            "solver.starts",
+            format!("expected 1 to {MAX_STARTS} starts"),
+        ));
     }
     if spec.solver.max_iterations == 0 {
         return Err(field_error("solver.max_iterations", "expected at least 1"));

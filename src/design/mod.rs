@@ -2,14 +2,18 @@
 //! constraints (ln R spline → forward model on duals → Gauss–Newton SQP).
 
 pub mod build;
+pub mod determined;
 pub mod problem;
 pub mod warm_start;
 
 pub use crate::spec::DesignSpec;
 pub use build::build_design;
+pub use determined::Determined;
 pub use problem::{DesignProblem, Scenario, Target, TargetKind};
 
 use std::time::Instant;
+
+use rayon::prelude::*;
 
 use serde::Serialize;
 
@@ -72,6 +76,117 @@ pub struct DesignSummary {
     pub constraints_ok: bool,
     pub constraints: Vec<ConstraintReport>,
     pub scenarios: Vec<ScenarioReport>,
+    /// Every start of a multi-start solve (`solver.starts` > 1), the kept one marked.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub starts: Vec<StartReport>,
+    /// Which part of the shape the targets determine, and what fixed the rest.
+    pub determined: Determined,
+}
+
+/// One start of a multi-start solve.
+#[derive(Debug, Clone, Serialize)]
+pub struct StartReport {
+    /// Where it started.
+    pub label: String,
+    /// ½‖r‖² where it ended.
+    pub objective_final: f64,
+    /// RMS target error where it ended, in the targets' units.
+    pub rms_error: f64,
+    /// Its stop reason (tag).
+    pub stop: String,
+    pub iterations: usize,
+    /// Whether it ended with the constraints met.
+    pub feasible: bool,
+    /// Whether it is the result kept.
+    pub kept: bool,
+}
+
+/// The i-th start: the given one for i = 0, then ln R ± 0.1 cos(mθ_j + φ_i)
+/// on the knots (m cycling 1, 2, 3; φ_i by the golden angle), so the
+/// perturbations are smooth, deterministic and spread in phase.
+fn start_point(design: &DesignProblem, p0: &[f64], i: usize) -> (Vec<f64>, String) {
+    if i == 0 {
+        return (p0.to_vec(), "the given start".into());
+    }
+    let m = 1 + ((i - 1) / 2) % 3;
+    let sign = if i % 2 == 1 { 1.0 } else { -1.0 };
+    let phase = i as f64 * 2.399_963_229_728_653;
+    let mut p = p0.to_vec();
+    for (j, theta) in design.basis.knots().iter().enumerate() {
+        p[j] += sign * 0.1 * (m as f64 * theta + phase).cos();
+    }
+    let label = format!(
+        "start {i}: ln R {} 0.1 cos({m}θ + {:.3})",
+        if sign > 0.0 { "+" } else { "−" },
+        phase % std::f64::consts::TAU
+    );
+    (p, label)
+}
+
+/// Solve from `count` starts, the first on this thread under the observer,
+/// the others in parallel; keep the best feasible outcome (the least
+/// infeasible if none is), ties to the earlier start.
+fn solve_from_starts(
+    design: &DesignProblem,
+    p0: &[f64],
+    settings: &Settings,
+    count: usize,
+    observer: impl Observer,
+) -> (Outcome, Vec<StartReport>) {
+    if count <= 1 {
+        return (optim::solve(design, p0, settings, observer), Vec::new());
+    }
+    let points: Vec<(Vec<f64>, String)> = (0..count).map(|i| start_point(design, p0, i)).collect();
+    // The observer need not be Send: the first start stays on this thread
+    // while one helper thread runs the others on rayon's pool.
+    let (first, rest) = std::thread::scope(|scope| {
+        let rest = scope.spawn(|| {
+            points[1..]
+                .par_iter()
+                .map(|(p, _)| optim::solve(design, p, settings, optim::Silent))
+                .collect::<Vec<Outcome>>()
+        });
+        let first = optim::solve(design, &points[0].0, settings, observer);
+        (first, rest.join())
+    });
+    let mut outcomes = vec![first];
+    match rest {
+        Ok(rest) => outcomes.extend(rest),
+        Err(panic) => std::panic::resume_unwind(panic),
+    }
+    let tol = settings.feasibility_tolerance;
+    let feasible = |o: &Outcome| o.constraints.violation() <= tol && o.objective.is_finite();
+    let kept = (0..count)
+        .min_by(|&a, &b| {
+            let (oa, ob) = (&outcomes[a], &outcomes[b]);
+            match (feasible(oa), feasible(ob)) {
+                (true, false) => std::cmp::Ordering::Less,
+                (false, true) => std::cmp::Ordering::Greater,
+                (true, true) => oa.objective.total_cmp(&ob.objective),
+                (false, false) => oa
+                    .constraints
+                    .violation()
+                    .total_cmp(&ob.constraints.violation()),
+            }
+            .then(a.cmp(&b))
+        })
+        .unwrap_or(0);
+    let reports = outcomes
+        .iter()
+        .zip(&points)
+        .enumerate()
+        .map(|(i, (o, (_, label)))| StartReport {
+            label: label.clone(),
+            objective_final: o.objective,
+            rms_error: residual_rms(&o.residuals),
+            stop: o.stop.tag().to_string(),
+            iterations: o.iterations,
+            feasible: feasible(o),
+            kept: i == kept,
+        })
+        .collect();
+    let best = outcomes.into_iter().nth(kept).expect("kept is an index");
+    (best, reports)
 }
 
 /// Per-scenario RMS at the solution.
@@ -216,8 +331,9 @@ pub fn run_design(
 ) -> Result<DesignOutcome> {
     let clock = Instant::now();
     let settings = design.solver_settings(spec);
-    let result = optim::solve(design, &p0, &settings, observer);
+    let (result, starts) = solve_from_starts(design, &p0, &settings, spec.solver.starts, observer);
     let wall_s = clock.elapsed().as_secs_f64();
+    let determined = determined::determined(design, &result.p, Some(&result.jacobian));
     let constraints = design.reports(&result);
     let constraints_ok = constraints.iter().all(|c| c.ok);
     let rms_error = residual_rms(&result.residuals);
@@ -266,6 +382,8 @@ pub fn run_design(
         constraints_ok,
         constraints,
         scenarios,
+        starts,
+        determined,
     };
     Ok(DesignOutcome {
         summary,

@@ -1,6 +1,6 @@
 //! The integration loop: steps, output sampling, event location, guards.
 
-use super::steppers::{dopri, euler, rk4, Dense};
+use super::steppers::{dopri, euler, rk4_into, Dense, Rk4Work};
 use super::OdeSystem;
 use crate::scalar::Scalar;
 
@@ -132,6 +132,11 @@ pub fn integrate<D: Scalar>(
         .collect();
     let mut h = initial_step(method, t0, t_end);
     let mut k = 0usize;
+    // Fixed steps run without allocating: RK4's stages live in `work`, and
+    // the buffers of the state a step replaces are handed back to it.
+    let mut work = Rk4Work::default();
+    let mut y1_real: Vec<f64> = Vec::with_capacity(n);
+    let mut g1: Vec<f64> = Vec::with_capacity(events.len());
     while out.t < t_end - EVENT_TOLERANCE {
         let step = match method {
             Method::Rk4 { dt } | Method::Euler { dt } => {
@@ -140,7 +145,8 @@ pub fn integrate<D: Scalar>(
                 let t1 = if t_end - t1 < 1e-9 * dt { t_end } else { t1 };
                 let hh = t1 - out.t;
                 let (y1, f1) = if matches!(method, Method::Rk4 { .. }) {
-                    rk4(sys, D::from(out.t), &out.y, &f0, hh)
+                    rk4_into(sys, D::from(out.t), &out.y, &f0, hh, &mut work);
+                    (std::mem::take(&mut work.y1), std::mem::take(&mut work.f1))
                 } else {
                     euler(sys, D::from(out.t), &out.y, &f0, hh)
                 };
@@ -174,11 +180,10 @@ pub fn integrate<D: Scalar>(
         }
         out.steps += 1;
         let hh = step.t1 - out.t;
-        let y1_real = real(&step.y1);
-        let g1: Vec<f64> = events
-            .iter()
-            .map(|e| (e.function)(step.t1, &y1_real))
-            .collect();
+        y1_real.clear();
+        y1_real.extend(step.y1.iter().map(|v| v.re()));
+        g1.clear();
+        g1.extend(events.iter().map(|e| (e.function)(step.t1, &y1_real)));
         let crossed: Vec<usize> = (0..events.len())
             .filter(|&i| events[i].crossed(g_prev[i], g1[i]))
             .collect();
@@ -186,9 +191,9 @@ pub fn integrate<D: Scalar>(
             next_output < outputs.len() && outputs[next_output] <= step.t1 + EVENT_TOLERANCE;
         if crossed.is_empty() && !wants_output {
             out.t = step.t1;
-            out.y = step.y1;
-            f0 = step.f1;
-            g_prev = g1;
+            work.y1 = std::mem::replace(&mut out.y, step.y1);
+            work.f1 = std::mem::replace(&mut f0, step.f1);
+            std::mem::swap(&mut g_prev, &mut g1);
             continue;
         }
         // Only now build the interpolant (cubic Hermite for fixed steps).
@@ -220,9 +225,9 @@ pub fn integrate<D: Scalar>(
             return out;
         }
         out.t = step.t1;
-        out.y = step.y1;
-        f0 = step.f1;
-        g_prev = g1;
+        work.y1 = std::mem::replace(&mut out.y, step.y1);
+        work.f1 = std::mem::replace(&mut f0, step.f1);
+        std::mem::swap(&mut g_prev, &mut g1);
     }
     out
 }

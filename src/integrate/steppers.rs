@@ -115,29 +115,88 @@ fn axpy<D: Scalar>(y: &[D], h: D, terms: &[(&[D], f64)]) -> Vec<D> {
         .collect()
 }
 
-/// Classic RK4 step; returns y1 and f(t1, y1).
-pub fn rk4<D: Scalar>(sys: &dyn OdeSystem<D>, t: D, y: &[D], f0: &[D], h: f64) -> (Vec<D>, Vec<D>) {
+/// Buffers for allocation-free RK4 steps: the stages, and the step's end
+/// state and slope (`y1`, `f1`), which the caller may swap out.
+#[derive(Debug, Clone)]
+pub struct Rk4Work<D> {
+    k2: Vec<D>,
+    k3: Vec<D>,
+    k4: Vec<D>,
+    stage: Vec<D>,
+    /// The state at the end of the last step.
+    pub y1: Vec<D>,
+    /// f(t1, y1).
+    pub f1: Vec<D>,
+}
+
+impl<D> Default for Rk4Work<D> {
+    fn default() -> Self {
+        Rk4Work {
+            k2: Vec::new(),
+            k3: Vec::new(),
+            k4: Vec::new(),
+            stage: Vec::new(),
+            y1: Vec::new(),
+            f1: Vec::new(),
+        }
+    }
+}
+
+/// `out[i] = y[i] + (Σ a_k k_k[i]) h`, summing in the order given (the
+/// same rounding as the allocating form this replaces).
+fn axpy_into<D: Scalar>(out: &mut Vec<D>, y: &[D], h: D, terms: &[(&[D], f64)]) {
+    out.clear();
+    out.extend((0..y.len()).map(|i| {
+        let mut acc = D::zero();
+        for (k, a) in terms {
+            if *a != 0.0 {
+                acc += k[i] * *a;
+            }
+        }
+        y[i] + acc * h
+    }));
+}
+
+/// Classic RK4 step into `work.y1` and `work.f1` = f(t1, y1), without allocating.
+pub fn rk4_into<D: Scalar>(
+    sys: &dyn OdeSystem<D>,
+    t: D,
+    y: &[D],
+    f0: &[D],
+    h: f64,
+    work: &mut Rk4Work<D>,
+) {
     let n = y.len();
     let hd = D::from(h);
-    let mut k2 = vec![D::zero(); n];
-    let mut k3 = vec![D::zero(); n];
-    let mut k4 = vec![D::zero(); n];
-    sys.rhs(t + h * 0.5, &axpy(y, hd, &[(f0, 0.5)]), &mut k2);
-    sys.rhs(t + h * 0.5, &axpy(y, hd, &[(&k2, 0.5)]), &mut k3);
-    sys.rhs(t + h, &axpy(y, hd, &[(&k3, 1.0)]), &mut k4);
-    let y1 = axpy(
+    let Rk4Work {
+        k2,
+        k3,
+        k4,
+        stage,
+        y1,
+        f1,
+    } = work;
+    for k in [&mut *k2, &mut *k3, &mut *k4, &mut *f1] {
+        k.resize(n, D::zero());
+    }
+    axpy_into(stage, y, hd, &[(f0, 0.5)]);
+    sys.rhs(t + h * 0.5, stage, k2);
+    axpy_into(stage, y, hd, &[(k2, 0.5)]);
+    sys.rhs(t + h * 0.5, stage, k3);
+    axpy_into(stage, y, hd, &[(k3, 1.0)]);
+    sys.rhs(t + h, stage, k4);
+    axpy_into(
+        y1,
         y,
         hd,
         &[
             (f0, 1.0 / 6.0),
-            (&k2, 1.0 / 3.0),
-            (&k3, 1.0 / 3.0),
-            (&k4, 1.0 / 6.0),
+            (k2, 1.0 / 3.0),
+            (k3, 1.0 / 3.0),
+            (k4, 1.0 / 6.0),
         ],
     );
-    let mut f1 = vec![D::zero(); n];
-    sys.rhs(t + h, &y1, &mut f1);
-    (y1, f1)
+    sys.rhs(t + h, y1, f1);
 }
 
 /// Explicit Euler step; returns y1 and f(t1, y1).

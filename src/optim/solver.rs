@@ -62,6 +62,11 @@ const NEAR_ACTIVE: f64 = 1e-6;
 /// directions hard, and a faster release reaches them sooner (recover_ks2
 /// at 16/32/64 knots: 5/15/12 iterations, against 5/21/24 with 3).
 const MAX_DAMPING_DROP: f64 = 30.0;
+/// A small step or a small decrease means convergence only while λ is at
+/// most this: a step shrunk by heavy damping says the model is poor there,
+/// not that the iterate is a fixed point (it then ends as stagnation or no
+/// descent, which do not count as converged).
+const SMALL_STEP_DAMPING: f64 = 1.0;
 /// Smallest damping λ kept.
 const MIN_DAMPING: f64 = 1e-12;
 /// Finite-difference step (in units of v) for the second directional derivative.
@@ -677,6 +682,7 @@ pub fn solve(
                 // (zero-residual problems end here, MINPACK's xtol).
                 let size = norm(&dir.v);
                 if size <= settings.step_tolerance * (norm(&state.p) + settings.step_tolerance)
+                    && dir.damping <= SMALL_STEP_DAMPING
                     && solver.feasible(&state.c)
                 {
                     stop = StopReason::SmallStep;
@@ -716,6 +722,7 @@ pub fn solve(
                 let predicted_rel =
                     (state.objective - t.predicted_objective) / state.objective.max(1e-300);
                 let p_norm = norm(&t.p);
+                let used_damping = state.damping;
                 state.damping = (state.damping
                     * MAX_DAMPING_DROP
                         .recip()
@@ -755,6 +762,7 @@ pub fn solve(
                 };
                 let feasible = solver.feasible(&state.c);
                 if feasible
+                    && used_damping <= SMALL_STEP_DAMPING
                     && (t.size <= settings.step_tolerance * (p_norm + settings.step_tolerance)
                         || (actual_rel.abs() <= settings.objective_tolerance
                             && predicted_rel.abs() <= settings.objective_tolerance
@@ -823,6 +831,7 @@ pub fn solve(
         objective_initial,
         binding,
         stationarity,
+        jacobian: state.jac,
         history,
     }
 }

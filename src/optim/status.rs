@@ -2,6 +2,8 @@
 
 use std::fmt;
 
+use nalgebra::DMatrix;
+
 use super::Constraints;
 
 /// Why the solver stopped. One type for every caller (design, fit), with one
@@ -140,6 +142,9 @@ pub struct Outcome {
     pub binding: Vec<usize>,
     /// The scaled gradient of the Lagrangian at `p` (the stationarity measure).
     pub stationarity: f64,
+    /// The residual Jacobian at the last linearisation (at `p`, or at the
+    /// point before it when the last step reached the target).
+    pub jacobian: DMatrix<f64>,
     /// Every iteration.
     pub history: Vec<Iteration>,
 }

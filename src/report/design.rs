@@ -127,6 +127,52 @@ fn design_table(s: &crate::design::DesignSummary) -> Vec<(String, String)> {
             format!("weight {}, RMS error {:.4e}", sc.weight, sc.rms_error),
         ));
     }
+    for st in &s.starts {
+        t.push((
+            format!("start: {}", st.label),
+            format!(
+                "{}, RMS error {:.4e} in {} iterations{}{}",
+                st.stop,
+                st.rms_error,
+                st.iterations,
+                if st.feasible { "" } else { ", infeasible" },
+                if st.kept { " (kept)" } else { "" }
+            ),
+        ));
+    }
+    let d = &s.determined;
+    for w in &d.swept {
+        t.push((
+            format!("arc shaped by the targets ({})", w.scenario),
+            format!("θ = {:.3} to {:.3} rad", w.from, w.to),
+        ));
+    }
+    t.push((
+        "knots shaped / free".into(),
+        format!(
+            "{} / {} (free at θ = {})",
+            d.knots_shaped.len(),
+            d.knots_free.len(),
+            d.knots_free
+                .iter()
+                .map(|k| format!("{k:.2}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    ));
+    t.push((
+        "Jacobian singular values (relative)".into(),
+        format!(
+            "{}; {} undetermined (< 1e-6)",
+            d.singular_values
+                .iter()
+                .map(|v| format!("{v:.1e}"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            d.undetermined_directions
+        ),
+    ));
+    t.push(("how the rest is fixed".into(), d.held_by.clone()));
     t
 }
 

@@ -244,6 +244,15 @@ pub struct SolverSpec {
     /// the solver converges.
     #[serde(default = "default_smoothing")]
     pub smoothing: f64,
+    /// Solves from this many starts (in parallel): the chosen start, then
+    /// deterministic smooth perturbations of it (ln R ± 0.1 cos(mθ + φ),
+    /// m = 1, 2, 3). The best feasible result is kept; 1 is a single solve.
+    #[serde(default = "one_start")]
+    pub starts: usize,
+}
+
+fn one_start() -> usize {
+    1
 }
 
 fn default_smoothing() -> f64 {
@@ -269,6 +278,7 @@ impl Default for SolverSpec {
             rms_tolerance: 1e-4,
             initial_radius: 1.0,
             smoothing: 1.0,
+            starts: 1,
         }
     }
 }
