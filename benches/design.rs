@@ -84,10 +84,11 @@ fn side_by_side(name: &str, file: &str, reps: usize) -> f64 {
         t * 1e3
     );
     println!(
-        "  split of one solve: Jacobians {:.1} ms, simulations {:.1} ms, QPs and linear solves {:.1} ms, constraints {:.1} ms, other {:.1} ms",
+        "  split of one solve: Jacobians {:.1} ms, simulations {:.1} ms, QPs and linear solves {:.1} ms (active-set QPs {:.1} ms), constraints {:.1} ms, other {:.1} ms",
         w.jacobian_s * 1e3,
         w.residual_s * 1e3,
         w.linear_s * 1e3,
+        w.active_set_s * 1e3,
         w.constraint_s * 1e3,
         other * 1e3
     );

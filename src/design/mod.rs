@@ -344,7 +344,18 @@ pub fn run_design(
         .scenarios
         .iter()
         .map(|s| {
-            let single = DesignProblem::residuals_for(design, s, &result.p);
+            let single = if design.scenarios.len() == 1 {
+                // Already in hand: the solver's residuals are this
+                // scenario's, times √weight, then the static ones.
+                let mut r = result.residuals.clone();
+                let scale = s.weight.sqrt();
+                for v in r.iter_mut().take(design.residual_count()) {
+                    *v /= scale;
+                }
+                r
+            } else {
+                design.residuals_for(s, &result.p)
+            };
             ScenarioReport {
                 name: s.name.clone(),
                 weight: s.weight,
@@ -397,14 +408,9 @@ pub fn run_design(
 impl DesignProblem {
     /// Residuals of one scenario alone (for per-scenario reports).
     pub fn residuals_for(&self, scenario: &Scenario, p: &[f64]) -> Vec<f64> {
-        let single = DesignProblem {
-            scenarios: vec![Scenario {
-                weight: 1.0,
-                ..scenario.clone()
-            }],
-            ..self.clone()
-        };
-        single.residuals(p)
+        let mut r = self.scenario_residuals(&scenario.setup, p);
+        r.extend(self.force_residuals(p));
+        r
     }
 }
 

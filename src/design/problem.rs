@@ -149,7 +149,7 @@ impl DesignProblem {
     }
 
     /// Residuals of one scenario (series and final targets), unweighted by the scenario.
-    fn scenario_residuals<D: Scalar>(&self, setup: &Setup, p: &[D]) -> Vec<D> {
+    pub(crate) fn scenario_residuals<D: Scalar>(&self, setup: &Setup, p: &[D]) -> Vec<D> {
         if !self.dynamic {
             return Vec::new();
         }
@@ -225,7 +225,7 @@ impl DesignProblem {
     }
 
     /// Static (force-profile) residuals: (ln R)' − Fr/Fv.
-    fn force_residuals<D: Scalar>(&self, p: &[D]) -> Vec<D> {
+    pub(crate) fn force_residuals<D: Scalar>(&self, p: &[D]) -> Vec<D> {
         let shape = self.shape(p);
         let mut out = Vec::new();
         for target in &self.targets {
