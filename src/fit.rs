@@ -10,6 +10,7 @@ use serde::Serialize;
 
 use crate::error::{field_error, Error, Result};
 use crate::load::Load;
+use crate::model::setup::AXLE_MASS;
 use crate::model::Rig;
 use crate::optim::{self, rms as residual_rms, Constraints, Group, LeastSquares, Settings};
 use crate::problem::Problem;
@@ -17,16 +18,93 @@ use crate::report::run_problem;
 use crate::report::trajectory::Row;
 use crate::reproduce::sample;
 
-/// Parameters `fit` can estimate.
-pub const PARAMETERS: &[(&str, &str)] = &[
-    ("mu_s", "static friction coefficient"),
-    ("mu_k", "kinetic friction coefficient"),
-    ("c_f", "Stribeck decay rate, s/m"),
-    ("platform_mass", "platform mass, kg"),
-    ("applied_mass", "mass moving with the rig's carrier, kg"),
-    ("axle_mass", "board + user mass on the ground, kg"),
-    ("fv_offset", "constant added to the load Fv, N"),
-];
+/// A model parameter `fit` can estimate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Parameter {
+    /// μ_s, eq 20.
+    MuS,
+    /// μ_k, eq 20.
+    MuK,
+    /// C_f, eq 20 (s/m).
+    CF,
+    /// The platform's mass (kg).
+    PlatformMass,
+    /// The mass moving with the rig's carrier (kg).
+    AppliedMass,
+    /// Board + user on the ground (kg): the carried mass named [`AXLE_MASS`].
+    AxleMass,
+    /// A constant added to the load Fv (N).
+    FvOffset,
+}
+
+impl Parameter {
+    /// Every parameter, in the order the help lists them.
+    pub const ALL: [Parameter; 7] = [
+        Parameter::MuS,
+        Parameter::MuK,
+        Parameter::CF,
+        Parameter::PlatformMass,
+        Parameter::AppliedMass,
+        Parameter::AxleMass,
+        Parameter::FvOffset,
+    ];
+
+    /// The name used on the command line and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Parameter::MuS => "mu_s",
+            Parameter::MuK => "mu_k",
+            Parameter::CF => "c_f",
+            Parameter::PlatformMass => "platform_mass",
+            Parameter::AppliedMass => "applied_mass",
+            Parameter::AxleMass => AXLE_MASS,
+            Parameter::FvOffset => "fv_offset",
+        }
+    }
+
+    /// What it is, with its unit.
+    pub fn description(self) -> &'static str {
+        match self {
+            Parameter::MuS => "static friction coefficient",
+            Parameter::MuK => "kinetic friction coefficient",
+            Parameter::CF => "Stribeck decay rate, s/m",
+            Parameter::PlatformMass => "platform mass, kg",
+            Parameter::AppliedMass => "mass moving with the rig's carrier, kg",
+            Parameter::AxleMass => "board + user mass on the ground, kg",
+            Parameter::FvOffset => "constant added to the load Fv, N",
+        }
+    }
+
+    /// A mass, kept above 1 g while fitting.
+    fn is_mass(self) -> bool {
+        matches!(
+            self,
+            Parameter::PlatformMass | Parameter::AppliedMass | Parameter::AxleMass
+        )
+    }
+}
+
+impl std::fmt::Display for Parameter {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Parameter {
+    type Err = String;
+
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        Parameter::ALL
+            .into_iter()
+            .find(|p| p.name() == s)
+            .ok_or_else(|| {
+                format!(
+                    "unknown parameter '{s}': expected one of {}",
+                    Parameter::ALL.map(Parameter::name).join(", ")
+                )
+            })
+    }
+}
 
 /// A measured channel.
 #[derive(Debug, Clone)]
@@ -40,34 +118,34 @@ pub struct Measured {
 /// trust region is a relative change.
 pub struct FitProblem {
     pub problem: Problem,
-    pub names: Vec<String>,
+    pub params: Vec<Parameter>,
     pub start: Vec<f64>,
     pub measured: Measured,
 }
 
 impl FitProblem {
     /// Check the names and read their start values from the problem.
-    pub fn new(problem: Problem, names: &[String], measured: Measured) -> Result<Self> {
-        if names.is_empty() {
-            return Err(field_error("--params", "expected at least one parameter"));
+    pub fn new(problem: Problem, params: &[Parameter], measured: Measured) -> Result<Self> {
+        if params.is_empty() {
+            return Err(field_error("params", "expected at least one parameter"));
         }
         let mut start = Vec::new();
-        for name in names {
-            start.push(current(&problem, name)?);
+        for p in params {
+            start.push(current(&problem, *p)?);
         }
-        if measured.t.len() <= names.len() {
+        if measured.t.len() <= params.len() {
             return Err(field_error(
                 "--measured",
                 format!(
                     "expected more samples ({}) than parameters ({})",
                     measured.t.len(),
-                    names.len()
+                    params.len()
                 ),
             ));
         }
         Ok(FitProblem {
             problem,
-            names: names.to_vec(),
+            params: params.to_vec(),
             start,
             measured,
         })
@@ -76,8 +154,8 @@ impl FitProblem {
     /// The problem with parameters p (in physical units).
     pub fn apply(&self, p: &[f64]) -> Problem {
         let mut problem = self.problem.clone();
-        for (name, value) in self.names.iter().zip(p) {
-            set(&mut problem, name, *value);
+        for (param, value) in self.params.iter().zip(p) {
+            set(&mut problem, *param, *value);
         }
         problem
     }
@@ -98,97 +176,79 @@ fn scale(start: f64) -> f64 {
     }
 }
 
-fn current(problem: &Problem, name: &str) -> Result<f64> {
+fn current(problem: &Problem, param: Parameter) -> Result<f64> {
     let s = &problem.setup;
+    let needs = |what: &str| field_error("params", format!("{param} needs {what}"));
     let friction = |f: fn(&crate::friction::Friction) -> f64| {
         s.friction
             .as_ref()
             .map(f)
-            .ok_or_else(|| field_error("--params", format!("{name}: the problem has no friction")))
+            .ok_or_else(|| needs("a problem with friction"))
     };
-    match name {
-        "mu_s" => friction(|f| f.mu_s),
-        "mu_k" => friction(|f| f.mu_k),
-        "c_f" => friction(|f| f.c_f),
-        "platform_mass" | "applied_mass" => match s.rig {
+    match param {
+        Parameter::MuS => friction(|f| f.mu_s),
+        Parameter::MuK => friction(|f| f.mu_k),
+        Parameter::CF => friction(|f| f.c_f),
+        Parameter::PlatformMass | Parameter::AppliedMass => match s.rig {
             Rig::Platform {
                 platform_mass,
                 applied_mass,
-            } => Ok(if name == "platform_mass" {
+            } => Ok(if param == Parameter::PlatformMass {
                 platform_mass
             } else {
                 applied_mass
             }),
-            Rig::Ground => Err(field_error(
-                "--params",
-                format!("{name} needs a platform setup"),
-            )),
+            Rig::Ground => Err(needs("a platform setup")),
         },
-        "axle_mass" => s
+        Parameter::AxleMass => s
             .carried
             .iter()
-            .find(|m| m.name.as_deref() == Some("axle_mass"))
+            .find(|m| m.name.as_deref() == Some(AXLE_MASS))
             .map(|m| m.mass)
-            .ok_or_else(|| {
-                field_error("--params", "axle_mass needs a ground setup with axle_mass")
-            }),
-        "fv_offset" => match &s.fv {
+            .ok_or_else(|| needs("a ground setup with axle_mass")),
+        Parameter::FvOffset => match &s.fv {
             Load::Constant(_) | Load::Series { .. } => Ok(0.0),
-            Load::Formula(_) => Err(field_error(
-                "--params",
-                "fv_offset needs fv as a number or a CSV series",
-            )),
+            Load::Formula(_) => Err(needs("fv as a number or a CSV series")),
         },
-        _ => Err(field_error(
-            "--params",
-            format!(
-                "unknown parameter '{name}': expected one of {}",
-                PARAMETERS
-                    .iter()
-                    .map(|p| p.0)
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-        )),
     }
 }
 
-fn set(problem: &mut Problem, name: &str, value: f64) {
+fn set(problem: &mut Problem, param: Parameter, value: f64) {
     let s = &mut problem.setup;
-    match name {
-        "mu_s" | "mu_k" | "c_f" => {
+    match param {
+        Parameter::MuS | Parameter::MuK | Parameter::CF => {
             if let Some(f) = s.friction.as_mut() {
-                match name {
-                    "mu_s" => f.mu_s = value,
-                    "mu_k" => f.mu_k = value,
+                match param {
+                    Parameter::MuS => f.mu_s = value,
+                    Parameter::MuK => f.mu_k = value,
                     _ => f.c_f = value,
                 }
             }
         }
-        "platform_mass" | "applied_mass" => {
+        Parameter::PlatformMass | Parameter::AppliedMass => {
             if let Rig::Platform {
                 platform_mass,
                 applied_mass,
             } = &mut s.rig
             {
-                if name == "platform_mass" {
+                if param == Parameter::PlatformMass {
                     *platform_mass = value;
                 } else {
                     *applied_mass = value;
                 }
             }
         }
-        "axle_mass" => {
+        Parameter::AxleMass => {
             if let Some(m) = s
                 .carried
                 .iter_mut()
-                .find(|m| m.name.as_deref() == Some("axle_mass"))
+                .find(|m| m.name.as_deref() == Some(AXLE_MASS))
             {
                 m.mass = value;
             }
         }
         // `apply` starts from the original problem, so the offset is added once.
-        "fv_offset" => {
+        Parameter::FvOffset => {
             s.fv = match &s.fv {
                 Load::Constant(c) => Load::Constant(c + value),
                 Load::Series { t, f } => Load::Series {
@@ -198,13 +258,12 @@ fn set(problem: &mut Problem, name: &str, value: f64) {
                 other => other.clone(),
             };
         }
-        _ => {}
     }
 }
 
 impl LeastSquares for FitProblem {
     fn dim(&self) -> usize {
-        self.names.len()
+        self.params.len()
     }
 
     fn residuals(&self, q: &[f64]) -> Vec<f64> {
@@ -246,17 +305,17 @@ impl LeastSquares for FitProblem {
         let n = q.len();
         let mut c = Constraints::none(n);
         let mut rows = Vec::new();
-        for (j, name) in self.names.iter().enumerate() {
-            if name != "fv_offset" {
-                let floor = if name.ends_with("mass") { 1e-3 } else { 0.0 };
+        for (j, param) in self.params.iter().enumerate() {
+            if *param != Parameter::FvOffset {
+                let floor = if param.is_mass() { 1e-3 } else { 0.0 };
                 let mut g = vec![0.0; n];
                 g[j] = scale(self.start[j]);
                 rows.push((q[j] * scale(self.start[j]) - floor, g));
             }
         }
         if let (Some(s), Some(k)) = (
-            self.names.iter().position(|n| n == "mu_s"),
-            self.names.iter().position(|n| n == "mu_k"),
+            self.params.iter().position(|p| *p == Parameter::MuS),
+            self.params.iter().position(|p| *p == Parameter::MuK),
         ) {
             let mut g = vec![0.0; n];
             g[s] = scale(self.start[s]);
@@ -321,12 +380,12 @@ pub fn fit(fp: &FitProblem, max_iterations: usize) -> Result<FitReport> {
     }) * sigma2;
     let p = fp.physical(&result.p);
     let params = fp
-        .names
+        .params
         .iter()
         .enumerate()
-        .map(|(j, name)| {
+        .map(|(j, param)| {
             (
-                name.clone(),
+                param.name().to_string(),
                 Estimate {
                     value: p[j],
                     std: cov[(j, j)].max(0.0).sqrt() * scale(fp.start[j]),

@@ -224,7 +224,7 @@ fn engage(spec: &RideSpec, wheel: &Wheel, t0: f64, v0: f64, until: f64) -> Resul
             mass: spec.board_mass + spec.user_mass,
             moves: Moves::Horizontal,
             weight_on_shape: false,
-            name: Some("axle_mass".into()),
+            name: Some(crate::model::setup::AXLE_MASS.into()),
         }],
         friction: Some(spec.friction.build()?),
     };

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use kinshape::fit::{fit, FitProblem, Measured};
+use kinshape::fit::{fit, FitProblem, Measured, Parameter};
 use kinshape::problem::{Problem, ProblemSpec};
 
 const TRUTH: &str = r#"{"name": "KS1 smooth", "shape": {"formula": "2.75*0.0254*exp(0.32*theta+0.2*sin(theta))", "from": 0.0, "to": 6.283185307179586},
@@ -44,11 +44,14 @@ fn fit_recovers_friction_within_its_reported_uncertainty() {
         r#""mu_s": 0.35, "mu_k": 0.125, "c_f": 9.0"#,
         r#""mu_s": 0.3, "mu_k": 0.1, "c_f": 7.0"#,
     );
-    let names: Vec<String> = ["mu_s", "mu_k", "c_f"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-    let fp = FitProblem::new(problem(&guess), &names, measured).unwrap();
+    let names = ["mu_s", "mu_k", "c_f"];
+    let params: Vec<Parameter> = names.iter().map(|n| n.parse().unwrap()).collect();
+    assert_eq!(params, [Parameter::MuS, Parameter::MuK, Parameter::CF]);
+    assert!("mass"
+        .parse::<Parameter>()
+        .unwrap_err()
+        .contains("expected one of mu_s"));
+    let fp = FitProblem::new(problem(&guess), &params, measured).unwrap();
     let report = fit(&fp, 60).unwrap();
     eprintln!("{report:?}");
     assert!(

@@ -4,8 +4,9 @@ use std::path::PathBuf;
 
 use clap::Args;
 
+use crate::error::Error;
 use crate::error::Result;
-use crate::fit::{derive, fit, read_measured, FitProblem, PARAMETERS};
+use crate::fit::{derive, fit, read_measured, FitProblem, Parameter};
 use crate::problem::read_problem;
 
 const AFTER: &str = "Fits the named parameters of the problem's model so that its trajectory matches the
@@ -67,7 +68,23 @@ pub(crate) fn run(args: FitArgs) -> Result<()> {
     if let Some(channel) = &args.derive {
         measured = derive(&measured, channel, args.rate_hz, args.filter_hz)?;
     }
-    let fp = FitProblem::new(problem, &args.params, measured)?;
+    let params = args
+        .params
+        .iter()
+        .map(|name| {
+            name.parse::<Parameter>()
+                .map_err(|e| Error::input("--params", "", e))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    // The library names the parameter list `params`; here it is a flag.
+    let fp = FitProblem::new(problem, &params, measured).map_err(|e| match e {
+        Error::Input(mut input) if input.field == "params" && input.origin.is_empty() => {
+            input.origin = "--params".into();
+            input.field.clear();
+            Error::Input(input)
+        }
+        other => other,
+    })?;
     let report = fit(&fp, args.max_iterations)?;
     if args.json {
         println!("{}", crate::io::to_json_pretty(&report)?);
@@ -84,7 +101,7 @@ pub(crate) fn run(args: FitArgs) -> Result<()> {
         args.derive.as_deref().unwrap_or(&args.column)
     );
     for (name, e) in &report.params {
-        let what = PARAMETERS.iter().find(|p| p.0 == name).map_or("", |p| p.1);
+        let what = name.parse::<Parameter>().map_or("", |p| p.description());
         println!("  {name:<14} {:>12.6} ± {:<10.3e} {what}", e.value, e.std);
     }
     Ok(())

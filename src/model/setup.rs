@@ -9,6 +9,10 @@ use crate::error::{field_error, Result};
 use crate::friction::{Friction, FrictionSpec};
 use crate::load::{Load, LoadSpec};
 
+/// The name of the carried mass that a ground setup's `axle_mass` becomes
+/// (board + user): the one `fit` and `ride` look up.
+pub const AXLE_MASS: &str = "axle_mass";
+
 /// Standard gravity, m/s².
 pub const GRAVITY: f64 = 9.81;
 
@@ -232,7 +236,7 @@ impl SetupSpec {
                         mass: positive(*m, "axle_mass")?,
                         moves: Moves::Horizontal,
                         weight_on_shape: false,
-                        name: Some("axle_mass".into()),
+                        name: Some(AXLE_MASS.into()),
                     });
                 }
                 let body_angle = match load_direction {
