@@ -17,6 +17,7 @@
 //! assert!((ks.radius(theta).r - eq33).abs() < 1e-12);
 //! ```
 
+#[cfg(feature = "cli")]
 pub mod cli;
 pub mod design;
 pub mod error;
