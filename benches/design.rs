@@ -137,6 +137,18 @@ fn recover_ks2(c: &mut Criterion) {
         b.iter(|| design.constraints(black_box(&p0)))
     });
     group.finish();
+    let mut group = c.benchmark_group("recovery");
+    group.sample_size(10);
+    for (name, file) in [
+        ("recover_spiral whole solve", "bench_recover_spiral.json"),
+        ("recover_trilobe whole solve", "bench_recover_trilobe.json"),
+    ] {
+        let (design, spec, p0) = bench_problem(file);
+        group.bench_function(name, |b| {
+            b.iter(|| solve(&design, &spec, &p0).summary.rms_error)
+        });
+    }
+    group.finish();
 }
 
 criterion_group!(benches, recover_ks2);
