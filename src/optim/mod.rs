@@ -8,6 +8,8 @@
 //! instead. Constraints that are linear in p (the radius bounds and fixed
 //! radii of a ln R spline) are exact there. See `solver.rs` for the loop.
 
+#![warn(missing_docs)]
+
 mod constraints;
 mod settings;
 mod solver;
