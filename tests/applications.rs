@@ -92,3 +92,34 @@ fn example_data_is_reproducible() {
         assert_eq!(made, shipped, "{f} is regenerated exactly");
     }
 }
+
+/// The y values drawn by an SVG line plot: the numeric tick labels' range
+/// is what a reader sees, so a flat line shows as one repeated label.
+fn tick_labels(svg: &str) -> Vec<String> {
+    let doc = roxmltree::Document::parse(svg).unwrap();
+    doc.descendants()
+        .filter(|n| n.has_tag_name("text"))
+        .filter_map(|n| n.text())
+        .map(|t| t.trim().to_string())
+        .filter(|t| t.parse::<f64>().is_ok())
+        .collect()
+}
+
+#[test]
+fn the_built_in_designs_reaction_plot_is_not_a_flat_line() {
+    // Its stance load is zero at t = 0; the plot must use a load it reaches.
+    let dir = scratch("reaction");
+    let dir_s = dir.to_string_lossy().to_string();
+    run(&["design", "-o", &dir_s]);
+    let svg = std::fs::read_to_string(dir.join("force.svg")).unwrap();
+    assert!(
+        svg.contains("at the peak load Fv = "),
+        "title names the load"
+    );
+    let mut labels = tick_labels(&svg);
+    labels.sort();
+    labels.dedup();
+    // Both axes carry several distinct labels: the y axis is not one value repeated.
+    assert!(labels.len() >= 8, "tick labels {labels:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -8,7 +8,7 @@ use crate::error::Result;
 use crate::model::ModelKind;
 use crate::problem::read_problem;
 use crate::report::run_problem;
-use crate::report::write::{prepare_dir, write_simulation};
+use crate::report::write::{prepare_dir, write_simulation, ReactionLoad};
 
 const AFTER: &str =
     "Writes DIR/trajectory.csv (t s, theta rad, x m, v m/s, a m/s², a_eq22 m/s², phi rad,
@@ -67,8 +67,8 @@ pub(crate) fn run(args: SimulateArgs) -> Result<()> {
     let problem = read_problem(&args.problem)?;
     let out = run_problem(&problem, args.model.map(Into::into))?;
     prepare_dir(&args.output, args.force)?;
-    let fv: f64 = problem.setup.fv.eval(problem.theta0, 0.0);
-    write_simulation(&args.output, &out, &problem.shape, fv)?;
+    let load = ReactionLoad::of(&problem.setup.fv, problem.theta0, problem.duration);
+    write_simulation(&args.output, &out, &problem.shape, &load)?;
     let s = &out.summary;
     if args.json {
         println!("{}", crate::io::to_json_pretty(s)?);

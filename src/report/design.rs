@@ -234,23 +234,14 @@ pub fn write_design(dir: &Path, design: &DesignProblem, outcome: &DesignOutcome)
             ],
         )?,
     ));
-    let fv: f64 = design.problem.setup.fv.eval(domain.from, 0.0);
-    let force = grid.iter().map(|t| {
-        let r = Shape::<f64>::radius(&outcome.shape, *t);
-        (*t, fv * r.dr / r.r)
-    });
+    let load = super::write::ReactionLoad::of(
+        &design.problem.setup.fv,
+        design.release(&outcome.p),
+        design.duration,
+    );
     plots.push((
         "force.svg".into(),
-        line_plot(
-            &format!("static reaction Fr(θ) = Fv R'/R under Fv = {fv:.1} N"),
-            "θ (rad)",
-            "Fr (N)",
-            &[Series {
-                label: "designed",
-                points: force.collect(),
-                dashed: false,
-            }],
-        )?,
+        super::write::reaction_plot(&[("designed", &outcome.shape)], &load)?,
     ));
     let mut table = design_table(&outcome.summary);
     table.extend(

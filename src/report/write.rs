@@ -3,6 +3,8 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+use crate::load::Load;
+
 use super::html::{report_html, Page, Scene};
 use super::plots::{line_plot, Series};
 use super::trajectory::{Row, SimOutput, Summary};
@@ -65,20 +67,96 @@ pub fn plots(out: &SimOutput) -> Result<Vec<(&'static str, String)>> {
     ])
 }
 
-/// R(θ) and the static reaction Fr(θ) = Fv R'/R of a shape, as plots.
-pub fn shape_plots(shape: &AnyShape, fv: f64) -> Result<Vec<(&'static str, String)>> {
+/// The load the static-reaction plot is drawn under: the constant load, or
+/// the peak of a load that changes over the run (at t = 0 a stance load is
+/// zero, and a plot under it would be a flat line).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReactionLoad {
+    /// Fv (N).
+    pub fv: f64,
+    /// How it was chosen, for the plot's title.
+    pub label: String,
+}
+
+impl ReactionLoad {
+    /// From the problem's Fv at the start angle over `duration` seconds.
+    pub fn of(load: &Load, theta: f64, duration: f64) -> Self {
+        if let Some(c) = load.constant() {
+            return ReactionLoad {
+                fv: c,
+                label: format!("under Fv = {c:.1} N"),
+            };
+        }
+        let n = 1000;
+        let (t, fv) = (0..=n)
+            .map(|i| {
+                let t = duration * i as f64 / n as f64;
+                (t, load.eval(theta, t))
+            })
+            .filter(|(_, f)| f.is_finite())
+            .fold((0.0f64, 0.0f64), |best, x| {
+                if x.1.abs() > best.1.abs() {
+                    x
+                } else {
+                    best
+                }
+            });
+        ReactionLoad {
+            fv,
+            label: format!("at the peak load Fv = {fv:.1} N (t = {t:.3} s)"),
+        }
+    }
+}
+
+/// The static reaction Fr(θ) = Fv R'/R of each shape (label, shape) under
+/// `load`, as an SVG plot; under a load that is zero throughout, the ratio
+/// Fr/Fv = R'/R instead, said in the title.
+pub fn reaction_plot(shapes: &[(&str, &dyn Shape<f64>)], load: &ReactionLoad) -> Result<String> {
+    let Some((_, first)) = shapes.first() else {
+        return Err(crate::error::Error::Numerical("no shape to plot".into()));
+    };
+    let grid: Vec<f64> = first.domain().grid(721).collect();
+    let ratio_only = load.fv == 0.0;
+    let series: Vec<Series> = shapes
+        .iter()
+        .enumerate()
+        .map(|(i, (label, shape))| Series {
+            label,
+            points: grid
+                .iter()
+                .map(|t| {
+                    let r = shape.radius(*t);
+                    let ratio = r.dr / r.r;
+                    (*t, if ratio_only { ratio } else { load.fv * ratio })
+                })
+                .collect(),
+            dashed: i > 0,
+        })
+        .collect();
+    if ratio_only {
+        line_plot(
+            "static reaction ratio Fr/Fv = R'/R (the load is zero throughout)",
+            "θ (rad)",
+            "Fr/Fv (-)",
+            &series,
+        )
+    } else {
+        line_plot(
+            &format!("static reaction Fr(θ) = Fv R'/R {}", load.label),
+            "θ (rad)",
+            "Fr (N)",
+            &series,
+        )
+    }
+}
+
+/// R(θ) and the static reaction of a shape, as plots.
+pub fn shape_plots(shape: &AnyShape, load: &ReactionLoad) -> Result<Vec<(&'static str, String)>> {
     let domain = Shape::<f64>::domain(shape);
     let grid: Vec<f64> = domain.grid(721).collect();
     let radius = grid
         .iter()
         .map(|t| (*t, Shape::<f64>::radius(shape, *t).r))
-        .collect();
-    let force = grid
-        .iter()
-        .map(|t| {
-            let r = Shape::<f64>::radius(shape, *t);
-            (*t, fv * r.dr / r.r)
-        })
         .collect();
     Ok(vec![
         (
@@ -94,19 +172,7 @@ pub fn shape_plots(shape: &AnyShape, fv: f64) -> Result<Vec<(&'static str, Strin
                 }],
             )?,
         ),
-        (
-            "force.svg",
-            line_plot(
-                &format!("static reaction Fr(θ) = Fv R'/R under Fv = {fv:.1} N"),
-                "θ (rad)",
-                "Fr (N)",
-                &[Series {
-                    label: "shape",
-                    points: force,
-                    dashed: false,
-                }],
-            )?,
-        ),
+        ("force.svg", reaction_plot(&[("shape", shape)], load)?),
     ])
 }
 
@@ -206,10 +272,15 @@ pub fn simulation_page(out: &SimOutput, shape: &AnyShape, figures: &[(&str, Stri
 }
 
 /// Write trajectory.csv, summary.json, the plots and report.html into `dir`.
-pub fn write_simulation(dir: &Path, out: &SimOutput, shape: &AnyShape, fv: f64) -> Result<()> {
+pub fn write_simulation(
+    dir: &Path,
+    out: &SimOutput,
+    shape: &AnyShape,
+    load: &ReactionLoad,
+) -> Result<()> {
     let summary = to_json_pretty(&out.summary)?;
     let mut figures = plots(out)?;
-    figures.extend(shape_plots(shape, fv)?);
+    figures.extend(shape_plots(shape, load)?);
     let html = simulation_page(out, shape, &figures);
     write_atomic(
         &dir.join("trajectory.csv"),
