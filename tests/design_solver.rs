@@ -241,3 +241,24 @@ fn summary_says_which_arc_the_targets_shape() {
     assert_eq!(d.undetermined_directions, 6, "{:?}", d.singular_values);
     assert!((d.singular_values[0] - 1.0).abs() < 1e-12);
 }
+
+#[test]
+fn constraints_are_reported_in_physical_units_with_their_limits() {
+    let problem = read_problem(&problems().join("gems_default.json")).unwrap();
+    let out = solve(&problem);
+    let c = &out.summary.constraints;
+    let r_min = c.iter().find(|c| c.name == "r_min").unwrap();
+    assert_eq!(r_min.unit, "mm");
+    assert!((r_min.limit - 20.0).abs() < 1e-9, "r_min 0.02 m is 20 mm");
+    // The raw margin is ln(R/r_min): the value in mm must agree with it.
+    assert!((r_min.value / r_min.limit - r_min.worst.exp()).abs() < 1e-9);
+    let text = r_min.describe();
+    assert!(
+        text.starts_with("smallest radius ") && text.contains("mm (limit 20 mm) at θ = "),
+        "{text}"
+    );
+    for c in c {
+        assert!(c.value.is_finite() && c.limit.is_finite(), "{c:?}");
+        assert!(!c.unit.is_empty() && !c.quantity.is_empty(), "{c:?}");
+    }
+}

@@ -128,13 +128,11 @@ pub(crate) fn run(args: DesignArgs) -> Result<()> {
     println!("  result      objective {:.4e}, RMS error {:.4e} (in the targets' units: m for x, rad for angles), {} iterations, {} forward sims, {} Jacobians, {:.3} s", s.objective_final, s.rms_error, s.iterations, s.forward_sims, s.jacobians, s.wall_s);
     for c in &s.constraints {
         println!(
-            "  constraint  {:<22} worst {:>11.4e}{} {}{}",
-            c.name,
-            c.worst,
-            c.at_theta
-                .map_or(String::new(), |t| format!(" at θ = {t:.3} rad")),
+            "  constraint  {} {}{} (margin {:.3e})",
+            c.describe(),
             if c.ok { "ok" } else { "VIOLATED" },
-            if c.binding { " (binding)" } else { "" }
+            if c.binding { ", binding" } else { "" },
+            c.worst
         );
     }
     for sc in &s.scenarios {

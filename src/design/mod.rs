@@ -27,7 +27,10 @@ use crate::shape::{AnyShape, LogSpline, ShapeSpec, SplineSpec};
 #[derive(Debug, Clone, Serialize)]
 pub struct ConstraintReport {
     pub name: String,
-    /// Smallest g over the group (≥ 0 means met), in the group's own units.
+    /// The raw margin: the smallest g over the group (≥ 0 means met), as the
+    /// solver sees it: ln(R/r_min), ln(r_max/R), (R² + 2R'² − RR'')/R² −
+    /// margin, (1 + S'²)^{3/2} − (tool/R)(1 + S'² − S''), (max − m)/max, or
+    /// −|ln R − ln r| for a fixed radius.
     pub worst: f64,
     /// Angle (rad) where it is worst, if the group is over angles.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -35,6 +38,51 @@ pub struct ConstraintReport {
     pub ok: bool,
     /// Active at the solution with a positive multiplier.
     pub binding: bool,
+    /// What the constraint bounds, in words (`smallest radius`, …).
+    pub quantity: String,
+    /// That quantity at the worst point, in `unit`.
+    pub value: f64,
+    /// Its limit, in `unit`.
+    pub limit: f64,
+    /// The unit of `value` and `limit` (mm, kg, or 1 for a ratio).
+    pub unit: String,
+}
+
+impl ConstraintReport {
+    /// "smallest radius 35.0 mm (limit 20.0 mm) at θ = 0.00 rad".
+    pub fn describe(&self) -> String {
+        let unit = if self.unit == "1" {
+            String::new()
+        } else {
+            format!(" {}", self.unit)
+        };
+        format!(
+            "{} {}{unit} (limit {}{unit}){}",
+            self.quantity,
+            short(self.value),
+            short(self.limit),
+            self.at_theta
+                .map_or(String::new(), |t| format!(" at θ = {t:.2} rad"))
+        )
+    }
+}
+
+/// A number to four significant digits, plainly written where it can be.
+fn short(v: f64) -> String {
+    if !v.is_finite() || (v != 0.0 && (v.abs() >= 1e5 || v.abs() < 1e-3)) {
+        return format!("{v:.3e}");
+    }
+    let decimals = if v == 0.0 {
+        0
+    } else {
+        (3 - v.abs().log10().floor() as i32).max(0) as usize
+    };
+    let s = format!("{v:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
 }
 
 /// What a design run reports.
@@ -241,8 +289,60 @@ impl DesignProblem {
         }
     }
 
+    /// (quantity, value, limit, unit) of a constraint group at angle θ of
+    /// the designed shape: what the raw margin means physically.
+    fn physical(
+        &self,
+        name: &str,
+        shape: &LogSpline<f64>,
+        theta: Option<f64>,
+    ) -> (String, f64, f64, String) {
+        let c = &self.constraints;
+        let at = theta.map(|t| crate::shape::Shape::<f64>::radius(shape, t));
+        let r_mm = at.map_or(f64::NAN, |r| r.r * 1e3);
+        match name {
+            "r_min" => (
+                "smallest radius".into(),
+                r_mm,
+                c.r_min.unwrap_or(0.0) * 1e3,
+                "mm".into(),
+            ),
+            "r_max" => (
+                "largest radius".into(),
+                r_mm,
+                c.r_max.unwrap_or(0.0) * 1e3,
+                "mm".into(),
+            ),
+            "convex" => (
+                "convexity (R² + 2R'² − R R'')/R²".into(),
+                at.map_or(f64::NAN, |r| {
+                    crate::geometry::convexity_numerator(&r) / (r.r * r.r)
+                }),
+                c.convexity_margin,
+                "1".into(),
+            ),
+            "min_curvature_radius" => (
+                "radius of curvature where tightest".into(),
+                at.map_or(f64::NAN, |r| {
+                    let w = r.r * r.r + r.dr * r.dr;
+                    w * w.sqrt() / crate::geometry::convexity_numerator(&r) * 1e3
+                }),
+                c.min_curvature_radius.unwrap_or(0.0) * 1e3,
+                "mm".into(),
+            ),
+            "max_mass" => (
+                "plate mass".into(),
+                crate::plate::properties::<f64>(shape, &self.problem.plate, &self.quadrature).mass,
+                c.max_mass.unwrap_or(0.0),
+                "kg".into(),
+            ),
+            _ => (name.into(), f64::NAN, f64::NAN, "1".into()),
+        }
+    }
+
     fn reports(&self, result: &Outcome) -> Vec<ConstraintReport> {
         let c = &result.constraints;
+        let shape = self.shape(&result.p);
         let mut out: Vec<ConstraintReport> = c
             .groups
             .iter()
@@ -258,22 +358,35 @@ impl DesignProblem {
                     .binding
                     .iter()
                     .any(|b| *b >= *start && *b < start + len);
+                let (quantity, value, limit, unit) = self.physical(name, &shape, angle);
                 ConstraintReport {
                     name: name.clone(),
                     worst,
                     at_theta: angle,
                     ok: worst >= -1e-9,
                     binding,
+                    quantity,
+                    value,
+                    limit,
+                    unit,
                 }
             })
             .collect();
         for (i, h) in c.eq.iter().enumerate() {
+            let fixed = self.constraints.fixed_radii.get(i);
+            let at_theta = fixed.map(|f| f.theta);
             out.push(ConstraintReport {
                 name: format!("fixed_radius[{i}]"),
                 worst: -h.abs(),
-                at_theta: self.constraints.fixed_radii.get(i).map(|f| f.theta),
+                at_theta,
                 ok: h.abs() <= 1e-9,
                 binding: true,
+                quantity: "fixed radius".into(),
+                value: at_theta.map_or(f64::NAN, |t| {
+                    crate::shape::Shape::<f64>::radius(&shape, t).r * 1e3
+                }),
+                limit: fixed.map_or(f64::NAN, |f| f.r * 1e3),
+                unit: "mm".into(),
             });
         }
         out

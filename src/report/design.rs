@@ -113,11 +113,11 @@ fn design_table(s: &crate::design::DesignSummary) -> Vec<(String, String)> {
         t.push((
             format!("constraint {}", c.name),
             format!(
-                "worst {:.4e}{}{}",
-                c.worst,
-                c.at_theta
-                    .map_or(String::new(), |a| format!(" at θ = {a:.3} rad")),
-                if c.ok { ", met" } else { ", VIOLATED" }
+                "{}{}{} (raw margin {:.3e})",
+                c.describe(),
+                if c.ok { ", met" } else { ", VIOLATED" },
+                if c.binding { ", binding" } else { "" },
+                c.worst
             ),
         ));
     }
