@@ -144,6 +144,11 @@ impl Direction {
         tol: f64,
     ) -> Self {
         let step = polish(&system, c, &step, tol).unwrap_or(step);
+        Direction::exact(step, system, damping)
+    }
+
+    /// A QP step that is already exact (the active-set solve, or a polished one).
+    fn exact(step: QpStep, system: DampedSystem, damping: f64) -> Self {
         Direction {
             v: step.d,
             ineq_multipliers: step.ineq_multipliers,
@@ -264,14 +269,7 @@ impl Solver<'_> {
             self.work.active_set_s += clock.elapsed().as_secs_f64();
             if let Some(step) = found {
                 self.work.qps += 1;
-                return Ok(Direction {
-                    v: step.d,
-                    ineq_multipliers: step.ineq_multipliers,
-                    eq_multipliers: step.eq_multipliers,
-                    qp: true,
-                    system,
-                    damping,
-                });
+                return Ok(Direction::exact(step, system, damping));
             }
         }
         let elastic = state.penalty.max(1.0) * 1e3;
