@@ -123,3 +123,81 @@ fn the_built_in_designs_reaction_plot_is_not_a_flat_line() {
     assert!(labels.len() >= 8, "tick labels {labels:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The y pixel coordinates of every data curve (stroke width 2) in one SVG plot.
+fn curve_heights(svg: &roxmltree::Node) -> Vec<f64> {
+    svg.descendants()
+        .filter(|n| n.has_tag_name("polyline") && n.attribute("stroke-width") == Some("2"))
+        .filter_map(|n| n.attribute("points"))
+        .flat_map(|pts| {
+            pts.split_whitespace()
+                .filter_map(|p| p.split_once(',').and_then(|(_, y)| y.parse::<f64>().ok()))
+                .collect::<Vec<_>>()
+        })
+        .collect()
+}
+
+#[test]
+fn every_plot_in_a_report_draws_a_curve_that_varies_and_the_swept_arc_is_shown() {
+    let dir = scratch("plots");
+    let design = dir.join("design");
+    let sim = dir.join("simulate");
+    run(&["design", "-o", &design.to_string_lossy()]);
+    run(&[
+        "simulate",
+        "problems/paper_ks1.json",
+        "-o",
+        &sim.to_string_lossy(),
+    ]);
+    for folder in [&design, &sim] {
+        let html = std::fs::read_to_string(folder.join("report.html")).unwrap();
+        // Every figure is an inline <svg>: parse each one on its own.
+        let mut plots = 0;
+        for piece in html.split("<svg").skip(1) {
+            let end = piece.find("</svg>").expect("closed svg") + "</svg>".len();
+            let svg = format!("<svg{}", &piece[..end]);
+            let doc = roxmltree::Document::parse(&svg).unwrap();
+            let heights = curve_heights(&doc.root_element());
+            let (lo, hi) = heights
+                .iter()
+                .fold((f64::MAX, f64::MIN), |(a, b), y| (a.min(*y), b.max(*y)));
+            let title = doc
+                .descendants()
+                .find(|n| n.has_tag_name("text"))
+                .and_then(|n| n.text())
+                .unwrap_or("")
+                .to_string();
+            assert!(
+                hi - lo > 20.0,
+                "{}: plot '{title}' is a flat line ({lo}..{hi} px)",
+                folder.display()
+            );
+            plots += 1;
+        }
+        assert!(plots >= 5, "{}: {plots} plots", folder.display());
+        // The animation draws the arc the contact swept over the wheel.
+        assert!(
+            html.contains("const SWEPT = [[") && html.contains("the contact swept"),
+            "{}: no swept arc in the drawing",
+            folder.display()
+        );
+        // The R(θ) plot shades the same range and says so; R is in mm.
+        let radius = std::fs::read_to_string(folder.join("radius.svg")).unwrap();
+        assert!(
+            radius.contains("θ swept by the contact"),
+            "radius.svg legend"
+        );
+        assert!(radius.contains("R (mm)"), "radius.svg in mm");
+        // The summary table gives every dimensional number with its unit.
+        let table =
+            &html[html.find("<h2>Summary</h2>").unwrap()..html.find("<h2>Plots</h2>").unwrap()];
+        for unit in [" s<", " m<", " mm"] {
+            assert!(
+                table.contains(unit) || unit == " mm" && folder == &sim,
+                "{}: the summary shows no value in '{unit}'",
+                folder.display()
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

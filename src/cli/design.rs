@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::design::{build_design, choose_start, run_design};
+use crate::design::{build_design, choose_start, describe_error, run_design};
 use crate::error::{Error, Result};
 use crate::problem::{read_problem, Problem, ProblemSpec};
 use crate::report::design::write_design;
@@ -85,6 +85,7 @@ pub(crate) fn run(args: DesignArgs) -> Result<()> {
         bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }
     let quiet = args.json;
+    let unit = design.error_unit();
     let outcome = run_design(
         &design,
         &spec,
@@ -95,8 +96,8 @@ pub(crate) fn run(args: DesignArgs) -> Result<()> {
             bar.set_position(it.iteration as u64);
             if !quiet {
                 let line = format!(
-                "iter {:>3}  objective {:.4e}  RMS error {:.4e}  step {:.3e}  damping {:.2e}  violation {:.2e}{}{}{}",
-                it.iteration, it.objective, it.rms, it.step, it.damping, it.violation,
+                "iter {:>3}  objective {:.4e}  RMS error {}  step {:.3e}  damping {:.2e}  violation {:.2e}{}{}{}",
+                it.iteration, it.objective, describe_error(it.rms, unit), it.step, it.damping, it.violation,
                 if it.accelerated { "  accelerated" } else { "" },
                 if it.qp { "  QP" } else { "" },
                 if it.accepted { "" } else { "  (no step accepted)" }
@@ -125,7 +126,15 @@ pub(crate) fn run(args: DesignArgs) -> Result<()> {
             .map_or(String::new(), |w| format!(", at the warm start {w:.4e}")),
         s.objective_start
     );
-    println!("  result      objective {:.4e}, RMS error {:.4e} (in the targets' units: m for x, rad for angles), {} iterations, {} forward sims, {} Jacobians, {:.3} s", s.objective_final, s.rms_error, s.iterations, s.forward_sims, s.jacobians, s.wall_s);
+    println!(
+        "  result      objective {:.4e}, RMS error {}, {} iterations, {} forward sims, {} Jacobians, {:.3} s",
+        s.objective_final,
+        describe_error(s.rms_error, &s.rms_unit),
+        s.iterations,
+        s.forward_sims,
+        s.jacobians,
+        s.wall_s
+    );
     for c in &s.constraints {
         println!(
             "  constraint  {} {}{} (margin {:.3e})",
@@ -137,16 +146,18 @@ pub(crate) fn run(args: DesignArgs) -> Result<()> {
     }
     for sc in &s.scenarios {
         println!(
-            "  scenario    {:<22} weight {:.3}, RMS error {:.4e}",
-            sc.name, sc.weight, sc.rms_error
+            "  scenario    {:<22} weight {:.3}, RMS error {}",
+            sc.name,
+            sc.weight,
+            describe_error(sc.rms_error, &s.rms_unit)
         );
     }
     for st in &s.starts {
         println!(
-            "  from        {:<40} {:<15} RMS error {:.4e} in {} iterations{}{}",
+            "  from        {:<40} {:<15} RMS error {} in {} iterations{}{}",
             st.label,
             st.stop,
-            st.rms_error,
+            describe_error(st.rms_error, &s.rms_unit),
             st.iterations,
             if st.feasible { "" } else { ", infeasible" },
             if st.kept { "  ← kept" } else { "" }

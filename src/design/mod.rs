@@ -97,9 +97,14 @@ pub struct DesignSummary {
     pub stop_reason: String,
     /// Machine-readable stop reason (`target_reached`, `stationary`, …).
     pub stop: String,
-    /// RMS target error, in the targets' units (m for x).
+    /// RMS target error, in `rms_unit`.
     pub rms_error: f64,
     pub rms_tolerance: f64,
+    /// The unit of `rms_error` and `rms_tolerance`: the targets' channel
+    /// unit ("m", "m/s", "rad", …) when every target is one channel at weight
+    /// 1; otherwise "weighted" (each residual is its channel's SI unit times
+    /// its target's weight).
+    pub rms_unit: String,
     /// ½‖r‖² at the problem's own shape.
     pub objective_initial: f64,
     /// ½‖r‖² at the warm start from the KS equation, if one was made.
@@ -452,7 +457,13 @@ pub fn run_design(
     let rms_error = residual_rms(&result.residuals);
     let converged = result.converged(settings.feasibility_tolerance);
     let target_met = rms_error <= settings.rms_tolerance && constraints_ok;
-    let stop_reason = describe_stop(&result, &constraints, rms_error, settings.rms_tolerance);
+    let stop_reason = describe_stop(
+        &result,
+        &constraints,
+        rms_error,
+        settings.rms_tolerance,
+        design.error_unit(),
+    );
     let scenarios = design
         .scenarios
         .iter()
@@ -489,6 +500,7 @@ pub fn run_design(
         stop: result.stop.tag().to_string(),
         rms_error,
         rms_tolerance: settings.rms_tolerance,
+        rms_unit: design.error_unit().to_string(),
         objective_initial: objectives.0.unwrap_or(result.objective_initial),
         objective_warm_start: objectives.1,
         objective_start: result.objective_initial,
@@ -532,7 +544,9 @@ fn describe_stop(
     constraints: &[ConstraintReport],
     rms: f64,
     tolerance: f64,
+    unit: &str,
 ) -> String {
+    let (rms_text, tol_text) = (describe_error(rms, unit), describe_error(tolerance, unit));
     let binding: Vec<String> = constraints
         .iter()
         .filter(|c| c.binding)
@@ -547,13 +561,26 @@ fn describe_stop(
         format!("; binding constraint: {}", binding.join(", "))
     };
     let against = if result.stop == StopReason::TargetReached {
-        format!("RMS error {rms:.3e} ≤ {tolerance:.3e}")
+        format!("RMS error {rms_text} ≤ {tol_text}")
     } else if tolerance == 0.0 {
-        format!("RMS error {rms:.3e}")
+        format!("RMS error {rms_text}")
     } else if rms <= tolerance {
-        format!("RMS error {rms:.3e} (target {tolerance:.3e} met)")
+        format!("RMS error {rms_text} (target {tol_text} met)")
     } else {
-        format!("RMS error {rms:.3e} (target {tolerance:.3e} not met)")
+        format!("RMS error {rms_text} (target {tol_text} not met)")
     };
     format!("{}: {against}{bound}", result.stop)
+}
+
+/// An RMS target error as a person reads it: mm for travel, degrees beside
+/// radians, the SI unit otherwise; `unit` is [`DesignSummary::rms_unit`].
+pub fn describe_error(value: f64, unit: &str) -> String {
+    match unit {
+        "m" => format!("{:.3} mm", value * 1000.0),
+        "m/s" => format!("{:.2} mm/s", value * 1000.0),
+        "m/s²" => format!("{:.2} mm/s²", value * 1000.0),
+        "rad" => format!("{:.2} mrad ({:.3}°)", value * 1000.0, value.to_degrees()),
+        "rad/s" | "rad/s²" | "Fr/Fv" => format!("{value:.4e} {unit}"),
+        _ => format!("{value:.4e} (weighted: each target in its SI unit times its weight)"),
+    }
 }

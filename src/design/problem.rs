@@ -60,6 +60,18 @@ pub struct Target {
     pub weight: f64,
 }
 
+/// The SI unit of a channel.
+pub fn channel_unit(channel: ChannelName) -> &'static str {
+    match channel {
+        ChannelName::X => "m",
+        ChannelName::V => "m/s",
+        ChannelName::A => "m/s²",
+        ChannelName::Theta | ChannelName::Phi => "rad",
+        ChannelName::Omega => "rad/s",
+        ChannelName::ThetaDdot => "rad/s²",
+    }
+}
+
 /// The assembled design problem.
 #[derive(Clone)]
 pub struct DesignProblem {
@@ -82,6 +94,29 @@ pub struct DesignProblem {
 }
 
 impl DesignProblem {
+    /// The unit the RMS target error is in: one channel's SI unit when every
+    /// target is that channel at weight 1 (load cases' weights average it),
+    /// "Fr/Fv" for static force targets, otherwise "weighted".
+    pub fn error_unit(&self) -> &'static str {
+        let mut units = self.targets.iter().map(|t| {
+            let unit = match &t.kind {
+                TargetKind::Series { channel, .. } | TargetKind::Final { channel, .. } => {
+                    channel_unit(*channel)
+                }
+                TargetKind::Force { .. } => "Fr/Fv",
+            };
+            (t.weight == 1.0).then_some(unit)
+        });
+        let Some(Some(first)) = units.next() else {
+            return "weighted";
+        };
+        if units.all(|u| u == Some(first)) {
+            first
+        } else {
+            "weighted"
+        }
+    }
+
     /// Number of knots.
     pub fn knots(&self) -> usize {
         self.basis.knots().len()

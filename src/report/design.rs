@@ -3,12 +3,13 @@
 
 use std::path::Path;
 
-use super::plots::{line_plot, Series};
+use super::plots::{line_plot, line_plot_with_bands, Series};
 use super::write::trajectory_csv;
-use crate::design::{DesignOutcome, DesignProblem, TargetKind};
+use super::write::{radius_mm, swept_bands, SWEPT_LABEL};
+use crate::design::{describe_error, DesignOutcome, DesignProblem, TargetKind};
 use crate::error::Result;
 use crate::io::{to_json_pretty, write_atomic};
-use crate::shape::{write_shape_file, Shape};
+use crate::shape::write_shape_file;
 
 /// A channel's name, target points and achieved points.
 pub type SeriesPlot = (String, Vec<(f64, f64)>, Vec<(f64, f64)>);
@@ -73,8 +74,9 @@ fn design_table(s: &crate::design::DesignSummary) -> Vec<(String, String)> {
         (
             "RMS target error".into(),
             format!(
-                "{:.4e} (in the targets' units: m for x, rad for angles)",
-                s.rms_error
+                "{} (tolerance {})",
+                describe_error(s.rms_error, &s.rms_unit),
+                describe_error(s.rms_tolerance, &s.rms_unit)
             ),
         ),
         (
@@ -124,16 +126,20 @@ fn design_table(s: &crate::design::DesignSummary) -> Vec<(String, String)> {
     for sc in &s.scenarios {
         t.push((
             format!("scenario {}", sc.name),
-            format!("weight {}, RMS error {:.4e}", sc.weight, sc.rms_error),
+            format!(
+                "weight {}, RMS error {}",
+                sc.weight,
+                describe_error(sc.rms_error, &s.rms_unit)
+            ),
         ));
     }
     for st in &s.starts {
         t.push((
             format!("start: {}", st.label),
             format!(
-                "{}, RMS error {:.4e} in {} iterations{}{}",
+                "{}, RMS error {} in {} iterations{}{}",
                 st.stop,
-                st.rms_error,
+                describe_error(st.rms_error, &s.rms_unit),
                 st.iterations,
                 if st.feasible { "" } else { ", infeasible" },
                 if st.kept { " (kept)" } else { "" }
@@ -207,31 +213,35 @@ pub fn write_design(dir: &Path, design: &DesignProblem, outcome: &DesignOutcome)
         )?;
         plots.push((format!("target_{i}_{channel}.svg"), svg));
     }
-    let domain = Shape::<f64>::domain(&outcome.shape);
-    let grid: Vec<f64> = domain.grid(721).collect();
-    let radius = |s: &dyn Shape<f64>| {
-        grid.iter()
-            .map(|t| (*t, s.radius(*t).r))
-            .collect::<Vec<_>>()
-    };
+    // Every load case's swept arc, so the shaded part is what the targets shaped.
+    let arcs: Vec<(f64, f64)> = outcome
+        .summary
+        .determined
+        .swept
+        .iter()
+        .map(|w| (w.from, w.to))
+        .collect();
+    let bands = swept_bands(&outcome.shape, &arcs);
     plots.push((
         "radius.svg".into(),
-        line_plot(
+        line_plot_with_bands(
             "R(θ): designed against start",
             "θ (rad)",
-            "R (m)",
+            "R (mm)",
             &[
                 Series {
                     label: "designed",
-                    points: radius(&outcome.shape),
+                    points: radius_mm(&outcome.shape),
                     dashed: false,
                 },
                 Series {
                     label: "problem's shape",
-                    points: radius(&design.problem.shape),
+                    points: radius_mm(&design.problem.shape),
                     dashed: true,
                 },
             ],
+            &bands,
+            SWEPT_LABEL,
         )?,
     ));
     let load = super::write::ReactionLoad::of(
@@ -241,7 +251,7 @@ pub fn write_design(dir: &Path, design: &DesignProblem, outcome: &DesignOutcome)
     );
     plots.push((
         "force.svg".into(),
-        super::write::reaction_plot(&[("designed", &outcome.shape)], &load)?,
+        super::write::reaction_plot(&[("designed", &outcome.shape)], &load, &bands)?,
     ));
     let mut table = design_table(&outcome.summary);
     table.extend(

@@ -70,9 +70,33 @@ fn outline_mm(shape: &AnyShape) -> (Vec<f64>, Vec<f64>) {
     (xs, ys)
 }
 
+/// The outline (mm, body frame) along each θ range the run's contact swept,
+/// as polylines of interleaved x, y: drawn over the wheel so a user sees
+/// which part of the cut shape the motion used.
+fn swept_arcs_mm(shape: &AnyShape, rows: &[Row]) -> Vec<Vec<f64>> {
+    let bands = super::write::swept_bands(shape, super::write::swept(rows).as_slice());
+    bands
+        .iter()
+        .map(|b| {
+            let n = 240;
+            (0..=n)
+                .flat_map(|i| {
+                    let t = b.from + (b.to - b.from) * i as f64 / n as f64;
+                    let r = Shape::<f64>::radius(shape, t).r * 1000.0;
+                    [r * t.cos(), r * t.sin()]
+                })
+                .collect()
+        })
+        .collect()
+}
+
 /// The page.
 pub fn report_html(page: &Page) -> String {
     let (ox, oy) = outline_mm(page.shape);
+    let arcs: Vec<String> = swept_arcs_mm(page.shape, page.rows)
+        .into_iter()
+        .map(|a| js_array(a.into_iter()))
+        .collect();
     let support: Vec<f64> = page
         .rows
         .iter()
@@ -89,7 +113,7 @@ pub fn report_html(page: &Page) -> String {
     html.push_str("<style>body{font-family:sans-serif;max-width:1100px;margin:1em auto;padding:0 1em}table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:2px 8px;text-align:left}figure{display:inline-block;margin:0.5em}canvas{border:1px solid #ccc;background:#fff}.plots svg{max-width:100%;height:auto}</style></head><body>\n");
     let _ = writeln!(html, "<h1>{}</h1>", escape(page.title));
     html.push_str(
-        "<h2>Motion</h2>\n<canvas id=\"scene\" width=\"900\" height=\"420\"></canvas><br>\n",
+        "<h2>Motion</h2>\n<canvas id=\"scene\" width=\"900\" height=\"420\"></canvas><br>\n<p class=\"legend\"><span style=\"color:#d35400\">━━</span> the arc of the outline the contact swept during the run (the part the motion used)</p>\n",
     );
     html.push_str("<button id=\"play\">play</button> <input id=\"slider\" type=\"range\" min=\"0\" value=\"0\" style=\"width:600px\"> <span id=\"clock\">t = 0.000 s</span>\n");
     html.push_str("<pre id=\"selftest\"></pre>\n<h2>Summary</h2>\n<table><tr><th>quantity</th><th>value</th></tr>\n");
@@ -130,6 +154,7 @@ pub fn report_html(page: &Page) -> String {
         js_array(support.into_iter())
     );
     let _ = writeln!(html, "const GROUND = {};", page.scene == Scene::Ground);
+    let _ = writeln!(html, "const SWEPT = [{}];", arcs.join(","));
     html.push_str(ANIMATION);
     html.push_str("</script>\n</body></html>\n");
     html
@@ -168,6 +193,17 @@ function draw(k) {
     if (i === 0) ctx.moveTo(px, py); else ctx.lineTo(px, py);
   }
   ctx.closePath(); ctx.fill(); ctx.stroke();
+  ctx.strokeStyle = "#d35400"; ctx.lineWidth = 4;
+  for (const arc of SWEPT) {
+    ctx.beginPath();
+    for (let i = 0; i + 1 < arc.length; i += 2) {
+      const wx = c * arc[i] - s * arc[i + 1], wy = s * arc[i] + c * arc[i + 1];
+      const px = ax + wx * scale, py = ay - wy * scale;
+      if (i === 0) ctx.moveTo(px, py); else ctx.lineTo(px, py);
+    }
+    ctx.stroke();
+  }
+  ctx.lineWidth = 1;
   ctx.fillStyle = "#00f"; ctx.beginPath(); ctx.arc(ax, ay, 3, 0, 2 * Math.PI); ctx.fill();
   // Scale bar: the drawing is to scale.
   const bar = 50 * scale; ctx.strokeStyle = "#000"; ctx.beginPath(); ctx.moveTo(20, 20); ctx.lineTo(20 + bar, 20); ctx.moveTo(20, 15); ctx.lineTo(20, 25); ctx.moveTo(20 + bar, 15); ctx.lineTo(20 + bar, 25); ctx.stroke();

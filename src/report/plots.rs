@@ -3,6 +3,7 @@
 use plotters::prelude::*;
 
 use crate::error::{Error, Result};
+use crate::shape::Domain;
 
 /// One curve.
 pub struct Series<'a> {
@@ -32,8 +33,34 @@ fn bounds<'a>(values: impl Iterator<Item = &'a f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
+/// A shaded range of x behind the curves (the θ range a contact swept).
+pub struct Band {
+    pub from: f64,
+    pub to: f64,
+}
+
+/// Font sizes in px of the 720 px wide plot: readable at the report's width
+/// on a laptop screen and when printed (tick labels ≈ 9 pt on A4).
+const CAPTION_PX: u32 = 22;
+const AXIS_LABEL_PX: u32 = 18;
+const TICK_PX: u32 = 16;
+const LEGEND_PX: u32 = 16;
+
 /// An SVG document with the given curves; axis labels carry the units.
 pub fn line_plot(title: &str, x_label: &str, y_label: &str, series: &[Series]) -> Result<String> {
+    line_plot_with_bands(title, x_label, y_label, series, &[], "")
+}
+
+/// [`line_plot`] with x ranges shaded behind the curves, named in the legend
+/// by `band_label`.
+pub fn line_plot_with_bands(
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+    bands: &[Band],
+    band_label: &str,
+) -> Result<String> {
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (720, 420)).into_drawing_area();
@@ -42,19 +69,39 @@ pub fn line_plot(title: &str, x_label: &str, y_label: &str, series: &[Series]) -
         let xs = bounds(series.iter().flat_map(|s| s.points.iter().map(|p| &p.0)));
         let ys = bounds(series.iter().flat_map(|s| s.points.iter().map(|p| &p.1)));
         let mut chart = ChartBuilder::on(&root)
-            .caption(title, ("sans-serif", 20))
+            .caption(title, ("sans-serif", CAPTION_PX))
             .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(64)
+            .x_label_area_size(48)
+            .y_label_area_size(84)
             .build_cartesian_2d(xs.0..xs.1, ys.0..ys.1)
             .map_err(|e| fail(&e))?;
         chart
             .configure_mesh()
             .x_desc(x_label)
             .y_desc(y_label)
+            .label_style(("sans-serif", TICK_PX))
+            .axis_desc_style(("sans-serif", AXIS_LABEL_PX))
             .light_line_style(RGBColor(235, 235, 235))
             .draw()
             .map_err(|e| fail(&e))?;
+        let shade = RGBColor(255, 200, 120).mix(0.35);
+        for (i, b) in bands.iter().enumerate() {
+            let (from, to) = (b.from.max(xs.0), b.to.min(xs.1));
+            if to <= from {
+                continue;
+            }
+            let drawn = chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(from, ys.0), (to, ys.1)],
+                    shade.filled(),
+                )))
+                .map_err(|e| fail(&e))?;
+            if i == 0 && !band_label.is_empty() {
+                drawn.label(band_label).legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 6), (x + 18, y + 6)], shade.filled())
+                });
+            }
+        }
         for (i, s) in series.iter().enumerate() {
             let colour = COLOURS[i % COLOURS.len()];
             let points = s
@@ -78,10 +125,52 @@ pub fn line_plot(title: &str, x_label: &str, y_label: &str, series: &[Series]) -
             .configure_series_labels()
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
+            .label_font(("sans-serif", LEGEND_PX))
             .position(SeriesLabelPosition::UpperRight)
             .draw()
             .map_err(|e| fail(&e))?;
         root.present().map_err(|e| fail(&e))?;
     }
     Ok(svg)
+}
+
+/// The contact-angle range `[from, to]` (rad, unwrapped) folded onto the
+/// shape's `domain`: the whole domain once a closed wheel turns a full turn,
+/// two intervals when the arc crosses the domain's end, clamped on an open
+/// shape. Empty when nothing lies on the domain.
+pub fn fold_onto(domain: &Domain, from: f64, to: f64) -> Vec<Band> {
+    if !(from.is_finite() && to.is_finite()) || to < from {
+        return Vec::new();
+    }
+    if !domain.closed {
+        let (a, b) = (from.max(domain.from), to.min(domain.to));
+        return if a <= b {
+            vec![Band { from: a, to: b }]
+        } else {
+            Vec::new()
+        };
+    }
+    let span = domain.span();
+    if to - from >= span {
+        return vec![Band {
+            from: domain.from,
+            to: domain.to,
+        }];
+    }
+    let a = domain.wrap(from);
+    let b = a + (to - from);
+    if b <= domain.to {
+        vec![Band { from: a, to: b }]
+    } else {
+        vec![
+            Band {
+                from: a,
+                to: domain.to,
+            },
+            Band {
+                from: domain.from,
+                to: b - span,
+            },
+        ]
+    }
 }

@@ -6,7 +6,7 @@ use std::path::Path;
 use crate::load::Load;
 
 use super::html::{report_html, Page, Scene};
-use super::plots::{line_plot, Series};
+use super::plots::{fold_onto, line_plot, line_plot_with_bands, Band, Series};
 use super::trajectory::{Row, SimOutput, Summary};
 use crate::error::{Error, Result};
 use crate::io::{to_json_pretty, write_atomic};
@@ -108,10 +108,38 @@ impl ReactionLoad {
     }
 }
 
+/// What the legend calls the shaded θ range.
+pub const SWEPT_LABEL: &str = "θ swept by the contact";
+
+/// The contact angles a run swept, smallest and largest (rad, unwrapped).
+pub fn swept(rows: &[Row]) -> Option<(f64, f64)> {
+    let (from, to) = rows
+        .iter()
+        .map(|r| r.theta)
+        .filter(|t| t.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), t| {
+            (a.min(t), b.max(t))
+        });
+    (from <= to).then_some((from, to))
+}
+
+/// The swept ranges `arcs` (rad, unwrapped) as bands on `shape`'s domain.
+pub fn swept_bands(shape: &dyn Shape<f64>, arcs: &[(f64, f64)]) -> Vec<Band> {
+    let domain = shape.domain();
+    arcs.iter()
+        .flat_map(|(a, b)| fold_onto(&domain, *a, *b))
+        .collect()
+}
+
 /// The static reaction Fr(θ) = Fv R'/R of each shape (label, shape) under
-/// `load`, as an SVG plot; under a load that is zero throughout, the ratio
-/// Fr/Fv = R'/R instead, said in the title.
-pub fn reaction_plot(shapes: &[(&str, &dyn Shape<f64>)], load: &ReactionLoad) -> Result<String> {
+/// `load`, as an SVG plot, with the swept θ ranges `bands` shaded; under a
+/// load that is zero throughout, the ratio Fr/Fv = R'/R instead, said in
+/// the title.
+pub fn reaction_plot(
+    shapes: &[(&str, &dyn Shape<f64>)],
+    load: &ReactionLoad,
+    bands: &[Band],
+) -> Result<String> {
     let Some((_, first)) = shapes.first() else {
         return Err(crate::error::Error::Numerical("no shape to plot".into()));
     };
@@ -134,46 +162,64 @@ pub fn reaction_plot(shapes: &[(&str, &dyn Shape<f64>)], load: &ReactionLoad) ->
         })
         .collect();
     if ratio_only {
-        line_plot(
+        line_plot_with_bands(
             "static reaction ratio Fr/Fv = R'/R (the load is zero throughout)",
             "θ (rad)",
             "Fr/Fv (-)",
             &series,
+            bands,
+            SWEPT_LABEL,
         )
     } else {
-        line_plot(
+        line_plot_with_bands(
             &format!("static reaction Fr(θ) = Fv R'/R {}", load.label),
             "θ (rad)",
             "Fr (N)",
             &series,
+            bands,
+            SWEPT_LABEL,
         )
     }
 }
 
-/// R(θ) and the static reaction of a shape, as plots.
-pub fn shape_plots(shape: &AnyShape, load: &ReactionLoad) -> Result<Vec<(&'static str, String)>> {
-    let domain = Shape::<f64>::domain(shape);
-    let grid: Vec<f64> = domain.grid(721).collect();
-    let radius = grid
-        .iter()
-        .map(|t| (*t, Shape::<f64>::radius(shape, *t).r))
-        .collect();
+/// R(θ) in mm and the static reaction of a shape, as plots, with the θ
+/// range the run `rows` swept shaded.
+pub fn shape_plots(
+    shape: &AnyShape,
+    load: &ReactionLoad,
+    rows: &[Row],
+) -> Result<Vec<(&'static str, String)>> {
+    let bands = swept_bands(shape, swept(rows).as_slice());
     Ok(vec![
         (
             "radius.svg",
-            line_plot(
+            line_plot_with_bands(
                 "R(θ)",
                 "θ (rad)",
-                "R (m)",
+                "R (mm)",
                 &[Series {
                     label: "shape",
-                    points: radius,
+                    points: radius_mm(shape),
                     dashed: false,
                 }],
+                &bands,
+                SWEPT_LABEL,
             )?,
         ),
-        ("force.svg", reaction_plot(&[("shape", shape)], load)?),
+        (
+            "force.svg",
+            reaction_plot(&[("shape", shape)], load, &bands)?,
+        ),
     ])
+}
+
+/// R(θ) in mm on 721 angles over the shape's domain.
+pub fn radius_mm(shape: &dyn Shape<f64>) -> Vec<(f64, f64)> {
+    shape
+        .domain()
+        .grid(721)
+        .map(|t| (t, shape.radius(t).r * 1000.0))
+        .collect()
 }
 
 /// The summary as (quantity, value with unit) rows for the report table.
@@ -280,7 +326,7 @@ pub fn write_simulation(
 ) -> Result<()> {
     let summary = to_json_pretty(&out.summary)?;
     let mut figures = plots(out)?;
-    figures.extend(shape_plots(shape, load)?);
+    figures.extend(shape_plots(shape, load, &out.rows)?);
     let html = simulation_page(out, shape, &figures);
     write_atomic(
         &dir.join("trajectory.csv"),
