@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use crate::error::Result;
-use crate::io::write_atomic;
+use crate::output::Output;
 use crate::signal::{differentiate, filtfilt_lowpass};
 
 /// A small deterministic generator (64-bit LCG) with uniform and Gaussian draws.
@@ -90,8 +90,8 @@ pub fn motion_csv(t: &[f64], x: &[f64], noise: &mut Noise) -> String {
     out
 }
 
-/// Write every example file into `dir`, simulating KS1 from `problems`.
-pub fn write_examples(dir: &Path, problems: &Path) -> Result<Vec<String>> {
+/// Add every example file to `output`, simulating KS1 from `problems`.
+pub fn write_examples(output: &mut Output, problems: &Path) -> Result<Vec<String>> {
     let mut noise = Noise::new(20161208);
     let ks1 = crate::problem::read_problem(&problems.join("paper_ks1.json"))?;
     let run = crate::report::run_problem(&ks1, Some(crate::model::ModelKind::Exact))?;
@@ -103,7 +103,7 @@ pub fn write_examples(dir: &Path, problems: &Path) -> Result<Vec<String>> {
     ];
     let mut names = Vec::new();
     for (name, text) in files {
-        write_atomic(&dir.join(name), text.as_bytes())?;
+        output.add(name, text);
         names.push(name.to_string());
     }
     Ok(names)

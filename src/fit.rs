@@ -446,24 +446,13 @@ pub fn derive(
 /// curve not drawn, a marker lost) are skipped.
 pub fn read_measured(path: &Path, time_column: &str, column: &str) -> Result<Measured> {
     let text = crate::io::read_text(path)?;
-    let kept: Vec<&str> = text
-        .lines()
-        .enumerate()
-        .filter(|(i, l)| *i == 0 || !l.split(',').any(|c| c.trim().is_empty()))
-        .map(|(_, l)| l)
-        .collect();
-    let filtered =
-        std::env::temp_dir().join(format!("kinshape-measured-{}.csv", std::process::id()));
-    crate::io::write_atomic(&filtered, kept.join("\n").as_bytes())?;
-    let read = crate::load::read_two_columns(&filtered, time_column, column).map_err(|e| match e {
-        Error::Input(mut inner) => {
-            inner.origin = path.display().to_string();
-            Error::Input(inner)
-        }
-        other => other,
-    });
-    let _ = std::fs::remove_file(&filtered);
-    let (t, value) = read?;
+    let (t, value) = crate::load::parse_two_columns(
+        &text,
+        &path.display().to_string(),
+        time_column,
+        column,
+        true,
+    )?;
     let channel: fn(&Row) -> f64 = match column {
         "v" => |r| r.v,
         "a" => |r| r.a,

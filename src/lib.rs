@@ -34,6 +34,7 @@ pub mod load;
 pub mod model;
 pub mod numeric;
 pub mod optim;
+pub mod output;
 pub mod plate;
 pub mod problem;
 pub mod report;

@@ -132,17 +132,30 @@ fn read_series(spec: &CsvLoadSpec, base: &Path) -> Result<Load> {
 }
 
 /// Two named numeric columns of a CSV with a header row; the first must be
-/// strictly increasing. Errors name the row (1-based, header = 1) and column.
+/// strictly increasing. Errors name the file's line (1-based) and column.
 pub fn read_two_columns(path: &Path, x_name: &str, y_name: &str) -> Result<(Vec<f64>, Vec<f64>)> {
-    let origin = path.display().to_string();
     let text = crate::io::read_text(path)?;
+    parse_two_columns(&text, &path.display().to_string(), x_name, y_name, false)
+}
+
+/// [`read_two_columns`] on text read from `origin`; with `skip_blank`, rows
+/// where either of the two cells is empty (a curve not drawn, a marker lost)
+/// are left out instead of refused.
+pub fn parse_two_columns(
+    text: &str,
+    origin: &str,
+    x_name: &str,
+    y_name: &str,
+    skip_blank: bool,
+) -> Result<(Vec<f64>, Vec<f64>)> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut lines = text
         .lines()
         .enumerate()
         .filter(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'));
     let (_, header) = lines.next().ok_or_else(|| {
         Error::input(
-            &origin,
+            origin,
             "",
             "expected a header row and at least two data rows; the file is empty",
         )
@@ -154,7 +167,7 @@ pub fn read_two_columns(path: &Path, x_name: &str, y_name: &str) -> Result<(Vec<
     let find = |name: &str| {
         names.iter().position(|n| *n == name).ok_or_else(|| {
             Error::input(
-                &origin,
+                origin,
                 name,
                 format!("no such column; the header has {}", names.join(", ")),
             )
@@ -165,12 +178,16 @@ pub fn read_two_columns(path: &Path, x_name: &str, y_name: &str) -> Result<(Vec<
     for (row, line) in lines {
         if xs.len() >= MAX_ROWS {
             return Err(Error::input(
-                &origin,
+                origin,
                 "",
                 format!("more than {MAX_ROWS} rows"),
             ));
         }
         let cells: Vec<&str> = line.split(',').collect();
+        let blank = |i: usize| cells.get(i).is_none_or(|c| c.trim().is_empty());
+        if skip_blank && (blank(xi) || blank(yi)) {
+            continue;
+        }
         let cell = |i: usize, name: &str| -> Result<f64> {
             let text = cells.get(i).map(|s| s.trim()).unwrap_or("");
             text.parse::<f64>()
@@ -178,8 +195,8 @@ pub fn read_two_columns(path: &Path, x_name: &str, y_name: &str) -> Result<(Vec<
                 .filter(|v| v.is_finite())
                 .ok_or_else(|| {
                     Error::input(
-                        &origin,
-                        format!("row {} column {name}", row + 1),
+                        origin,
+                        format!("line {} column {name}", row + 1),
                         format!("expected a finite number, got '{text}'"),
                     )
                 })
@@ -187,8 +204,8 @@ pub fn read_two_columns(path: &Path, x_name: &str, y_name: &str) -> Result<(Vec<
         let (x, y) = (cell(xi, x_name)?, cell(yi, y_name)?);
         if xs.last().is_some_and(|p| x <= *p) {
             return Err(Error::input(
-                &origin,
-                format!("row {} column {x_name}", row + 1),
+                origin,
+                format!("line {} column {x_name}", row + 1),
                 "expected strictly increasing values",
             ));
         }
@@ -197,7 +214,7 @@ pub fn read_two_columns(path: &Path, x_name: &str, y_name: &str) -> Result<(Vec<
     }
     if xs.len() < 2 {
         return Err(Error::input(
-            &origin,
+            origin,
             "",
             format!("expected at least two data rows, got {}", xs.len()),
         ));

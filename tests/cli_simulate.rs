@@ -109,7 +109,7 @@ fn bad_problems_exit_2_name_the_field_and_write_nothing() {
         ("wrong type", edit("\"platform_mass\": 2.5", "\"platform_mass\": \"heavy\""), "setup.platform_mass"),
         ("unknown model", edit("\"model\": \"paper\"", "\"model\": \"magic\""), "model"),
         ("bad formula", edit("sin(theta)", "sin(thet)"), "shape.formula"),
-        ("csv not increasing", edit("\"fv\": 120.0", "\"fv\": {\"csv\": \"loads.csv\", \"force_column\": \"fv\", \"applied_mass\": 1}").replace(", \"applied_mass\": 1}", "}, \"applied_mass\": 12.2"), "loads.csv: row 4 column t"),
+        ("csv not increasing", edit("\"fv\": 120.0", "\"fv\": {\"csv\": \"loads.csv\", \"force_column\": \"fv\", \"applied_mass\": 1}").replace(", \"applied_mass\": 1}", "}, \"applied_mass\": 12.2"), "loads.csv: line 4 column t"),
         ("csv missing column", edit("\"fv\": 120.0", "\"fv\": {\"csv\": \"good.csv\", \"force_column\": \"force\"}, \"applied_mass\": 12.2"), "good.csv: force: no such column"),
         ("csv missing file", edit("\"fv\": 120.0", "\"fv\": {\"csv\": \"nope.csv\", \"force_column\": \"fv\"}, \"applied_mass\": 12.2"), "nope.csv"),
         ("varying load without applied mass", edit("\"fv\": 120.0", "\"fv\": {\"csv\": \"good.csv\", \"force_column\": \"fv\"}"), "setup.applied_mass"),

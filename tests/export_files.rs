@@ -9,7 +9,7 @@ use std::process::Command;
 
 use kinshape::export::outline::{chord_deviation, polygon_area};
 use kinshape::export::{cut, stl, ExportSettings};
-use kinshape::shape::{write_shape_file, AnyShape, Shape};
+use kinshape::shape::{shape_file_json, AnyShape, Shape};
 
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("kinshape-export-{name}-{}", std::process::id()));
@@ -257,7 +257,11 @@ fn stl_is_watertight_with_the_right_volume() {
 #[test]
 fn export_refuses_bad_input_and_writes_nothing() {
     let dir = scratch("bad");
-    write_shape_file(&dir.join("s.json"), &ks1(), None, Some("KS1")).unwrap();
+    std::fs::write(
+        dir.join("s.json"),
+        shape_file_json(&ks1(), None, Some("KS1")).unwrap(),
+    )
+    .unwrap();
     let run = |args: &[&str]| {
         Command::new(env!("CARGO_BIN_EXE_kinshape"))
             .args(args)

@@ -7,9 +7,9 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::design::{build_design, choose_start, describe_error, run_design};
 use crate::error::{Error, Result};
+use crate::output::Output;
 use crate::problem::{read_problem, Problem, ProblemSpec};
 use crate::report::design::write_design;
-use crate::report::write::prepare_dir;
 
 const AFTER: &str =
     "The problem file is a simulate problem with a `design` section (see the README): design
@@ -74,7 +74,7 @@ pub(crate) fn run(args: DesignArgs) -> Result<()> {
         .clone()
         .ok_or_else(|| Error::input(&origin, "design", "expected a design section"))?;
     let (design, p0) = build_design(&problem, &spec, &origin)?;
-    prepare_dir(&args.output, args.force)?;
+    let mut output = Output::folder(&args.output, args.force)?;
     let start = choose_start(&design, &spec, p0);
     let bar = ProgressBar::new(spec.solver.max_iterations as u64);
     bar.set_style(
@@ -111,7 +111,8 @@ pub(crate) fn run(args: DesignArgs) -> Result<()> {
         },
     )?;
     bar.finish_and_clear();
-    write_design(&args.output, &design, &outcome)?;
+    write_design(&mut output, &design, &outcome)?;
+    output.publish()?;
     let s = &outcome.summary;
     if args.json {
         println!("{}", crate::io::to_json_pretty(s)?);

@@ -4,7 +4,8 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use crate::error::{Error, Result};
+use crate::error::Result;
+use crate::output::Output;
 
 const AFTER: &str = "Writes, from documented synthetic models (no external data; see problems/data/README.md):
   wii_board.csv    t (s), back_N, front_N: Wii Balance Board loads, 50 Hz, 5 N steps, 800 N user rocking every 2.6 s
@@ -12,8 +13,9 @@ const AFTER: &str = "Writes, from documented synthetic models (no external data;
   ks1_motion.csv   t (s), x (m), v (m/s), a (m/s²): the KS1 platform simulated (exact model) at 120 Hz with
                    0.5 mm marker noise; v and a by a zero-phase first-order Butterworth at 10 Hz, as the paper
 
-Example:
-  kinshape example-data -o problems/data";
+Examples:
+  kinshape example-data -o my_data                 # a new folder
+  kinshape example-data -o problems/data --force   # regenerate the shipped files";
 
 /// Write the example measurement files.
 #[derive(Debug, Args)]
@@ -25,11 +27,17 @@ pub struct ExampleArgs {
     /// Folder with paper_ks1.json
     #[arg(long, value_name = "DIR", default_value = "problems")]
     problems: PathBuf,
+    /// Write into an output folder that already has files (the shipped
+    /// problems/data holds them: regenerating it needs --force)
+    #[arg(long)]
+    force: bool,
 }
 
 pub(crate) fn run(args: ExampleArgs) -> Result<()> {
-    std::fs::create_dir_all(&args.output).map_err(|e| Error::io(args.output.display(), &e))?;
-    for name in crate::examples::write_examples(&args.output, &args.problems)? {
+    let mut output = Output::folder(&args.output, args.force)?;
+    let names = crate::examples::write_examples(&mut output, &args.problems)?;
+    output.publish()?;
+    for name in names {
         println!("wrote {}/{name}", args.output.display());
     }
     Ok(())

@@ -8,7 +8,7 @@ use crate::error::{Error, Result};
 use crate::export::{
     cut, dxf::dxf_bytes, outline::polygon_area, outline_csv, stl, svg::stencil, ExportSettings,
 };
-use crate::io::write_atomic;
+use crate::output::Output;
 use crate::shape::{read_shape_file, Shape};
 
 const AFTER: &str =
@@ -112,25 +112,23 @@ pub(crate) fn run(args: ExportArgs) -> Result<()> {
         format!("area {:.1} mm²; {} outline vertices; kinshape", polygon_area(&cut.cut_points), cut.cut_points.len()),
     ];
     // Build everything before writing anything.
-    let mut files: Vec<(PathBuf, Vec<u8>)> = Vec::new();
+    let mut output = Output::files();
     if let Some(p) = &args.dxf {
-        files.push((p.clone(), dxf_bytes(&cut, &label)?));
+        output.add(p, dxf_bytes(&cut, &label)?);
     }
     if let Some(p) = &args.svg {
-        files.push((p.clone(), stencil(&cut, &label, &notes).into_bytes()));
+        output.add(p, stencil(&cut, &label, &notes));
     }
     if let Some(p) = &args.stl {
-        files.push((
-            p.clone(),
-            stl::stl_bytes(&stl::solid(&cut, args.thickness), &label),
-        ));
+        output.add(p, stl::stl_bytes(&stl::solid(&cut, args.thickness), &label));
     }
     if let Some(p) = &args.csv {
-        files.push((p.clone(), outline_csv(&cut).into_bytes()));
+        output.add(p, outline_csv(&cut));
     }
-    for (path, bytes) in &files {
-        write_atomic(path, bytes)?;
-        println!("wrote {}", path.display());
+    let written: Vec<String> = output.names().map(|p| p.display().to_string()).collect();
+    output.publish()?;
+    for path in written {
+        println!("wrote {path}");
     }
     println!(
         "outline: {} vertices, chord deviation ≤ {} mm, R min {:.2} mm, axle hole Ø {:.2} mm",

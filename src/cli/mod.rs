@@ -64,11 +64,23 @@ enum Command {
 pub fn main() -> i32 {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
+        Err(e) if e.use_stderr() => {
+            eprintln!("{}", clap_one_line(&e.render().to_string()));
+            return 2;
+        }
         Err(e) => {
+            // --help and --version: clap's own text on stdout.
             let _ = e.print();
-            return if e.use_stderr() { 2 } else { 0 };
+            return 0;
         }
     };
+    // SIGINT/SIGTERM/SIGHUP: delete this run's temporaries and locks (see
+    // `output`), then exit 130; nothing half-written stays behind.
+    let _ = ctrlc::set_handler(|| {
+        let _held = crate::output::remove_temporaries();
+        eprintln!("interrupted: nothing was written");
+        std::process::exit(130);
+    });
     match run(cli) {
         Ok(()) => 0,
         Err(e) => {
@@ -76,6 +88,42 @@ pub fn main() -> i32 {
             e.exit_code()
         }
     }
+}
+
+/// A clap error as one line: the error, clap's tip if it has one, and the
+/// usage line, with `--help` named for the rest.
+fn clap_one_line(rendered: &str) -> String {
+    let mut error = String::new();
+    let mut tip = String::new();
+    let mut usage = String::new();
+    let mut in_error = false;
+    for line in rendered.lines().map(str::trim) {
+        if let Some(rest) = line.strip_prefix("error:") {
+            error = rest.trim().to_string();
+            in_error = error.ends_with(':');
+        } else if in_error && !line.is_empty() {
+            // "the following required arguments were not provided:" lists them below.
+            error.push(' ');
+            error.push_str(line);
+        } else if line.is_empty() {
+            in_error = false;
+        } else if let Some(rest) = line.strip_prefix("tip:") {
+            if tip.is_empty() {
+                tip = rest.trim().to_string();
+            }
+        } else if let Some(rest) = line.strip_prefix("Usage:") {
+            usage = rest.trim().to_string();
+        }
+    }
+    let mut out = format!("error: {}", one_line(&error));
+    if !tip.is_empty() {
+        out.push_str(&format!(" ({tip})"));
+    }
+    if !usage.is_empty() {
+        out.push_str(&format!("; usage: {usage}"));
+    }
+    out.push_str("; more with --help");
+    out
 }
 
 fn run(cli: Cli) -> Result<()> {

@@ -6,7 +6,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::error::Result;
-use crate::report::write::prepare_dir;
+use crate::output::Output;
 use crate::reproduce::report::write_reproduction;
 use crate::reproduce::{run_all, variants};
 
@@ -46,7 +46,7 @@ pub struct ReproduceArgs {
 
 pub(crate) fn run(args: ReproduceArgs) -> Result<()> {
     let count = variants(&args.problems)?.len();
-    prepare_dir(&args.output, args.force)?;
+    let mut output = Output::folder(&args.output, args.force)?;
     let bar = ProgressBar::new(count as u64);
     bar.set_style(
         ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}")
@@ -57,7 +57,8 @@ pub(crate) fn run(args: ReproduceArgs) -> Result<()> {
         bar.inc(1);
     })?;
     bar.finish_and_clear();
-    write_reproduction(&args.output, &args.data, &outcomes)?;
+    write_reproduction(&mut output, &args.data, &outcomes)?;
+    output.publish()?;
     for o in &outcomes {
         let s = &o.output.summary;
         println!(

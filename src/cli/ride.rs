@@ -6,9 +6,9 @@ use std::path::PathBuf;
 use clap::Args;
 
 use crate::error::Result;
-use crate::io::{to_json_pretty, write_atomic};
+use crate::io::to_json_pretty;
+use crate::output::Output;
 use crate::report::plots::{line_plot, Series};
-use crate::report::write::prepare_dir;
 use crate::ride::{read_ride, ride};
 
 const AFTER: &str =
@@ -41,8 +41,8 @@ pub struct RideArgs {
 
 pub(crate) fn run(args: RideArgs) -> Result<()> {
     let (spec, wheels) = read_ride(&args.problem)?;
+    let mut output = Output::folder(&args.output, args.force)?;
     let (rows, summary) = ride(&spec, &wheels)?;
-    prepare_dir(&args.output, args.force)?;
     let mut csv = String::from("t,x,v,a,phase\n");
     for r in &rows {
         let _ = writeln!(
@@ -74,14 +74,12 @@ pub(crate) fn run(args: RideArgs) -> Result<()> {
             )?,
         ));
     }
-    write_atomic(&args.output.join("ride.csv"), csv.as_bytes())?;
-    write_atomic(
-        &args.output.join("summary.json"),
-        to_json_pretty(&summary)?.as_bytes(),
-    )?;
+    output.add("ride.csv", csv);
+    output.add("summary.json", to_json_pretty(&summary)?);
     for (name, svg) in figures {
-        write_atomic(&args.output.join(name), svg.as_bytes())?;
+        output.add(name, svg);
     }
+    output.publish()?;
     if args.json {
         println!("{}", to_json_pretty(&summary)?);
         return Ok(());

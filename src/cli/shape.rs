@@ -5,7 +5,8 @@ use std::path::PathBuf;
 use clap::Args;
 
 use crate::error::{Error, Result};
-use crate::shape::{build_shape, write_shape_file, KsSpec, ProfileSpec, Shape, ShapeSpec};
+use crate::output::Output;
+use crate::shape::{build_shape, shape_file_json, KsSpec, ProfileSpec, Shape, ShapeSpec};
 
 const AFTER: &str =
     "The kinetic-shape equation (paper eq 2, corrected): moment balance about the contact,
@@ -106,7 +107,12 @@ pub(crate) fn run(args: ShapeArgs) -> Result<()> {
         .name
         .clone()
         .or_else(|| default.then(|| "paper back board wheel, eqs 31-33".to_string()));
-    write_shape_file(&args.output, &shape, Some(&spec), name.as_deref())?;
+    let mut output = Output::files();
+    output.add(
+        &args.output,
+        shape_file_json(&shape, Some(&spec), name.as_deref())?,
+    );
+    output.publish()?;
     if default {
         println!("No --fr/--fv given: the paper's back board wheel, Fv = 800 N, Fr = 200θ/(2π) + 100 N (eqs 31–32).");
     }

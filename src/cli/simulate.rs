@@ -6,9 +6,10 @@ use clap::Args;
 
 use crate::error::Result;
 use crate::model::ModelKind;
+use crate::output::Output;
 use crate::problem::read_problem;
 use crate::report::run_problem;
-use crate::report::write::{prepare_dir, write_simulation, ReactionLoad};
+use crate::report::write::{write_simulation, ReactionLoad};
 
 const AFTER: &str =
     "Writes DIR/trajectory.csv (t s, theta rad, x m, v m/s, a m/s², a_eq22 m/s², phi rad,
@@ -65,10 +66,11 @@ impl From<ModelArg> for ModelKind {
 
 pub(crate) fn run(args: SimulateArgs) -> Result<()> {
     let problem = read_problem(&args.problem)?;
+    let mut output = Output::folder(&args.output, args.force)?;
     let out = run_problem(&problem, args.model.map(Into::into))?;
-    prepare_dir(&args.output, args.force)?;
     let load = ReactionLoad::of(&problem.setup.fv, problem.theta0, problem.duration);
-    write_simulation(&args.output, &out, &problem.shape, &load)?;
+    write_simulation(&mut output, &out, &problem.shape, &load)?;
+    output.publish()?;
     let s = &out.summary;
     if args.json {
         println!("{}", crate::io::to_json_pretty(s)?);

@@ -1,15 +1,14 @@
 //! Writing a design run: shape.json, trajectory.csv, summary.json and plots
 //! of target against achieved.
 
-use std::path::Path;
-
 use super::plots::{line_plot, line_plot_with_bands, Series};
 use super::write::trajectory_csv;
 use super::write::{radius_mm, swept_bands, SWEPT_LABEL};
 use crate::design::{describe_error, DesignOutcome, DesignProblem, TargetKind};
 use crate::error::Result;
-use crate::io::{to_json_pretty, write_atomic};
-use crate::shape::write_shape_file;
+use crate::io::to_json_pretty;
+use crate::output::Output;
+use crate::shape::shape_file_json;
 
 /// A channel's name, target points and achieved points.
 pub type SeriesPlot = (String, Vec<(f64, f64)>, Vec<(f64, f64)>);
@@ -182,8 +181,12 @@ fn design_table(s: &crate::design::DesignSummary) -> Vec<(String, String)> {
     t
 }
 
-/// Write every output of a design run into `dir`.
-pub fn write_design(dir: &Path, design: &DesignProblem, outcome: &DesignOutcome) -> Result<()> {
+/// Add every output of a design run to `output`.
+pub fn write_design(
+    output: &mut Output,
+    design: &DesignProblem,
+    outcome: &DesignOutcome,
+) -> Result<()> {
     let summary = to_json_pretty(&outcome.summary)?;
     let mut problem = design.problem.clone();
     problem.shape = outcome.shape.clone();
@@ -276,24 +279,20 @@ pub fn write_design(dir: &Path, design: &DesignProblem, outcome: &DesignOutcome)
         table,
         figures,
     );
-    write_atomic(&dir.join("report.html"), html.as_bytes())?;
-    write_shape_file(
-        &dir.join("shape.json"),
-        &outcome.shape,
-        Some(&outcome.shape_spec),
-        Some(&design.problem.name),
-    )?;
-    write_atomic(
-        &dir.join("trajectory.csv"),
-        trajectory_csv(&trajectory.rows).as_bytes(),
-    )?;
-    write_atomic(
-        &dir.join("simulation.json"),
-        to_json_pretty(&trajectory.summary)?.as_bytes(),
-    )?;
-    write_atomic(&dir.join("summary.json"), summary.as_bytes())?;
+    output.add("report.html", html);
+    output.add(
+        "shape.json",
+        shape_file_json(
+            &outcome.shape,
+            Some(&outcome.shape_spec),
+            Some(&design.problem.name),
+        )?,
+    );
+    output.add("trajectory.csv", trajectory_csv(&trajectory.rows));
+    output.add("simulation.json", to_json_pretty(&trajectory.summary)?);
+    output.add("summary.json", summary);
     for (name, svg) in plots {
-        write_atomic(&dir.join(name), svg.as_bytes())?;
+        output.add(name, svg);
     }
     Ok(())
 }

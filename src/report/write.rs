@@ -1,15 +1,15 @@
 //! Writing a run's files: trajectory.csv, summary.json and the plots.
 
 use std::fmt::Write as _;
-use std::path::Path;
 
 use crate::load::Load;
 
 use super::html::{report_html, Page, Scene};
 use super::plots::{fold_onto, line_plot, line_plot_with_bands, Band, Series};
 use super::trajectory::{Row, SimOutput, Summary};
-use crate::error::{Error, Result};
-use crate::io::{to_json_pretty, write_atomic};
+use crate::error::Result;
+use crate::io::to_json_pretty;
+use crate::output::Output;
 use crate::shape::{AnyShape, Shape};
 
 /// Column names of trajectory.csv, in order.
@@ -26,21 +26,6 @@ pub fn trajectory_csv(rows: &[Row]) -> String {
         let _ = writeln!(out, "{}", line.join(","));
     }
     out
-}
-
-/// Make an output folder: refuse one that already holds files unless `force`.
-pub fn prepare_dir(dir: &Path, force: bool) -> Result<()> {
-    if dir.exists() {
-        let busy = std::fs::read_dir(dir)
-            .map_err(|e| Error::io(dir.display(), &e))?
-            .next()
-            .is_some();
-        if busy && !force {
-            return Err(Error::input(dir.display().to_string(), "", "output folder exists and is not empty; choose another with -o or pass --force to overwrite its files"));
-        }
-        return Ok(());
-    }
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir.display(), &e))
 }
 
 /// The plots of x, v, a and θ against t, as (file name, SVG).
@@ -317,9 +302,9 @@ pub fn simulation_page(out: &SimOutput, shape: &AnyShape, figures: &[(&str, Stri
     )
 }
 
-/// Write trajectory.csv, summary.json, the plots and report.html into `dir`.
+/// Add trajectory.csv, summary.json, the plots and report.html to `output`.
 pub fn write_simulation(
-    dir: &Path,
+    output: &mut Output,
     out: &SimOutput,
     shape: &AnyShape,
     load: &ReactionLoad,
@@ -328,13 +313,11 @@ pub fn write_simulation(
     let mut figures = plots(out)?;
     figures.extend(shape_plots(shape, load, &out.rows)?);
     let html = simulation_page(out, shape, &figures);
-    write_atomic(
-        &dir.join("trajectory.csv"),
-        trajectory_csv(&out.rows).as_bytes(),
-    )?;
-    write_atomic(&dir.join("summary.json"), summary.as_bytes())?;
+    output.add("trajectory.csv", trajectory_csv(&out.rows));
+    output.add("summary.json", summary);
     for (name, svg) in figures {
-        write_atomic(&dir.join(name), svg.as_bytes())?;
+        output.add(name, svg);
     }
-    write_atomic(&dir.join("report.html"), html.as_bytes())
+    output.add("report.html", html);
+    Ok(())
 }

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use super::{variant_dir, Curves, Outcome};
 use crate::error::Result;
-use crate::io::write_atomic;
+use crate::output::Output;
 use crate::report::plots::{line_plot, Series};
 use crate::report::trajectory::{first_zero, Channel, Row};
 
@@ -186,7 +186,7 @@ fn conclusions(out: &mut String, outcomes: &[&Outcome]) {
     }
 }
 
-fn overlay(root: &Path, case: &str, fig: &Curves, outcomes: &[&Outcome]) -> Result<()> {
+fn overlay(output: &mut Output, case: &str, fig: &Curves, outcomes: &[&Outcome]) -> Result<()> {
     let channels: [(&str, &str, &str, Channel); 3] = [
         ("x", "travel", "x (m)", |r| r.x),
         ("v", "velocity", "v (m/s)", |r| r.v),
@@ -218,7 +218,7 @@ fn overlay(root: &Path, case: &str, fig: &Curves, outcomes: &[&Outcome]) -> Resu
             unit_label,
             &series,
         )?;
-        write_atomic(&root.join(format!("{case}_{name}.svg")), svg.as_bytes())?;
+        output.add(format!("{case}_{name}.svg"), svg);
     }
     Ok(())
 }
@@ -248,19 +248,19 @@ fn board_table(out: &mut String, outcomes: &[&Outcome]) {
     }
 }
 
-/// Write every variant's files, the overlay plots and `README.md` into `root`.
-pub fn write_reproduction(root: &Path, data: &Path, outcomes: &[Outcome]) -> Result<()> {
+/// Add every variant's files (`<case>/<reading>/`), the overlay plots and
+/// `README.md` to `output`.
+pub fn write_reproduction(output: &mut Output, data: &Path, outcomes: &[Outcome]) -> Result<()> {
     for o in outcomes {
-        let dir = variant_dir(root, &o.variant);
-        std::fs::create_dir_all(&dir).map_err(|e| crate::Error::io(dir.display(), &e))?;
-        write_atomic(
-            &dir.join("trajectory.csv"),
-            crate::report::write::trajectory_csv(&o.output.rows).as_bytes(),
-        )?;
-        write_atomic(
-            &dir.join("summary.json"),
-            crate::io::to_json_pretty(&o.output.summary)?.as_bytes(),
-        )?;
+        let dir = variant_dir(Path::new(""), &o.variant);
+        output.add(
+            dir.join("trajectory.csv"),
+            crate::report::write::trajectory_csv(&o.output.rows),
+        );
+        output.add(
+            dir.join("summary.json"),
+            crate::io::to_json_pretty(&o.output.summary)?,
+        );
     }
     let of = |case: &str| {
         outcomes
@@ -285,7 +285,7 @@ pub fn write_reproduction(root: &Path, data: &Path, outcomes: &[Outcome]) -> Res
         }
         conclusions(&mut md, &list);
         let _ = writeln!(md);
-        overlay(root, case, &fig, &list)?;
+        overlay(output, case, &fig, &list)?;
     }
     let board: Vec<&Outcome> = outcomes
         .iter()
@@ -311,5 +311,6 @@ pub fn write_reproduction(root: &Path, data: &Path, outcomes: &[Outcome]) -> Res
     ) {
         let _ = writeln!(md, "- Peak acceleration, paper model: back {:.2} m/s², front {:.2} m/s² — more on the back wheel, as the paper reports.", b.output.summary.peak_a.abs(), f.output.summary.peak_a.abs());
     }
-    write_atomic(&root.join("README.md"), md.as_bytes())
+    output.add("README.md", md);
+    Ok(())
 }

@@ -84,17 +84,6 @@ pub fn shape_file_json(
     crate::io::to_json_pretty(&file)
 }
 
-/// Write a shape file atomically.
-pub fn write_shape_file(
-    path: &Path,
-    shape: &AnyShape,
-    definition: Option<&ShapeSpec>,
-    name: Option<&str>,
-) -> Result<()> {
-    let text = shape_file_json(shape, definition, name)?;
-    crate::io::write_atomic(path, text.as_bytes())
-}
-
 /// Read a shape file: the shape and the file as stored.
 pub fn read_shape_file(path: &Path) -> Result<(AnyShape, ShapeFile)> {
     let origin = path.display().to_string();
