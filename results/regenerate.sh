@@ -4,7 +4,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --quiet
 k=target/release/kinshape
-$k example-data -o problems/data > /dev/null
+$k example-data -o problems/data --force > /dev/null
 rm -rf results/ks_equation results/reproduction results/design results/gems_wheel results/crutch_tip results/board_back_design results/board_ride results/fit
 mkdir -p results/ks_equation results/design results/fit
 $k shape -o results/ks_equation/board_back.json > results/ks_equation/board_back.txt

@@ -38,15 +38,80 @@ pub struct InputError {
 
 impl fmt::Display for InputError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}", self.origin)?;
+        let mut place = self.origin.trim().to_string();
         if let Some((line, column)) = self.position {
-            write!(f, " (line {line}, column {column})")?;
+            place = format!("{place} (line {line}, column {column})")
+                .trim()
+                .to_string();
         }
-        if !self.field.is_empty() {
-            write!(f, ": {}", self.field)?;
+        for part in [place.as_str(), self.field.trim()] {
+            if !part.is_empty() {
+                write!(f, "{part}: ")?;
+            }
         }
-        write!(f, ": {}", self.message)
+        write!(f, "{}", shorten_numbers(&self.message))
     }
+}
+
+/// A number for a message: as written when short, else in scientific
+/// notation with four digits (a 309-digit 1e308 is not echoed).
+pub fn short_number(v: f64) -> String {
+    let plain = format!("{v}");
+    let ordinary = v == 0.0 || (1e-4..1e9).contains(&v.abs());
+    if plain.len() <= 12 && ordinary {
+        plain
+    } else if ordinary {
+        let fixed = format!("{v:.6}");
+        fixed
+            .trim_end_matches('0')
+            .trim_end_matches('.')
+            .to_string()
+    } else {
+        format!("{v:.4e}")
+    }
+}
+
+/// Every run of more than 16 digits (with its sign, point and exponent) in
+/// `text` rewritten by [`short_number`]: the safety net for messages that
+/// echo a number the user typed.
+pub fn shorten_numbers(text: &str) -> String {
+    let bytes = text.as_bytes();
+    let mut out = String::with_capacity(text.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        let starts_number = bytes[i].is_ascii_digit()
+            && (i == 0 || !(bytes[i - 1].is_ascii_alphanumeric() || bytes[i - 1] == b'_'));
+        if !starts_number {
+            let ch = text[i..].chars().next().unwrap_or(' ');
+            out.push(ch);
+            i += ch.len_utf8();
+            continue;
+        }
+        let mut j = i;
+        while j < bytes.len() && (bytes[j].is_ascii_digit() || bytes[j] == b'.') {
+            j += 1;
+        }
+        if j < bytes.len() && (bytes[j] == b'e' || bytes[j] == b'E') {
+            let mut k = j + 1;
+            if k < bytes.len() && (bytes[k] == b'-' || bytes[k] == b'+') {
+                k += 1;
+            }
+            if k < bytes.len() && bytes[k].is_ascii_digit() {
+                while k < bytes.len() && bytes[k].is_ascii_digit() {
+                    k += 1;
+                }
+                j = k;
+            }
+        }
+        let token = &text[i..j];
+        let digits = token.bytes().filter(u8::is_ascii_digit).count();
+        match token.parse::<f64>() {
+            Ok(v) if digits > 16 => out.push_str(&short_number(v)),
+            _ => out.push_str(token),
+        }
+        i = j;
+    }
+    out
 }
 
 /// Result with the library's error.
@@ -105,7 +170,46 @@ impl Error {
     }
 }
 
+/// `value` if it is finite with 0 < value ≤ `max` (in `unit`), else an
+/// error naming `field` and the range: the physical caps that keep every
+/// computation finite (a 1e300 kg mass is refused here, not met as NaN).
+pub fn positive_at_most(value: f64, field: &str, unit: &str, max: f64) -> Result<f64> {
+    if value.is_finite() && value > 0.0 && value <= max {
+        Ok(value)
+    } else {
+        Err(field_error(
+            field,
+            format!(
+                "expected 0 < value ≤ {}{}{unit}, got {}",
+                short_number(max),
+                if unit.is_empty() { "" } else { " " },
+                short_number(value)
+            ),
+        ))
+    }
+}
+
 /// Errors from inner code that knows the field but not the file.
 pub fn field_error(field: impl Into<String>, message: impl Into<String>) -> Error {
     Error::input("", field, message)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn long_numbers_are_shortened_and_empty_places_left_out() {
+        let long = format!("got {}", 1e308);
+        assert_eq!(shorten_numbers(&long), "got 1.0000e308");
+        assert_eq!(
+            shorten_numbers("θ = 0.25 rad, 12 knots, x2"),
+            "θ = 0.25 rad, 12 knots, x2"
+        );
+        assert_eq!(short_number(0.125), "0.125");
+        let e = Error::input("", "--measured", "expected a file");
+        assert_eq!(e.to_string(), "--measured: expected a file");
+        let e = Error::input("p.json", "", "bad");
+        assert_eq!(e.to_string(), "p.json: bad");
+    }
 }

@@ -133,6 +133,21 @@ impl FitProblem {
         for p in params {
             start.push(current(&problem, *p)?);
         }
+        let (first, last) = (
+            measured.t.first().copied().unwrap_or(0.0),
+            measured.t.last().copied().unwrap_or(0.0),
+        );
+        if first < -1e-9 || last > problem.duration + 1e-9 {
+            return Err(field_error(
+                "--measured",
+                format!(
+                    "measured times {} – {} s lie outside the run, 0 – {} s (the problem's duration): trim the file or change duration",
+                    crate::error::short_number(first),
+                    crate::error::short_number(last),
+                    problem.duration
+                ),
+            ));
+        }
         if measured.t.len() <= params.len() {
             return Err(field_error(
                 "--measured",
@@ -405,6 +420,9 @@ pub fn fit(fp: &FitProblem, max_iterations: usize) -> Result<FitReport> {
     })
 }
 
+/// Most points a derived channel is resampled to.
+pub const MAX_DERIVED_SAMPLES: f64 = 1e6;
+
 /// Velocity or acceleration from measured positions, processed as the paper
 /// did: resampled to `rate_hz`, differentiated, low-passed with a zero-phase
 /// first-order Butterworth at `cutoff_hz`, differentiated again for a.
@@ -414,15 +432,35 @@ pub fn derive(
     rate_hz: f64,
     cutoff_hz: f64,
 ) -> Result<Measured> {
-    if !(rate_hz.is_finite()
-        && rate_hz > 0.0
-        && cutoff_hz.is_finite()
-        && cutoff_hz > 0.0
-        && cutoff_hz < rate_hz / 2.0)
-    {
+    if !(rate_hz.is_finite() && rate_hz > 0.0) {
+        return Err(field_error(
+            "--rate-hz",
+            format!(
+                "expected a resampling rate > 0 Hz, got {}",
+                crate::error::short_number(rate_hz)
+            ),
+        ));
+    }
+    let span =
+        measured.t.last().copied().unwrap_or(0.0) - measured.t.first().copied().unwrap_or(0.0);
+    if span * rate_hz > MAX_DERIVED_SAMPLES {
+        return Err(field_error(
+            "--rate-hz",
+            format!(
+                "expected at most {MAX_DERIVED_SAMPLES:e} resampled points over the {span:.3} s measured; {} Hz makes {:.1e}",
+                crate::error::short_number(rate_hz),
+                span * rate_hz
+            ),
+        ));
+    }
+    if !(cutoff_hz.is_finite() && cutoff_hz > 0.0 && cutoff_hz < rate_hz / 2.0) {
         return Err(field_error(
             "--filter-hz",
-            format!("expected 0 < cutoff < rate/2 = {} Hz", rate_hz / 2.0),
+            format!(
+                "expected 0 < cutoff < rate/2 = {} Hz, got {}",
+                crate::error::short_number(rate_hz / 2.0),
+                crate::error::short_number(cutoff_hz)
+            ),
         ));
     }
     let dt = 1.0 / rate_hz;

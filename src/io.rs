@@ -1,9 +1,8 @@
-//! Reading input files and writing outputs safely.
+//! Reading input files, and JSON in and out.
 //!
 //! JSON is read with the field path of any error (`setup.friction.mu_s`) and
-//! its line and column. Every output is written to a temporary file in the
-//! same folder and renamed into place, so a failed run leaves nothing
-//! half-written.
+//! its line and column; written only when every number is finite. Outputs
+//! are published by [`crate::output`].
 
 use std::fs;
 use std::path::Path;
@@ -15,17 +14,53 @@ use crate::error::{Error, InputError, Result};
 /// Largest input file read, in bytes (a problem file is a few kB).
 pub const MAX_INPUT_BYTES: u64 = 256 * 1024 * 1024;
 
-/// Read a whole text file, refusing huge ones.
+/// Read a whole text file: regular files only (a device, FIFO or folder is
+/// refused before it is opened, so `/dev/zero` cannot fill memory and a FIFO
+/// cannot block), at most [`MAX_INPUT_BYTES`] (also enforced while reading,
+/// should the file grow), UTF-8, a leading byte-order mark dropped.
 pub fn read_text(path: &Path) -> Result<String> {
+    use std::io::Read as _;
+    let origin = path.display().to_string();
     let meta = fs::metadata(path).map_err(|e| Error::io(path.display(), &e))?;
-    if meta.len() > MAX_INPUT_BYTES {
+    if !meta.is_file() {
         return Err(Error::input(
-            path.display().to_string(),
+            origin,
             "",
-            format!("file larger than {} MB", MAX_INPUT_BYTES >> 20),
+            "expected a regular file (not a folder, device or pipe)",
         ));
     }
-    fs::read_to_string(path).map_err(|e| Error::io(path.display(), &e))
+    let too_big = || {
+        Error::input(
+            path.display().to_string(),
+            "",
+            format!("expected a file of at most {} MB", MAX_INPUT_BYTES >> 20),
+        )
+    };
+    if meta.len() > MAX_INPUT_BYTES {
+        return Err(too_big());
+    }
+    let file = fs::File::open(path).map_err(|e| Error::io(path.display(), &e))?;
+    let mut bytes = Vec::new();
+    file.take(MAX_INPUT_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| Error::io(path.display(), &e))?;
+    if bytes.len() as u64 > MAX_INPUT_BYTES {
+        return Err(too_big());
+    }
+    let text = String::from_utf8(bytes).map_err(|e| {
+        Error::input(
+            path.display().to_string(),
+            "",
+            format!(
+                "expected UTF-8 text; byte {} is not",
+                e.utf8_error().valid_up_to()
+            ),
+        )
+    })?;
+    Ok(match text.strip_prefix('\u{feff}') {
+        Some(rest) => rest.to_string(),
+        None => text,
+    })
 }
 
 /// Parse JSON text into `T`, reporting the failing field path and position.

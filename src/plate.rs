@@ -66,15 +66,22 @@ pub enum Plate {
     },
 }
 
+/// Densest plate accepted, kg/m³ (osmium is 22 590).
+pub const MAX_DENSITY: f64 = 1e5;
+/// Thickest plate accepted, m.
+pub const MAX_THICKNESS: f64 = 10.0;
+/// Heaviest given plate, kg, and largest given J_O, kg·m².
+pub const MAX_PLATE_MASS: f64 = 1e4;
+pub const MAX_PLATE_INERTIA: f64 = 1e4;
+
 fn positive(value: f64, field: &str, unit: &str) -> Result<f64> {
-    if value.is_finite() && value > 0.0 {
-        Ok(value)
-    } else {
-        Err(field_error(
-            field,
-            format!("expected a value > 0 {unit}, got {value}"),
-        ))
-    }
+    let max = match field {
+        "density" => MAX_DENSITY,
+        "thickness" => MAX_THICKNESS,
+        "mass" => MAX_PLATE_MASS,
+        _ => MAX_PLATE_INERTIA,
+    };
+    crate::error::positive_at_most(value, field, unit, max)
 }
 
 impl PlateSpec {

@@ -26,8 +26,13 @@ use crate::shape::{load_shape, AnyShape, Shape, ShapeSpec};
 
 /// Longest duration accepted, s.
 pub const MAX_DURATION: f64 = 3600.0;
-/// Most output samples accepted.
-pub const MAX_SAMPLES: f64 = 1e7;
+/// Most output samples accepted (a 280 MB trajectory.csv; the report's
+/// plots and animation are thinned to a few thousand points).
+pub const MAX_SAMPLES: f64 = 1e6;
+/// Largest |load| accepted, N.
+pub const MAX_FORCE: f64 = 1e7;
+/// Largest |start.omega| accepted, rad/s (≈ 9500 rpm).
+pub const MAX_OMEGA: f64 = 1000.0;
 
 /// Initial conditions.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -119,6 +124,8 @@ pub struct Problem {
     pub stop_on_reversal: bool,
     /// Folder the file was in.
     pub base: PathBuf,
+    /// The file (or argument) it came from, for messages.
+    pub origin: String,
 }
 
 impl Problem {
@@ -190,6 +197,7 @@ impl Problem {
         }
         let treatment = setup.friction.map(|f| f.treatment);
         let method = method(spec.integrator.as_ref(), treatment).map_err(within)?;
+        check_steps(method, spec.duration).map_err(within)?;
         Ok(Problem {
             name: spec.name.clone().unwrap_or_else(|| origin.to_string()),
             shape,
@@ -204,6 +212,7 @@ impl Problem {
             method,
             stop_on_reversal: spec.stop_on_reversal,
             base: base.to_path_buf(),
+            origin: origin.to_string(),
             spec,
         })
     }
@@ -231,13 +240,43 @@ fn check_run(spec: &ProblemSpec) -> Result<()> {
             format!("expected at most {MAX_SAMPLES:e} samples in all (duration × output_rate)"),
         ));
     }
-    if !spec.start.omega.is_finite() {
+    if !(spec.start.omega.is_finite() && spec.start.omega.abs() <= MAX_OMEGA) {
         return Err(field_error(
             "start.omega",
-            "expected a finite rate in rad/s",
+            format!(
+                "expected a rate in rad/s with |ω| ≤ {MAX_OMEGA}, got {}",
+                crate::error::short_number(spec.start.omega)
+            ),
         ));
     }
     Ok(())
+}
+
+impl Problem {
+    /// After a run stopped on a NaN state or a vanishing step at time `t`
+    /// and angle `theta`: if a load is not finite near there (a NaN window
+    /// too narrow for validation's grid), the bad input it is, naming the
+    /// load; `None` when the loads are finite and the failure is numerical.
+    pub fn load_fault_near(&self, theta: f64, t: f64) -> Option<Error> {
+        let loads = [
+            ("setup.fv", Some(&self.setup.fv)),
+            ("setup.fh", self.setup.fh.as_ref()),
+        ];
+        for (field, load) in loads {
+            let Some(load) = load else { continue };
+            for k in -200..=200 {
+                let at = (t + 1e-5 * k as f64).clamp(0.0, self.duration);
+                let f: f64 = load.eval(theta, at);
+                if !f.is_finite() {
+                    return Some(field_error(
+                        field,
+                        format!("expected a finite force in N over the run; it is {f} at t = {at:.6} s (θ = {theta:.4} rad)"),
+                    ).within(&self.origin, ""));
+                }
+            }
+        }
+        None
+    }
 }
 
 /// Loads must be finite over the whole run: at the start angle for every
@@ -256,8 +295,8 @@ fn check_loads(setup: &Setup, shape: &AnyShape, spec: &ProblemSpec) -> Result<()
             .flat_map(|a| [(a, 0.0), (a, spec.duration)]);
         for (theta, t) in times.chain(angles) {
             let f: f64 = load.eval(theta, t);
-            if !f.is_finite() {
-                return Err(field_error(field, format!("expected a finite force in N over the run; it is {f} at θ = {theta:.4} rad, t = {t:.4} s")));
+            if !(f.is_finite() && f.abs() <= MAX_FORCE) {
+                return Err(field_error(field, format!("expected a finite force with |F| ≤ {MAX_FORCE:e} N over the run; it is {} at θ = {theta:.4} rad, t = {t:.4} s", crate::error::short_number(f))));
             }
         }
     }
@@ -282,6 +321,22 @@ fn check_start(shape: &AnyShape, start: &StartSpec) -> Result<()> {
     Ok(())
 }
 
+/// A fixed step must not make more than `MAX_STEPS` steps over the run.
+fn check_steps(method: Method, duration: f64) -> Result<()> {
+    let max = crate::integrate::MAX_STEPS;
+    match method {
+        Method::Rk4 { dt } | Method::Euler { dt } if duration / dt > max => Err(field_error(
+            "integrator.dt",
+            format!(
+                "expected at most {max:e} steps (duration / dt); dt = {} s over {duration} s makes {:.1e}",
+                crate::error::short_number(dt),
+                duration / dt
+            ),
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// The integrator: as asked, or fixed-step RK4 at the paper's 0.002 s for the
 /// paper's friction scheme, adaptive Dormand–Prince otherwise.
 fn method(spec: Option<&IntegratorSpec>, treatment: Option<Treatment>) -> Result<Method> {
@@ -292,6 +347,17 @@ fn method(spec: Option<&IntegratorSpec>, treatment: Option<Treatment>) -> Result
             Err(field_error(
                 format!("integrator.{name}"),
                 format!("expected a value > 0, got {v}"),
+            ))
+        }
+    };
+    // Tolerances below double precision's reach only shrink the step.
+    let at_least = |v: f64, floor: f64, name: &str| {
+        if v >= floor {
+            Ok(v)
+        } else {
+            Err(field_error(
+                format!("integrator.{name}"),
+                format!("expected a value ≥ {floor:e} (below it only the step shrinks), got {v:e}"),
             ))
         }
     };
@@ -311,8 +377,8 @@ fn method(spec: Option<&IntegratorSpec>, treatment: Option<Treatment>) -> Result
                 dt: positive(s.dt.unwrap_or(paper_dt), "dt")?,
             },
             IntegratorKind::Dopri => Method::Dopri {
-                rtol: positive(s.rtol.unwrap_or(1e-10), "rtol")?,
-                atol: positive(s.atol.unwrap_or(1e-12), "atol")?,
+                rtol: at_least(positive(s.rtol.unwrap_or(1e-10), "rtol")?, 1e-14, "rtol")?,
+                atol: at_least(positive(s.atol.unwrap_or(1e-12), "atol")?, 1e-16, "atol")?,
                 max_step: 0.005,
             },
         },

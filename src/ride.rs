@@ -129,30 +129,46 @@ pub struct Engagement {
     pub speed_gain: f64,
 }
 
+/// Fastest initial speed accepted, m/s.
+pub const MAX_SPEED: f64 = 100.0;
+
 /// Read and validate a ride file.
 pub fn read_ride(path: &Path) -> Result<(RideSpec, Vec<Wheel>)> {
     let origin = path.display().to_string();
     let spec: RideSpec = crate::io::read_json(path)?;
     let base = path.parent().unwrap_or(Path::new("."));
-    for (v, name) in [
-        (spec.board_mass, "board_mass"),
-        (spec.user_mass, "user_mass"),
-        (spec.duration, "duration"),
-        (spec.engage_above, "engage_above"),
+    // The same caps as a problem file: masses, a run of at most an hour.
+    for (v, name, unit, max) in [
+        (
+            spec.board_mass,
+            "board_mass",
+            "kg",
+            crate::model::setup::MAX_MASS,
+        ),
+        (
+            spec.user_mass,
+            "user_mass",
+            "kg",
+            crate::model::setup::MAX_MASS,
+        ),
+        (spec.duration, "duration", "s", crate::problem::MAX_DURATION),
+        (
+            spec.engage_above,
+            "engage_above",
+            "N",
+            crate::problem::MAX_FORCE,
+        ),
     ] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(Error::input(
-                &origin,
-                name,
-                format!("expected a value > 0, got {v}"),
-            ));
-        }
+        crate::error::positive_at_most(v, name, unit, max).map_err(|e| e.within(&origin, ""))?;
     }
-    if !(spec.initial_speed.is_finite() && spec.initial_speed >= 0.0) {
+    if !(spec.initial_speed.is_finite() && (0.0..=MAX_SPEED).contains(&spec.initial_speed)) {
         return Err(Error::input(
             &origin,
             "initial_speed",
-            "expected a speed ≥ 0 m/s",
+            format!(
+                "expected a speed 0 – {MAX_SPEED} m/s, got {}",
+                crate::error::short_number(spec.initial_speed)
+            ),
         ));
     }
     spec.friction
@@ -278,6 +294,7 @@ fn engage(spec: &RideSpec, wheel: &Wheel, t0: f64, v0: f64, until: f64) -> Resul
         },
         stop_on_reversal: false,
         base: std::path::PathBuf::from("."),
+        origin: format!("wheel {}", wheel.name),
         spec: spec_stub,
     };
     Ok(run_problem(&problem, None)?.rows)

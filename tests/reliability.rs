@@ -147,3 +147,59 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    /// Inside the documented caps every run is bounded: validation refuses a
+    /// fixed step that would take more than MAX_STEPS steps, and an accepted
+    /// run takes no more steps than its duration allows (fixed: duration/dt
+    /// plus the steps events split; adaptive: duration / the floor step).
+    #[test]
+    fn random_valid_problems_finish_within_a_bounded_number_of_steps(
+        duration in 0.01f64..3.0,
+        log_dt in -9.0f64..-1.0,
+        log_rtol in -16.0f64..-2.0,
+        method in 0usize..3,
+    ) {
+        let dt = 10f64.powf(log_dt);
+        let rtol = 10f64.powf(log_rtol);
+        let integrator = match method {
+            0 => format!(r#"{{"method": "rk4", "dt": {dt:e}}}"#),
+            1 => format!(r#"{{"method": "euler", "dt": {dt:e}}}"#),
+            _ => format!(r#"{{"method": "dopri", "rtol": {rtol:e}}}"#),
+        };
+        let text = format!(r#"{{"shape": {{"formula": "0.1*exp(0.3*theta)", "from": 0, "to": 6}},
+            "plate": {{"density": 633, "thickness": 0.0159}},
+            "setup": {{"kind": "platform", "platform_mass": 2.5, "fv": 120,
+                       "friction": {{"mu_s": 0.35, "mu_k": 0.125, "c_f": 9}}}},
+            "start": {{"theta": 5.5}}, "duration": {duration}, "integrator": {integrator}}}"#);
+        let spec: ProblemSpec = kinshape::io::parse_json(&text, "prop").unwrap();
+        let accepted = Problem::from_spec(spec, Path::new("."), "prop");
+        let max = kinshape::integrate::MAX_STEPS;
+        match (method, accepted) {
+            (0 | 1, Ok(_)) => prop_assert!(duration / dt <= max),
+            (0 | 1, Err(e)) => {
+                prop_assert!(duration / dt > max, "{e}");
+                prop_assert!(e.to_string().contains("integrator.dt"));
+            }
+            (_, Ok(problem)) => {
+                // Only the quick ones are run here; the floor bounds the rest.
+                if rtol >= 1e-9 {
+                    let out = kinshape::report::run_problem(&problem, None).unwrap();
+                    prop_assert!((out.summary.steps as f64) <= max);
+                }
+            }
+            (_, Err(e)) => {
+                prop_assert!(rtol < 1e-14, "{e}");
+                prop_assert!(e.to_string().contains("integrator.rtol"));
+            }
+        }
+        if method < 2 && duration / dt <= 2e4 {
+            let problem = Problem::from_spec(
+                kinshape::io::parse_json(&text, "prop").unwrap(), Path::new("."), "prop").unwrap();
+            let out = kinshape::report::run_problem(&problem, None).unwrap();
+            prop_assert!(out.summary.steps as f64 <= (duration / dt).ceil() + 2.0);
+        }
+    }
+}

@@ -7,7 +7,7 @@ use clap::Args;
 use crate::error::{Error, Result};
 use crate::inspect::{inspect, ShapeInfo};
 use crate::plate::{Plate, PlateSpec};
-use crate::shape::{build_shape, read_shape_file, AnyShape, ShapeSpec};
+use crate::shape::{build_shape, read_shape_file, AnyShape, Shape, ShapeSpec};
 
 /// The paper's pine plate (Section 4.3), used when no plate is given.
 const DEFAULT_DENSITY: f64 = 633.0;
@@ -100,6 +100,51 @@ fn load(args: &InfoArgs) -> Result<AnyShape> {
     })
 }
 
+/// Largest |θ| accepted by `--at` on a closed shape (its angle wraps), rad.
+const MAX_AT: f64 = 1000.0;
+
+/// Every `--at` angle on the shape (inside an open shape's range, within
+/// ±1000 rad on a closed one) and with finite R, R', R'' there: a kink or a
+/// pole is named, not printed as NaN.
+fn check_angles(shape: &AnyShape, at: &[f64]) -> Result<()> {
+    let domain = Shape::<f64>::domain(shape);
+    for &theta in at {
+        let outside = if domain.closed {
+            theta.abs() > MAX_AT
+        } else {
+            theta < domain.from || theta > domain.to
+        };
+        if outside {
+            let range = if domain.closed {
+                format!("|θ| ≤ {MAX_AT} rad (the shape is closed)")
+            } else {
+                format!(
+                    "an angle on the shape's range [{}, {}] rad",
+                    domain.from, domain.to
+                )
+            };
+            return Err(Error::input(
+                "--at",
+                "",
+                format!(
+                    "expected {range}, got {}",
+                    crate::error::short_number(theta)
+                ),
+            ));
+        }
+        let r = Shape::<f64>::radius(shape, theta);
+        let g = crate::geometry::psi(&r);
+        if !(r.r.is_finite() && r.dr.is_finite() && r.ddr.is_finite() && g.is_finite()) {
+            return Err(Error::input(
+                "--at",
+                "",
+                format!("R, R' or R'' is not finite at θ = {theta} rad (a kink or a pole of the shape): choose another angle"),
+            ));
+        }
+    }
+    Ok(())
+}
+
 pub(crate) fn run(args: InfoArgs) -> Result<()> {
     let shape = load(&args)?;
     let assumed = args.density.is_none();
@@ -115,6 +160,7 @@ pub(crate) fn run(args: InfoArgs) -> Result<()> {
         Some(text) => super::parse_angle_list(text, "--at")?,
         None => Vec::new(),
     };
+    check_angles(&shape, &at)?;
     let info = inspect(&shape, &plate, assumed, &at);
     if args.json {
         println!("{}", crate::io::to_json_pretty(&info)?);

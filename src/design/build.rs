@@ -20,6 +20,16 @@ pub const MAX_KNOTS: usize = 256;
 pub const MAX_STARTS: usize = 64;
 /// Most target samples accepted.
 pub const MAX_TARGET_SAMPLES: usize = 1_000_000;
+/// Most constraint (and force-profile) angles accepted.
+pub const MAX_CONSTRAINT_SAMPLES: usize = 20_000;
+/// Most knots × constraint angles: the constraint Jacobian's entries.
+pub const MAX_CONSTRAINT_WORK: usize = 2_000_000;
+/// Most residuals × design variables: the residual Jacobian's entries
+/// (160 MB), each filled by a dual-number pass over the run.
+pub const MAX_JACOBIAN_ENTRIES: usize = 20_000_000;
+/// Largest target weight, and largest |value| of a target (SI units).
+pub const MAX_WEIGHT: f64 = 1e6;
+pub const MAX_TARGET_VALUE: f64 = 1e6;
 
 /// Build the design problem and its default start (the problem's shape at the knots).
 pub fn build_design(
@@ -30,6 +40,16 @@ pub fn build_design(
     let at = |e: Error, field: &str| e.within(origin, &format!("design.{field}"));
     let domain = Shape::<f64>::domain(&problem.shape);
     let periodic = spec.periodic.unwrap_or(domain.closed);
+    if periodic && !domain.closed {
+        return Err(Error::input(
+            origin,
+            "design.periodic",
+            format!(
+                "a periodic (closed) design needs a closed start shape; the problem's shape is open over [{}, {}] rad: set \"periodic\": false or start from a closed shape",
+                domain.from, domain.to
+            ),
+        ));
+    }
     let (from, to) = (
         spec.from.unwrap_or(domain.from),
         spec.to.unwrap_or(if periodic {
@@ -85,7 +105,24 @@ pub fn build_design(
     } else {
         times.last().copied().unwrap_or(problem.duration)
     };
-    let samples = spec.constraints.samples.clamp(2, 100_000);
+    let samples = spec.constraints.samples;
+    if !(2..=MAX_CONSTRAINT_SAMPLES).contains(&samples) {
+        return Err(Error::input(
+            origin,
+            "design.constraints.samples",
+            format!("expected 2 to {MAX_CONSTRAINT_SAMPLES} angles, got {samples}"),
+        ));
+    }
+    if samples * n > MAX_CONSTRAINT_WORK {
+        return Err(Error::input(
+            origin,
+            "design.constraints.samples",
+            format!(
+                "expected knots × samples ≤ {MAX_CONSTRAINT_WORK:e}; {n} knots × {samples} angles is {}",
+                n * samples
+            ),
+        ));
+    }
     let constraint_angles: Vec<f64> = if periodic {
         (0..samples)
             .map(|i| from + TAU * i as f64 / samples as f64)
@@ -95,7 +132,8 @@ pub fn build_design(
             .map(|i| from + (to - from) * i as f64 / (samples - 1) as f64)
             .collect()
     };
-    check_constraints(spec).map_err(|e| at(e, "constraints"))?;
+    check_constraints(spec, periodic, (from, to)).map_err(|e| at(e, "constraints"))?;
+    check_solver(spec).map_err(|e| e.within(origin, "design"))?;
     let points = spec.quadrature_points.clamp(1, 32);
     let dynamic = targets
         .iter()
@@ -114,6 +152,18 @@ pub fn build_design(
         dynamic,
         smoothing: spec.solver.smoothing * (n * n) as f64,
     };
+    let residuals = design.residual_count() * design.scenarios.len().max(1);
+    let variables = n + usize::from(spec.release_angle);
+    if residuals.saturating_mul(variables) > MAX_JACOBIAN_ENTRIES {
+        return Err(Error::input(
+            origin,
+            "design.targets",
+            format!(
+                "expected residuals × design variables ≤ {MAX_JACOBIAN_ENTRIES:e} (the Jacobian held in memory); {residuals} residuals (target samples × load cases) × {variables} variables is {:.2e}: use fewer target samples or knots",
+                (residuals * variables) as f64
+            ),
+        ));
+    }
     let mut p0: Vec<f64> = knots
         .iter()
         .map(|t| Shape::<f64>::radius(&problem.shape, *t).r.ln())
@@ -142,7 +192,7 @@ fn check_knots(spec: &DesignSpec, periodic: bool, from: f64, to: f64) -> Result<
     Ok(())
 }
 
-fn check_constraints(spec: &DesignSpec) -> Result<()> {
+fn check_constraints(spec: &DesignSpec, periodic: bool, (from, to): (f64, f64)) -> Result<()> {
     let c = &spec.constraints;
     let positive = |v: Option<f64>, name: &str| match v {
         Some(x) if !(x.is_finite() && x > 0.0) => {
@@ -175,9 +225,46 @@ fn check_constraints(spec: &DesignSpec) -> Result<()> {
                 "contradicts r_min/r_max",
             ));
         }
+        if !periodic && !(from..=to).contains(&f.theta) {
+            return Err(field_error(
+                format!("fixed_radii[{i}].theta"),
+                format!(
+                    "expected an angle on the designed range [{from}, {to}] rad, got {}",
+                    crate::error::short_number(f.theta)
+                ),
+            ));
+        }
+        // The same angle (a full turn apart on a closed wheel) fixed twice.
+        let same = |a: f64, b: f64| {
+            let d = (a - b).abs();
+            let d = if periodic {
+                d.rem_euclid(TAU).min(TAU - d.rem_euclid(TAU))
+            } else {
+                d
+            };
+            d < 1e-9
+        };
+        if let Some(j) = (0..i).find(|&j| same(c.fixed_radii[j].theta, f.theta)) {
+            if (c.fixed_radii[j].r - f.r).abs() > 1e-12 * f.r {
+                return Err(field_error(
+                    format!("fixed_radii[{i}]"),
+                    format!(
+                        "fixes R = {} m at θ = {} rad, where fixed_radii[{j}] fixes R = {} m",
+                        f.r, f.theta, c.fixed_radii[j].r
+                    ),
+                ));
+            }
+        }
     }
+    Ok(())
+}
+
+fn check_solver(spec: &DesignSpec) -> Result<()> {
     if !(spec.solver.rms_tolerance.is_finite() && spec.solver.rms_tolerance >= 0.0) {
-        return Err(field_error("solver.rms_tolerance", "expected a value ≥ 0"));
+        return Err(field_error(
+            "solver.rms_tolerance",
+            "expected a value ≥ 0 (in the targets' units)",
+        ));
     }
     if !(spec.solver.initial_radius.is_finite() && spec.solver.initial_radius > 0.0) {
         return Err(field_error(
@@ -282,9 +369,7 @@ fn times_of(spec: &TargetSpec) -> Result<Vec<f64>> {
 }
 
 fn target(problem: &Problem, spec: &TargetSpec, from: f64, to: f64) -> Result<Target> {
-    if !(spec.weight.is_finite() && spec.weight > 0.0) {
-        return Err(field_error("weight", "expected a weight > 0"));
-    }
+    crate::error::positive_at_most(spec.weight, "weight", "", MAX_WEIGHT)?;
     let sources = [
         spec.samples.is_some(),
         spec.csv.is_some(),
@@ -303,7 +388,13 @@ fn target(problem: &Problem, spec: &TargetSpec, from: f64, to: f64) -> Result<Ta
     if let Some(f) = &spec.force_profile {
         let fr = f.fr.build().map_err(|e| e.within("", "force_profile.fr"))?;
         let fv = f.fv.build().map_err(|e| e.within("", "force_profile.fv"))?;
-        let n = f.samples.clamp(2, 100_000);
+        let n = f.samples;
+        if !(2..=MAX_CONSTRAINT_SAMPLES).contains(&n) {
+            return Err(field_error(
+                "force_profile.samples",
+                format!("expected 2 to {MAX_CONSTRAINT_SAMPLES} angles, got {n}"),
+            ));
+        }
         let angles: Vec<f64> = (0..n)
             .map(|i| from + (to - from) * i as f64 / (n - 1) as f64)
             .collect();
@@ -330,8 +421,26 @@ fn target(problem: &Problem, spec: &TargetSpec, from: f64, to: f64) -> Result<Ta
         )
     })?;
     if let Some(value) = spec.final_value {
-        if !value.is_finite() || spec.at.is_some_and(|a| !(a.is_finite() && a >= 0.0)) {
-            return Err(field_error("final_value", "expected finite numbers"));
+        if !(value.is_finite() && value.abs() <= MAX_TARGET_VALUE) {
+            return Err(field_error(
+                "final_value",
+                format!(
+                    "expected |value| ≤ {MAX_TARGET_VALUE:e} (SI units), got {}",
+                    crate::error::short_number(value)
+                ),
+            ));
+        }
+        if spec
+            .at
+            .is_some_and(|a| !(a.is_finite() && a >= 0.0 && a <= problem.duration))
+        {
+            return Err(field_error(
+                "at",
+                format!(
+                    "expected a time within the run, 0 – {} s (the problem's duration)",
+                    problem.duration
+                ),
+            ));
         }
         return Ok(Target {
             kind: TargetKind::Final {
@@ -366,6 +475,34 @@ fn target(problem: &Problem, spec: &TargetSpec, from: f64, to: f64) -> Result<Ta
         let values = simulate_reference(problem, reference, channel, &times)?;
         (times, values)
     };
+    if times.len() > MAX_TARGET_SAMPLES {
+        return Err(field_error(
+            "",
+            format!(
+                "expected at most {MAX_TARGET_SAMPLES} target samples, got {}",
+                times.len()
+            ),
+        ));
+    }
+    if let Some(i) = times.iter().position(|t| *t > problem.duration + 1e-9) {
+        return Err(field_error(
+            format!("samples[{i}]"),
+            format!(
+                "target time {} s lies past the run's end, {} s (the problem's duration): shorten the target or lengthen duration",
+                crate::error::short_number(times[i]),
+                problem.duration
+            ),
+        ));
+    }
+    if let Some(i) = values.iter().position(|v| v.abs() > MAX_TARGET_VALUE) {
+        return Err(field_error(
+            format!("samples[{i}]"),
+            format!(
+                "expected |value| ≤ {MAX_TARGET_VALUE:e} (SI units), got {}",
+                crate::error::short_number(values[i])
+            ),
+        ));
+    }
     if let Some(i) = (0..times.len()).find(|&i| {
         !(times[i].is_finite() && values[i].is_finite())
             || times[i] < 0.0

@@ -10,6 +10,13 @@ use crate::error::{field_error, Result};
 use crate::shape::AnyShape;
 use outline::{min_radius_mm, offset, outline, Outline};
 
+/// Widest kerf accepted, mm.
+pub const MAX_KERF_MM: f64 = 10.0;
+/// Largest axle hole accepted, mm.
+pub const MAX_AXLE_MM: f64 = 1000.0;
+/// Thickest STL plate accepted, mm (STL stores f32 coordinates).
+pub const MAX_THICKNESS_MM: f64 = 1000.0;
+
 /// What to make.
 #[derive(Debug, Clone)]
 pub struct ExportSettings {
@@ -36,20 +43,21 @@ pub struct Cut {
 
 /// Validate the settings against the shape and build the cut geometry.
 pub fn cut(shape: &AnyShape, s: &ExportSettings) -> Result<Cut> {
-    for (value, name) in [(s.kerf, "--kerf"), (s.axle_diameter, "--axle-diameter")] {
-        if !(value.is_finite() && value >= 0.0) {
+    for (value, name, max) in [
+        (s.kerf, "--kerf", MAX_KERF_MM),
+        (s.axle_diameter, "--axle-diameter", MAX_AXLE_MM),
+    ] {
+        if !(value.is_finite() && (0.0..=max).contains(&value)) {
             return Err(field_error(
                 name,
-                format!("expected a value ≥ 0 mm, got {value}"),
+                format!(
+                    "expected 0 ≤ value ≤ {max} mm, got {}",
+                    crate::error::short_number(value)
+                ),
             ));
         }
     }
-    if !(s.thickness.is_finite() && s.thickness > 0.0) {
-        return Err(field_error(
-            "--thickness",
-            format!("expected a thickness > 0 mm, got {}", s.thickness),
-        ));
-    }
+    crate::error::positive_at_most(s.thickness, "--thickness", "mm", MAX_THICKNESS_MM)?;
     let outline = outline(shape, s.tolerance)?;
     let min_radius = min_radius_mm(shape);
     let hole_radius = if s.axle_diameter > 0.0 {

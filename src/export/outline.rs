@@ -10,6 +10,11 @@ const TAU: f64 = std::f64::consts::TAU;
 const MAX_DEPTH: usize = 24;
 /// Starting intervals over the range.
 const START_INTERVALS: usize = 64;
+/// Most outline vertices an export may have (a 40 MB DXF).
+pub const MAX_VERTICES: usize = 1_000_000;
+/// The chord tolerance may not be finer than this fraction of the largest
+/// radius (nor than 0.1 µm): below it the sampling only counts rounding.
+pub const MIN_RELATIVE_TOLERANCE: f64 = 1e-6;
 
 /// How the curve's two ends are joined.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -59,13 +64,26 @@ pub fn chord_deviation(shape: &AnyShape, a: f64, b: f64) -> f64 {
         .fold(0.0, f64::max)
 }
 
-fn refine(shape: &AnyShape, a: f64, b: f64, tolerance: f64, depth: usize, out: &mut Vec<f64>) {
+fn refine(
+    shape: &AnyShape,
+    (a, b): (f64, f64),
+    tolerance: f64,
+    depth: usize,
+    out: &mut Vec<f64>,
+) -> Result<()> {
+    if out.len() >= MAX_VERTICES {
+        return Err(field_error(
+            "--tolerance",
+            format!("the outline needs more than {MAX_VERTICES} vertices at a chord tolerance of {tolerance} mm; choose a larger one"),
+        ));
+    }
     if depth < MAX_DEPTH && chord_deviation(shape, a, b) > tolerance {
         let m = 0.5 * (a + b);
-        refine(shape, a, m, tolerance, depth + 1, out);
-        refine(shape, m, b, tolerance, depth + 1, out);
+        refine(shape, (a, m), tolerance, depth + 1, out)?;
+        refine(shape, (m, b), tolerance, depth + 1, out)
     } else {
         out.push(b);
+        Ok(())
     }
 }
 
@@ -85,16 +103,43 @@ pub fn outline(shape: &AnyShape, tolerance_mm: f64) -> Result<Outline> {
     } else {
         Closure::Sector
     };
+    let r_max = domain
+        .grid(4096)
+        .map(|t| Shape::<f64>::radius(shape, t).r * 1000.0)
+        .fold(0.0, f64::max);
+    let floor = (MIN_RELATIVE_TOLERANCE * r_max).max(1e-4);
+    if tolerance_mm < floor {
+        return Err(field_error(
+            "--tolerance",
+            format!(
+                "expected a chord tolerance ≥ {floor:.2e} mm (10⁻⁶ of the largest radius, {r_max:.1} mm), got {}",
+                crate::error::short_number(tolerance_mm)
+            ),
+        ));
+    }
     let mut angles = vec![domain.from];
     for k in 0..START_INTERVALS {
         let a = domain.from + domain.span() * k as f64 / START_INTERVALS as f64;
         let b = domain.from + domain.span() * (k + 1) as f64 / START_INTERVALS as f64;
-        refine(shape, a, b, tolerance_mm, 0, &mut angles);
+        refine(shape, (a, b), tolerance_mm, 0, &mut angles)?;
     }
     if closure == Closure::Closed {
         angles.pop();
     }
     let mut points: Vec<[f64; 2]> = angles.iter().map(|t| curve_point(shape, *t)).collect();
+    if let Some(i) = points
+        .iter()
+        .position(|p| !(p[0].is_finite() && p[1].is_finite()))
+    {
+        return Err(field_error(
+            "",
+            format!(
+                "the outline is not finite at θ = {:.6} rad (R = {} m): the shape has a pole or a gap there and cannot be cut",
+                angles[i],
+                Shape::<f64>::radius(shape, angles[i]).r
+            ),
+        ));
+    }
     let mut tags: Vec<Option<f64>> = angles.into_iter().map(Some).collect();
     if closure == Closure::Sector {
         points.push([0.0, 0.0]);

@@ -84,6 +84,10 @@ pub struct Outcome<D> {
 /// Event times are located to this tolerance in s.
 pub const EVENT_TOLERANCE: f64 = 1e-12;
 const MIN_STEP: f64 = 1e-13;
+/// Most steps one integration may take: fixed steps are checked against it
+/// when a problem is validated (duration / dt), and the adaptive step may
+/// not fall below (t_end − t0) / MAX_STEPS, so every run's time is bounded.
+pub const MAX_STEPS: f64 = 1e7;
 
 fn real(y: &[impl Scalar]) -> Vec<f64> {
     y.iter().map(|v| v.re()).collect()
@@ -161,7 +165,16 @@ pub fn integrate<D: Scalar>(
                 rtol,
                 atol,
                 max_step,
-            } => match adaptive_step(sys, &out, &f0, &mut h, t_end, rtol, atol, max_step) {
+            } => match adaptive_step(
+                sys,
+                &out,
+                &f0,
+                &mut h,
+                (t_end, MIN_STEP.max((t_end - t0) / MAX_STEPS)),
+                rtol,
+                atol,
+                max_step,
+            ) {
                 Some(step) => step,
                 None => {
                     out.stop = Stop::StepTooSmall(out.t);
@@ -252,14 +265,14 @@ fn adaptive_step<D: Scalar>(
     at: &Outcome<D>,
     f0: &[D],
     h: &mut f64,
-    t_end: f64,
+    (t_end, min_step): (f64, f64),
     rtol: f64,
     atol: f64,
     max_step: f64,
 ) -> Option<Step<D>> {
     loop {
         let hh = h.min(max_step).min(t_end - at.t);
-        if hh < MIN_STEP {
+        if hh < min_step && hh < t_end - at.t {
             return None;
         }
         let attempt = dopri(sys, D::from(at.t), &at.y, f0, hh, rtol, atol);
@@ -270,7 +283,7 @@ fn adaptive_step<D: Scalar>(
         };
         if attempt.error.is_finite() && attempt.error <= 1.0 {
             *h = hh * factor;
-            let t1 = if t_end - (at.t + hh) < MIN_STEP {
+            let t1 = if t_end - (at.t + hh) < min_step {
                 t_end
             } else {
                 at.t + hh

@@ -7,7 +7,7 @@
 mod driver;
 mod steppers;
 
-pub use driver::{integrate, Event, EventDirection, Method, Outcome, Stop};
+pub use driver::{integrate, Event, EventDirection, Method, Outcome, Stop, MAX_STEPS};
 
 /// dy/dt = f(t, y).
 pub trait OdeSystem<D> {

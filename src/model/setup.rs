@@ -166,15 +166,11 @@ pub struct Setup {
     pub friction: Option<Friction>,
 }
 
+/// Heaviest mass accepted anywhere in a setup, kg.
+pub const MAX_MASS: f64 = 1e4;
+
 fn positive(v: f64, field: &str) -> Result<f64> {
-    if v.is_finite() && v > 0.0 {
-        Ok(v)
-    } else {
-        Err(field_error(
-            field,
-            format!("expected a mass > 0 kg, got {v}"),
-        ))
-    }
+    crate::error::positive_at_most(v, field, "kg", MAX_MASS)
 }
 
 fn friction(spec: &Option<FrictionSpec>) -> Result<Option<Friction>> {

@@ -1,11 +1,11 @@
 //! Interpolating cubic splines, open (not-a-knot) or periodic.
 //!
 //! The second derivatives at the knots are a fixed linear map of the knot
-//! values, so that map is computed once in f64 and applied to values of any
-//! scalar type: a spline whose values are dual numbers is differentiable in
-//! them, which is what inverse design needs.
-
-use nalgebra::DMatrix;
+//! values: a tridiagonal (open, not-a-knot ends eliminated) or cyclic
+//! tridiagonal (periodic) system, factored once in f64 and solved in O(n) for
+//! values of any scalar type, so a spline whose values are dual numbers is
+//! differentiable in them (what inverse design needs) and a 4096-point shape
+//! file costs no more per point than a 16-knot one.
 
 use crate::error::{field_error, Result};
 use crate::scalar::Scalar;
@@ -29,8 +29,8 @@ pub struct SplineBasis {
     knots: Vec<f64>,
     /// Period for a periodic spline (knots then cover [k0, k0 + period)).
     period: Option<f64>,
-    /// second_derivatives = curvature_map · values
-    curvature_map: DMatrix<f64>,
+    /// second_derivatives = A⁻¹ B · values, A factored.
+    curvature: Curvature,
     /// The spacing, when the knots are evenly spaced (with the period's
     /// wrap for a periodic spline): then a piece is found without search.
     spacing: Option<f64>,
@@ -55,11 +55,10 @@ impl SplineBasis {
     /// not-a-knot ends (natural with 3 knots, linear with 2).
     pub fn open(knots: &[f64]) -> Result<Self> {
         check_knots(knots, 2)?;
-        let map = open_map(knots);
         Ok(SplineBasis {
             knots: knots.to_vec(),
             period: None,
-            curvature_map: map,
+            curvature: Curvature::open(knots),
             spacing: even_spacing(knots, None),
         })
     }
@@ -73,11 +72,10 @@ impl SplineBasis {
                 format!("periodic knots must lie within one period ({period} rad) of the first"),
             ));
         }
-        let map = periodic_map(knots, period);
         Ok(SplineBasis {
             knots: knots.to_vec(),
             period: Some(period),
-            curvature_map: map,
+            curvature: Curvature::periodic(knots, period),
             spacing: even_spacing(knots, Some(period)),
         })
     }
@@ -92,21 +90,9 @@ impl SplineBasis {
         self.period
     }
 
-    /// Second derivatives at the knots for the given knot values.
+    /// Second derivatives at the knots for the given knot values, O(n).
     pub fn second_derivatives<D: Scalar>(&self, values: &[D]) -> Vec<D> {
-        let n = self.knots.len();
-        (0..n)
-            .map(|i| {
-                let mut sum = D::zero();
-                for (j, v) in values.iter().enumerate() {
-                    let a = self.curvature_map[(i, j)];
-                    if a != 0.0 {
-                        sum += *v * a;
-                    }
-                }
-                sum
-            })
-            .collect()
+        self.curvature.apply(values)
     }
 
     /// Interval index and its end knots for a (wrapped) abscissa.
@@ -193,74 +179,197 @@ fn check_knots(knots: &[f64], min: usize) -> Result<()> {
     Ok(())
 }
 
-/// Continuity of S' at knot i between intervals of widths hl (left) and hr:
-/// hl M_{i-1} + 2(hl+hr) M_i + hr M_{i+1} = 6[(y_{i+1}-y_i)/hr − (y_i−y_{i−1})/hl].
-fn continuity_row(
-    a: &mut DMatrix<f64>,
-    b: &mut DMatrix<f64>,
-    row: usize,
-    idx: [usize; 3],
-    hl: f64,
-    hr: f64,
-) {
-    let [l, c, r] = idx;
-    a[(row, l)] += hl;
-    a[(row, c)] += 2.0 * (hl + hr);
-    a[(row, r)] += hr;
-    b[(row, r)] += 6.0 / hr;
-    b[(row, c)] -= 6.0 / hr + 6.0 / hl;
-    b[(row, l)] += 6.0 / hl;
+/// Right-hand side of S' continuity at knot i between widths hl and hr:
+/// hl M_{i-1} + 2(hl+hr) M_i + hr M_{i+1} = 6[(y_{i+1}−y_i)/hr − (y_i−y_{i−1})/hl].
+fn continuity_rhs<D: Scalar>(yl: D, y: D, yr: D, hl: f64, hr: f64) -> D {
+    ((yr - y) * (1.0 / hr) - (y - yl) * (1.0 / hl)) * 6.0
 }
 
-fn solve_map(a: DMatrix<f64>, b: DMatrix<f64>) -> DMatrix<f64> {
-    a.lu()
-        .solve(&b)
-        .unwrap_or_else(|| DMatrix::zeros(b.nrows(), b.ncols()))
+/// A tridiagonal matrix factored once (Thomas algorithm, no pivoting: every
+/// system here is diagonally dominant), solved for any scalar type.
+#[derive(Debug, Clone)]
+struct Thomas {
+    sub: Vec<f64>,
+    sup_scaled: Vec<f64>,
+    inv_pivot: Vec<f64>,
 }
 
-fn open_map(x: &[f64]) -> DMatrix<f64> {
-    let n = x.len();
-    let (mut a, mut b) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n));
-    if n == 2 {
-        return DMatrix::zeros(2, 2);
-    }
-    let h: Vec<f64> = x.windows(2).map(|w| w[1] - w[0]).collect();
-    for i in 1..n - 1 {
-        continuity_row(&mut a, &mut b, i, [i - 1, i, i + 1], h[i - 1], h[i]);
-    }
-    if n == 3 {
-        a[(0, 0)] = 1.0;
-        a[(n - 1, n - 1)] = 1.0;
-    } else {
-        // Not-a-knot: S''' continuous at the second and the second-last knot.
-        a[(0, 0)] = h[1];
-        a[(0, 1)] = -(h[0] + h[1]);
-        a[(0, 2)] = h[0];
-        let (p, q) = (h[n - 3], h[n - 2]);
-        a[(n - 1, n - 3)] = q;
-        a[(n - 1, n - 2)] = -(p + q);
-        a[(n - 1, n - 1)] = p;
-    }
-    solve_map(a, b)
-}
-
-fn periodic_map(x: &[f64], period: f64) -> DMatrix<f64> {
-    let n = x.len();
-    let (mut a, mut b) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n));
-    let h: Vec<f64> = (0..n)
-        .map(|i| {
+impl Thomas {
+    fn factor(sub: &[f64], diag: &[f64], sup: &[f64]) -> Thomas {
+        let n = diag.len();
+        let (mut sup_scaled, mut inv_pivot) = (vec![0.0; n], vec![0.0; n]);
+        for i in 0..n {
+            let pivot = diag[i]
+                - if i > 0 {
+                    sub[i] * sup_scaled[i - 1]
+                } else {
+                    0.0
+                };
+            inv_pivot[i] = 1.0 / pivot;
             if i + 1 < n {
-                x[i + 1] - x[i]
-            } else {
-                x[0] + period - x[i]
+                sup_scaled[i] = sup[i] * inv_pivot[i];
             }
-        })
-        .collect();
-    for i in 0..n {
-        let left = (i + n - 1) % n;
-        continuity_row(&mut a, &mut b, i, [left, i, (i + 1) % n], h[left], h[i]);
+        }
+        Thomas {
+            sub: sub.to_vec(),
+            sup_scaled,
+            inv_pivot,
+        }
     }
-    solve_map(a, b)
+
+    fn solve<D: Scalar>(&self, d: &mut [D]) {
+        let n = d.len();
+        for i in 0..n {
+            if i > 0 {
+                let prev = d[i - 1];
+                d[i] -= prev * self.sub[i];
+            }
+            d[i] *= self.inv_pivot[i];
+        }
+        for i in (0..n.saturating_sub(1)).rev() {
+            let next = d[i + 1];
+            d[i] -= next * self.sup_scaled[i];
+        }
+    }
+}
+
+/// The factored system for the knots' second derivatives M.
+#[derive(Debug, Clone)]
+enum Curvature {
+    /// Two knots: a straight piece.
+    Linear,
+    /// Open: the interior M_1..M_{n−2} from a tridiagonal system; with three
+    /// knots natural ends (M_0 = M_2 = 0), with more not-a-knot ends, where a
+    /// continuous third derivative at the second knot gives
+    /// M_0 = ((h0+h1)M_1 − h0 M_2)/h1 (and likewise at the other end),
+    /// substituted into the first and last interior rows, which stay
+    /// diagonally dominant.
+    Open {
+        h: Vec<f64>,
+        interior: Thomas,
+        not_a_knot: bool,
+    },
+    /// Periodic: cyclic tridiagonal, by Sherman–Morrison on a tridiagonal
+    /// factor (Numerical Recipes' `cyclic`): x = y − (v·y)/(1 + v·z) z.
+    Periodic {
+        h: Vec<f64>,
+        core: Thomas,
+        z: Vec<f64>,
+        beta_over_gamma: f64,
+        denominator: f64,
+    },
+}
+
+impl Curvature {
+    fn open(x: &[f64]) -> Curvature {
+        let n = x.len();
+        if n == 2 {
+            return Curvature::Linear;
+        }
+        let h: Vec<f64> = x.windows(2).map(|w| w[1] - w[0]).collect();
+        let m = n - 2;
+        let (mut sub, mut diag, mut sup) = (vec![0.0; m], vec![0.0; m], vec![0.0; m]);
+        for k in 0..m {
+            let (hl, hr) = (h[k], h[k + 1]);
+            sub[k] = hl;
+            diag[k] = 2.0 * (hl + hr);
+            sup[k] = hr;
+        }
+        let not_a_knot = n > 3;
+        if not_a_knot {
+            let (h0, h1) = (h[0], h[1]);
+            diag[0] += h0 * (h0 + h1) / h1;
+            sup[0] -= h0 * h0 / h1;
+            let (p, q) = (h[n - 3], h[n - 2]);
+            diag[m - 1] += q * (p + q) / p;
+            sub[m - 1] -= q * q / p;
+        }
+        Curvature::Open {
+            interior: Thomas::factor(&sub, &diag, &sup),
+            h,
+            not_a_knot,
+        }
+    }
+
+    fn periodic(x: &[f64], period: f64) -> Curvature {
+        let n = x.len();
+        let h: Vec<f64> = (0..n)
+            .map(|i| {
+                if i + 1 < n {
+                    x[i + 1] - x[i]
+                } else {
+                    x[0] + period - x[i]
+                }
+            })
+            .collect();
+        // Row i: h[i−1] M_{i−1} + 2(h[i−1]+h[i]) M_i + h[i] M_{i+1}, indices cyclic.
+        let sub: Vec<f64> = (0..n).map(|i| h[(i + n - 1) % n]).collect();
+        let sup: Vec<f64> = h.clone();
+        let mut diag: Vec<f64> = (0..n).map(|i| 2.0 * (sub[i] + h[i])).collect();
+        let (beta, alpha) = (sub[0], sup[n - 1]);
+        let gamma = -diag[0];
+        diag[0] -= gamma;
+        diag[n - 1] -= alpha * beta / gamma;
+        let core = Thomas::factor(&sub, &diag, &sup);
+        let mut z = vec![0.0; n];
+        z[0] = gamma;
+        z[n - 1] = alpha;
+        core.solve(&mut z);
+        let beta_over_gamma = beta / gamma;
+        Curvature::Periodic {
+            denominator: 1.0 + z[0] + beta_over_gamma * z[n - 1],
+            h,
+            core,
+            z,
+            beta_over_gamma,
+        }
+    }
+
+    fn apply<D: Scalar>(&self, y: &[D]) -> Vec<D> {
+        let n = y.len();
+        match self {
+            Curvature::Linear => vec![D::zero(); n],
+            Curvature::Open {
+                h,
+                interior,
+                not_a_knot,
+            } => {
+                let mut m = vec![D::zero(); n];
+                let mut d: Vec<D> = (1..n - 1)
+                    .map(|i| continuity_rhs(y[i - 1], y[i], y[i + 1], h[i - 1], h[i]))
+                    .collect();
+                interior.solve(&mut d);
+                m[1..n - 1].copy_from_slice(&d);
+                if *not_a_knot {
+                    let (h0, h1) = (h[0], h[1]);
+                    m[0] = (m[1] * (h0 + h1) - m[2] * h0) * (1.0 / h1);
+                    let (p, q) = (h[n - 3], h[n - 2]);
+                    m[n - 1] = (m[n - 2] * (p + q) - m[n - 3] * q) * (1.0 / p);
+                }
+                m
+            }
+            Curvature::Periodic {
+                h,
+                core,
+                z,
+                beta_over_gamma,
+                denominator,
+            } => {
+                let mut x: Vec<D> = (0..n)
+                    .map(|i| {
+                        let l = (i + n - 1) % n;
+                        continuity_rhs(y[l], y[i], y[(i + 1) % n], h[l], h[i])
+                    })
+                    .collect();
+                core.solve(&mut x);
+                let fact = (x[0] + x[n - 1] * *beta_over_gamma) * (1.0 / *denominator);
+                for (xi, zi) in x.iter_mut().zip(z) {
+                    *xi -= fact * *zi;
+                }
+                x
+            }
+        }
+    }
 }
 
 /// A cubic spline with values of scalar type `V`.
@@ -316,6 +425,69 @@ impl<V: Scalar> CubicSpline<V> {
 mod tests {
     use super::*;
     use std::sync::Arc;
+
+    /// The second derivatives by a dense solve of the full system: the
+    /// reference the O(n) solves must agree with.
+    fn dense_second_derivatives(x: &[f64], period: Option<f64>, y: &[f64]) -> Vec<f64> {
+        use nalgebra::{DMatrix, DVector};
+        let n = x.len();
+        let (mut a, mut b) = (DMatrix::zeros(n, n), DVector::zeros(n));
+        let h = |i: usize| match period {
+            Some(p) if i + 1 == n => x[0] + p - x[i],
+            _ => x[i + 1] - x[i],
+        };
+        let rows: Vec<usize> = match period {
+            Some(_) => (0..n).collect(),
+            None => (1..n - 1).collect(),
+        };
+        for i in rows {
+            let (l, r) = ((i + n - 1) % n, (i + 1) % n);
+            let (hl, hr) = (h(l), h(i));
+            a[(i, l)] += hl;
+            a[(i, i)] += 2.0 * (hl + hr);
+            a[(i, r)] += hr;
+            b[i] = 6.0 * ((y[r] - y[i]) / hr - (y[i] - y[l]) / hl);
+        }
+        if period.is_none() {
+            if n == 3 {
+                a[(0, 0)] = 1.0;
+                a[(2, 2)] = 1.0;
+            } else {
+                a[(0, 0)] = h(1);
+                a[(0, 1)] = -(h(0) + h(1));
+                a[(0, 2)] = h(0);
+                let (p, q) = (h(n - 3), h(n - 2));
+                a[(n - 1, n - 3)] = q;
+                a[(n - 1, n - 2)] = -(p + q);
+                a[(n - 1, n - 1)] = p;
+            }
+        }
+        a.lu().solve(&b).unwrap().iter().copied().collect()
+    }
+
+    #[test]
+    fn linear_time_solves_agree_with_a_dense_solve() {
+        for n in [3usize, 4, 5, 9, 33] {
+            // Uneven knots and rough values.
+            let x: Vec<f64> = (0..n)
+                .map(|i| i as f64 + 0.37 * ((i * 7) % 5) as f64 / 5.0)
+                .collect();
+            let y: Vec<f64> = (0..n).map(|i| ((i * 13) % 7) as f64 - 3.0).collect();
+            let open = SplineBasis::open(&x).unwrap().second_derivatives(&y);
+            let reference = dense_second_derivatives(&x, None, &y);
+            for (a, b) in open.iter().zip(&reference) {
+                assert!((a - b).abs() < 1e-9 * (1.0 + b.abs()), "open n = {n}");
+            }
+            let period = x[n - 1] - x[0] + 0.8;
+            let periodic = SplineBasis::periodic(&x, period)
+                .unwrap()
+                .second_derivatives(&y);
+            let reference = dense_second_derivatives(&x, Some(period), &y);
+            for (a, b) in periodic.iter().zip(&reference) {
+                assert!((a - b).abs() < 1e-9 * (1.0 + b.abs()), "periodic n = {n}");
+            }
+        }
+    }
 
     #[test]
     fn open_spline_reproduces_cubics() {

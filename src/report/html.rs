@@ -90,8 +90,30 @@ fn swept_arcs_mm(shape: &AnyShape, rows: &[Row]) -> Vec<Vec<f64>> {
         .collect()
 }
 
+/// Most animation frames in a page: a long run is shown at an even stride
+/// (the page stays a few MB; the CSV keeps every sample).
+pub const MAX_FRAMES: usize = 5000;
+
 /// The page.
 pub fn report_html(page: &Page) -> String {
+    let stride = page.rows.len().div_ceil(MAX_FRAMES).max(1);
+    let frames: Vec<Row> = page
+        .rows
+        .iter()
+        .step_by(stride)
+        .chain(
+            page.rows
+                .last()
+                .filter(|_| (page.rows.len() - 1) % stride != 0),
+        )
+        .cloned()
+        .collect();
+    let page = &Page {
+        rows: &frames,
+        table: page.table.clone(),
+        plots: page.plots.clone(),
+        ..*page
+    };
     let (ox, oy) = outline_mm(page.shape);
     let arcs: Vec<String> = swept_arcs_mm(page.shape, page.rows)
         .into_iter()

@@ -46,6 +46,45 @@ const AXIS_LABEL_PX: u32 = 18;
 const TICK_PX: u32 = 16;
 const LEGEND_PX: u32 = 16;
 
+/// Most points drawn per curve: a long run's plot stays a few hundred kB
+/// (the full series is in the CSV).
+pub const MAX_PLOT_POINTS: usize = 4000;
+
+/// The finite points of a curve, thinned to at most [`MAX_PLOT_POINTS`] by
+/// keeping the lowest and highest point of each of `MAX_PLOT_POINTS / 2`
+/// runs, in order, so peaks survive.
+pub fn thin(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let finite: Vec<(f64, f64)> = points
+        .iter()
+        .copied()
+        .filter(|(x, y)| x.is_finite() && y.is_finite())
+        .collect();
+    if finite.len() <= MAX_PLOT_POINTS {
+        return finite;
+    }
+    let buckets = MAX_PLOT_POINTS / 2;
+    let size = finite.len().div_ceil(buckets);
+    finite
+        .chunks(size)
+        .flat_map(|c| {
+            let lo = c
+                .iter()
+                .enumerate()
+                .min_by(|a, b| a.1 .1.total_cmp(&b.1 .1));
+            let hi = c
+                .iter()
+                .enumerate()
+                .max_by(|a, b| a.1 .1.total_cmp(&b.1 .1));
+            match (lo, hi) {
+                (Some((i, a)), Some((j, b))) if i < j => vec![*a, *b],
+                (Some((i, a)), Some((j, b))) if i > j => vec![*b, *a],
+                (Some((_, a)), _) => vec![*a],
+                _ => Vec::new(),
+            }
+        })
+        .collect()
+}
+
 /// An SVG document with the given curves; axis labels carry the units.
 pub fn line_plot(title: &str, x_label: &str, y_label: &str, series: &[Series]) -> Result<String> {
     line_plot_with_bands(title, x_label, y_label, series, &[], "")
@@ -104,11 +143,7 @@ pub fn line_plot_with_bands(
         }
         for (i, s) in series.iter().enumerate() {
             let colour = COLOURS[i % COLOURS.len()];
-            let points = s
-                .points
-                .iter()
-                .copied()
-                .filter(|(x, y)| x.is_finite() && y.is_finite());
+            let points = thin(&s.points).into_iter();
             let drawn = if s.dashed {
                 chart.draw_series(DashedLineSeries::new(points, 6, 4, colour.stroke_width(2)))
             } else {
@@ -172,5 +207,32 @@ pub fn fold_onto(domain: &Domain, from: f64, to: f64) -> Vec<Band> {
                 to: b - span,
             },
         ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn thinning_keeps_the_peaks_and_the_order() {
+        let points: Vec<(f64, f64)> = (0..100_000)
+            .map(|i| {
+                (
+                    i as f64,
+                    if i == 54_321 {
+                        9.0
+                    } else {
+                        (i as f64 * 1e-3).sin()
+                    },
+                )
+            })
+            .collect();
+        let thinned = thin(&points);
+        assert!(thinned.len() <= MAX_PLOT_POINTS);
+        assert!(thinned.iter().any(|p| p.1 == 9.0), "the spike survives");
+        assert!(thinned.windows(2).all(|w| w[0].0 < w[1].0), "in order");
+        let short = vec![(0.0, 1.0), (1.0, f64::NAN), (2.0, 3.0)];
+        assert_eq!(thin(&short), vec![(0.0, 1.0), (2.0, 3.0)]);
     }
 }

@@ -7,7 +7,7 @@ use crate::friction::Treatment;
 use crate::model::{Model, ModelKind};
 use crate::problem::Problem;
 use crate::shape::Shape;
-use crate::simulate::{initial_state, simulate, Dynamics, Run, Sample};
+use crate::simulate::{initial_state, simulate, Dynamics, Run, Sample, StopReason};
 
 /// A channel of a row (x, v, a, …).
 pub type Channel = fn(&Row) -> f64;
@@ -117,6 +117,14 @@ pub fn run_problem(problem: &Problem, kind: Option<ModelKind>) -> Result<SimOutp
     let settings = problem.run_settings(problem.duration);
     let y0 = initial_state(model.as_ref(), problem.theta0, problem.omega0);
     let run = simulate(model.as_ref(), shape, problem.setup.friction, y0, &settings);
+    if matches!(
+        run.stop,
+        StopReason::NonFinite { .. } | StopReason::StepTooSmall { .. }
+    ) {
+        if let Some(e) = problem.load_fault_near(run.end.y[0], run.end.t) {
+            return Err(e);
+        }
+    }
     let dynamics = |direction| Dynamics {
         model: model.as_ref(),
         friction: problem.setup.friction,

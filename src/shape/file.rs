@@ -120,5 +120,7 @@ pub fn read_shape_file(path: &Path) -> Result<(AnyShape, ShapeFile)> {
 fn from_samples(file: &ShapeFile) -> Result<AnyShape> {
     let theta: Vec<f64> = file.samples.iter().map(|s| s[0]).collect();
     let r: Vec<f64> = file.samples.iter().map(|s| s[1]).collect();
-    super::spec::log_spline_through(&theta, &r, file.closed)
+    let shape = super::spec::log_spline_through(&theta, &r, file.closed)?;
+    super::check_radius(&shape, "")?;
+    Ok(shape)
 }

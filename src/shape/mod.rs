@@ -130,18 +130,26 @@ impl<D: Scalar> Shape<D> for AnyShape {
 /// Number of angles at which a shape is checked for R > 0 and finiteness.
 pub const CHECK_SAMPLES: usize = 4096;
 
-/// Refuse a shape whose R is not positive and finite, or whose derivatives
+/// Smallest and largest radius accepted anywhere on a shape, m: a micron
+/// to a kilometre keeps every length, area and mm coordinate finite.
+pub const R_RANGE: (f64, f64) = (1e-6, 1e3);
+
+/// Refuse a shape whose R is not within [`R_RANGE`], or whose derivatives
 /// are not finite, anywhere on a fine grid of its range.
 pub fn check_radius(shape: &dyn Shape<f64>, field: &str) -> crate::Result<()> {
     let domain = shape.domain();
     for theta in domain.grid(CHECK_SAMPLES) {
         let r = shape.radius(theta);
-        if !(r.r.is_finite() && r.r > 0.0) {
+        if !(r.r.is_finite() && r.r >= R_RANGE.0 && r.r <= R_RANGE.1) {
             return Err(crate::error::field_error(
                 field,
                 format!(
-                    "R must be positive and finite on [{}, {}] rad; R({theta:.6} rad) = {} m",
-                    domain.from, domain.to, r.r
+                    "R must lie within {:e}–{:e} m on [{}, {}] rad; R({theta:.6} rad) = {} m",
+                    R_RANGE.0,
+                    R_RANGE.1,
+                    domain.from,
+                    domain.to,
+                    crate::error::short_number(r.r)
                 ),
             ));
         }

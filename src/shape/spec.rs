@@ -171,8 +171,16 @@ fn formula_shape(spec: &ShapeSpec) -> Result<AnyShape> {
 }
 
 fn check_range(from: f64, to: f64) -> Result<()> {
-    if !(from.is_finite() && to.is_finite()) {
-        return Err(field_error("from", "expected finite angles in rad"));
+    for (value, name) in [(from, "from"), (to, "to")] {
+        if !(value.is_finite() && value.abs() <= 1000.0) {
+            return Err(field_error(
+                name,
+                format!(
+                    "expected a finite angle in rad with |θ| ≤ 1000, got {}",
+                    crate::error::short_number(value)
+                ),
+            ));
+        }
     }
     if from >= to {
         return Err(field_error(
