@@ -114,6 +114,44 @@ pub struct Measured {
     pub channel: fn(&Row) -> f64,
 }
 
+impl Measured {
+    /// Samples of one named channel: `x` (m), `v` (m/s), `a` (m/s²) or
+    /// `theta` (rad); any other name is refused. Times strictly increasing.
+    pub fn of_channel(t: Vec<f64>, value: Vec<f64>, channel: &str) -> Result<Measured> {
+        let channel: fn(&Row) -> f64 = match channel {
+            "x" => |r| r.x,
+            "v" => |r| r.v,
+            "a" => |r| r.a,
+            "theta" => |r| r.theta,
+            other => {
+                return Err(field_error(
+                    "channel",
+                    format!("expected x, v, a or theta, got \"{other}\""),
+                ))
+            }
+        };
+        if t.len() != value.len() || t.len() < 2 {
+            return Err(field_error(
+                "measured",
+                format!(
+                    "expected t and values of one length ≥ 2, got {} and {}",
+                    t.len(),
+                    value.len()
+                ),
+            ));
+        }
+        if let Some(i) = (0..t.len())
+            .find(|&i| !(t[i].is_finite() && value[i].is_finite()) || (i > 0 && t[i] <= t[i - 1]))
+        {
+            return Err(field_error(
+                format!("measured[{i}]"),
+                "expected finite values at strictly increasing times",
+            ));
+        }
+        Ok(Measured { t, value, channel })
+    }
+}
+
 /// The calibration problem. Parameters are scaled by their start values so the
 /// trust region is a relative change.
 pub struct FitProblem {

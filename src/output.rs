@@ -284,6 +284,13 @@ impl Output {
         }
     }
 
+    /// Take out the bytes of the file `name` (for a caller that wants one
+    /// file of a command's set, such as report.html, without writing them).
+    pub fn take(&mut self, name: impl AsRef<Path>) -> Option<Vec<u8>> {
+        let at = self.files.iter().position(|(n, _)| n == name.as_ref())?;
+        Some(self.files.remove(at).1)
+    }
+
     /// The names added so far, in order.
     pub fn names(&self) -> impl Iterator<Item = &Path> {
         self.files.iter().map(|(n, _)| n.as_path())

@@ -5,11 +5,8 @@ use std::path::PathBuf;
 use clap::Args;
 
 use crate::error::{Error, Result};
-use crate::export::{
-    cut, dxf::dxf_bytes, outline::polygon_area, outline_csv, stl, svg::stencil, ExportSettings,
-};
-use crate::output::Output;
-use crate::shape::{read_shape_file, Shape};
+use crate::export::{export_files, ExportPaths, ExportSettings};
+use crate::shape::read_shape_file;
 
 const AFTER: &str =
     "All lengths in mm. The outline is the polar curve sampled so that no chord strays more
@@ -78,7 +75,13 @@ pub struct ExportArgs {
 }
 
 pub(crate) fn run(args: ExportArgs) -> Result<()> {
-    if args.dxf.is_none() && args.svg.is_none() && args.stl.is_none() && args.csv.is_none() {
+    let paths = ExportPaths {
+        dxf: args.dxf.clone(),
+        svg: args.svg.clone(),
+        stl: args.stl.clone(),
+        csv: args.csv.clone(),
+    };
+    if paths.dxf.is_none() && paths.svg.is_none() && paths.stl.is_none() && paths.csv.is_none() {
         return Err(Error::input(
             "kinshape export",
             "",
@@ -96,35 +99,20 @@ pub(crate) fn run(args: ExportArgs) -> Result<()> {
         kerf: args.kerf,
         tolerance: args.tolerance,
         thickness: args.thickness,
-        label: label.clone(),
+        label,
     };
-    let cut = cut(&shape, &settings).map_err(|e| e.within("kinshape export", ""))?;
-    if args.stl.is_some() && cut.hole_radius <= 0.0 {
-        return Err(Error::input(
-            "--axle-diameter",
-            "",
-            "the STL needs an axle hole (> 0 mm)",
-        ));
-    }
-    let domain = Shape::<f64>::domain(&shape);
-    let notes = vec![
-        format!("R {:.2}–{:.2} mm over θ {:.3}–{:.3} rad; axle Ø {} mm; kerf {} mm; chord tolerance {} mm", cut.min_radius, cut.cut_points.iter().map(|p| p[0].hypot(p[1])).fold(0.0, f64::max), domain.from, domain.to, args.axle_diameter, args.kerf, args.tolerance),
-        format!("area {:.1} mm²; {} outline vertices; kinshape", polygon_area(&cut.cut_points), cut.cut_points.len()),
-    ];
-    // Build everything before writing anything.
-    let mut output = Output::files();
-    if let Some(p) = &args.dxf {
-        output.add(p, dxf_bytes(&cut, &label)?);
-    }
-    if let Some(p) = &args.svg {
-        output.add(p, stencil(&cut, &label, &notes));
-    }
-    if let Some(p) = &args.stl {
-        output.add(p, stl::stl_bytes(&stl::solid(&cut, args.thickness), &label));
-    }
-    if let Some(p) = &args.csv {
-        output.add(p, outline_csv(&cut));
-    }
+    let (output, cut) = export_files(&shape, &settings, &paths).map_err(|e| match e {
+        // Flags name themselves; anything else is about the shape file.
+        Error::Input(mut i) if i.field.is_empty() => {
+            i.origin = args.shape.display().to_string();
+            Error::Input(i)
+        }
+        Error::Input(mut i) => {
+            i.origin = std::mem::take(&mut i.field);
+            Error::Input(i)
+        }
+        other => other,
+    })?;
     let written: Vec<String> = output.names().map(|p| p.display().to_string()).collect();
     output.publish()?;
     for path in written {

@@ -22,8 +22,9 @@ pub const MAX_STARTS: usize = 64;
 pub const MAX_TARGET_SAMPLES: usize = 1_000_000;
 /// Most constraint (and force-profile) angles accepted.
 pub const MAX_CONSTRAINT_SAMPLES: usize = 20_000;
-/// Most knots × constraint angles: the constraint Jacobian's entries.
-pub const MAX_CONSTRAINT_WORK: usize = 2_000_000;
+/// Most knots × constraint angles (256 knots × 2048 angles): the constraint
+/// Jacobian's entries; at the cap one iteration takes about 2 s.
+pub const MAX_CONSTRAINT_WORK: usize = 524_288;
 /// Most residuals × design variables: the residual Jacobian's entries
 /// (160 MB), each filled by a dual-number pass over the run.
 pub const MAX_JACOBIAN_ENTRIES: usize = 20_000_000;
@@ -118,7 +119,7 @@ pub fn build_design(
             origin,
             "design.constraints.samples",
             format!(
-                "expected knots × samples ≤ {MAX_CONSTRAINT_WORK:e}; {n} knots × {samples} angles is {}",
+                "expected knots × samples ≤ {MAX_CONSTRAINT_WORK}; {n} knots × {samples} angles is {}",
                 n * samples
             ),
         ));

@@ -94,3 +94,69 @@ pub fn outline_csv(cut: &Cut) -> String {
     }
     out
 }
+
+/// Where each export goes (None: not made).
+#[derive(Debug, Clone, Default)]
+pub struct ExportPaths {
+    pub dxf: Option<std::path::PathBuf>,
+    pub svg: Option<std::path::PathBuf>,
+    pub stl: Option<std::path::PathBuf>,
+    pub csv: Option<std::path::PathBuf>,
+}
+
+/// Every file asked for in `paths`, built before any is written and held
+/// in an [`Output`](crate::output::Output) of loose files, with the cut
+/// geometry. Errors name the export's flag (`--tolerance`, `--axle-diameter`).
+pub fn export_files(
+    shape: &AnyShape,
+    settings: &ExportSettings,
+    paths: &ExportPaths,
+) -> Result<(crate::output::Output, Cut)> {
+    if paths.dxf.is_none() && paths.svg.is_none() && paths.stl.is_none() && paths.csv.is_none() {
+        return Err(field_error(
+            "",
+            "expected at least one of --dxf, --svg, --stl, --csv",
+        ));
+    }
+    let cut = cut(shape, settings)?;
+    if paths.stl.is_some() && cut.hole_radius <= 0.0 {
+        return Err(field_error(
+            "--axle-diameter",
+            "the STL needs an axle hole (> 0 mm)",
+        ));
+    }
+    let domain = crate::shape::Shape::<f64>::domain(shape);
+    let r_max = cut
+        .cut_points
+        .iter()
+        .map(|p| p[0].hypot(p[1]))
+        .fold(0.0, f64::max);
+    let notes = vec![
+        format!(
+            "R {:.2}–{r_max:.2} mm over θ {:.3}–{:.3} rad; axle Ø {} mm; kerf {} mm; chord tolerance {} mm",
+            cut.min_radius, domain.from, domain.to, settings.axle_diameter, settings.kerf, settings.tolerance
+        ),
+        format!(
+            "area {:.1} mm²; {} outline vertices; kinshape",
+            outline::polygon_area(&cut.cut_points),
+            cut.cut_points.len()
+        ),
+    ];
+    let mut output = crate::output::Output::files();
+    if let Some(p) = &paths.dxf {
+        output.add(p, dxf::dxf_bytes(&cut, &settings.label)?);
+    }
+    if let Some(p) = &paths.svg {
+        output.add(p, svg::stencil(&cut, &settings.label, &notes));
+    }
+    if let Some(p) = &paths.stl {
+        output.add(
+            p,
+            stl::stl_bytes(&stl::solid(&cut, settings.thickness), &settings.label),
+        );
+    }
+    if let Some(p) = &paths.csv {
+        output.add(p, outline_csv(&cut));
+    }
+    Ok((output, cut))
+}

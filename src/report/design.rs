@@ -181,6 +181,21 @@ fn design_table(s: &crate::design::DesignSummary) -> Vec<(String, String)> {
     t
 }
 
+/// The problem with the designed shape (released at the designed angle, run
+/// over the design's duration): what the designed run simulates.
+pub fn designed_problem(
+    design: &DesignProblem,
+    outcome: &DesignOutcome,
+) -> crate::problem::Problem {
+    let mut problem = design.problem.clone();
+    problem.shape = outcome.shape.clone();
+    problem.duration = design.duration;
+    if let Some(release) = outcome.summary.release_angle {
+        problem.theta0 = release;
+    }
+    problem
+}
+
 /// Add every output of a design run to `output`.
 pub fn write_design(
     output: &mut Output,
@@ -188,13 +203,7 @@ pub fn write_design(
     outcome: &DesignOutcome,
 ) -> Result<()> {
     let summary = to_json_pretty(&outcome.summary)?;
-    let mut problem = design.problem.clone();
-    problem.shape = outcome.shape.clone();
-    problem.duration = design.duration;
-    if let Some(release) = outcome.summary.release_angle {
-        problem.theta0 = release;
-    }
-    let trajectory = super::run_problem(&problem, None)?;
+    let trajectory = super::run_problem(&designed_problem(design, outcome), None)?;
     let mut plots = Vec::new();
     for (i, (channel, target, achieved)) in target_series(design, outcome).into_iter().enumerate() {
         let svg = line_plot(
