@@ -13,7 +13,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
 
-use kinshape::design::{build_design, choose_start, run_design};
+use kinshape::design::{prepare, solve_prepared};
 use kinshape::error::Error;
 use kinshape::export::{export_files, ExportPaths, ExportSettings};
 use kinshape::fit::{fit as fit_problem, FitProblem, Measured, Parameter};
@@ -354,25 +354,13 @@ fn design<'py>(
     let observer_ref = &mut observer;
     let result = detached(py, move || {
         let problem = problem_from(&problem_json, &base, &origin)?;
-        let spec = problem
-            .spec
-            .design
-            .clone()
-            .ok_or_else(|| Error::input(&origin, "design", "expected a design section"))?;
-        let (design, p0) = build_design(&problem, &spec, &origin)?;
-        let start = choose_start(&design, &spec, p0);
-        let outcome = run_design(
-            &design,
-            &spec,
-            start.p,
-            &start.label,
-            start.objectives,
-            ObserverRef(observer_ref),
-        )?;
+        let prepared = prepare(&problem, &origin)?;
+        let outcome = solve_prepared(&prepared, ObserverRef(observer_ref))?;
+        let design = &prepared.design;
         let mut files = Output::files();
-        kinshape::report::design::write_design(&mut files, &design, &outcome)?;
+        kinshape::report::design::write_design(&mut files, design, &outcome)?;
         let html = files.take("report.html").unwrap_or_default();
-        let designed = kinshape::report::design::designed_problem(&design, &outcome);
+        let designed = kinshape::report::design::designed_problem(design, &outcome);
         let run = kinshape::report::run_problem(&designed, None)?;
         Ok((
             kinshape::io::to_json_pretty(&outcome.summary)?,

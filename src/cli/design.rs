@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::design::{build_design, choose_start, describe_error, run_design};
-use crate::error::{Error, Result};
+use crate::design::{describe_error, prepare, solve_prepared};
+use crate::error::Result;
 use crate::output::Output;
 use crate::problem::{read_problem, Problem, ProblemSpec};
 use crate::report::design::write_design;
@@ -68,14 +68,9 @@ fn load(args: &DesignArgs) -> Result<(Problem, String)> {
 
 pub(crate) fn run(args: DesignArgs) -> Result<()> {
     let (problem, origin) = load(&args)?;
-    let spec = problem
-        .spec
-        .design
-        .clone()
-        .ok_or_else(|| Error::input(&origin, "design", "expected a design section"))?;
-    let (design, p0) = build_design(&problem, &spec, &origin)?;
+    let prepared = prepare(&problem, &origin)?;
+    let (design, spec) = (&prepared.design, &prepared.spec);
     let mut output = Output::folder(&args.output, args.force)?;
-    let start = choose_start(&design, &spec, p0);
     let bar = ProgressBar::new(spec.solver.max_iterations as u64);
     bar.set_style(
         ProgressStyle::with_template("{bar:30} {pos}/{len} iterations {msg}")
@@ -86,32 +81,25 @@ pub(crate) fn run(args: DesignArgs) -> Result<()> {
     }
     let quiet = args.json;
     let unit = design.error_unit();
-    let outcome = run_design(
-        &design,
-        &spec,
-        start.p,
-        &start.label,
-        start.objectives,
-        |it: &crate::optim::Iteration| {
-            bar.set_position(it.iteration as u64);
-            if !quiet {
-                let line = format!(
+    let outcome = solve_prepared(&prepared, |it: &crate::optim::Iteration| {
+        bar.set_position(it.iteration as u64);
+        if !quiet {
+            let line = format!(
                 "iter {:>3}  objective {:.4e}  RMS error {}  step {:.3e}  damping {:.2e}  violation {:.2e}{}{}{}",
                 it.iteration, it.objective, describe_error(it.rms, unit), it.step, it.damping, it.violation,
                 if it.accelerated { "  accelerated" } else { "" },
                 if it.qp { "  QP" } else { "" },
                 if it.accepted { "" } else { "  (no step accepted)" }
             );
-                if bar.is_hidden() {
-                    eprintln!("{line}");
-                } else {
-                    bar.println(line);
-                }
+            if bar.is_hidden() {
+                eprintln!("{line}");
+            } else {
+                bar.println(line);
             }
-        },
-    )?;
+        }
+    })?;
     bar.finish_and_clear();
-    write_design(&mut output, &design, &outcome)?;
+    write_design(&mut output, design, &outcome)?;
     output.publish()?;
     let s = &outcome.summary;
     if args.json {

@@ -406,6 +406,42 @@ pub struct Start {
     pub objectives: (Option<f64>, Option<f64>),
 }
 
+/// A problem's design, ready to solve: the built design problem, its
+/// section as written, and the start chosen.
+pub struct Prepared {
+    pub design: DesignProblem,
+    pub spec: DesignSpec,
+    pub start: Start,
+}
+
+/// Build the design section of `problem` (from `origin`) and choose the start.
+pub fn prepare(problem: &crate::problem::Problem, origin: &str) -> Result<Prepared> {
+    let spec =
+        problem.spec.design.clone().ok_or_else(|| {
+            crate::error::Error::input(origin, "design", "expected a design section")
+        })?;
+    let (design, p0) = build_design(problem, &spec, origin)?;
+    let start = choose_start(&design, &spec, p0);
+    Ok(Prepared {
+        design,
+        spec,
+        start,
+    })
+}
+
+/// Solve a prepared design, reporting each iteration to `observer`.
+pub fn solve_prepared(prepared: &Prepared, observer: impl Observer) -> Result<DesignOutcome> {
+    let start = &prepared.start;
+    run_design(
+        &prepared.design,
+        &prepared.spec,
+        start.p.clone(),
+        &start.label,
+        start.objectives,
+        observer,
+    )
+}
+
 /// The problem's shape at the knots, or the KS-equation warm start when
 /// asked for and better (with no more constraint violation).
 pub fn choose_start(design: &DesignProblem, spec: &DesignSpec, p0: Vec<f64>) -> Start {
