@@ -108,3 +108,106 @@ pub fn write_examples(output: &mut Output, problems: &Path) -> Result<Vec<String
     }
     Ok(names)
 }
+
+/// Most people in a synthetic cohort.
+pub const MAX_COHORT: usize = 10_000;
+
+/// One synthetic person: body mass, walking speed and, for some, a paretic
+/// side (after a stroke: lower peak loads and longer stance on that side).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Person {
+    pub id: String,
+    pub body_mass_kg: f64,
+    /// Belt-like target speed of the wheel, m/s.
+    pub speed_m_s: f64,
+    /// "left" or "right", if hemiparetic.
+    pub paretic: Option<&'static str>,
+}
+
+/// A reproducible cohort of `n` people: masses 50–110 kg, target speeds
+/// 0.20–0.30 m/s, one in three hemiparetic (random side).
+pub fn cohort(n: usize, seed: u64) -> Vec<Person> {
+    let mut noise = Noise::new(seed);
+    (0..n)
+        .map(|i| {
+            let body_mass_kg = (50.0 + 60.0 * noise.uniform()).round();
+            let speed_m_s = ((0.20 + 0.10 * noise.uniform()) * 100.0).round() / 100.0;
+            let paretic = (i % 3 == 2).then(|| {
+                if noise.uniform() < 0.5 {
+                    "left"
+                } else {
+                    "right"
+                }
+            });
+            Person {
+                id: format!("p{:03}", i + 1),
+                body_mass_kg,
+                speed_m_s,
+                paretic,
+            }
+        })
+        .collect()
+}
+
+/// A continuous force-plate recording of one side of `person` walking:
+/// 100 Hz, 0.3 s of standing off the plate, then `steps` stances (0.6 s
+/// ± 3 %, 1.1 s cycle) with ±5 N noise; on a paretic side the peaks are 20 %
+/// lower and the stance 15 % longer.
+pub fn walk_csv(person: &Person, side: &str, steps: usize, noise: &mut Noise) -> String {
+    let paretic = person.paretic == Some(side);
+    let (load, stretch) = if paretic { (0.8, 1.15) } else { (1.0, 1.0) };
+    let mut stances = Vec::new();
+    let mut at = 0.3;
+    for _ in 0..steps {
+        let stance = 0.6 * stretch * (1.0 + 0.03 * (2.0 * noise.uniform() - 1.0));
+        stances.push((at, stance));
+        at += 1.1 * stretch;
+    }
+    let total = at + 0.2;
+    let mut out = String::from("t,fv\n");
+    for k in 0..=(total * 100.0).round() as usize {
+        let t = k as f64 / 100.0;
+        let f: f64 = stances
+            .iter()
+            .map(|(s, d)| load * stance_force(person.body_mass_kg, t - s, *d))
+            .sum();
+        let f = (f + 5.0 * (2.0 * noise.uniform() - 1.0)).max(0.0);
+        let _ = writeln!(out, "{t:.2},{f:.1}");
+    }
+    out
+}
+
+/// Add a cohort of `n` people to `output`: `recordings/<id>-<side>.csv`
+/// (four steps each) and `manifest.csv` (id, side, body_mass_kg, recording,
+/// speed_m_s, ramp_s; the paretic side asks for 80 % of the speed).
+pub fn write_cohort(output: &mut Output, n: usize) -> Result<Vec<String>> {
+    if !(1..=MAX_COHORT).contains(&n) {
+        return Err(crate::error::field_error(
+            "--cohort",
+            format!("expected 1 to {MAX_COHORT} people, got {n}"),
+        ));
+    }
+    let mut noise = Noise::new(20161208 + n as u64);
+    let mut manifest = String::from("id,side,body_mass_kg,recording,speed_m_s,ramp_s\n");
+    for person in cohort(n, 1729) {
+        for side in ["left", "right"] {
+            let file = format!("recordings/{}-{side}.csv", person.id);
+            output.add(&file, walk_csv(&person, side, 4, &mut noise));
+            let speed = if person.paretic == Some(side) {
+                0.8 * person.speed_m_s
+            } else {
+                person.speed_m_s
+            };
+            let _ = writeln!(
+                manifest,
+                "{},{side},{},{file},{speed:.3},0.08",
+                person.id, person.body_mass_kg
+            );
+        }
+    }
+    output.add("manifest.csv", manifest);
+    Ok(vec![
+        "manifest.csv".into(),
+        format!("recordings/ ({} files)", 2 * n),
+    ])
+}

@@ -17,6 +17,7 @@
 //! assert!((ks.radius(theta).r - eq33).abs() < 1e-12);
 //! ```
 
+pub mod batch;
 #[cfg(feature = "cli")]
 pub mod cli;
 pub mod design;
@@ -26,6 +27,7 @@ pub mod export;
 pub mod expr;
 pub mod fit;
 pub mod friction;
+pub mod gait;
 pub mod geometry;
 pub mod inspect;
 pub mod integrate;

@@ -125,8 +125,11 @@ fn read_series(spec: &CsvLoadSpec, base: &Path) -> Result<Load> {
     if !spec.scale.is_finite() {
         return Err(field_error("scale", "expected a finite number"));
     }
+    if !spec.time_offset.is_finite() {
+        return Err(field_error("time_offset", "expected a finite time in s"));
+    }
     Ok(Load::Series {
-        t,
+        t: t.iter().map(|v| v - spec.time_offset).collect(),
         f: f.iter().map(|v| v * spec.scale).collect(),
     })
 }
@@ -220,4 +223,28 @@ pub fn parse_two_columns(
         ));
     }
     Ok((xs, ys))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_time_offset_moves_the_runs_zero_to_that_time_of_the_file() {
+        let dir = std::env::temp_dir().join(format!("kinshape-load-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("f.csv"), "t,fv\n0,0\n1,100\n2,300\n").unwrap();
+        let spec = LoadSpec::Csv(CsvLoadSpec {
+            csv: "f.csv".into(),
+            time_column: "t".into(),
+            force_column: "fv".into(),
+            scale: 2.0,
+            time_offset: 1.0,
+        });
+        let load = spec.build(&dir).unwrap();
+        // The run's t = 0.5 s is the file's 1.5 s: (100 + 300)/2 × 2.
+        let f: f64 = load.eval(0.0, 0.5);
+        assert!((f - 400.0).abs() < 1e-12, "{f}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

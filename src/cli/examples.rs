@@ -15,7 +15,12 @@ const AFTER: &str = "Writes, from documented synthetic models (no external data;
 
 Examples:
   kinshape example-data -o my_data                 # a new folder
-  kinshape example-data -o problems/data --force   # regenerate the shipped files";
+  kinshape example-data -o problems/data --force   # regenerate the shipped files
+  kinshape example-data --cohort 40 -o cohort       # 40 people × 2 sides for kinshape batch
+
+The cohort (--cohort N): masses 50–110 kg, target belt speeds 0.20–0.30 m/s, one person in three
+hemiparetic (that side: peaks 20 % lower, stance 15 % longer, 80 % of the speed); each recording
+is 100 Hz, 0.3 s off the plate then four steps (0.6 s stance ± 3 %, 1.1 s cycle), ±5 N noise.";
 
 /// Write the example measurement files.
 #[derive(Debug, Args)]
@@ -27,6 +32,10 @@ pub struct ExampleArgs {
     /// Folder with paper_ks1.json
     #[arg(long, value_name = "DIR", default_value = "problems")]
     problems: PathBuf,
+    /// Instead: a synthetic cohort of N people (manifest.csv and one walk
+    /// recording per person and side) for `kinshape batch`
+    #[arg(long, value_name = "N")]
+    cohort: Option<usize>,
     /// Write into an output folder that already has files (the shipped
     /// problems/data holds them: regenerating it needs --force)
     #[arg(long)]
@@ -35,7 +44,10 @@ pub struct ExampleArgs {
 
 pub(crate) fn run(args: ExampleArgs) -> Result<()> {
     let mut output = Output::folder(&args.output, args.force)?;
-    let names = crate::examples::write_examples(&mut output, &args.problems)?;
+    let names = match args.cohort {
+        Some(n) => crate::examples::write_cohort(&mut output, n)?,
+        None => crate::examples::write_examples(&mut output, &args.problems)?,
+    };
     output.publish()?;
     for name in names {
         println!("wrote {}/{name}", args.output.display());

@@ -1,6 +1,7 @@
 //! The `kinshape` command line: argument parsing and printing only; the work
 //! is done by the library modules each command calls.
 
+mod batch;
 mod design;
 mod examples;
 mod export;
@@ -58,6 +59,7 @@ enum Command {
     /// Write the synthetic example measurement files (problems/data/)
     ExampleData(examples::ExampleArgs),
     Ride(ride::RideArgs),
+    Batch(batch::BatchArgs),
 }
 
 /// Parse the arguments, run the command, and return the exit code.
@@ -137,6 +139,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Fit(args) => fit::run(args),
         Command::ExampleData(args) => examples::run(args),
         Command::Ride(args) => ride::run(args),
+        Command::Batch(args) => batch::run(args),
     }
 }
 

@@ -449,7 +449,8 @@ pub fn choose_start(design: &DesignProblem, spec: &DesignSpec, p0: Vec<f64>) -> 
     if spec.initial == crate::spec::design::Initial::WarmStart {
         if let Some(w) = warm_start::warm_start(design, &p0) {
             let (f0, fw) = (objective(&p0), objective(&w));
-            let objectives = (Some(f0), Some(fw));
+            // A warm start whose run fails (NaN) is no start: it is not reported.
+            let objectives = (Some(f0), fw.is_finite().then_some(fw));
             if fw < f0
                 && design.constraints(&w).violation() <= design.constraints(&p0).violation() + 1e-12
             {

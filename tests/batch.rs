@@ -1,0 +1,262 @@
+//! `kinshape batch` end to end on a small synthetic cohort: every row
+//! designed, resume, a failing row, sharding + merge, per-step designs, and
+//! bad manifests refused with the row and column named.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf()
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("kinshape-batch-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn kinshape(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_kinshape"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .unwrap()
+}
+
+fn s(p: &Path) -> String {
+    p.to_string_lossy().to_string()
+}
+
+/// A synthetic cohort of `n` people in `dir/cohort`.
+fn cohort(dir: &Path, n: usize) -> PathBuf {
+    let c = dir.join("cohort");
+    let out = kinshape(&["example-data", "--cohort", &n.to_string(), "-o", &s(&c)]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    c.join("manifest.csv")
+}
+
+fn batch(manifest: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "batch".to_string(),
+        s(manifest),
+        "--template".into(),
+        "problems/gems_cohort.json".into(),
+        "-o".into(),
+        s(out),
+    ];
+    args.extend(extra.iter().map(|a| a.to_string()));
+    let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+    kinshape(&refs)
+}
+
+/// cohort.csv's rows as (name, status, rms cell), without times.
+fn table(dir: &Path) -> Vec<(String, String, String)> {
+    let text = std::fs::read_to_string(dir.join("cohort.csv")).unwrap();
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            let c: Vec<&str> = l.split(',').collect();
+            (c[1].to_string(), c[2].to_string(), c[4].to_string())
+        })
+        .collect()
+}
+
+#[test]
+fn a_cohort_is_designed_resumed_and_a_changed_row_redone() {
+    let dir = scratch("resume");
+    let manifest = cohort(&dir, 2);
+    let out = dir.join("out");
+    let first = batch(&manifest, &out, &[]);
+    assert_eq!(
+        first.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    let rows = table(&out);
+    assert_eq!(rows.len(), 4);
+    for (name, status, rms) in &rows {
+        assert_eq!(status, "designed", "{name}");
+        assert!(rms.parse::<f64>().unwrap() < 0.5, "{name}: RMS {rms} mm");
+        for f in [
+            "shape.json",
+            "report.html",
+            "wheel.dxf",
+            "wheel.svg",
+            "thumb.svg",
+            "summary.json",
+        ] {
+            assert!(out.join(name).join(f).is_file(), "{name}/{f}");
+        }
+    }
+    let index = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert_eq!(index.matches("thumb.svg").count(), 4);
+    // Unchanged inputs: nothing is redone.
+    let again = batch(&manifest, &out, &[]);
+    assert!(again.status.success());
+    assert!(
+        table(&out).iter().all(|(_, st, _)| st == "unchanged"),
+        "{:?}",
+        table(&out)
+    );
+    // One recording changes: only its row is designed again; --force redoes all.
+    let rec = dir.join("cohort/recordings/p001-left.csv");
+    let text = std::fs::read_to_string(&rec).unwrap();
+    std::fs::write(&rec, text.replacen(",0.0\n", ",1.0\n", 1)).unwrap();
+    batch(&manifest, &out, &[]);
+    let statuses: Vec<String> = table(&out).into_iter().map(|r| r.1).collect();
+    assert_eq!(
+        statuses,
+        ["designed", "unchanged", "unchanged", "unchanged"]
+    );
+    batch(&manifest, &out, &["--force"]);
+    assert!(table(&out).iter().all(|(_, st, _)| st == "designed"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_failing_row_is_recorded_and_the_others_go_on() {
+    let dir = scratch("failing");
+    let manifest = cohort(&dir, 2);
+    // No steps at all in one recording; not a CSV in another.
+    std::fs::write(
+        dir.join("cohort/recordings/p001-right.csv"),
+        "t,fv\n0,0\n1,0\n2,0\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("cohort/recordings/p002-left.csv"),
+        "not a csv at all",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let run = batch(&manifest, &out, &[]);
+    assert_eq!(run.status.code(), Some(3), "exit 3: some rows failed");
+    let rows = table(&out);
+    assert_eq!(
+        rows.iter().filter(|r| r.1 == "failed").count(),
+        2,
+        "{rows:?}"
+    );
+    assert!(!out.join("p001-right").exists() && !out.join("p002-left").exists());
+    let csv = std::fs::read_to_string(out.join("cohort.csv")).unwrap();
+    assert!(
+        csv.contains("line 3 column recording") && csv.contains("no stance phase"),
+        "{csv}"
+    );
+    assert!(csv.contains("line 4 column recording"), "{csv}");
+    assert!(out.join("p001-left/report.html").is_file());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn three_shards_merged_equal_the_unsharded_run() {
+    let dir = scratch("shards");
+    let manifest = cohort(&dir, 2);
+    let whole = dir.join("whole");
+    assert!(batch(&manifest, &whole, &[]).status.success());
+    let mut shards = Vec::new();
+    for k in 0..3 {
+        let d = dir.join(format!("s{k}"));
+        let r = batch(&manifest, &d, &["--shard", &format!("{k}/3")]);
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        shards.push(s(&d));
+    }
+    let merged = dir.join("merged");
+    let mut args = vec!["batch", "merge"];
+    args.extend(shards.iter().map(String::as_str));
+    let m = s(&merged);
+    args.extend(["-o", &m]);
+    let r = kinshape(&args);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert_eq!(table(&merged), table(&whole));
+    let index = std::fs::read_to_string(merged.join("index.html")).unwrap();
+    assert!(
+        index.contains("../s1/"),
+        "links point into the shard folders"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn per_step_designs_one_wheel_per_stance() {
+    let dir = scratch("steps");
+    let manifest = cohort(&dir, 1);
+    let out = dir.join("out");
+    assert!(batch(&manifest, &out, &["--per-step"]).status.success());
+    let rows = table(&out);
+    assert_eq!(rows.len(), 8, "4 steps on each side: {rows:?}");
+    assert!(rows.iter().any(|r| r.0 == "p001-right-step4"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_manifests_and_templates_are_refused_naming_the_line_and_column() {
+    let dir = scratch("bad");
+    let manifest = cohort(&dir, 1);
+    let good = std::fs::read_to_string(&manifest).unwrap();
+    let cases: Vec<(&str, String, &str)> = vec![
+        (
+            "missing column",
+            good.replace("recording", "file"),
+            "recording: missing column",
+        ),
+        (
+            "duplicate",
+            format!("{good}{}", good.lines().nth(1).unwrap()),
+            "line 4 column id",
+        ),
+        (
+            "missing recording",
+            good.replace("p001-left.csv", "nobody.csv"),
+            "line 2 column recording",
+        ),
+        (
+            "unsafe id",
+            good.replacen("p001", "../x", 1),
+            "line 2 column id",
+        ),
+    ];
+    for (name, text, needle) in cases {
+        let m = dir.join("cohort/bad.csv");
+        std::fs::write(&m, text).unwrap();
+        let out = dir.join(format!("out-{}", name.replace(' ', "-")));
+        let r = batch(&m, &out, &[]);
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{name}: {err}");
+        assert!(
+            err.contains(needle) && err.trim().lines().count() == 1,
+            "{name}: {err}"
+        );
+        assert!(!out.exists(), "{name}: nothing written");
+    }
+    // An unknown placeholder in the template.
+    let template = dir.join("t.json");
+    std::fs::write(
+        &template,
+        std::fs::read_to_string(root().join("problems/gems_cohort.json"))
+            .unwrap()
+            .replace("{{speed_m_s}}", "{{speed}}"),
+    )
+    .unwrap();
+    let r = kinshape(&[
+        "batch",
+        &s(&manifest),
+        "--template",
+        &s(&template),
+        "-o",
+        &s(&dir.join("o")),
+    ]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("{{speed}}") && err.contains("unknown placeholder"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
