@@ -94,7 +94,7 @@ pub fn motion_csv(t: &[f64], x: &[f64], noise: &mut Noise) -> String {
 pub fn write_examples(output: &mut Output, problems: &Path) -> Result<Vec<String>> {
     let mut noise = Noise::new(20161208);
     let ks1 = crate::problem::read_problem(&problems.join("paper_ks1.json"))?;
-    let run = crate::report::run_problem(&ks1, Some(crate::model::ModelKind::Exact))?;
+    let run = crate::trajectory::run_problem(&ks1, Some(crate::model::ModelKind::Exact))?;
     let (t, x): (Vec<f64>, Vec<f64>) = run.rows.iter().map(|r| (r.t, r.x)).unzip();
     let files = [
         ("wii_board.csv", wii_board_csv(800.0, 6.0, &mut noise)),

@@ -14,9 +14,9 @@ use crate::model::setup::AXLE_MASS;
 use crate::model::Rig;
 use crate::optim::{self, rms as residual_rms, Constraints, Group, LeastSquares, Settings};
 use crate::problem::Problem;
-use crate::report::run_problem;
-use crate::report::trajectory::Row;
-use crate::reproduce::sample;
+use crate::trajectory::run_problem;
+use crate::trajectory::sample;
+use crate::trajectory::Row;
 
 /// A model parameter `fit` can estimate.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]

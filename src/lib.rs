@@ -47,6 +47,7 @@ pub mod shape;
 pub mod signal;
 pub mod simulate;
 pub mod spec;
+pub mod trajectory;
 
 pub use error::{Error, Result};
 pub use scalar::Scalar;

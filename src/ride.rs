@@ -22,9 +22,9 @@ use crate::load::{read_two_columns, Load};
 use crate::model::{CarriedMass, ModelKind, Moves, Rig, Setup, GRAVITY};
 use crate::plate::{Plate, PlateSpec};
 use crate::problem::{Problem, ProblemSpec, StartSpec};
-use crate::report::run_problem;
-use crate::report::trajectory::Row;
 use crate::shape::{load_shape, AnyShape, ShapeSpec};
+use crate::trajectory::run_problem;
+use crate::trajectory::Row;
 
 /// One wheel of the board.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -32,7 +32,7 @@ fn noise(n: usize, sigma: f64) -> Vec<f64> {
 
 #[test]
 fn fit_recovers_friction_within_its_reported_uncertainty() {
-    let truth = kinshape::report::run_problem(&problem(TRUTH), None).unwrap();
+    let truth = kinshape::trajectory::run_problem(&problem(TRUTH), None).unwrap();
     let sigma = 5e-4;
     let e = noise(truth.rows.len(), sigma);
     let measured = Measured {

@@ -144,3 +144,42 @@ fn the_reader_sees_imports_and_groups() {
     g.insert("b".to_string(), BTreeSet::from(["a".to_string()]));
     assert!(cycle(&g, "a").is_some());
 }
+
+/// The layers of src/, lowest first: a module may import only modules of a
+/// lower layer. Reading top-down: the command line, the batch, the
+/// applications, the report, runs and channels, the validated problem, the
+/// simulation, the models, and below them the solver, the schema and the
+/// numerical pieces.
+const LAYERS: [&[&str]; 13] = [
+    &["scalar", "error", "optim", "signal"],
+    &["io", "output", "expr", "numeric", "integrate", "gait", "friction"],
+    &["load", "shape"],
+    &["geometry", "spec"],
+    &["plate"],
+    &["model", "inspect", "export"],
+    &["simulate"],
+    &["problem"],
+    &["trajectory"],
+    &["report"],
+    &["design", "fit", "ride", "reproduce", "examples"],
+    &["batch"],
+    &["cli"],
+];
+
+#[test]
+fn every_module_imports_only_modules_below_it() {
+    let g = graph();
+    let layer = |m: &str| LAYERS.iter().position(|l| l.contains(&m));
+    for (m, edges) in &g {
+        let Some(own) = layer(m) else {
+            panic!("module {m} is in no layer of tests/layering.rs: place it");
+        };
+        for n in edges {
+            let other = layer(n).unwrap_or(usize::MAX);
+            assert!(
+                other < own,
+                "{m} (layer {own}) imports {n} (layer {other}): imports must point down"
+            );
+        }
+    }
+}

@@ -139,7 +139,7 @@ proptest! {
         let spec: ProblemSpec = kinshape::io::parse_json(&text, "prop").unwrap();
         // A start in a hollow is refused, which is right; everything else must run clean.
         if let Ok(problem) = Problem::from_spec(spec, Path::new("."), "prop") {
-            let out = kinshape::report::run_problem(&problem, None).expect("a valid problem runs");
+            let out = kinshape::trajectory::run_problem(&problem, None).expect("a valid problem runs");
             for r in &out.rows {
                 prop_assert!([r.t, r.theta, r.x, r.v, r.a, r.kinetic, r.potential].iter().all(|v| v.is_finite()));
             }
@@ -186,7 +186,7 @@ proptest! {
             (_, Ok(problem)) => {
                 // Only the quick ones are run here; the floor bounds the rest.
                 if rtol >= 1e-9 {
-                    let out = kinshape::report::run_problem(&problem, None).unwrap();
+                    let out = kinshape::trajectory::run_problem(&problem, None).unwrap();
                     prop_assert!((out.summary.steps as f64) <= max);
                 }
             }
@@ -198,7 +198,7 @@ proptest! {
         if method < 2 && duration / dt <= 2e4 {
             let problem = Problem::from_spec(
                 kinshape::io::parse_json(&text, "prop").unwrap(), Path::new("."), "prop").unwrap();
-            let out = kinshape::report::run_problem(&problem, None).unwrap();
+            let out = kinshape::trajectory::run_problem(&problem, None).unwrap();
             prop_assert!(out.summary.steps as f64 <= (duration / dt).ceil() + 2.0);
         }
     }

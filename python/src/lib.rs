@@ -21,8 +21,8 @@ use kinshape::optim::{Iteration, Observer};
 use kinshape::output::Output;
 use kinshape::plate::PlateSpec;
 use kinshape::problem::{Problem, ProblemSpec};
-use kinshape::report::trajectory::{Row, SimOutput};
 use kinshape::shape::{build_shape, read_shape_file, shape_file_json, AnyShape, Shape, ShapeSpec};
+use kinshape::trajectory::{Row, SimOutput};
 
 /// kinshape's error as the Python exception `kinshape.KinshapeError`.
 fn raise(py: Python<'_>, e: Error) -> PyErr {
@@ -243,7 +243,7 @@ fn run(problem: &Problem, model: Option<&str>) -> kinshape::Result<SimOutput> {
             ))
         }
     };
-    kinshape::report::run_problem(problem, kind)
+    kinshape::trajectory::run_problem(problem, kind)
 }
 
 /// Simulate: (summary JSON, flat rows). `report` names a report.html to write.
@@ -358,10 +358,10 @@ fn design<'py>(
         let outcome = solve_prepared(&prepared, ObserverRef(observer_ref))?;
         let design = &prepared.design;
         let mut files = Output::files();
-        kinshape::report::design::write_design(&mut files, design, &outcome)?;
+        kinshape::design::report::write_design(&mut files, design, &outcome)?;
         let html = files.take("report.html").unwrap_or_default();
-        let designed = kinshape::report::design::designed_problem(design, &outcome);
-        let run = kinshape::report::run_problem(&designed, None)?;
+        let designed = kinshape::design::report::designed_problem(design, &outcome);
+        let run = kinshape::trajectory::run_problem(&designed, None)?;
         Ok((
             kinshape::io::to_json_pretty(&outcome.summary)?,
             PyShape {

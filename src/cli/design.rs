@@ -5,11 +5,11 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
+use crate::design::report::write_design;
 use crate::design::{describe_error, prepare, solve_prepared};
 use crate::error::Result;
 use crate::output::Output;
 use crate::problem::{read_problem, Problem, ProblemSpec};
-use crate::report::design::write_design;
 
 const AFTER: &str =
     "The problem file is a simulate problem with a `design` section (see the README): design

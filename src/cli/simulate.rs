@@ -8,8 +8,8 @@ use crate::error::Result;
 use crate::model::ModelKind;
 use crate::output::Output;
 use crate::problem::read_problem;
-use crate::report::run_problem;
 use crate::report::write::{write_simulation, ReactionLoad};
+use crate::trajectory::run_problem;
 
 const AFTER: &str =
     "Writes DIR/trajectory.csv (t s, theta rad, x m, v m/s, a m/s², a_eq22 m/s², phi rad,

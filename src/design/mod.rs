@@ -4,6 +4,7 @@
 pub mod build;
 pub mod determined;
 pub mod problem;
+pub mod report;
 pub mod warm_start;
 
 pub use crate::spec::DesignSpec;

@@ -9,8 +9,8 @@
 
 use std::fmt::Write as _;
 
-use super::trajectory::Row;
 use crate::shape::{AnyShape, Shape};
+use crate::trajectory::Row;
 
 /// Which rig the animation draws.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

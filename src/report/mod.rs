@@ -1,10 +1,7 @@
-//! Turning runs into things people read: trajectories with units, summaries,
-//! CSV files and SVG plots.
+//! Turning runs into things people read: CSV files, SVG plots, summary
+//! tables with units and the self-contained report.html. Runs themselves
+//! come from [`crate::trajectory`]; the design report is `design::report`.
 
-pub mod design;
 pub mod html;
 pub mod plots;
-pub mod trajectory;
 pub mod write;
-
-pub use trajectory::{run_problem, Row, SimOutput, Summary};

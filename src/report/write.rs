@@ -6,11 +6,11 @@ use crate::load::Load;
 
 use super::html::{report_html, Page, Scene};
 use super::plots::{fold_onto, line_plot, line_plot_with_bands, Band, Series};
-use super::trajectory::{Row, SimOutput, Summary};
 use crate::error::Result;
 use crate::io::to_json_pretty;
 use crate::output::Output;
 use crate::shape::{AnyShape, Shape};
+use crate::trajectory::{Row, SimOutput, Summary};
 
 /// Column names of trajectory.csv, in order.
 pub const COLUMNS: &str = "t,theta,x,v,a,a_eq22,phi,omega,rate,kinetic,potential,work_applied,work_friction,energy_balance";

@@ -11,8 +11,8 @@ use crate::error::{Error, Result};
 use crate::friction::Treatment;
 use crate::model::ModelKind;
 use crate::problem::{IntegratorKind, IntegratorSpec, Problem, ProblemSpec};
-use crate::report::trajectory::Channel;
-use crate::report::{run_problem, Row, SimOutput};
+use crate::trajectory::Channel;
+use crate::trajectory::{run_problem, sample, Row, SimOutput};
 
 /// A digitised figure: named columns over time, None where not drawn.
 #[derive(Debug, Clone)]
@@ -74,21 +74,6 @@ impl Curves {
             })
             .unwrap_or_default()
     }
-}
-
-/// Linear interpolation of a channel of a run at t (None outside the run).
-pub fn sample(rows: &[Row], t: f64, channel: fn(&Row) -> f64) -> Option<f64> {
-    let i = rows.partition_point(|r| r.t <= t);
-    if i == 0 || i > rows.len() || (i == rows.len() && t > rows[rows.len() - 1].t + 1e-9) {
-        return (i == rows.len() && (t - rows[i - 1].t).abs() < 1e-9)
-            .then(|| channel(&rows[i - 1]));
-    }
-    if i == rows.len() {
-        return Some(channel(&rows[i - 1]));
-    }
-    let (a, b) = (&rows[i - 1], &rows[i]);
-    let w = (t - a.t) / (b.t - a.t);
-    Some(channel(a) + w * (channel(b) - channel(a)))
 }
 
 /// RMS difference between a run's channel and a curve, over the curve's

@@ -8,7 +8,7 @@ use super::{variant_dir, Curves, Outcome};
 use crate::error::Result;
 use crate::output::Output;
 use crate::report::plots::{line_plot, Series};
-use crate::report::trajectory::{first_zero, Channel, Row};
+use crate::trajectory::{first_zero, Channel, Row};
 
 fn fmt(v: Option<f64>, digits: usize) -> String {
     v.map_or("—".into(), |v| format!("{v:.digits$}"))

@@ -1,13 +1,13 @@
 //! Writing a design run: shape.json, trajectory.csv, summary.json and plots
 //! of target against achieved.
 
-use super::plots::{line_plot, line_plot_with_bands, Series};
-use super::write::trajectory_csv;
-use super::write::{radius_mm, swept_bands, SWEPT_LABEL};
-use crate::design::{describe_error, DesignOutcome, DesignProblem, TargetKind};
+use super::{describe_error, DesignOutcome, DesignProblem, TargetKind};
 use crate::error::Result;
 use crate::io::to_json_pretty;
 use crate::output::Output;
+use crate::report::plots::{line_plot, line_plot_with_bands, Series};
+use crate::report::write::trajectory_csv;
+use crate::report::write::{radius_mm, swept_bands, SWEPT_LABEL};
 use crate::shape::shape_file_json;
 
 /// A channel's name, target points and achieved points.
@@ -203,7 +203,7 @@ pub fn write_design(
     outcome: &DesignOutcome,
 ) -> Result<()> {
     let summary = to_json_pretty(&outcome.summary)?;
-    let trajectory = super::run_problem(&designed_problem(design, outcome), None)?;
+    let trajectory = crate::trajectory::run_problem(&designed_problem(design, outcome), None)?;
     let mut plots = Vec::new();
     for (i, (channel, target, achieved)) in target_series(design, outcome).into_iter().enumerate() {
         let svg = line_plot(
@@ -256,18 +256,18 @@ pub fn write_design(
             SWEPT_LABEL,
         )?,
     ));
-    let load = super::write::ReactionLoad::of(
+    let load = crate::report::write::ReactionLoad::of(
         &design.problem.setup.fv,
         design.release(&outcome.p),
         design.duration,
     );
     plots.push((
         "force.svg".into(),
-        super::write::reaction_plot(&[("designed", &outcome.shape)], &load, &bands)?,
+        crate::report::write::reaction_plot(&[("designed", &outcome.shape)], &load, &bands)?,
     ));
     let mut table = design_table(&outcome.summary);
     table.extend(
-        super::write::summary_table(&trajectory.summary)
+        crate::report::write::summary_table(&trajectory.summary)
             .into_iter()
             .map(|(k, v)| (format!("designed shape: {k}"), v)),
     );
@@ -275,13 +275,13 @@ pub fn write_design(
         .iter()
         .map(|(n, svg)| (n.trim_end_matches(".svg").to_string(), svg.clone()))
         .collect();
-    for (n, svg) in super::write::plots(&trajectory)? {
+    for (n, svg) in crate::report::write::plots(&trajectory)? {
         figures.push((
             format!("designed shape: {}", n.trim_end_matches(".svg")),
             svg,
         ));
     }
-    let html = super::write::run_page(
+    let html = crate::report::write::run_page(
         &design.problem.name,
         &trajectory,
         &outcome.shape,

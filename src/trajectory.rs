@@ -341,3 +341,18 @@ fn summarise(
         notes,
     }
 }
+
+/// Linear interpolation of a channel of a run at t (None outside the run).
+pub fn sample(rows: &[Row], t: f64, channel: fn(&Row) -> f64) -> Option<f64> {
+    let i = rows.partition_point(|r| r.t <= t);
+    if i == 0 || i > rows.len() || (i == rows.len() && t > rows[rows.len() - 1].t + 1e-9) {
+        return (i == rows.len() && (t - rows[i - 1].t).abs() < 1e-9)
+            .then(|| channel(&rows[i - 1]));
+    }
+    if i == rows.len() {
+        return Some(channel(&rows[i - 1]));
+    }
+    let (a, b) = (&rows[i - 1], &rows[i]);
+    let w = (t - a.t) / (b.t - a.t);
+    Some(channel(a) + w * (channel(b) - channel(a)))
+}
