@@ -14,9 +14,9 @@ use crate::model::setup::AXLE_MASS;
 use crate::model::Rig;
 use crate::optim::{self, rms as residual_rms, Constraints, Group, LeastSquares, Settings};
 use crate::problem::Problem;
+use crate::spec::design::Channel;
 use crate::trajectory::run_problem;
 use crate::trajectory::sample;
-use crate::trajectory::Row;
 
 /// A model parameter `fit` can estimate.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -111,22 +111,19 @@ impl std::str::FromStr for Parameter {
 pub struct Measured {
     pub t: Vec<f64>,
     pub value: Vec<f64>,
-    pub channel: fn(&Row) -> f64,
+    pub channel: Channel,
 }
 
 impl Measured {
     /// Samples of one named channel: `x` (m), `v` (m/s), `a` (m/s²) or
     /// `theta` (rad); any other name is refused. Times strictly increasing.
     pub fn of_channel(t: Vec<f64>, value: Vec<f64>, channel: &str) -> Result<Measured> {
-        let channel: fn(&Row) -> f64 = match channel {
-            "x" => |r| r.x,
-            "v" => |r| r.v,
-            "a" => |r| r.a,
-            "theta" => |r| r.theta,
-            other => {
+        let channel = match Channel::from_name(channel) {
+            Some(c @ (Channel::X | Channel::V | Channel::A | Channel::Theta)) => c,
+            _ => {
                 return Err(field_error(
                     "channel",
-                    format!("expected x, v, a or theta, got \"{other}\""),
+                    format!("expected x, v, a or theta, got \"{channel}\""),
                 ))
             }
         };
@@ -326,7 +323,12 @@ impl LeastSquares for FitProblem {
             return nan();
         };
         // Past the end of a run (stopped by an edge or at rest) the state is held.
-        let last = out.rows.last().map_or(f64::NAN, self.measured.channel);
+        let channel = self.measured.channel;
+        let last = out
+            .rows
+            .last()
+            .and_then(|r| r.channel(channel))
+            .unwrap_or(f64::NAN);
         self.measured
             .t
             .iter()
@@ -505,9 +507,9 @@ pub fn derive(
     let (t, x) = crate::signal::resample(&measured.t, &measured.value, dt);
     let v =
         crate::signal::filtfilt_lowpass(&crate::signal::differentiate(&x, dt), cutoff_hz, rate_hz);
-    let (value, channel): (Vec<f64>, fn(&Row) -> f64) = match channel {
-        "v" => (v, |r| r.v),
-        "a" => (crate::signal::differentiate(&v, dt), |r| r.a),
+    let (value, channel) = match channel {
+        "v" => (v, Channel::V),
+        "a" => (crate::signal::differentiate(&v, dt), Channel::A),
         other => {
             return Err(field_error(
                 "--derive",
@@ -529,11 +531,10 @@ pub fn read_measured(path: &Path, time_column: &str, column: &str) -> Result<Mea
         column,
         true,
     )?;
-    let channel: fn(&Row) -> f64 = match column {
-        "v" => |r| r.v,
-        "a" => |r| r.a,
-        "theta" => |r| r.theta,
-        _ => |r| r.x,
+    // The column is compared with the run's x unless it names v, a or theta.
+    let channel = match Channel::from_name(column) {
+        Some(c @ (Channel::V | Channel::A | Channel::Theta)) => c,
+        _ => Channel::X,
     };
     Ok(Measured { t, value, channel })
 }

@@ -6,11 +6,10 @@ use crate::error::{Error, Result};
 use crate::friction::Treatment;
 use crate::model::{Model, ModelKind};
 use crate::problem::Problem;
+use crate::scalar::Scalar;
 use crate::shape::Shape;
 use crate::simulate::{initial_state, simulate, Dynamics, Run, Sample, StopReason};
-
-/// A channel of a row (x, v, a, …).
-pub type Channel = fn(&Row) -> f64;
+use crate::spec::design::Channel;
 
 /// One output row (SI units; see the README for the columns).
 #[derive(Debug, Clone, Copy, Serialize)]
@@ -40,6 +39,20 @@ pub struct Row {
 }
 
 impl Row {
+    /// The row's value of `channel` (x in the direction of travel, as the
+    /// row holds it); `None` for d²θ/dt², which rows do not keep.
+    pub fn channel(&self, channel: Channel) -> Option<f64> {
+        match channel {
+            Channel::X => Some(self.x),
+            Channel::V => Some(self.v),
+            Channel::A => Some(self.a),
+            Channel::Theta => Some(self.theta),
+            Channel::Omega => Some(self.omega),
+            Channel::Phi => Some(self.phi),
+            Channel::ThetaDdot => None,
+        }
+    }
+
     /// The channels in the order of trajectory.csv's columns.
     pub fn values(&self) -> [f64; 14] {
         [
@@ -343,7 +356,8 @@ fn summarise(
 }
 
 /// Linear interpolation of a channel of a run at t (None outside the run).
-pub fn sample(rows: &[Row], t: f64, channel: fn(&Row) -> f64) -> Option<f64> {
+pub fn sample(rows: &[Row], t: f64, channel: Channel) -> Option<f64> {
+    let channel = |r: &Row| r.channel(channel).unwrap_or(0.0);
     let i = rows.partition_point(|r| r.t <= t);
     if i == 0 || i > rows.len() || (i == rows.len() && t > rows[rows.len() - 1].t + 1e-9) {
         return (i == rows.len() && (t - rows[i - 1].t).abs() < 1e-9)
@@ -355,4 +369,51 @@ pub fn sample(rows: &[Row], t: f64, channel: fn(&Row) -> f64) -> Option<f64> {
     let (a, b) = (&rows[i - 1], &rows[i]);
     let w = (t - a.t) / (b.t - a.t);
     Some(channel(a) + w * (channel(b) - channel(a)))
+}
+
+/// The value of `channel` at a sample of a run, on any scalar (dual numbers
+/// for the design Jacobian): x, θ and φ from the state, v, a, dθ/dt and
+/// d²θ/dt² from the dynamics there (a stuck sample has no acceleration).
+pub fn channel_value<D: Scalar>(
+    channel: Channel,
+    dynamics: &Dynamics<D>,
+    shape: &dyn Shape<D>,
+    s: &Sample<D>,
+) -> D {
+    let (theta, rate) = (s.y[0], s.y[1]);
+    match channel {
+        Channel::X => s.y[2],
+        Channel::Theta => theta,
+        Channel::Phi => crate::model::contact::contact(shape, theta).phi(),
+        _ => {
+            let (f, accel, _) = dynamics.evaluate(D::from(s.t), theta, rate);
+            let accel = if s.stuck { D::zero() } else { accel };
+            match channel {
+                Channel::V => f.lever * rate,
+                Channel::Omega => f.theta_rate,
+                Channel::A => f.lever_rate * f.theta_rate * rate + f.lever * accel,
+                _ => theta_ddot(dynamics.model, shape, theta, rate, accel, f.theta_rate),
+            }
+        }
+    }
+}
+
+/// d²θ/dt²: −q̈ for the paper model; for the exact model θ̇ = −q̇/κ, so
+/// θ̈ = −q̈/κ + q̇ κ' θ̇/κ² with κ' = ψ''.
+fn theta_ddot<D: Scalar>(
+    model: &dyn Model<D>,
+    shape: &dyn Shape<D>,
+    theta: D,
+    rate: D,
+    accel: D,
+    theta_rate: D,
+) -> D {
+    match model.kind() {
+        ModelKind::Paper => -accel,
+        ModelKind::Exact => {
+            let r = shape.radius(theta);
+            let kappa = crate::geometry::convexity(&r);
+            -accel / kappa + rate * crate::geometry::psi_second(&r) * theta_rate / (kappa * kappa)
+        }
+    }
 }

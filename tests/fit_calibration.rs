@@ -38,7 +38,7 @@ fn fit_recovers_friction_within_its_reported_uncertainty() {
     let measured = Measured {
         t: truth.rows.iter().map(|r| r.t).collect(),
         value: truth.rows.iter().zip(&e).map(|(r, e)| r.x + e).collect(),
-        channel: |r| r.x,
+        channel: kinshape::spec::design::Channel::X,
     };
     let guess = TRUTH.replace(
         r#""mu_s": 0.35, "mu_k": 0.125, "c_f": 9.0"#,

@@ -152,7 +152,15 @@ fn the_reader_sees_imports_and_groups() {
 /// numerical pieces.
 const LAYERS: [&[&str]; 13] = [
     &["scalar", "error", "optim", "signal"],
-    &["io", "output", "expr", "numeric", "integrate", "gait", "friction"],
+    &[
+        "io",
+        "output",
+        "expr",
+        "numeric",
+        "integrate",
+        "gait",
+        "friction",
+    ],
     &["load", "shape"],
     &["geometry", "spec"],
     &["plate"],

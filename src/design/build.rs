@@ -11,7 +11,7 @@ use crate::plate::PlateQuadrature;
 use crate::problem::Problem;
 use crate::shape::{load_shape, Shape};
 use crate::simulate::{initial_state, simulate_at, Dynamics};
-use crate::spec::design::{ChannelName, DesignSpec, TargetSpec};
+use crate::spec::design::{Channel, DesignSpec, TargetSpec};
 
 const TAU: f64 = std::f64::consts::TAU;
 /// Most knots accepted.
@@ -528,7 +528,7 @@ fn target(problem: &Problem, spec: &TargetSpec, from: f64, to: f64) -> Result<Ta
 fn simulate_reference(
     problem: &Problem,
     reference: &crate::shape::ShapeSpec,
-    channel: ChannelName,
+    channel: Channel,
     times: &[f64],
 ) -> Result<Vec<f64>> {
     let shape = load_shape(reference, &problem.base, "", "simulate")?;
@@ -558,7 +558,7 @@ fn simulate_reference(
         .map(|t| {
             let i = run.samples.partition_point(|s| s.t < t - 1e-9);
             let s = run.samples.get(i).unwrap_or(&run.end);
-            super::problem::channel_value(channel, &dynamics, shape, s)
+            crate::trajectory::channel_value(channel, &dynamics, shape, s)
         })
         .collect())
 }

@@ -11,7 +11,7 @@ use nalgebra::DMatrix;
 use num_dual::DualSVec64;
 use rayon::prelude::*;
 
-use crate::model::{self, Model, ModelKind, ModelParts, Setup};
+use crate::model::{self, ModelKind, ModelParts, Setup};
 use crate::numeric::spline::SplineBasis;
 use crate::optim::{Constraints, Group, LeastSquares};
 use crate::plate::{properties, Plate, PlateQuadrature};
@@ -19,7 +19,8 @@ use crate::problem::Problem;
 use crate::scalar::Scalar;
 use crate::shape::{LogSpline, Shape};
 use crate::simulate::{initial_state, simulate_at, Dynamics, Run, RunSettings, Sample, StopReason};
-use crate::spec::design::{ChannelName, ConstraintSpec};
+use crate::spec::design::{Channel, ConstraintSpec};
+use crate::trajectory::channel_value;
 
 /// Directions per dual pass: two passes of 8 for the common 16 knots run in
 /// parallel on two cores.
@@ -39,13 +40,13 @@ pub struct Scenario {
 pub enum TargetKind {
     /// A channel at given times.
     Series {
-        channel: ChannelName,
+        channel: Channel,
         times: Vec<f64>,
         values: Vec<f64>,
     },
     /// A channel at the end of the run (or at a time).
     Final {
-        channel: ChannelName,
+        channel: Channel,
         at: Option<f64>,
         value: f64,
     },
@@ -58,18 +59,6 @@ pub enum TargetKind {
 pub struct Target {
     pub kind: TargetKind,
     pub weight: f64,
-}
-
-/// The SI unit of a channel.
-pub fn channel_unit(channel: ChannelName) -> &'static str {
-    match channel {
-        ChannelName::X => "m",
-        ChannelName::V => "m/s",
-        ChannelName::A => "m/s²",
-        ChannelName::Theta | ChannelName::Phi => "rad",
-        ChannelName::Omega => "rad/s",
-        ChannelName::ThetaDdot => "rad/s²",
-    }
 }
 
 /// The assembled design problem.
@@ -101,7 +90,7 @@ impl DesignProblem {
         let mut units = self.targets.iter().map(|t| {
             let unit = match &t.kind {
                 TargetKind::Series { channel, .. } | TargetKind::Final { channel, .. } => {
-                    channel_unit(*channel)
+                    channel.unit()
                 }
                 TargetKind::Force { .. } => "Fr/Fv",
             };
@@ -406,51 +395,6 @@ impl DesignProblem {
             }
         }
         (values, jac)
-    }
-}
-
-/// The value of a channel at a sample.
-pub fn channel_value<D: Scalar>(
-    channel: ChannelName,
-    dynamics: &Dynamics<D>,
-    shape: &dyn Shape<D>,
-    s: &Sample<D>,
-) -> D {
-    let (theta, rate) = (s.y[0], s.y[1]);
-    match channel {
-        ChannelName::X => s.y[2],
-        ChannelName::Theta => theta,
-        ChannelName::Phi => crate::model::contact::contact(shape, theta).phi(),
-        _ => {
-            let (f, accel, _) = dynamics.evaluate(D::from(s.t), theta, rate);
-            let accel = if s.stuck { D::zero() } else { accel };
-            match channel {
-                ChannelName::V => f.lever * rate,
-                ChannelName::Omega => f.theta_rate,
-                ChannelName::A => f.lever_rate * f.theta_rate * rate + f.lever * accel,
-                _ => theta_ddot(dynamics.model, shape, theta, rate, accel, f.theta_rate),
-            }
-        }
-    }
-}
-
-/// d²θ/dt²: −q̈ for the paper model; for the exact model θ̇ = −q̇/κ, so
-/// θ̈ = −q̈/κ + q̇ κ' θ̇/κ² with κ' = ψ''.
-fn theta_ddot<D: Scalar>(
-    model: &dyn Model<D>,
-    shape: &dyn Shape<D>,
-    theta: D,
-    rate: D,
-    accel: D,
-    theta_rate: D,
-) -> D {
-    match model.kind() {
-        ModelKind::Paper => -accel,
-        ModelKind::Exact => {
-            let r = shape.radius(theta);
-            let kappa = crate::geometry::convexity(&r);
-            -accel / kappa + rate * crate::geometry::psi_second(&r) * theta_rate / (kappa * kappa)
-        }
     }
 }
 

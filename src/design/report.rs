@@ -9,9 +9,10 @@ use crate::report::plots::{line_plot, line_plot_with_bands, Series};
 use crate::report::write::trajectory_csv;
 use crate::report::write::{radius_mm, swept_bands, SWEPT_LABEL};
 use crate::shape::shape_file_json;
+use crate::spec::design::Channel;
 
-/// A channel's name, target points and achieved points.
-pub type SeriesPlot = (String, Vec<(f64, f64)>, Vec<(f64, f64)>);
+/// A channel, its target points and its achieved points.
+pub type SeriesPlot = (Channel, Vec<(f64, f64)>, Vec<(f64, f64)>);
 
 /// Target and achieved values of each series target for the first scenario.
 pub fn target_series(design: &DesignProblem, outcome: &DesignOutcome) -> Vec<SeriesPlot> {
@@ -40,7 +41,7 @@ pub fn target_series(design: &DesignProblem, outcome: &DesignOutcome) -> Vec<Ser
                     })
                     .collect();
                 out.push((
-                    format!("{channel:?}").to_lowercase(),
+                    *channel,
                     times.iter().copied().zip(values.iter().copied()).collect(),
                     achieved,
                 ));
@@ -51,18 +52,6 @@ pub fn target_series(design: &DesignProblem, outcome: &DesignOutcome) -> Vec<Ser
         }
     }
     out
-}
-
-fn units(channel: &str) -> &'static str {
-    match channel {
-        "x" => "x (m)",
-        "v" => "v (m/s)",
-        "a" => "a (m/s²)",
-        "theta" => "θ (rad)",
-        "omega" => "dθ/dt (rad/s)",
-        "phi" => "φ (rad)",
-        _ => "d²θ/dt² (rad/s²)",
-    }
 }
 
 /// The design summary as (quantity, value with unit) rows.
@@ -209,7 +198,7 @@ pub fn write_design(
         let svg = line_plot(
             &format!("{}: target against achieved", design.problem.name),
             "t (s)",
-            units(&channel),
+            channel.axis_label(),
             &[
                 Series {
                     label: "target",
@@ -223,7 +212,7 @@ pub fn write_design(
                 },
             ],
         )?;
-        plots.push((format!("target_{i}_{channel}.svg"), svg));
+        plots.push((format!("target_{i}_{}.svg", channel.name()), svg));
     }
     // Every load case's swept arc, so the shaded part is what the targets shaped.
     let arcs: Vec<(f64, f64)> = outcome

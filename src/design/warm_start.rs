@@ -11,13 +11,13 @@ use super::problem::{DesignProblem, TargetKind};
 use crate::geometry::support_distance;
 use crate::model::{Moves, Rig};
 use crate::shape::Shape;
-use crate::spec::design::ChannelName;
+use crate::spec::design::Channel;
 
 /// Warm-start parameters, or None without an x target to work from.
 pub fn warm_start(design: &DesignProblem, p0: &[f64]) -> Option<Vec<f64>> {
     let (times, xs) = design.targets.iter().find_map(|t| match &t.kind {
         TargetKind::Series {
-            channel: ChannelName::X,
+            channel: Channel::X,
             times,
             values,
         } if times.len() >= 5 => Some((times.clone(), values.clone())),

@@ -11,7 +11,7 @@ use crate::error::{Error, Result};
 use crate::friction::Treatment;
 use crate::model::ModelKind;
 use crate::problem::{IntegratorKind, IntegratorSpec, Problem, ProblemSpec};
-use crate::trajectory::Channel;
+use crate::spec::design::Channel;
 use crate::trajectory::{run_problem, sample, Row, SimOutput};
 
 /// A digitised figure: named columns over time, None where not drawn.
@@ -81,7 +81,7 @@ impl Curves {
 pub fn rms(
     rows: &[Row],
     curve: &[(f64, f64)],
-    channel: fn(&Row) -> f64,
+    channel: Channel,
     offset: f64,
 ) -> Option<(f64, usize)> {
     let diffs: Vec<f64> = curve
@@ -286,12 +286,12 @@ pub fn variants(dir: &Path) -> Result<Vec<Variant>> {
 }
 
 const FIG8: [(&str, Channel); 6] = [
-    ("x_model_m", |r| r.x),
-    ("v_model_m_s", |r| r.v),
-    ("a_model_m_s2", |r| r.a),
-    ("x_measured_m", |r| r.x),
-    ("v_measured_m_s", |r| r.v),
-    ("a_measured_m_s2", |r| r.a),
+    ("x_model_m", Channel::X),
+    ("v_model_m_s", Channel::V),
+    ("a_model_m_s2", Channel::A),
+    ("x_measured_m", Channel::X),
+    ("v_measured_m_s", Channel::V),
+    ("a_measured_m_s2", Channel::A),
 ];
 
 /// Run every variant and compare with the digitised figures in `data`.
@@ -321,7 +321,7 @@ pub fn run_all(dir: &Path, data: &Path, progress: &dyn Fn(&str)) -> Result<Vec<O
             let col = format!("a_sim_{which}_KS_boost_m_s2");
             let points = fig14.points(&col);
             let offset = points.first().map_or(0.0, |p| p.0);
-            rms(&output.rows, &points, |r| r.a, offset)
+            rms(&output.rows, &points, Channel::A, offset)
                 .map(|(e, n)| vec![(col, e, n)])
                 .unwrap_or_default()
         };

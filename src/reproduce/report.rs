@@ -8,7 +8,8 @@ use super::{variant_dir, Curves, Outcome};
 use crate::error::Result;
 use crate::output::Output;
 use crate::report::plots::{line_plot, Series};
-use crate::trajectory::{first_zero, Channel, Row};
+use crate::spec::design::Channel;
+use crate::trajectory::{first_zero, Row};
 
 fn fmt(v: Option<f64>, digits: usize) -> String {
     v.map_or("—".into(), |v| format!("{v:.digits$}"))
@@ -187,12 +188,13 @@ fn conclusions(out: &mut String, outcomes: &[&Outcome]) {
 }
 
 fn overlay(output: &mut Output, case: &str, fig: &Curves, outcomes: &[&Outcome]) -> Result<()> {
-    let channels: [(&str, &str, &str, Channel); 3] = [
-        ("x", "travel", "x (m)", |r| r.x),
-        ("v", "velocity", "v (m/s)", |r| r.v),
-        ("a", "acceleration", "a (m/s²)", |r| r.a),
+    let channels = [
+        ("travel", Channel::X),
+        ("velocity", Channel::V),
+        ("acceleration", Channel::A),
     ];
-    for (name, title, unit_label, channel) in channels {
+    for (title, channel) in channels {
+        let (name, unit_label) = (channel.name(), channel.axis_label());
         let mut series = vec![
             Series {
                 label: "Fig 8 measured",
@@ -208,7 +210,12 @@ fn overlay(output: &mut Output, case: &str, fig: &Curves, outcomes: &[&Outcome])
         for o in outcomes {
             series.push(Series {
                 label: &o.variant.slug,
-                points: o.output.rows.iter().map(|r| (r.t, channel(r))).collect(),
+                points: o
+                    .output
+                    .rows
+                    .iter()
+                    .filter_map(|r| Some((r.t, r.channel(channel)?)))
+                    .collect(),
                 dashed: true,
             });
         }

@@ -62,10 +62,14 @@ pub enum Initial {
     WarmStart,
 }
 
-/// Channels a target can name.
+/// The channels of a run: what a target, a fit or a plot can name. The
+/// one channel type; values come from `trajectory::channel_value` (on any
+/// scalar, for design) or `trajectory::Row::channel` (f64 rows). x is the
+/// raw travel of the model coordinate (the report's rows are turned to the
+/// direction of travel, see `Summary::travel_direction`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
-pub enum ChannelName {
+pub enum Channel {
     /// Output travel, m.
     X,
     /// m/s
@@ -80,6 +84,62 @@ pub enum ChannelName {
     ThetaDdot,
     /// Body rotation φ = −(θ + ψ), rad: e.g. a crutch's angle.
     Phi,
+}
+
+impl Channel {
+    /// Every channel, in the schema's order.
+    pub const ALL: [Channel; 7] = [
+        Channel::X,
+        Channel::V,
+        Channel::A,
+        Channel::Theta,
+        Channel::Omega,
+        Channel::ThetaDdot,
+        Channel::Phi,
+    ];
+
+    /// The name in problem files (`"x"`, `"theta_ddot"`, …).
+    pub fn name(self) -> &'static str {
+        match self {
+            Channel::X => "x",
+            Channel::V => "v",
+            Channel::A => "a",
+            Channel::Theta => "theta",
+            Channel::Omega => "omega",
+            Channel::ThetaDdot => "theta_ddot",
+            Channel::Phi => "phi",
+        }
+    }
+
+    /// The channel a name in problem files means.
+    pub fn from_name(name: &str) -> Option<Channel> {
+        Channel::ALL.into_iter().find(|c| c.name() == name)
+    }
+
+    /// The SI unit of its values.
+    pub fn unit(self) -> &'static str {
+        match self {
+            Channel::X => "m",
+            Channel::V => "m/s",
+            Channel::A => "m/s²",
+            Channel::Theta | Channel::Phi => "rad",
+            Channel::Omega => "rad/s",
+            Channel::ThetaDdot => "rad/s²",
+        }
+    }
+
+    /// A plot axis label with the unit: "x (m)", "dθ/dt (rad/s)".
+    pub fn axis_label(self) -> &'static str {
+        match self {
+            Channel::X => "x (m)",
+            Channel::V => "v (m/s)",
+            Channel::A => "a (m/s²)",
+            Channel::Theta => "θ (rad)",
+            Channel::Omega => "dθ/dt (rad/s)",
+            Channel::ThetaDdot => "d²θ/dt² (rad/s²)",
+            Channel::Phi => "φ (rad)",
+        }
+    }
 }
 
 /// Evenly spaced times from `from` to `to` (both included) every `step` s.
@@ -135,7 +195,7 @@ fn default_force_samples() -> usize {
 #[serde(deny_unknown_fields)]
 pub struct TargetSpec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub channel: Option<ChannelName>,
+    pub channel: Option<Channel>,
     #[serde(default = "one")]
     pub weight: f64,
     #[serde(default, skip_serializing_if = "Option::is_none")]
