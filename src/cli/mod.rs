@@ -37,7 +37,11 @@ Start here:
   kinshape shape                                    # the paper's back board wheel (eqs 31–33) → shape.json
   kinshape info shape.json                          # its mass, inertia, extremes, convexity
   kinshape simulate problems/paper_ks1.json -o out/ks1   # roll it: trajectory, summary, report.html
-  kinshape reproduce -o results/reproduction --force     # the paper's cases against its figures";
+  kinshape reproduce -o results/reproduction --force     # the paper's cases against its figures
+  kinshape example-data --cohort 40 -o cohort           # a synthetic cohort of force-plate walks
+  kinshape batch cohort/manifest.csv --template problems/gems_cohort.json -o out/cohort   # a wheel each
+
+From Python: pip install ./python, then `import kinshape` (see the README).";
 
 /// Top-level arguments.
 #[derive(Debug, Parser)]
