@@ -563,11 +563,9 @@ pub fn run_job(job: &Job, base: &Path, dir: &Path, force: bool) -> RowResult {
 
 /// Smallest and largest R of a shape, mm.
 fn radii(shape: &crate::shape::AnyShape) -> (f64, f64) {
-    use crate::shape::Shape;
-    Shape::<f64>::domain(shape)
-        .grid(721)
-        .map(|t| 1000.0 * Shape::<f64>::radius(shape, t).r)
-        .fold((f64::INFINITY, 0.0), |(a, b), r| (a.min(r), b.max(r)))
+    crate::report::write::radius_mm(shape)
+        .into_iter()
+        .fold((f64::INFINITY, 0.0), |(a, b), (_, r)| (a.min(r), b.max(r)))
 }
 
 /// `<K>/<N>`: run every N-th row starting at K (0 ≤ K < N).

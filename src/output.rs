@@ -47,23 +47,28 @@ fn deregister(path: &Path) {
     registry().retain(|p| p != path);
 }
 
+/// Delete a temporary file or a staging folder, if it is still there.
+fn remove_path(p: &Path) {
+    if p.is_dir() {
+        let _ = fs::remove_dir_all(p);
+    } else {
+        let _ = fs::remove_file(p);
+    }
+}
+
 /// Delete every registered temporary, staging folder and lock. Called by the
 /// command line's signal handler; it keeps the registry locked afterwards,
 /// so no rename can commit a file while the process exits.
 pub fn remove_temporaries() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
     let mut list = registry();
     for p in list.drain(..).rev() {
-        if p.is_dir() {
-            let _ = fs::remove_dir_all(&p);
-        } else {
-            let _ = fs::remove_file(&p);
-        }
+        remove_path(&p);
     }
     list
 }
 
-/// A folder holds files (or anything at all).
-fn is_busy(dir: &Path) -> Result<bool> {
+/// Whether a folder holds files (or anything at all).
+pub fn is_busy(dir: &Path) -> Result<bool> {
     Ok(fs::read_dir(dir)
         .map_err(|e| Error::io(dir.display(), &e))?
         .next()
@@ -229,11 +234,7 @@ struct Temporaries(Vec<PathBuf>);
 impl Drop for Temporaries {
     fn drop(&mut self) {
         for p in &self.0 {
-            if p.is_dir() {
-                let _ = fs::remove_dir_all(p);
-            } else {
-                let _ = fs::remove_file(p);
-            }
+            remove_path(p);
             deregister(p);
         }
     }

@@ -258,12 +258,7 @@ impl Problem {
     /// too narrow for validation's grid), the bad input it is, naming the
     /// load; `None` when the loads are finite and the failure is numerical.
     pub fn load_fault_near(&self, theta: f64, t: f64) -> Option<Error> {
-        let loads = [
-            ("setup.fv", Some(&self.setup.fv)),
-            ("setup.fh", self.setup.fh.as_ref()),
-        ];
-        for (field, load) in loads {
-            let Some(load) = load else { continue };
+        for (field, load) in loads(&self.setup) {
             for k in -200..=200 {
                 let at = (t + 1e-5 * k as f64).clamp(0.0, self.duration);
                 let f: f64 = load.eval(theta, at);
@@ -279,16 +274,16 @@ impl Problem {
     }
 }
 
+/// The setup's loads with their field paths: Fv, and Fh when given.
+fn loads(setup: &Setup) -> impl Iterator<Item = (&'static str, &crate::load::Load)> {
+    std::iter::once(("setup.fv", &setup.fv)).chain(setup.fh.as_ref().map(|f| ("setup.fh", f)))
+}
+
 /// Loads must be finite over the whole run: at the start angle for every
 /// time, and over the shape's range at the start and the end.
 fn check_loads(setup: &Setup, shape: &AnyShape, spec: &ProblemSpec) -> Result<()> {
     let domain = Shape::<f64>::domain(shape);
-    let loads = [
-        ("setup.fv", Some(&setup.fv)),
-        ("setup.fh", setup.fh.as_ref()),
-    ];
-    for (field, load) in loads {
-        let Some(load) = load else { continue };
+    for (field, load) in loads(setup) {
         let times = (0..=2000).map(|k| (spec.start.theta, spec.duration * k as f64 / 2000.0));
         let angles = domain
             .grid(512)

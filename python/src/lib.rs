@@ -358,10 +358,8 @@ fn design<'py>(
         let outcome = solve_prepared(&prepared, ObserverRef(observer_ref))?;
         let design = &prepared.design;
         let mut files = Output::files();
-        kinshape::design::report::write_design(&mut files, design, &outcome)?;
+        let run = kinshape::design::report::write_design(&mut files, design, &outcome)?;
         let html = files.take("report.html").unwrap_or_default();
-        let designed = kinshape::design::report::designed_problem(design, &outcome);
-        let run = kinshape::trajectory::run_problem(&designed, None)?;
         Ok((
             kinshape::io::to_json_pretty(&outcome.summary)?,
             PyShape {

@@ -220,18 +220,12 @@ pub(crate) fn run(args: BatchArgs) -> Result<()> {
 
 /// A batch folder may be resumed; any other folder that holds files is refused.
 fn prepare_folder(dir: &Path) -> Result<()> {
-    if dir.exists() {
-        let busy = std::fs::read_dir(dir)
-            .map_err(|e| Error::io(dir.display(), &e))?
-            .next()
-            .is_some();
-        if busy && !dir.join(MARKER).exists() {
-            return Err(Error::input(
-                dir.display().to_string(),
-                "",
-                "output folder holds files that are not a kinshape batch's; choose another with -o",
-            ));
-        }
+    if dir.exists() && crate::output::is_busy(dir)? && !dir.join(MARKER).exists() {
+        return Err(Error::input(
+            dir.display().to_string(),
+            "",
+            "output folder holds files that are not a kinshape batch's; choose another with -o",
+        ));
     }
     let mut out = Output::files();
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir.display(), &e))?;

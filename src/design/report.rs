@@ -185,12 +185,13 @@ pub fn designed_problem(
     problem
 }
 
-/// Add every output of a design run to `output`.
+/// Add every output of a design run to `output`; returns the designed
+/// shape's run (simulated once here, for trajectory.csv and the report).
 pub fn write_design(
     output: &mut Output,
     design: &DesignProblem,
     outcome: &DesignOutcome,
-) -> Result<()> {
+) -> Result<crate::trajectory::SimOutput> {
     let summary = to_json_pretty(&outcome.summary)?;
     let trajectory = crate::trajectory::run_problem(&designed_problem(design, outcome), None)?;
     let mut plots = Vec::new();
@@ -292,5 +293,5 @@ pub fn write_design(
     for (name, svg) in plots {
         output.add(name, svg);
     }
-    Ok(())
+    Ok(trajectory)
 }

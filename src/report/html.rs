@@ -96,31 +96,19 @@ pub const MAX_FRAMES: usize = 5000;
 
 /// The page.
 pub fn report_html(page: &Page) -> String {
+    // The animation's frames: every `stride`-th row, and the last.
     let stride = page.rows.len().div_ceil(MAX_FRAMES).max(1);
-    let frames: Vec<Row> = page
+    let last = page
         .rows
-        .iter()
-        .step_by(stride)
-        .chain(
-            page.rows
-                .last()
-                .filter(|_| (page.rows.len() - 1) % stride != 0),
-        )
-        .cloned()
-        .collect();
-    let page = &Page {
-        rows: &frames,
-        table: page.table.clone(),
-        plots: page.plots.clone(),
-        ..*page
-    };
+        .last()
+        .filter(|_| (page.rows.len() - 1) % stride != 0);
+    let frames: Vec<&Row> = page.rows.iter().step_by(stride).chain(last).collect();
     let (ox, oy) = outline_mm(page.shape);
     let arcs: Vec<String> = swept_arcs_mm(page.shape, page.rows)
         .into_iter()
         .map(|a| js_array(a.into_iter()))
         .collect();
-    let support: Vec<f64> = page
-        .rows
+    let support: Vec<f64> = frames
         .iter()
         .map(|r| {
             crate::geometry::support_distance(&Shape::<f64>::radius(page.shape, r.theta)) * 1000.0
@@ -166,13 +154,9 @@ pub fn report_html(page: &Page) -> String {
     let _ = writeln!(
         html,
         "const T = {}, X = {}, PHI = {}, P = {};",
-        js_array(page.rows.iter().map(|r| r.t)),
-        js_array(
-            page.rows
-                .iter()
-                .map(|r| r.x * page.travel_direction * 1000.0)
-        ),
-        js_array(page.rows.iter().map(|r| r.phi)),
+        js_array(frames.iter().map(|r| r.t)),
+        js_array(frames.iter().map(|r| r.x * page.travel_direction * 1000.0)),
+        js_array(frames.iter().map(|r| r.phi)),
         js_array(support.into_iter())
     );
     let _ = writeln!(html, "const GROUND = {};", page.scene == Scene::Ground);
