@@ -121,7 +121,7 @@ impl Friction {
         let sign = match direction {
             Some(s) => D::from(s),
             None => match self.treatment {
-                Treatment::Smooth => (v / self.eps).tanh(),
+                Treatment::Smooth => crate::scalar::tanh(v / self.eps),
                 _ => D::from(signum0(v.re())),
             },
         };

@@ -34,13 +34,16 @@ impl<D: Scalar> Dynamics<'_, D> {
     /// The model's terms, rotation acceleration q̈ and the friction generalised force.
     pub fn evaluate(&self, t: D, theta: D, rate: D) -> (Forces<D>, D, D) {
         let f = self.model.forces(t, theta, rate);
-        let friction = match &self.friction {
-            Some(fr) if fr.is_active() => {
-                -(fr.mu(f.lever * rate, self.direction) * f.normal * f.lever)
-            }
-            _ => D::zero(),
-        };
+        let friction = self.friction_force(f.lever, f.normal, rate);
         (f, (f.drive + friction) / f.mass, friction)
+    }
+
+    /// The friction generalised force −μ(v)·N·dx/dq at v = (dx/dq)·q̇.
+    fn friction_force(&self, lever: D, normal: D, rate: D) -> D {
+        match &self.friction {
+            Some(fr) if fr.is_active() => -(fr.mu(lever * rate, self.direction) * normal * lever),
+            _ => D::zero(),
+        }
     }
 
     /// Rotation acceleration q̈ and the friction generalised force.
@@ -60,6 +63,13 @@ impl<D: Scalar> OdeSystem<D> for Dynamics<'_, D> {
     }
 
     fn rhs(&self, t: D, y: &[D], dy: &mut [D]) {
+        if !self.energy {
+            let m = self.model.motion_terms(t, y[0], y[1]);
+            dy[0] = m.theta_rate;
+            dy[1] = (m.drive + self.friction_force(m.lever, m.normal, y[1])) / m.mass;
+            dy[2] = m.lever * y[1];
+            return;
+        }
         let (f, accel, friction) = self.evaluate(t, y[0], y[1]);
         dy[0] = f.theta_rate;
         dy[1] = accel;

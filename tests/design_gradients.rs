@@ -67,3 +67,65 @@ fn benchmark_jacobian_matches_finite_differences() {
         .collect();
     check(&design, &wobbled);
 }
+
+/// Every constraint kind (bounds, convexity, tool radius, plate mass, fixed
+/// radii) and the release angle as a variable: exact rows against central
+/// differences, and the values without the Jacobian equal to those with it.
+#[test]
+fn every_constraint_row_matches_finite_differences() {
+    let problem = read_problem(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/bench_recover_ks2.json"),
+    )
+    .unwrap();
+    let mut spec = problem.spec.design.clone().unwrap();
+    spec.release_angle = true;
+    spec.constraints.min_curvature_radius = Some(0.01);
+    spec.constraints.max_mass = Some(0.5);
+    spec.constraints.fixed_radii = vec![
+        kinshape::spec::design::FixedRadius { theta: 0.3, r: 0.1 },
+        kinshape::spec::design::FixedRadius { theta: 4.0, r: 0.2 },
+    ];
+    let (design, p0) = build_design(&problem, &spec, "bench").unwrap();
+    let p: Vec<f64> = p0
+        .iter()
+        .enumerate()
+        .map(|(j, v)| v + 0.04 * (j as f64 * 0.7).cos())
+        .collect();
+    let c = design.constraints(&p);
+    let plain = design.constraint_values(&p);
+    assert_eq!(c.ineq, plain.ineq);
+    assert_eq!(c.eq, plain.eq);
+    assert!(c.groups.iter().any(|g| g.name == "max_mass"));
+    assert!(c.groups.iter().any(|g| g.name == "min_curvature_radius"));
+    assert_eq!(c.eq.len(), 2);
+    let h = 1e-6;
+    for j in 0..p.len() {
+        let (mut up, mut down) = (p.clone(), p.clone());
+        up[j] += h;
+        down[j] -= h;
+        let (cu, cd) = (
+            design.constraint_values(&up),
+            design.constraint_values(&down),
+        );
+        for i in 0..c.ineq.len() {
+            let fd = (cu.ineq[i] - cd.ineq[i]) / (2.0 * h);
+            assert!(
+                (fd - c.ineq_jac[(i, j)]).abs() < 1e-6 * fd.abs().max(1.0),
+                "constraint {i} ({}), p{j}: {} vs FD {fd}",
+                c.group_of(i),
+                c.ineq_jac[(i, j)]
+            );
+        }
+        for i in 0..c.eq.len() {
+            let fd = (cu.eq[i] - cd.eq[i]) / (2.0 * h);
+            assert!(
+                (fd - c.eq_jac[(i, j)]).abs() < 1e-7,
+                "fixed radius {i}, p{j}"
+            );
+        }
+    }
+    // A fixed radius is ln R there: the spline through the knots.
+    let shape = design.shape(&p);
+    let r = kinshape::shape::Shape::<f64>::radius(&shape, 4.0).r;
+    assert!((c.eq[1] - (r.ln() - 0.2f64.ln())).abs() < 1e-12);
+}

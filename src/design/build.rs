@@ -6,7 +6,7 @@ use super::problem::{DesignProblem, Scenario, Target, TargetKind};
 use crate::error::{field_error, Error, Result};
 use crate::expr::Expr;
 use crate::model::SetupSpec;
-use crate::numeric::spline::SplineBasis;
+use crate::numeric::spline::{SampledBasis, SplineBasis};
 use crate::plate::PlateQuadrature;
 use crate::problem::Problem;
 use crate::shape::{load_shape, Shape};
@@ -146,12 +146,22 @@ pub fn build_design(
         targets,
         times,
         duration,
-        constraint_angles,
+        constraint_angles: constraint_angles.clone(),
         constraints: spec.constraints.clone(),
         release_angle: spec.release_angle,
         quadrature: PlateQuadrature::new(n, points),
         dynamic,
         smoothing: spec.solver.smoothing * (n * n) as f64,
+        sampled: Arc::new(SampledBasis::new(&basis, &constraint_angles)),
+        fixed: Arc::new(SampledBasis::new(
+            &basis,
+            &spec
+                .constraints
+                .fixed_radii
+                .iter()
+                .map(|f| f.theta)
+                .collect::<Vec<_>>(),
+        )),
     };
     let residuals = design.residual_count() * design.scenarios.len().max(1);
     let variables = n + usize::from(spec.release_angle);

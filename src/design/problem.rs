@@ -7,12 +7,12 @@
 
 use std::sync::Arc;
 
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
 use num_dual::DualSVec64;
 use rayon::prelude::*;
 
 use crate::model::{self, ModelKind, ModelParts, Setup};
-use crate::numeric::spline::SplineBasis;
+use crate::numeric::spline::{SampledBasis, SplineBasis};
 use crate::optim::{Constraints, Group, LeastSquares};
 use crate::plate::{properties, Plate, PlateQuadrature};
 use crate::problem::Problem;
@@ -80,6 +80,10 @@ pub struct DesignProblem {
     /// Weight of the outline's bending in the solver's damping metric
     /// (`solver.smoothing` × knots²).
     pub smoothing: f64,
+    /// S, S', S'' at the constraint angles as linear maps of the knot values.
+    pub sampled: Arc<SampledBasis>,
+    /// S at the fixed radii's angles.
+    pub fixed: Arc<SampledBasis>,
 }
 
 impl DesignProblem {
@@ -280,80 +284,116 @@ impl DesignProblem {
         out
     }
 
-    /// Constraint values (g ≥ 0, h = 0) for scalar parameters, and the group layout.
-    pub fn constraints_generic<D: Scalar>(&self, p: &[D]) -> (Vec<D>, Vec<D>, Vec<Group>) {
-        let shape = self.shape(p);
+    /// Constraint values (g ≥ 0, h = 0), with their exact Jacobian rows when
+    /// `jacobian` is set. Every shape constraint is a function of S = ln R,
+    /// S' and S'' at the constraint angles, and those are linear in the knot
+    /// values ([`SampledBasis`]), so the rows are matrix products; only the
+    /// plate mass (a quadrature of R) goes through dual numbers.
+    fn shape_constraints(&self, p: &[f64], jacobian: bool) -> Constraints {
+        let (k, n) = (self.knots(), p.len());
+        let y = DVector::from_column_slice(&p[..k]);
+        let b = &self.sampled;
+        let (s0, s1, s2) = (&b.value * &y, &b.d1 * &y, &b.d2 * &y);
         let c = &self.constraints;
         let mut ineq = Vec::new();
+        let mut rows: Vec<f64> = Vec::new();
         let mut groups = Vec::new();
-        let mut group = |name: &str, values: Vec<D>, ineq: &mut Vec<D>| {
+        // One block: its values and, per row, the coefficients on
+        // (value, d1, d2) rows of the sampled basis.
+        let mut block = |name: &str, f: &dyn Fn(usize) -> (f64, [f64; 3])| {
             groups.push(Group {
                 name: name.to_string(),
                 start: ineq.len(),
-                len: values.len(),
+                len: s0.len(),
             });
-            ineq.extend(values);
+            for i in 0..s0.len() {
+                let (g, [a0, a1, a2]) = f(i);
+                ineq.push(g);
+                if jacobian {
+                    rows.extend((0..n).map(|j| {
+                        if j < k {
+                            a0 * b.value[(i, j)] + a1 * b.d1[(i, j)] + a2 * b.d2[(i, j)]
+                        } else {
+                            0.0
+                        }
+                    }));
+                }
+            }
         };
-        let at: Vec<_> = self
-            .constraint_angles
-            .iter()
-            .map(|a| Shape::<D>::radius(&shape, D::from(*a)))
-            .collect();
         if let Some(r_min) = c.r_min {
-            group(
-                "r_min",
-                at.iter().map(|r| r.r.ln() - r_min.ln()).collect(),
-                &mut ineq,
-            );
+            block("r_min", &|i| (s0[i] - r_min.ln(), [1.0, 0.0, 0.0]));
         }
         if let Some(r_max) = c.r_max {
-            group(
-                "r_max",
-                at.iter().map(|r| -r.r.ln() + r_max.ln()).collect(),
-                &mut ineq,
-            );
+            block("r_max", &|i| (-s0[i] + r_max.ln(), [-1.0, 0.0, 0.0]));
         }
-        // With S = ln R: (R² + 2R'² − R R'')/R² = 1 + S'² − S''.
-        let slopes = |r: &crate::shape::Radius<D>| {
-            let s1 = r.dr / r.r;
-            (s1, r.ddr / r.r - s1 * s1)
-        };
+        // (R² + 2R'² − R R'')/R² = 1 + S'² − S''.
         if c.convex {
-            group(
-                "convex",
-                at.iter()
-                    .map(|r| {
-                        let (s1, s2) = slopes(r);
-                        s1 * s1 + 1.0 - s2 - c.convexity_margin
-                    })
-                    .collect(),
-                &mut ineq,
-            );
+            let margin = c.convexity_margin;
+            block("convex", &|i| {
+                (
+                    s1[i] * s1[i] + 1.0 - s2[i] - margin,
+                    [0.0, 2.0 * s1[i], -1.0],
+                )
+            });
         }
         if let Some(tool) = c.min_curvature_radius {
             // ρ ≥ tool ⟺ (1 + S'²)^{3/2} − (tool/R)(1 + S'² − S'') ≥ 0.
-            group(
-                "min_curvature_radius",
-                at.iter()
-                    .map(|r| {
-                        let (s1, s2) = slopes(r);
-                        let w = s1 * s1 + 1.0;
-                        w * w.sqrt() - (w - s2) * tool / r.r
-                    })
-                    .collect(),
-                &mut ineq,
-            );
+            block("min_curvature_radius", &|i| {
+                let w = 1.0 + s1[i] * s1[i];
+                let over_r = tool * (-s0[i]).exp();
+                let bend = w - s2[i];
+                let dw = 2.0 * s1[i];
+                (
+                    w * w.sqrt() - bend * over_r,
+                    [bend * over_r, 1.5 * w.sqrt() * dw - dw * over_r, over_r],
+                )
+            });
         }
+        let mut ineq_jac = if jacobian {
+            DMatrix::from_row_slice(ineq.len(), n, &rows)
+        } else {
+            DMatrix::zeros(0, n)
+        };
         if let Some(max_mass) = c.max_mass {
-            let m = self.plate_properties(&shape).mass;
-            group("max_mass", vec![(-m + max_mass) / max_mass], &mut ineq);
+            let mass = |q: &[Dual]| {
+                vec![(-self.plate_properties(&self.shape(q)).mass + max_mass) / max_mass]
+            };
+            groups.push(Group {
+                name: "max_mass".to_string(),
+                start: ineq.len(),
+                len: 1,
+            });
+            if jacobian {
+                let (value, row) = self.differentiate(p, mass);
+                ineq.push(value[0]);
+                let last = ineq_jac.nrows();
+                ineq_jac = ineq_jac.insert_row(last, 0.0);
+                ineq_jac.row_mut(last).copy_from(&row.row(0));
+            } else {
+                let m = self.plate_properties(&self.shape(p)).mass;
+                ineq.push((-m + max_mass) / max_mass);
+            }
         }
-        let eq = c
-            .fixed_radii
+        let f = &self.fixed;
+        let eq = (&f.value * &y)
             .iter()
-            .map(|f| Shape::<D>::radius(&shape, D::from(f.theta)).r.ln() - f.r.ln())
+            .zip(&c.fixed_radii)
+            .map(|(s, fixed)| s - fixed.r.ln())
             .collect();
-        (ineq, eq, groups)
+        let eq_jac = if jacobian {
+            let mut eq_jac = DMatrix::zeros(c.fixed_radii.len(), n);
+            eq_jac.columns_mut(0, k).copy_from(&f.value);
+            eq_jac
+        } else {
+            DMatrix::zeros(0, n)
+        };
+        Constraints {
+            ineq,
+            ineq_jac,
+            eq,
+            eq_jac,
+            groups,
+        }
     }
 
     /// Seeded dual parameters for the chunk starting at `start`.
@@ -425,23 +465,10 @@ impl LeastSquares for DesignProblem {
         if weight == 0.0 || !self.dynamic {
             return Some(m);
         }
-        let columns: Vec<crate::numeric::spline::CubicSpline<f64>> = (0..k)
-            .map(|j| {
-                let mut e = vec![0.0; k];
-                e[j] = 1.0;
-                crate::numeric::spline::CubicSpline::new(self.basis.clone(), e)
-            })
-            .collect();
+        // Mean of ∇S''ᵀ∇S'' over the constraint angles.
+        let d2 = &self.sampled.d2;
+        let mut rough = d2.transpose() * d2;
         let angles = &self.constraint_angles;
-        let mut rough = DMatrix::zeros(k, k);
-        for &a in angles {
-            let row: Vec<f64> = columns.iter().map(|c| c.eval(a).d2).collect();
-            for i in 0..k {
-                for j in 0..k {
-                    rough[(i, j)] += row[i] * row[j];
-                }
-            }
-        }
         rough /= angles.len().max(1) as f64;
         let top = rough.diagonal().max().max(1e-300);
         for i in 0..k {
@@ -453,39 +480,11 @@ impl LeastSquares for DesignProblem {
     }
 
     fn constraint_values(&self, p: &[f64]) -> Constraints {
-        let (ineq, eq, groups) = self.constraints_generic(p);
-        let n = p.len();
-        Constraints {
-            ineq,
-            ineq_jac: DMatrix::zeros(0, n),
-            eq,
-            eq_jac: DMatrix::zeros(0, n),
-            groups,
-        }
+        self.shape_constraints(p, false)
     }
 
     fn constraints(&self, p: &[f64]) -> Constraints {
-        let (_, _, groups) = self.constraints_generic(p);
-        let n_ineq = groups.iter().map(|g| g.len).sum::<usize>();
-        let (values, jac) = self.differentiate(p, |q| {
-            let (mut g, h, _) = self.constraints_generic(q);
-            g.extend(h);
-            g
-        });
-        let n = p.len();
-        let ineq_jac = jac.rows(0, n_ineq).into_owned();
-        let eq_jac = if values.len() > n_ineq {
-            jac.rows(n_ineq, values.len() - n_ineq).into_owned()
-        } else {
-            DMatrix::zeros(0, n)
-        };
-        Constraints {
-            ineq: values[..n_ineq].to_vec(),
-            ineq_jac,
-            eq: values[n_ineq..].to_vec(),
-            eq_jac,
-            groups,
-        }
+        self.shape_constraints(p, true)
     }
 }
 

@@ -143,8 +143,9 @@ impl<D> Default for Rk4Work<D> {
 }
 
 /// `out[i] = y[i] + (Σ a_k k_k[i]) h`, summing in the order given (the
-/// same rounding as the allocating form this replaces).
-fn axpy_into<D: Scalar>(out: &mut Vec<D>, y: &[D], h: D, terms: &[(&[D], f64)]) {
+/// same rounding as the allocating form this replaces; a real h scales a
+/// dual's parts as a dual with zero derivative would).
+fn axpy_into<D: Scalar>(out: &mut Vec<D>, y: &[D], h: f64, terms: &[(&[D], f64)]) {
     out.clear();
     out.extend((0..y.len()).map(|i| {
         let mut acc = D::zero();
@@ -167,7 +168,6 @@ pub fn rk4_into<D: Scalar>(
     work: &mut Rk4Work<D>,
 ) {
     let n = y.len();
-    let hd = D::from(h);
     let Rk4Work {
         k2,
         k3,
@@ -179,16 +179,16 @@ pub fn rk4_into<D: Scalar>(
     for k in [&mut *k2, &mut *k3, &mut *k4, &mut *f1] {
         k.resize(n, D::zero());
     }
-    axpy_into(stage, y, hd, &[(f0, 0.5)]);
+    axpy_into(stage, y, h, &[(f0, 0.5)]);
     sys.rhs(t + h * 0.5, stage, k2);
-    axpy_into(stage, y, hd, &[(k2, 0.5)]);
+    axpy_into(stage, y, h, &[(k2, 0.5)]);
     sys.rhs(t + h * 0.5, stage, k3);
-    axpy_into(stage, y, hd, &[(k3, 1.0)]);
+    axpy_into(stage, y, h, &[(k3, 1.0)]);
     sys.rhs(t + h, stage, k4);
     axpy_into(
         y1,
         y,
-        hd,
+        h,
         &[
             (f0, 1.0 / 6.0),
             (k2, 1.0 / 3.0),

@@ -86,10 +86,43 @@ pub struct Forces<D> {
     pub applied_power: D,
 }
 
+/// The terms of [`Forces`] that the motion alone needs: what every step of
+/// a run without energy bookkeeping evaluates.
+#[derive(Debug, Clone, Copy)]
+pub struct MotionTerms<D> {
+    /// dθ/dt.
+    pub theta_rate: D,
+    /// dx/dq.
+    pub lever: D,
+    /// All generalised forces but friction.
+    pub drive: D,
+    /// M(q).
+    pub mass: D,
+    /// Normal force friction acts with, N.
+    pub normal: D,
+}
+
+impl<D> From<Forces<D>> for MotionTerms<D> {
+    fn from(f: Forces<D>) -> Self {
+        MotionTerms {
+            theta_rate: f.theta_rate,
+            lever: f.lever,
+            drive: f.drive,
+            mass: f.mass,
+            normal: f.normal,
+        }
+    }
+}
+
 /// A forward model: M(q) q̈ = drive − μ(v)·N·dx/dq.
 pub trait Model<D: Scalar>: Send + Sync {
     /// The terms of the equation of motion at (t, θ, q̇).
     fn forces(&self, t: D, theta: D, rate: D) -> Forces<D>;
+    /// The terms the motion alone needs; a model may compute them more
+    /// cheaply than [`Model::forces`], and must agree with it.
+    fn motion_terms(&self, t: D, theta: D, rate: D) -> MotionTerms<D> {
+        self.forces(t, theta, rate).into()
+    }
     /// T and V.
     fn energies(&self, theta: D, rate: D) -> Energies<D>;
     /// Which family this is.

@@ -8,8 +8,11 @@
 //! q̈ = Fv R[cos ψ − μ sin ψ]/J (eq 22's numerator over J). The output moves
 //! by the kinematic relation v = R sin ψ · q̇, not by integrating eq 22.
 
-use super::contact::{contact, Contact};
-use super::{applied, Energies, Forces, Model, ModelKind, ModelParts, Moves, PlateMass, Rig};
+use super::contact::contact;
+use super::{
+    applied, Energies, Forces, Model, ModelKind, ModelParts, MotionTerms, Moves, PlateMass, Rig,
+};
+use crate::geometry::arc_rate;
 use crate::scalar::Scalar;
 
 /// The paper model.
@@ -22,15 +25,12 @@ impl<'a, D: Scalar> PaperModel<'a, D> {
         PaperModel { parts }
     }
 
-    /// J(θ) of eq 7/30 (ground) or eq 19 (platform).
-    fn inertia(&self, c: &Contact<D>) -> D {
+    /// J(θ) of eq 7/30 (ground) or eq 19 (platform), from R, the support
+    /// distance R sin ψ and the contact offset R cos ψ.
+    fn inertia(&self, r: D, support: D, offset: D) -> D {
         let setup = self.parts.setup;
         let j_o = self.parts.plate.inertia_axle;
-        let (r2, p2, o2) = (
-            c.radius.r * c.radius.r,
-            c.support * c.support,
-            c.offset * c.offset,
-        );
+        let (r2, p2, o2) = (r * r, support * support, offset * offset);
         match setup.rig {
             Rig::Ground => {
                 let plate = match self.parts.options.plate_mass.unwrap_or(PlateMass::Axle) {
@@ -83,7 +83,7 @@ impl<D: Scalar> Model<D> for PaperModel<'_, D> {
             lever: c.support,
             lever_rate: c.support_rate,
             drive,
-            mass: self.inertia(&c),
+            mass: self.inertia(c.radius.r, c.support, c.offset),
             normal: setup
                 .friction
                 .and_then(|f| f.normal_force)
@@ -92,11 +92,38 @@ impl<D: Scalar> Model<D> for PaperModel<'_, D> {
         }
     }
 
+    /// The same terms as [`Model::forces`] without κ, the lever rate and the
+    /// power: R sin ψ and R cos ψ from R and R' alone.
+    fn motion_terms(&self, t: D, theta: D, rate: D) -> MotionTerms<D> {
+        let radius = self.parts.shape.radius(theta);
+        let (a, b) = (radius.r, radius.dr);
+        // As contact_at computes them, so both paths agree to the bit.
+        let s = arc_rate(&radius);
+        let (support, offset) = (a * a / s, a * b / s);
+        let setup = self.parts.setup;
+        let (fh, fv) = applied(setup, t, theta);
+        let moment = fv * offset + fh * support;
+        MotionTerms {
+            theta_rate: -rate,
+            lever: support,
+            drive: if self.parts.options.eq17_literal {
+                moment * 0.5
+            } else {
+                moment
+            },
+            mass: self.inertia(a, support, offset),
+            normal: setup
+                .friction
+                .and_then(|f| f.normal_force)
+                .map_or(fv, D::from),
+        }
+    }
+
     fn energies(&self, theta: D, rate: D) -> Energies<D> {
         // The paper's own energy: ½ J θ̇², no potential (its loads are forces).
         let c = contact(self.parts.shape, theta);
         Energies {
-            kinetic: self.inertia(&c) * rate * rate * 0.5,
+            kinetic: self.inertia(c.radius.r, c.support, c.offset) * rate * rate * 0.5,
             potential: D::zero(),
         }
     }

@@ -101,7 +101,9 @@ impl SplineBasis {
         let i = match self.spacing {
             // The same piece the search finds: the last knot ≤ x (floor).
             Some(h) => {
-                let guess = ((x - self.knots[0]) / h).floor();
+                // Truncation is the floor here (guess > 0), without a libm
+                // call on baseline x86-64; the loops below fix any rounding.
+                let guess = (x - self.knots[0]) / h;
                 let mut i = if guess.is_finite() && guess > 0.0 {
                     (guess as usize).min(n - 1)
                 } else {
@@ -139,7 +141,11 @@ impl SplineBasis {
     pub fn wrap<D: Scalar>(&self, x: D) -> D {
         match self.period {
             Some(p) => {
-                let turns = ((x.re() - self.knots[0]) / p).floor();
+                let offset = x.re() - self.knots[0];
+                if (0.0..p).contains(&offset) {
+                    return x;
+                }
+                let turns = (offset / p).floor();
                 if turns == 0.0 {
                     x
                 } else {
@@ -373,21 +379,44 @@ impl Curvature {
 }
 
 /// A cubic spline with values of scalar type `V`.
+///
+/// Each piece is kept as a polynomial in the offset u = x − x_i from its left
+/// knot, S = c₀ + c₁u + c₂u² + c₃u³, so an evaluation is three short Horner
+/// sums (this is the inner loop of every simulation of a designed shape).
 #[derive(Debug, Clone)]
 pub struct CubicSpline<V> {
     basis: std::sync::Arc<SplineBasis>,
     values: Vec<V>,
-    second: Vec<V>,
+    /// Per piece: left knot, then c₀…c₃.
+    pieces: Vec<(f64, [V; 4])>,
 }
 
 impl<V: Scalar> CubicSpline<V> {
     /// The spline through `values` at the basis' knots.
     pub fn new(basis: std::sync::Arc<SplineBasis>, values: Vec<V>) -> Self {
         let second = basis.second_derivatives(&values);
+        let n = values.len();
+        let count = if basis.period().is_some() {
+            n
+        } else {
+            n.saturating_sub(1)
+        };
+        let pieces = (0..count)
+            .map(|i| {
+                let (_, x0, x1) = basis.interval(basis.knots()[i]);
+                let j = (i + 1) % n;
+                let h = x1 - x0;
+                let (y0, y1, m0, m1) = (values[i], values[j], second[i], second[j]);
+                // Taylor coefficients at x₀ of the piece through (y₀, y₁)
+                // with second derivatives (m₀, m₁) at its ends.
+                let c1 = (y1 - y0) * (1.0 / h) - (m0 * 2.0 + m1) * (h / 6.0);
+                (x0, [y0, c1, m0 * 0.5, (m1 - m0) * (1.0 / (6.0 * h))])
+            })
+            .collect();
         CubicSpline {
             basis,
             values,
-            second,
+            pieces,
         }
     }
 
@@ -404,20 +433,54 @@ impl<V: Scalar> CubicSpline<V> {
     /// Value and derivatives at x (any scalar convertible from V).
     pub fn eval<D: Scalar + From<V>>(&self, x: D) -> SplinePoint<D> {
         let x = self.basis.wrap(x);
-        let (i, x0, x1) = self.basis.interval(x.re());
-        let j = (i + 1) % self.values.len();
-        let h = x1 - x0;
-        let (y0, y1) = (D::from(self.values[i]), D::from(self.values[j]));
-        let (m0, m1) = (D::from(self.second[i]), D::from(self.second[j]));
-        let a = (D::from(x1) - x) / h;
-        let b = (x - x0) / h;
-        let one = D::one();
-        let value = a * y0 + b * y1 + ((a * a * a - a) * m0 + (b * b * b - b) * m1) * (h * h / 6.0);
-        let d1 = (y1 - y0) / h - (a * a * 3.0 - one) * m0 * (h / 6.0)
-            + (b * b * 3.0 - one) * m1 * (h / 6.0);
-        let d2 = a * m0 + b * m1;
-        let d3 = (m1 - m0) / h;
-        SplinePoint { value, d1, d2, d3 }
+        let (i, _, _) = self.basis.interval(x.re());
+        let (x0, c) = &self.pieces[i];
+        let [c0, c1, c2, c3] = c.map(D::from);
+        let u = x - *x0;
+        let c3_3 = c3 * 3.0;
+        SplinePoint {
+            value: ((c3 * u + c2) * u + c1) * u + c0,
+            d1: ((c3_3 * u) + c2 * 2.0) * u + c1,
+            d2: (c3_3 * u + c2) * 2.0,
+            d3: c3_3 * 2.0,
+        }
+    }
+}
+
+/// The spline's value, slope and curvature at fixed abscissae as linear
+/// maps of the knot values: S(xᵢ) = (value · y)ᵢ, S'(xᵢ) = (d1 · y)ᵢ,
+/// S''(xᵢ) = (d2 · y)ᵢ. Built once per knot layout and sample set, so
+/// constraints on S, S' and S'' at many angles and their exact Jacobians
+/// are matrix products.
+#[derive(Debug, Clone)]
+pub struct SampledBasis {
+    /// Rows: abscissae; columns: knots.
+    pub value: nalgebra::DMatrix<f64>,
+    /// S' rows.
+    pub d1: nalgebra::DMatrix<f64>,
+    /// S'' rows.
+    pub d2: nalgebra::DMatrix<f64>,
+}
+
+impl SampledBasis {
+    /// The maps at `at` for splines on `basis` (column j: the spline
+    /// through the j-th unit vector).
+    pub fn new(basis: &std::sync::Arc<SplineBasis>, at: &[f64]) -> Self {
+        let k = basis.knots().len();
+        let mut value = nalgebra::DMatrix::zeros(at.len(), k);
+        let (mut d1, mut d2) = (value.clone(), value.clone());
+        for j in 0..k {
+            let mut unit = vec![0.0; k];
+            unit[j] = 1.0;
+            let column = CubicSpline::new(basis.clone(), unit);
+            for (i, &x) in at.iter().enumerate() {
+                let s = column.eval(x);
+                value[(i, j)] = s.value;
+                d1[(i, j)] = s.d1;
+                d2[(i, j)] = s.d2;
+            }
+        }
+        SampledBasis { value, d1, d2 }
     }
 }
 
@@ -539,6 +602,31 @@ mod tests {
             let p = s.eval(t);
             assert!((p.value - t.cos()).abs() < 1e-6, "{t}");
             assert!((p.d1 + t.sin()).abs() < 1e-4, "{t}");
+        }
+    }
+
+    #[test]
+    fn sampled_basis_reproduces_the_spline() {
+        for basis in [
+            SplineBasis::periodic(&[0.0, 0.7, 1.9, 3.0, 4.4, 5.5], std::f64::consts::TAU).unwrap(),
+            SplineBasis::open(&[0.0, 0.5, 1.5, 2.0, 3.5]).unwrap(),
+        ] {
+            let basis = Arc::new(basis);
+            let n = basis.knots().len();
+            let y: Vec<f64> = (0..n)
+                .map(|i| (i as f64 * 1.3).sin() + 0.2 * i as f64)
+                .collect();
+            let at = [-0.3, 0.0, 0.35, 1.2, 2.9, 3.4, 6.1];
+            let sampled = SampledBasis::new(&basis, &at);
+            let spline = CubicSpline::new(basis.clone(), y.clone());
+            let yv = nalgebra::DVector::from_vec(y);
+            let (v, d1, d2) = (&sampled.value * &yv, &sampled.d1 * &yv, &sampled.d2 * &yv);
+            for (i, &x) in at.iter().enumerate() {
+                let s = spline.eval(x);
+                assert!((v[i] - s.value).abs() < 1e-12, "S({x})");
+                assert!((d1[i] - s.d1).abs() < 1e-12, "S'({x})");
+                assert!((d2[i] - s.d2).abs() < 1e-12, "S''({x})");
+            }
         }
     }
 }
