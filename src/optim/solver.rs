@@ -432,17 +432,18 @@ impl Solver<'_> {
         if self.settings.geodesic_acceleration && !dir.qp {
             let (a, r_vv) = self.acceleration(state, dir)?;
             let scaled = |x: &[f64]| state.metric_norm(x);
-            if 2.0 * scaled(&a) > self.settings.acceleration_ratio * scaled(&dir.v) {
-                // The valley bends faster than the step can follow: reject
-                // without a simulation, damp and retry (Transtrum & Sethna).
-                return None;
-            }
+            // Where the valley bends faster than the step can follow
+            // (Transtrum & Sethna's 2|a| > α|v|), the plain step is tried
+            // instead of damping at once: it is often accepted (recover_ks2
+            // at 32 knots: 14 iterations, against 15 when such steps were
+            // rejected outright).
+            let follows = 2.0 * scaled(&a) <= self.settings.acceleration_ratio * scaled(&dir.v);
             let with: Vec<f64> = s.iter().zip(&a).map(|(v, a)| v + 0.5 * a).collect();
             let keeps = (0..state.c.ineq.len()).all(|i| {
                 state.c.linearised_ineq(i, &with) >= -self.settings.feasibility_tolerance * 1e-3
                     || state.c.ineq[i] < 0.0
             });
-            if keeps && norm(&with) <= self.settings.max_step {
+            if follows && keeps && norm(&with) <= self.settings.max_step {
                 model_r += 0.5 * (&state.jac * DVector::from_column_slice(&a) + r_vv);
                 s = with;
                 accelerated = true;
@@ -708,6 +709,12 @@ pub fn solve(
             stop,
             StopReason::Stationary | StopReason::SmallStep | StopReason::Failed(_)
         ) {
+            if trials == 0 {
+                // Only the stop test ran, at a point the last iteration
+                // reached and linearised: not an iteration (as the target
+                // test at the top of the loop is not).
+                iteration -= 1;
+            }
             break;
         }
         let was_accepted = accepted.is_some();

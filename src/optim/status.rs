@@ -132,7 +132,8 @@ pub struct Outcome {
     pub constraints: Constraints,
     /// Why the solver stopped.
     pub stop: StopReason,
-    /// Linearisations made.
+    /// Iterations: linearisations a step was tried from (the final stop
+    /// test at the last point reached is not counted).
     pub iterations: usize,
     /// Work done.
     pub work: Work,
