@@ -35,11 +35,17 @@ pub enum Parameter {
     AxleMass,
     /// A constant added to the load Fv (N).
     FvOffset,
+    /// μ_v, a viscous coefficient apart from μ_k (eq 20 has μ_v = μ_k), 1/(m/s).
+    Viscous,
+    /// e, the rolling-resistance lever arm at the contact (m).
+    RollingArm,
+    /// θ₀, the release angle (rad).
+    ReleaseAngle,
 }
 
 impl Parameter {
     /// Every parameter, in the order the help lists them.
-    pub const ALL: [Parameter; 7] = [
+    pub const ALL: [Parameter; 10] = [
         Parameter::MuS,
         Parameter::MuK,
         Parameter::CF,
@@ -47,6 +53,9 @@ impl Parameter {
         Parameter::AppliedMass,
         Parameter::AxleMass,
         Parameter::FvOffset,
+        Parameter::Viscous,
+        Parameter::RollingArm,
+        Parameter::ReleaseAngle,
     ];
 
     /// The name used on the command line and in reports.
@@ -59,6 +68,9 @@ impl Parameter {
             Parameter::AppliedMass => "applied_mass",
             Parameter::AxleMass => AXLE_MASS,
             Parameter::FvOffset => "fv_offset",
+            Parameter::Viscous => "mu_v",
+            Parameter::RollingArm => "rolling_arm",
+            Parameter::ReleaseAngle => "theta0",
         }
     }
 
@@ -72,6 +84,9 @@ impl Parameter {
             Parameter::AppliedMass => "mass moving with the rig's carrier, kg",
             Parameter::AxleMass => "board + user mass on the ground, kg",
             Parameter::FvOffset => "constant added to the load Fv, N",
+            Parameter::Viscous => "viscous friction coefficient apart from mu_k, 1/(m/s)",
+            Parameter::RollingArm => "rolling-resistance lever arm at the contact, m",
+            Parameter::ReleaseAngle => "release angle, rad",
         }
     }
 
@@ -260,21 +275,32 @@ fn current(problem: &Problem, param: Parameter) -> Result<f64> {
             Load::Constant(_) | Load::Series { .. } => Ok(0.0),
             Load::Formula(_) => Err(needs("fv as a number or a CSV series")),
         },
+        Parameter::Viscous => friction(|f| f.viscous.unwrap_or(f.mu_k)),
+        // A zero start would make the scaled step absolute in metres.
+        Parameter::RollingArm => friction(|f| f.rolling_arm.max(1e-4)),
+        Parameter::ReleaseAngle => Ok(problem.theta0),
     }
 }
 
 fn set(problem: &mut Problem, param: Parameter, value: f64) {
     let s = &mut problem.setup;
     match param {
-        Parameter::MuS | Parameter::MuK | Parameter::CF => {
+        Parameter::MuS
+        | Parameter::MuK
+        | Parameter::CF
+        | Parameter::Viscous
+        | Parameter::RollingArm => {
             if let Some(f) = s.friction.as_mut() {
                 match param {
                     Parameter::MuS => f.mu_s = value,
                     Parameter::MuK => f.mu_k = value,
+                    Parameter::Viscous => f.viscous = Some(value),
+                    Parameter::RollingArm => f.rolling_arm = value,
                     _ => f.c_f = value,
                 }
             }
         }
+        Parameter::ReleaseAngle => problem.theta0 = value,
         Parameter::PlatformMass | Parameter::AppliedMass => {
             if let Rig::Platform {
                 platform_mass,
@@ -355,17 +381,28 @@ impl LeastSquares for FitProblem {
         (r, jac)
     }
 
-    /// Friction coefficients and masses stay physical: p ≥ 0 (masses > 0), μ_s ≥ μ_k.
+    /// Friction coefficients and masses stay physical: p ≥ 0 (masses > 0),
+    /// μ_s ≥ μ_k, and a release angle on an open shape's range.
     fn constraints(&self, q: &[f64]) -> Constraints {
         let n = q.len();
         let mut c = Constraints::none(n);
         let mut rows = Vec::new();
         for (j, param) in self.params.iter().enumerate() {
-            if *param != Parameter::FvOffset {
+            let k = scale(self.start[j]);
+            let mut up = vec![0.0; n];
+            up[j] = k;
+            if *param == Parameter::ReleaseAngle {
+                // On the shape's range, unless it is closed (θ wraps).
+                let d = crate::shape::Shape::<f64>::domain(&self.problem.shape);
+                if !d.closed {
+                    let mut down = vec![0.0; n];
+                    down[j] = -k;
+                    rows.push((q[j] * k - d.from, up));
+                    rows.push((d.to - q[j] * k, down));
+                }
+            } else if *param != Parameter::FvOffset {
                 let floor = if param.is_mass() { 1e-3 } else { 0.0 };
-                let mut g = vec![0.0; n];
-                g[j] = scale(self.start[j]);
-                rows.push((q[j] * scale(self.start[j]) - floor, g));
+                rows.push((q[j] * k - floor, up));
             }
         }
         if let (Some(s), Some(k)) = (
@@ -393,7 +430,13 @@ impl LeastSquares for FitProblem {
 pub struct Estimate {
     pub value: f64,
     pub std: f64,
+    /// Identified by the data: a standard error below half the value (and
+    /// a finite one).
+    pub identified: bool,
 }
+
+/// A standard error below this fraction of the value counts as identified.
+pub const IDENTIFIED_RELATIVE_STD: f64 = 0.5;
 
 /// What `fit --json` prints.
 #[derive(Debug, Clone, Serialize)]
@@ -404,6 +447,14 @@ pub struct FitReport {
     pub stop_reason: String,
     pub iterations: usize,
     pub samples: usize,
+    /// Singular values of the Jacobian in relative parameters (each scaled
+    /// by its start value), divided by the largest: a value near 0 names a
+    /// combination the data do not determine.
+    pub singular_values: Vec<f64>,
+    /// Correlation of the estimates, in the order of `order`.
+    pub correlation: Vec<Vec<f64>>,
+    /// Parameter names in the order of `correlation`'s rows.
+    pub order: Vec<String>,
 }
 
 /// Fit and report.
@@ -439,13 +490,32 @@ pub fn fit(fp: &FitProblem, max_iterations: usize) -> Result<FitReport> {
         .iter()
         .enumerate()
         .map(|(j, param)| {
+            let std = cov[(j, j)].max(0.0).sqrt() * scale(fp.start[j]);
             (
                 param.name().to_string(),
                 Estimate {
                     value: p[j],
-                    std: cov[(j, j)].max(0.0).sqrt() * scale(fp.start[j]),
+                    std,
+                    identified: std.is_finite()
+                        && std > 0.0
+                        && std < IDENTIFIED_RELATIVE_STD * p[j].abs(),
                 },
             )
+        })
+        .collect();
+    let singular_values = optim::relative_singular_values(&jac);
+    let correlation = (0..n)
+        .map(|i| {
+            (0..n)
+                .map(|j| {
+                    let d = (cov[(i, i)] * cov[(j, j)]).sqrt();
+                    if d > 0.0 && d.is_finite() {
+                        (cov[(i, j)] / d).clamp(-1.0, 1.0)
+                    } else {
+                        0.0
+                    }
+                })
+                .collect()
         })
         .collect();
     let stop_reason = result.stop.to_string();
@@ -457,6 +527,9 @@ pub fn fit(fp: &FitProblem, max_iterations: usize) -> Result<FitReport> {
         stop_reason,
         iterations: result.iterations,
         samples: m,
+        singular_values,
+        correlation,
+        order: fp.params.iter().map(|p| p.name().to_string()).collect(),
     })
 }
 

@@ -1,6 +1,16 @@
 //! Friction (paper eqs 20, 21) and the three ways of treating its jump at v = 0.
 //!
 //! μ(v) = sign(v)[μ_k + (μ_s − μ_k) e^{−C_f|v|}] + μ_k v and F_f = μ(v)·N.
+//!
+//! Two variants that the problem schema does not offer, kept for the
+//! reproduction's cross-validation (and `fit --param`), where they are
+//! compared with eq 20 and have not earned a place in the schema:
+//! - Stribeck with its own viscous coefficient (Armstrong-Hélouvry, Dupont
+//!   and Canudas de Wit 1994): μ(v) = sign(v)[μ_k + (μ_s − μ_k) e^{−C_f|v|}] + μ_v v,
+//!   eq 20 being μ_v = μ_k;
+//! - rolling resistance at the contact, a torque e·N·sign(q̇) opposing the
+//!   rotation with the normal load's lever arm e (the classical rolling
+//!   friction of a wheel on a deforming surface; e in m).
 
 use serde::{Deserialize, Serialize};
 
@@ -51,6 +61,10 @@ pub struct Friction {
     pub treatment: Treatment,
     pub eps: f64,
     pub normal_force: Option<f64>,
+    /// μ_v, the viscous coefficient (1/(m/s)); None: μ_k, as eq 20.
+    pub viscous: Option<f64>,
+    /// e, the rolling-resistance lever arm (m); 0: none, as the paper.
+    pub rolling_arm: f64,
 }
 
 impl FrictionSpec {
@@ -93,6 +107,8 @@ impl FrictionSpec {
             treatment: self.treatment,
             eps: self.eps,
             normal_force: self.normal_force,
+            viscous: None,
+            rolling_arm: 0.0,
         })
     }
 }
@@ -107,6 +123,8 @@ impl Friction {
             treatment: Treatment::Smooth,
             eps: 1.0,
             normal_force: None,
+            viscous: None,
+            rolling_arm: 0.0,
         }
     }
 
@@ -115,22 +133,51 @@ impl Friction {
         (v.abs() * (-self.c_f)).exp() * (self.mu_s - self.mu_k) + self.mu_k
     }
 
-    /// μ(v) with the sign given: `direction` = ±1 during a slip phase, or
-    /// None to use the treatment's own sign (tanh for smooth, sign(0) = 0 for paper).
-    pub fn mu<D: Scalar>(&self, v: D, direction: Option<f64>) -> D {
-        let sign = match direction {
+    /// sign(v) as the treatment has it: `direction` = ±1 during a slip
+    /// phase, or None for the treatment's own (tanh for smooth, sign(0) = 0
+    /// for paper).
+    fn sign<D: Scalar>(&self, v: D, direction: Option<f64>) -> D {
+        match direction {
             Some(s) => D::from(s),
             None => match self.treatment {
                 Treatment::Smooth => crate::scalar::tanh(v / self.eps),
                 _ => D::from(signum0(v.re())),
             },
-        };
-        sign * self.stribeck(v) + v * self.mu_k
+        }
+    }
+
+    /// μ(v) (eq 20, or with its own viscous coefficient μ_v), with the
+    /// sign as [`Friction::sign`] has it.
+    pub fn mu<D: Scalar>(&self, v: D, direction: Option<f64>) -> D {
+        self.sign(v, direction) * self.stribeck(v) + v * self.viscous.unwrap_or(self.mu_k)
+    }
+
+    /// The generalised friction force on the rotation q: −N(μ(v)·dx/dq +
+    /// e·sign v), the sliding friction through the lever dx/dq and the
+    /// rolling resistance torque directly.
+    pub fn generalised_force<D: Scalar>(
+        &self,
+        v: D,
+        direction: Option<f64>,
+        normal: D,
+        lever: D,
+    ) -> D {
+        let sliding = self.mu(v, direction) * normal * lever;
+        if self.rolling_arm == 0.0 {
+            -sliding
+        } else {
+            -(sliding + self.sign(v, direction) * normal * self.rolling_arm)
+        }
+    }
+
+    /// The most resistance friction can offer at rest: N(μ_s|dx/dq| + e).
+    pub fn static_limit(&self, normal: f64, lever: f64) -> f64 {
+        normal.abs() * (self.mu_s * lever.abs() + self.rolling_arm)
     }
 
     /// Whether there is any friction.
     pub fn is_active(&self) -> bool {
-        self.mu_s > 0.0 || self.mu_k > 0.0
+        self.mu_s > 0.0 || self.mu_k > 0.0 || self.rolling_arm > 0.0 || self.viscous > Some(0.0)
     }
 }
 

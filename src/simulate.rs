@@ -41,7 +41,9 @@ impl<D: Scalar> Dynamics<'_, D> {
     /// The friction generalised force −μ(v)·N·dx/dq at v = (dx/dq)·q̇.
     fn friction_force(&self, lever: D, normal: D, rate: D) -> D {
         match &self.friction {
-            Some(fr) if fr.is_active() => -(fr.mu(lever * rate, self.direction) * normal * lever),
+            Some(fr) if fr.is_active() => {
+                fr.generalised_force(lever * rate, self.direction, normal, lever)
+            }
             _ => D::zero(),
         }
     }
@@ -425,12 +427,13 @@ fn start_direction<D: Scalar>(
     }
 }
 
-/// Drive at rest and the static-friction limit μ_s N |dx/dq|.
+/// Drive at rest and the static-friction limit N(μ_s|dx/dq| + e).
 fn stiction<D: Scalar>(model: &dyn Model<D>, friction: Friction, t: f64, theta: D) -> (f64, f64) {
     let (drive, _) = model.drive_and_mass(D::from(t), theta, D::zero());
-    let limit = friction.mu_s
-        * model.normal_force(D::from(t), theta).re().abs()
-        * model.lever(theta).re().abs();
+    let limit = friction.static_limit(
+        model.normal_force(D::from(t), theta).re(),
+        model.lever(theta).re(),
+    );
     (drive.re(), limit)
 }
 

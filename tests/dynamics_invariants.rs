@@ -49,6 +49,8 @@ fn smooth() -> Option<Friction> {
         treatment: Treatment::Smooth,
         eps: 0.01,
         normal_force: None,
+        viscous: None,
+        rolling_arm: 0.0,
     })
 }
 
@@ -559,6 +561,8 @@ fn stick_slip_stays_put_below_static_friction() {
         treatment: Treatment::StickSlip,
         eps: 0.01,
         normal_force: None,
+        viscous: None,
+        rolling_arm: 0.0,
     });
     let r = run::<f64>(
         ModelKind::Paper,
@@ -584,4 +588,80 @@ fn stick_slip_stays_put_below_static_friction() {
     assert!(r.phases >= 2, "stick–slip phases: {}", r.phases);
     let x_max = r.samples.iter().map(|s| s.y[2].abs()).fold(0.0, f64::max);
     assert!(x_max > 0.1);
+}
+
+#[test]
+fn rolling_resistance_adds_its_arm_to_the_static_limit() {
+    // KS2 at 3.6 rad on the rig: at rest the drive is Fv·|R cos ψ| and
+    // friction can hold Fv(μ_s R sin ψ + e). With μ_s = 0.25 the shape rolls
+    // without an arm; an arm just above (|R cos ψ| − μ_s R sin ψ) holds it.
+    let theta: f64 = 3.6;
+    let r = 5.0 * 0.0254 * (0.71 * (1.0 - theta.cos())).exp();
+    let dr = r * 0.71 * theta.sin();
+    let s = (r * r + dr * dr).sqrt();
+    let arm = ((r * dr).abs() - 0.25 * r * r) / s;
+    assert!(arm > 0.0);
+    let with_arm = |e: f64| {
+        Some(Friction {
+            mu_s: 0.25,
+            mu_k: 0.1,
+            c_f: 9.0,
+            treatment: Treatment::StickSlip,
+            eps: 0.01,
+            normal_force: None,
+            viscous: None,
+            rolling_arm: e,
+        })
+    };
+    let go = |e: f64| {
+        run::<f64>(
+            ModelKind::Paper,
+            &ks2(),
+            &platform(120.0, with_arm(e)),
+            ModelOptions::default(),
+            theta,
+            0.0,
+            &settings(0.5, DOPRI),
+        )
+    };
+    assert!(!matches!(go(0.0).stop, StopReason::Stuck { .. }));
+    assert!(!matches!(go(0.98 * arm).stop, StopReason::Stuck { .. }));
+    assert!(matches!(go(1.02 * arm).stop, StopReason::Stuck { .. }));
+}
+
+#[test]
+fn rolling_resistance_and_viscous_friction_keep_the_energy_balance() {
+    // The exact model's books balance with any resistance: T + V − W_load −
+    // W_friction stays constant. Both additions resist more at every speed,
+    // so along the path the shape is slower and it travels less in the time.
+    let shape = ks1();
+    let base = smooth().unwrap();
+    let mut travel = Vec::new();
+    for f in [
+        base,
+        Friction {
+            rolling_arm: 0.004,
+            ..base
+        },
+        Friction {
+            viscous: Some(0.5),
+            ..base
+        },
+    ] {
+        let setup = platform(120.0, Some(f));
+        let options = ModelOptions::default();
+        let r = run::<f64>(
+            ModelKind::Exact,
+            &shape,
+            &setup,
+            options,
+            6.1,
+            0.0,
+            &settings(0.6, DOPRI),
+        );
+        let (drift, scale) = energy_drift(ModelKind::Exact, &shape, &setup, options, &r);
+        assert!(drift < 1e-7 * scale, "{f:?}: drift {drift:e} of {scale} J");
+        travel.push(r.samples.last().unwrap().y[2].abs());
+    }
+    assert!(travel[1] < travel[0] && travel[2] < travel[0], "{travel:?}");
 }

@@ -150,7 +150,7 @@ fn the_reader_sees_imports_and_groups() {
 /// applications, the report, runs and channels, the validated problem, the
 /// simulation, the models, and below them the solver, the schema and the
 /// numerical pieces.
-const LAYERS: [&[&str]; 13] = [
+const LAYERS: [&[&str]; 14] = [
     &["scalar", "error", "optim", "signal"],
     &[
         "io",
@@ -169,7 +169,9 @@ const LAYERS: [&[&str]; 13] = [
     &["problem"],
     &["trajectory"],
     &["report"],
-    &["design", "fit", "ride", "reproduce", "examples"],
+    &["design", "fit", "ride", "examples"],
+    // The reproduction's cross-validation calibrates with `fit`.
+    &["reproduce"],
     &["batch"],
     &["cli"],
 ];

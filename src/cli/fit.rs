@@ -15,7 +15,12 @@ measured one (least squares, the design's Gauss–Newton solver with μ ≥ 0, m
 its standard error from the Jacobian at the solution (σ²(JᵀJ)⁻¹, σ² = ‖r‖²/(m − n)).
 
 Parameters: mu_s, mu_k, c_f (s/m), platform_mass (kg), applied_mass (kg), axle_mass (kg),
-fv_offset (N, added to a constant or measured Fv).
+fv_offset (N, added to a constant or measured Fv), and three the problem schema does not offer
+(kept for calibration studies): mu_v (a viscous coefficient apart from mu_k, 1/(m/s)),
+rolling_arm (a rolling-resistance torque e·N at the contact, m), theta0 (the release angle,
+rad, kept on an open shape's range). Each estimate says whether the data identify it
+(standard error below half its value); --json adds the Jacobian's singular values and the
+correlation matrix.
 
 The measured CSV has a header with a time column (s) and the fitted column: x (m, the
 default), v (m/s), a (m/s²) or theta (rad), with x positive in the direction of travel as
@@ -102,7 +107,20 @@ pub(crate) fn run(args: FitArgs) -> Result<()> {
     );
     for (name, e) in &report.params {
         let what = name.parse::<Parameter>().map_or("", |p| p.description());
-        println!("  {name:<14} {:>12.6} ± {:<10.3e} {what}", e.value, e.std);
+        let flag = if e.identified {
+            ""
+        } else {
+            " (not identified)"
+        };
+        println!(
+            "  {name:<14} {:>12.6} ± {:<10.3e} {what}{flag}",
+            e.value, e.std
+        );
+    }
+    if let Some(smallest) = report.singular_values.last() {
+        println!(
+            "  smallest singular value of the Jacobian (relative parameters): {smallest:.2e} of the largest"
+        );
     }
     Ok(())
 }

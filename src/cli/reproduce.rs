@@ -8,7 +8,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use crate::error::Result;
 use crate::output::Output;
 use crate::reproduce::report::write_reproduction;
-use crate::reproduce::{run_all, variants};
+use crate::reproduce::{cross, cross_cases, run_all, variants};
 
 const AFTER: &str =
     "Runs problems/paper_ks1.json, paper_ks2.json, board_back.json and board_front.json under
@@ -17,6 +17,13 @@ own friction stepping, other release angles and the printed eq 29; the exact Lag
 compares each with the paper's reported numbers and its digitised Figures 8 and 14, and writes
 DIR/README.md (tables and conclusions), overlay plots, and DIR/<case>/<reading>/ with
 trajectory.csv and summary.json.
+
+Cross-validation: friction is calibrated on the measured travel of KS1 and predicts KS2, and
+the reverse, under the paper model (with the carrier's inertia) and the exact model, for eq 20,
+Stribeck with its own viscous coefficient, eq 20 with a rolling-resistance torque, and eq 20
+with the release angle unknown; the paper's coefficients are the baseline. Each fit comes with
+standard errors, singular values and correlations (DIR/cross_validation.json), and the
+section says which parameters the data identify and what limits the prediction.
 
 Example:
   kinshape reproduce -o results/reproduction --force";
@@ -45,7 +52,7 @@ pub struct ReproduceArgs {
 }
 
 pub(crate) fn run(args: ReproduceArgs) -> Result<()> {
-    let count = variants(&args.problems)?.len();
+    let count = variants(&args.problems)?.len() + 1;
     let mut output = Output::folder(&args.output, args.force)?;
     let bar = ProgressBar::new(count as u64);
     bar.set_style(
@@ -56,8 +63,12 @@ pub(crate) fn run(args: ReproduceArgs) -> Result<()> {
         bar.set_message(label.to_string());
         bar.inc(1);
     })?;
+    bar.set_message("cross-validation: 16 calibrations");
+    let (ks1, ks2) = cross_cases(&args.problems, &args.data)?;
+    let cv = cross::cross_validate(&ks1, &ks2)?;
+    bar.inc(1);
     bar.finish_and_clear();
-    write_reproduction(&mut output, &args.data, &outcomes)?;
+    write_reproduction(&mut output, &args.data, &outcomes, (&cv, [&ks1, &ks2]))?;
     output.publish()?;
     for o in &outcomes {
         let s = &o.output.summary;
@@ -71,8 +82,20 @@ pub(crate) fn run(args: ReproduceArgs) -> Result<()> {
             s.peak_a.abs()
         );
     }
+    if let Some(best) = cv.best() {
+        println!(
+            "cross-validation: {} calibrations; best {} → {} ({}, {}): RMS x {:.3} m, v {:.3} m/s",
+            cv.rows.len(),
+            best.from,
+            best.to,
+            best.reading.label(),
+            best.law.slug(),
+            best.predicted.rms_x,
+            best.predicted.rms_v
+        );
+    }
     println!(
-        "wrote {}/README.md and {} runs",
+        "wrote {}/README.md, {} runs and the cross-validation",
         args.output.display(),
         outcomes.len()
     );

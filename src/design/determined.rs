@@ -105,20 +105,7 @@ pub fn determined(design: &DesignProblem, p: &[f64], jac: Option<&DMatrix<f64>>)
     let (knots_shaped, knots_free): (Vec<f64>, Vec<f64>) = knots.iter().partition(|k| reached(**k));
     let singular_values: Vec<f64> = jac
         .filter(|j| j.nrows() > 0 && j.iter().all(|v| v.is_finite()))
-        .map(|j| {
-            let mut s: Vec<f64> = j
-                .clone()
-                .svd(false, false)
-                .singular_values
-                .iter()
-                .copied()
-                .collect();
-            s.sort_by(|a, b| b.total_cmp(a));
-            let top = s.first().copied().unwrap_or(0.0);
-            s.iter()
-                .map(|v| if top > 0.0 { v / top } else { 0.0 })
-                .collect()
-        })
+        .map(crate::optim::relative_singular_values)
         .unwrap_or_default();
     let undetermined_directions = singular_values
         .iter()

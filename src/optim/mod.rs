@@ -20,7 +20,7 @@ mod test_problems;
 
 pub use constraints::{Constraints, Group};
 pub use settings::{Settings, SettingsBuilder, SettingsError};
-pub use solver::{half_norm2, rms, solve, Observer, Silent};
+pub use solver::{half_norm2, relative_singular_values, rms, solve, Observer, Silent};
 pub use status::{Iteration, Outcome, StopReason, Work};
 
 use nalgebra::DMatrix;

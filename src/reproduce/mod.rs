@@ -2,6 +2,8 @@
 //! equations, compared with its reported numbers and its digitised figures.
 //! `report.rs` writes the outcome (tables, plots, README).
 
+pub mod cross;
+pub mod cross_report;
 pub mod report;
 
 use std::collections::BTreeMap;
@@ -332,6 +334,32 @@ pub fn run_all(dir: &Path, data: &Path, progress: &dyn Fn(&str)) -> Result<Vec<O
         });
     }
     Ok(out)
+}
+
+/// KS1 and KS2 for the cross-validation: the shipped problems with Fig 8's
+/// measured curves.
+pub fn cross_cases(dir: &Path, data: &Path) -> Result<(cross::Case, cross::Case)> {
+    let fig = |case: &str| Curves::read(&data.join(format!("fig8_{case}.csv")));
+    let ks1 = variant(
+        "paper_ks1",
+        "cross",
+        "",
+        dir,
+        load_spec(dir, "paper_ks1.json")?,
+        ModelKind::Paper,
+    )?;
+    let ks2 = variant(
+        "paper_ks2",
+        "cross",
+        "",
+        dir,
+        load_spec(dir, "paper_ks2.json")?,
+        ModelKind::Paper,
+    )?;
+    Ok((
+        cross::Case::from_figure("KS1", ks1.problem, &fig("ks1")?)?,
+        cross::Case::from_figure("KS2", ks2.problem, &fig("ks2")?)?,
+    ))
 }
 
 /// Where each variant's files go.

@@ -4,6 +4,8 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+use super::cross::{Case, CrossValidation};
+use super::cross_report::write_cross_validation;
 use super::{variant_dir, Curves, Outcome};
 use crate::error::Result;
 use crate::output::Output;
@@ -255,9 +257,15 @@ fn board_table(out: &mut String, outcomes: &[&Outcome]) {
     }
 }
 
-/// Add every variant's files (`<case>/<reading>/`), the overlay plots and
-/// `README.md` to `output`.
-pub fn write_reproduction(output: &mut Output, data: &Path, outcomes: &[Outcome]) -> Result<()> {
+/// Add every variant's files (`<case>/<reading>/`), the overlay plots, the
+/// cross-validation (`cross_*.svg`, `cross_validation.json`) and `README.md`
+/// to `output`.
+pub fn write_reproduction(
+    output: &mut Output,
+    data: &Path,
+    outcomes: &[Outcome],
+    cross: (&CrossValidation, [&Case; 2]),
+) -> Result<()> {
     for o in outcomes {
         let dir = variant_dir(Path::new(""), &o.variant);
         output.add(
@@ -294,6 +302,7 @@ pub fn write_reproduction(output: &mut Output, data: &Path, outcomes: &[Outcome]
         let _ = writeln!(md);
         overlay(output, case, &fig, &list)?;
     }
+    write_cross_validation(output, &mut md, cross.0, cross.1)?;
     let board: Vec<&Outcome> = outcomes
         .iter()
         .filter(|o| o.variant.case.starts_with("board"))

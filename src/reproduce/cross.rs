@@ -1,0 +1,336 @@
+//! Cross-validation: calibrate friction on the measured curve of one shape
+//! (Fig 8), then simulate the other shape with those parameters and no
+//! further fitting, and compare with its measured curve. A model that follows
+//! one run with three free coefficients proves little; one that predicts a
+//! second shape it never saw has learnt something about the rig.
+//!
+//! Friction laws compared (see `friction.rs`): eq 20 as the paper writes it;
+//! Stribeck with a separate viscous coefficient μ_v; eq 20 plus a rolling
+//! resistance torque e·N at the contact; and eq 20 with the release angle θ₀
+//! of the calibration shape as a further unknown (the paper's text and its
+//! Figure 8 disagree on KS2's). The paper's own coefficients are the
+//! baseline.
+
+use rayon::prelude::*;
+
+use super::Curves;
+use crate::error::Result;
+use crate::fit::{fit, FitProblem, FitReport, Measured, Parameter};
+use crate::friction::Treatment;
+use crate::model::ModelKind;
+use crate::problem::Problem;
+use crate::spec::design::Channel;
+use crate::trajectory::{run_problem, sample, Row};
+
+/// Most calibration iterations.
+const MAX_ITERATIONS: usize = 60;
+
+/// A model reading the calibration is done under.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Reading {
+    /// The paper's equations (19, 22) with the carrier's vertical inertia.
+    PaperCarrier,
+    /// The exact Lagrangian model.
+    Exact,
+}
+
+impl Reading {
+    /// Both readings.
+    pub const ALL: [Reading; 2] = [Reading::PaperCarrier, Reading::Exact];
+
+    /// Short name.
+    pub fn slug(self) -> &'static str {
+        match self {
+            Reading::PaperCarrier => "paper-carrier",
+            Reading::Exact => "exact",
+        }
+    }
+
+    /// What it is.
+    pub fn label(self) -> &'static str {
+        match self {
+            Reading::PaperCarrier => "paper + carrier inertia",
+            Reading::Exact => "exact Lagrangian",
+        }
+    }
+
+    /// `problem` under this reading, with smooth friction (tanh(v/ε), the
+    /// problem's ε): under stick–slip a calibration sees a jump wherever
+    /// static friction starts to hold, and KS2, released near its balance,
+    /// then either rolls or stays put.
+    pub fn apply(self, problem: &Problem) -> Problem {
+        let mut p = problem.clone();
+        match self {
+            Reading::PaperCarrier => {
+                p.model = ModelKind::Paper;
+                p.options.carrier_inertia = true;
+            }
+            Reading::Exact => p.model = ModelKind::Exact,
+        }
+        if let Some(f) = p.setup.friction.as_mut() {
+            f.treatment = Treatment::Smooth;
+        }
+        p
+    }
+}
+
+/// A friction law with its free parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Law {
+    /// Eq 20: μ = sign(v)[μ_k + (μ_s − μ_k)e^{−C_f|v|}] + μ_k v.
+    Eq20,
+    /// Stribeck with a viscous coefficient of its own: … + μ_v v.
+    Viscous,
+    /// Eq 20 plus a rolling-resistance torque e·N·sign(q̇) at the contact.
+    Rolling,
+    /// Eq 20 with the calibration shape's release angle θ₀ unknown.
+    ReleaseAngle,
+}
+
+impl Law {
+    /// Every law tried.
+    pub const ALL: [Law; 4] = [Law::Eq20, Law::Viscous, Law::Rolling, Law::ReleaseAngle];
+
+    /// Short name.
+    pub fn slug(self) -> &'static str {
+        match self {
+            Law::Eq20 => "eq20",
+            Law::Viscous => "stribeck-viscous",
+            Law::Rolling => "rolling-resistance",
+            Law::ReleaseAngle => "eq20-release-angle",
+        }
+    }
+
+    /// The law, as an equation.
+    pub fn label(self) -> &'static str {
+        match self {
+            Law::Eq20 => "eq 20 (μ_s, μ_k, C_f)",
+            Law::Viscous => "Stribeck + viscous μ_v v (μ_s, μ_k, C_f, μ_v)",
+            Law::Rolling => "eq 20 + rolling resistance e·N (μ_s, μ_k, C_f, e)",
+            Law::ReleaseAngle => "eq 20, release angle unknown (μ_s, μ_k, C_f, θ₀)",
+        }
+    }
+
+    /// The parameters fitted.
+    pub fn params(self) -> Vec<Parameter> {
+        let mut p = vec![Parameter::MuS, Parameter::MuK, Parameter::CF];
+        match self {
+            Law::Eq20 => {}
+            Law::Viscous => p.push(Parameter::Viscous),
+            Law::Rolling => p.push(Parameter::RollingArm),
+            Law::ReleaseAngle => p.push(Parameter::ReleaseAngle),
+        }
+        p
+    }
+
+    /// The parameters that carry over to the other shape (a release angle
+    /// belongs to its run, not to the rig).
+    fn transfers(self, p: Parameter) -> bool {
+        p != Parameter::ReleaseAngle
+    }
+}
+
+/// One shape's problem and its measured curves.
+#[derive(Debug, Clone)]
+pub struct Case {
+    /// `KS1` or `KS2`.
+    pub name: &'static str,
+    pub problem: Problem,
+    /// Measured x, m (relative to its value at t = 0).
+    pub x: Measured,
+    /// Measured v, m/s.
+    pub v: Measured,
+}
+
+impl Case {
+    /// A case from a problem and Fig 8's digitised curves: x is taken
+    /// relative to its first sample (the platform starts at x = 0; KS2's
+    /// mean curve starts at 21.5 mm), both within the run's duration.
+    pub fn from_figure(name: &'static str, problem: Problem, fig: &Curves) -> Result<Case> {
+        let within = |points: Vec<(f64, f64)>| -> Vec<(f64, f64)> {
+            points
+                .into_iter()
+                .filter(|(t, _)| *t <= problem.duration + 1e-9)
+                .collect()
+        };
+        let x = within(fig.points("x_measured_m"));
+        let v = within(fig.points("v_measured_m_s"));
+        let x0 = x.first().map_or(0.0, |p| p.1);
+        let measured = |pts: &[(f64, f64)], offset: f64, channel: &str| {
+            Measured::of_channel(
+                pts.iter().map(|p| p.0).collect(),
+                pts.iter().map(|p| p.1 - offset).collect(),
+                channel,
+            )
+        };
+        Ok(Case {
+            name,
+            x: measured(&x, x0, "x")?,
+            v: measured(&v, 0.0, "v")?,
+            problem,
+        })
+    }
+}
+
+/// RMS of a run's channel against a measured curve; past the run's end
+/// (the corner touched, or at rest) the last state is held, as in `fit`.
+pub fn rms_against(rows: &[Row], measured: &Measured) -> f64 {
+    let last = rows
+        .last()
+        .and_then(|r| r.channel(measured.channel))
+        .unwrap_or(f64::NAN);
+    let sum: f64 = measured
+        .t
+        .iter()
+        .zip(&measured.value)
+        .map(|(t, v)| {
+            let d = sample(rows, *t, measured.channel).unwrap_or(last) - v;
+            d * d
+        })
+        .sum();
+    (sum / measured.t.len().max(1) as f64).sqrt()
+}
+
+/// A run of a case's problem against its measured curves.
+#[derive(Debug, Clone)]
+pub struct Prediction {
+    pub rows: Vec<Row>,
+    pub stop_reason: &'static str,
+    pub x_end: f64,
+    /// RMS x, m, and v, m/s, against the measured curves.
+    pub rms_x: f64,
+    pub rms_v: f64,
+}
+
+fn predict(problem: &Problem, case: &Case) -> Result<Prediction> {
+    let out = run_problem(problem, None)?;
+    Ok(Prediction {
+        rms_x: rms_against(&out.rows, &case.x),
+        rms_v: rms_against(&out.rows, &case.v),
+        stop_reason: out.summary.stop_reason,
+        x_end: out.summary.x_end,
+        rows: out.rows,
+    })
+}
+
+/// One calibration and the prediction it makes.
+#[derive(Debug, Clone)]
+pub struct CrossRow {
+    pub reading: Reading,
+    pub law: Law,
+    /// Calibrated on.
+    pub from: &'static str,
+    /// Predicted.
+    pub to: &'static str,
+    pub fit: FitReport,
+    /// The calibration shape's run at the fitted parameters.
+    pub calibrated: Prediction,
+    /// The other shape's run with the transferred parameters.
+    pub predicted: Prediction,
+}
+
+/// Calibrate `law` under `reading` on `from`'s measured x, and predict `to`.
+pub fn calibrate_and_predict(
+    reading: Reading,
+    law: Law,
+    from: &Case,
+    to: &Case,
+) -> Result<CrossRow> {
+    let start = reading.apply(&from.problem);
+    let fp = FitProblem::new(start, &law.params(), from.x.clone())?;
+    let report = fit(&fp, MAX_ITERATIONS)?;
+    let values: Vec<f64> = fp
+        .params
+        .iter()
+        .map(|p| report.params[p.name()].value)
+        .collect();
+    let calibrated_problem = fp.apply(&values);
+    let calibrated = predict(&calibrated_problem, from)?;
+    // The other shape: its own problem and release angle, the rig's fitted
+    // friction carried over.
+    let transferred: Vec<(Parameter, f64)> = fp
+        .params
+        .iter()
+        .zip(&values)
+        .filter(|(p, _)| law.transfers(**p))
+        .map(|(p, v)| (*p, *v))
+        .collect();
+    let target = FitProblem::new(
+        reading.apply(&to.problem),
+        &transferred.iter().map(|p| p.0).collect::<Vec<_>>(),
+        to.x.clone(),
+    )?;
+    let predicted = predict(
+        &target.apply(&transferred.iter().map(|p| p.1).collect::<Vec<_>>()),
+        to,
+    )?;
+    Ok(CrossRow {
+        reading,
+        law,
+        from: from.name,
+        to: to.name,
+        fit: report,
+        calibrated,
+        predicted,
+    })
+}
+
+/// The paper's coefficients on one case under one reading.
+#[derive(Debug, Clone)]
+pub struct Baseline {
+    pub reading: Reading,
+    pub case: &'static str,
+    pub prediction: Prediction,
+}
+
+/// Everything the cross-validation section reports.
+#[derive(Debug, Clone)]
+pub struct CrossValidation {
+    pub rows: Vec<CrossRow>,
+    pub baselines: Vec<Baseline>,
+}
+
+impl CrossValidation {
+    /// The row with the lowest predicted RMS x.
+    pub fn best(&self) -> Option<&CrossRow> {
+        self.rows
+            .iter()
+            .filter(|r| r.predicted.rms_x.is_finite())
+            .min_by(|a, b| a.predicted.rms_x.total_cmp(&b.predicted.rms_x))
+    }
+}
+
+/// Both directions (KS1 → KS2, KS2 → KS1), both readings, every law, in
+/// parallel; calibrations that fail to run are left out of the table.
+pub fn cross_validate(ks1: &Case, ks2: &Case) -> Result<CrossValidation> {
+    let jobs: Vec<(Reading, Law, &Case, &Case)> = Reading::ALL
+        .into_iter()
+        .flat_map(|reading| {
+            Law::ALL
+                .into_iter()
+                .flat_map(move |law| [(reading, law, ks1, ks2), (reading, law, ks2, ks1)])
+        })
+        .collect();
+    let rows: Vec<CrossRow> = jobs
+        .par_iter()
+        .filter_map(|(reading, law, from, to)| calibrate_and_predict(*reading, *law, from, to).ok())
+        .collect();
+    let mut baselines = Vec::new();
+    for reading in Reading::ALL {
+        for case in [ks1, ks2] {
+            baselines.push(Baseline {
+                reading,
+                case: case.name,
+                prediction: predict(&reading.apply(&case.problem), case)?,
+            });
+        }
+    }
+    Ok(CrossValidation { rows, baselines })
+}
+
+/// The channel's samples of a run, for plots.
+pub fn points(rows: &[Row], channel: Channel) -> Vec<(f64, f64)> {
+    rows.iter()
+        .filter_map(|r| Some((r.t, r.channel(channel)?)))
+        .collect()
+}
