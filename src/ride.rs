@@ -18,6 +18,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{field_error, Error, Result};
 use crate::friction::{Friction, FrictionSpec};
+use crate::integrate::{rk4_into, Rk4Work};
 use crate::load::{read_two_columns, Load};
 use crate::model::{CarriedMass, ModelKind, Moves, Rig, Setup, GRAVITY};
 use crate::plate::{Plate, PlateSpec};
@@ -209,21 +210,40 @@ pub fn read_ride(path: &Path) -> Result<(RideSpec, Vec<Wheel>)> {
     Ok((spec, wheels))
 }
 
-/// Coasting on the rollers: RK4 on v with (m_board + m_user) v̇ = −μ(v)·N.
-fn coast(v: f64, dt: f64, friction: &Friction, mass: f64) -> (f64, f64) {
-    let normal = mass * GRAVITY;
-    let accel = |v: f64| {
-        if v > 0.0 {
-            -friction.mu(v, Some(1.0)) * normal / mass
+/// Coasting on the rollers: (m_board + m_user) v̇ = −μ(v)·N while v > 0.
+struct Coast<'a> {
+    friction: &'a Friction,
+    normal: f64,
+    mass: f64,
+}
+
+impl crate::integrate::OdeSystem<f64> for Coast<'_> {
+    fn dim(&self) -> usize {
+        1
+    }
+
+    fn rhs(&self, _t: f64, y: &[f64], dy: &mut [f64]) {
+        dy[0] = if y[0] > 0.0 {
+            -self.friction.mu(y[0], Some(1.0)) * self.normal / self.mass
         } else {
             0.0
-        }
+        };
+    }
+}
+
+/// One coasting step of the shared RK4 stepper: the new speed (never below
+/// 0: friction stops the board, it does not push it back) and v̇ at the start.
+fn coast(v: f64, dt: f64, friction: &Friction, mass: f64, work: &mut Rk4Work<f64>) -> (f64, f64) {
+    use crate::integrate::OdeSystem;
+    let sys = Coast {
+        friction,
+        normal: mass * GRAVITY,
+        mass,
     };
-    let (k1, k2) = (accel(v), accel(v + 0.5 * dt * accel(v)));
-    let k3 = accel(v + 0.5 * dt * k2);
-    let k4 = accel(v + dt * k3);
-    let v1 = (v + dt * (k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0).max(0.0);
-    (v1, accel(v))
+    let mut f0 = [0.0];
+    sys.rhs(0.0, &[v], &mut f0);
+    rk4_into(&sys, 0.0, &[v], &f0, dt, work);
+    (work.y1[0].max(0.0), f0[0])
 }
 
 fn engage(spec: &RideSpec, wheel: &Wheel, t0: f64, v0: f64, until: f64) -> Result<Vec<Row>> {
@@ -309,6 +329,7 @@ pub fn ride(spec: &RideSpec, wheels: &[Wheel]) -> Result<(Vec<RideRow>, RideSumm
         .build()?;
     let mass = spec.board_mass + spec.user_mass;
     let dt = 0.01;
+    let mut coast_work = Rk4Work::default();
     let (mut t, mut x, mut v) = (0.0, 0.0, spec.initial_speed);
     let mut rows = vec![RideRow {
         t,
@@ -362,7 +383,7 @@ pub fn ride(spec: &RideSpec, wheels: &[Wheel]) -> Result<(Vec<RideRow>, RideSumm
             });
             continue;
         }
-        let (v1, a) = coast(v, dt, &friction, mass);
+        let (v1, a) = coast(v, dt, &friction, mass, &mut coast_work);
         x += 0.5 * (v + v1) * dt;
         v = v1;
         t += dt;

@@ -8,6 +8,7 @@ mod driver;
 mod steppers;
 
 pub use driver::{integrate, Event, EventDirection, Method, Outcome, Stop, MAX_STEPS};
+pub use steppers::{rk4_into, Rk4Work};
 
 /// dy/dt = f(t, y).
 pub trait OdeSystem<D> {

@@ -55,13 +55,27 @@ impl Constraints {
 
     /// Violation of the linearisation g + G d, h + E d after a step d.
     pub fn linearised_violation(&self, d: &[f64]) -> f64 {
-        let ineq: f64 = (0..self.ineq.len())
-            .map(|i| (-self.linearised_ineq(i, d)).max(0.0))
-            .sum();
+        let ineq: f64 = self.linearised_all(d).iter().map(|v| (-v).max(0.0)).sum();
         let eq: f64 = (0..self.eq.len())
             .map(|i| (self.eq[i] + dot_row(&self.eq_jac, i, d)).abs())
             .sum();
         ineq + eq
+    }
+
+    /// g + G d for every inequality row at once (one pass over the
+    /// column-major Jacobian, where row by row would stride through it).
+    pub fn linearised_all(&self, d: &[f64]) -> Vec<f64> {
+        let mut out = self.ineq.clone();
+        if !out.is_empty() {
+            let mut v = nalgebra::DVectorViewMut::from_slice(&mut out, self.ineq.len());
+            v.gemv(
+                1.0,
+                &self.ineq_jac,
+                &nalgebra::DVector::from_column_slice(d),
+                1.0,
+            );
+        }
+        out
     }
 
     /// g_i + G_i d.

@@ -265,11 +265,17 @@ impl Solver<'_> {
         };
         let c = &state.c;
         let tol = self.settings.feasibility_tolerance;
-        let broken = |d: &[f64], i: usize| c.linearised_ineq(i, d) < -tol * 1e-3;
+        let broken = |d: &[f64]| -> Vec<bool> {
+            c.linearised_all(d)
+                .iter()
+                .map(|v| *v < -tol * 1e-3)
+                .collect()
+        };
+        let broken_v = broken(&v);
         let mut rows: Vec<usize> = (0..c.ineq.len())
-            .filter(|&i| broken(&v, i) || c.ineq[i] <= tol)
+            .filter(|&i| broken_v[i] || c.ineq[i] <= tol)
             .collect();
-        let plain_ok = c.eq.is_empty() && self.feasible(c) && rows.iter().all(|&i| !broken(&v, i));
+        let plain_ok = c.eq.is_empty() && self.feasible(c) && !broken_v.iter().any(|b| *b);
         if plain_ok {
             return Ok(Direction {
                 v,
@@ -293,8 +299,9 @@ impl Solver<'_> {
         for _ in 0..WORKING_SET_ROUNDS {
             let step = solve_qp(&system, c, &rows, self.settings.max_step, elastic)?;
             self.work.qps += 1;
+            let broken_d = broken(&step.d);
             let extra: Vec<usize> = (0..c.ineq.len())
-                .filter(|i| !rows.contains(i) && broken(&step.d, *i))
+                .filter(|i| broken_d[*i] && !rows.contains(i))
                 .collect();
             if extra.is_empty() {
                 return Ok(Direction::from_qp(step, system, damping, c, tol));

@@ -213,9 +213,7 @@ pub fn polish(system: &DampedSystem, c: &Constraints, step: &QpStep, tol: f64) -
         return None;
     }
     let (d, z, y) = solve_kkt(system, c, &active)?;
-    if z.iter().any(|v| *v < 0.0)
-        || (0..c.ineq.len()).any(|i| c.linearised_ineq(i, &d) < -tol.max(1e-9))
-    {
+    if z.iter().any(|v| *v < 0.0) || c.linearised_all(&d).iter().any(|v| *v < -tol.max(1e-9)) {
         return None;
     }
     Some(QpStep {
@@ -253,10 +251,11 @@ pub fn active_set_qp(
             working.remove(k);
             continue;
         }
-        let worst = (0..c.ineq.len())
-            .filter(|i| !working.contains(i))
-            .map(|i| (i, c.linearised_ineq(i, &d)))
-            .filter(|(_, v)| *v < -tol)
+        let worst = c
+            .linearised_all(&d)
+            .into_iter()
+            .enumerate()
+            .filter(|(i, v)| *v < -tol && !working.contains(i))
             .min_by(|a, b| a.1.total_cmp(&b.1));
         match worst {
             Some((i, _)) => working.push(i),
