@@ -19,7 +19,7 @@ fn bench_problem(file: &str) -> (DesignProblem, kinshape::design::DesignSpec, Ve
         .join("problems")
         .join(file);
     let problem = read_problem(&path).expect("benchmark problem loads");
-    let spec = problem.spec.design.clone().expect("has a design section");
+    let spec = problem.design.clone().expect("has a design section");
     let (design, p0) = build_design(&problem, &spec, "bench").expect("builds");
     (design, spec, p0)
 }

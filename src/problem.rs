@@ -110,7 +110,6 @@ fn default_rate() -> f64 {
 #[derive(Debug, Clone)]
 pub struct Problem {
     pub name: String,
-    pub spec: ProblemSpec,
     pub shape: AnyShape,
     pub plate: Plate,
     pub setup: Setup,
@@ -126,6 +125,14 @@ pub struct Problem {
     pub base: PathBuf,
     /// The file (or argument) it came from, for messages.
     pub origin: String,
+    /// The setup as written, when the problem came from a file: a design's
+    /// load cases override parts of it (fv, fh, axle_mass) and are validated
+    /// as setups of their own. None for a problem assembled in code (a
+    /// ride's wheel engagement).
+    pub setup_spec: Option<SetupSpec>,
+    /// The design section, validated against this problem by
+    /// `design::build_design` (it needs the problem's shape and loads).
+    pub design: Option<crate::spec::design::DesignSpec>,
 }
 
 impl Problem {
@@ -213,7 +220,8 @@ impl Problem {
             stop_on_reversal: spec.stop_on_reversal,
             base: base.to_path_buf(),
             origin: origin.to_string(),
-            spec,
+            setup_spec: Some(spec.setup),
+            design: spec.design,
         })
     }
 }

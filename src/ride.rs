@@ -22,7 +22,7 @@ use crate::integrate::{rk4_into, Rk4Work};
 use crate::load::{read_two_columns, Load};
 use crate::model::{CarriedMass, ModelKind, Moves, Rig, Setup, GRAVITY};
 use crate::plate::{Plate, PlateSpec};
-use crate::problem::{Problem, ProblemSpec, StartSpec};
+use crate::problem::Problem;
 use crate::shape::{load_shape, AnyShape, ShapeSpec};
 use crate::trajectory::run_problem;
 use crate::trajectory::Row;
@@ -80,9 +80,7 @@ fn default_model() -> ModelKind {
 pub struct Wheel {
     name: String,
     shape: AnyShape,
-    shape_spec: ShapeSpec,
     plate: Plate,
-    plate_spec: PlateSpec,
     t: Vec<f64>,
     load: Vec<f64>,
     start_theta: f64,
@@ -191,9 +189,7 @@ pub fn read_ride(path: &Path) -> Result<(RideSpec, Vec<Wheel>)> {
         wheels.push(Wheel {
             name: w.name.clone(),
             shape,
-            shape_spec: w.shape.clone(),
             plate,
-            plate_spec: w.plate.clone(),
             t,
             load,
             start_theta: w.start_theta,
@@ -272,30 +268,8 @@ fn engage(spec: &RideSpec, wheel: &Wheel, t0: f64, v0: f64, until: f64) -> Resul
     } else {
         1.0
     };
-    let spec_stub = ProblemSpec {
-        name: Some(wheel.name.clone()),
-        shape: wheel.shape_spec.clone(),
-        plate: wheel.plate_spec.clone(),
-        setup: crate::model::SetupSpec::Ground(crate::model::GroundSpec {
-            fv: crate::load::LoadSpec::Constant(0.0),
-            fh: None,
-            axle_mass: None,
-            carried: Vec::new(),
-            friction: None,
-            load_direction: None,
-        }),
-        model: spec.model,
-        model_options: Default::default(),
-        start: StartSpec {
-            theta: wheel.start_theta,
-            omega: -v0 / (lever * per_rate),
-        },
-        duration: (until - t0).max(1e-3),
-        output_rate: 100.0,
-        integrator: None,
-        stop_on_reversal: false,
-        design: None,
-    };
+    let omega0 = -v0 / (lever * per_rate);
+    let duration = (until - t0).max(1e-3);
     let problem = Problem {
         name: wheel.name.clone(),
         shape: wheel.shape.clone(),
@@ -304,8 +278,8 @@ fn engage(spec: &RideSpec, wheel: &Wheel, t0: f64, v0: f64, until: f64) -> Resul
         model: spec.model,
         options: Default::default(),
         theta0: wheel.start_theta,
-        omega0: spec_stub.start.omega,
-        duration: spec_stub.duration,
+        omega0,
+        duration,
         output_rate: 100.0,
         method: crate::integrate::Method::Dopri {
             rtol: 1e-9,
@@ -315,7 +289,8 @@ fn engage(spec: &RideSpec, wheel: &Wheel, t0: f64, v0: f64, until: f64) -> Resul
         stop_on_reversal: false,
         base: std::path::PathBuf::from("."),
         origin: format!("wheel {}", wheel.name),
-        spec: spec_stub,
+        setup_spec: None,
+        design: None,
     };
     Ok(run_problem(&problem, None)?.rows)
 }

@@ -11,7 +11,7 @@ fn bench() -> (kinshape::design::DesignProblem, Vec<f64>) {
         &Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/bench_recover_ks2.json"),
     )
     .unwrap();
-    let spec = problem.spec.design.clone().unwrap();
+    let spec = problem.design.clone().unwrap();
     build_design(&problem, &spec, "bench").unwrap()
 }
 
@@ -77,7 +77,7 @@ fn every_constraint_row_matches_finite_differences() {
         &Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/bench_recover_ks2.json"),
     )
     .unwrap();
-    let mut spec = problem.spec.design.clone().unwrap();
+    let mut spec = problem.design.clone().unwrap();
     spec.release_angle = true;
     spec.constraints.min_curvature_radius = Some(0.01);
     spec.constraints.max_mass = Some(0.5);

@@ -12,7 +12,7 @@ fn problems() -> std::path::PathBuf {
 }
 
 fn solve(problem: &Problem) -> DesignOutcome {
-    let spec = problem.spec.design.clone().expect("design section");
+    let spec = problem.design.clone().expect("design section");
     let (design, p0) = build_design(problem, &spec, "test").expect("design builds");
     let start = choose_start(&design, &spec, p0);
     run_design(

@@ -12,7 +12,7 @@ fn robust_design_has_a_lower_worst_case_error_than_the_nominal_design() {
     let spec: ProblemSpec = kinshape::io::read_json(&dir.join("gems_wheel.json")).unwrap();
     let solve = |spec: ProblemSpec| {
         let problem = Problem::from_spec(spec, &dir, "gems_wheel.json").unwrap();
-        let design_spec = problem.spec.design.clone().unwrap();
+        let design_spec = problem.design.clone().unwrap();
         let (design, p0) = build_design(&problem, &design_spec, "gems").unwrap();
         let start = choose_start(&design, &design_spec, p0);
         let out = run_design(

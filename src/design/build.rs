@@ -316,7 +316,12 @@ fn scenarios(problem: &Problem, spec: &DesignSpec) -> Result<Vec<Scenario>> {
                     "expected a weight > 0",
                 ));
             }
-            let mut setup = problem.spec.setup.clone();
+            let Some(mut setup) = problem.setup_spec.clone() else {
+                return Err(field_error(
+                    format!("[{i}]"),
+                    "load cases need the problem's setup as written in a file",
+                ));
+            };
             match &mut setup {
                 SetupSpec::Platform(p) => {
                     if let Some(fv) = &s.fv {

@@ -417,10 +417,10 @@ pub struct Prepared {
 
 /// Build the design section of `problem` (from `origin`) and choose the start.
 pub fn prepare(problem: &crate::problem::Problem, origin: &str) -> Result<Prepared> {
-    let spec =
-        problem.spec.design.clone().ok_or_else(|| {
-            crate::error::Error::input(origin, "design", "expected a design section")
-        })?;
+    let spec = problem
+        .design
+        .clone()
+        .ok_or_else(|| crate::error::Error::input(origin, "design", "expected a design section"))?;
     let (design, p0) = build_design(problem, &spec, origin)?;
     let start = choose_start(&design, &spec, p0);
     Ok(Prepared {
