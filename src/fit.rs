@@ -2,6 +2,7 @@
 //! measured trajectory with the design's Gauss–Newton solver, and report each
 //! value with its standard error from the Jacobian at the solution,
 //! cov = σ²(JᵀJ)⁻¹ with σ² = ‖r‖²/(m − n).
+#![warn(missing_docs)]
 
 use std::path::Path;
 
@@ -124,8 +125,11 @@ impl std::str::FromStr for Parameter {
 /// A measured channel.
 #[derive(Debug, Clone)]
 pub struct Measured {
+    /// Sample times, s.
     pub t: Vec<f64>,
+    /// Measured values, in the channel's unit.
     pub value: Vec<f64>,
+    /// What was measured.
     pub channel: Channel,
 }
 
@@ -167,9 +171,13 @@ impl Measured {
 /// The calibration problem. Parameters are scaled by their start values so the
 /// trust region is a relative change.
 pub struct FitProblem {
+    /// The problem whose parameters are fitted.
     pub problem: Problem,
+    /// The parameters fitted, in order.
     pub params: Vec<Parameter>,
+    /// Their values in the problem (each scales its parameter).
     pub start: Vec<f64>,
+    /// The data fitted.
     pub measured: Measured,
 }
 
@@ -428,7 +436,9 @@ impl LeastSquares for FitProblem {
 /// A fitted parameter.
 #[derive(Debug, Clone, Serialize)]
 pub struct Estimate {
+    /// The fitted value, in the parameter's unit.
     pub value: f64,
+    /// Its standard error, same unit.
     pub std: f64,
     /// Identified by the data: a standard error below half the value (and
     /// a finite one).
@@ -441,11 +451,17 @@ pub const IDENTIFIED_RELATIVE_STD: f64 = 0.5;
 /// What `fit --json` prints.
 #[derive(Debug, Clone, Serialize)]
 pub struct FitReport {
+    /// The estimates by parameter name.
     pub params: std::collections::BTreeMap<String, Estimate>,
+    /// RMS of the residuals, in the measured channel's unit.
     pub rms_residual: f64,
+    /// Target reached or first-order stationary, with the constraints met.
     pub converged: bool,
+    /// Why the solver stopped.
     pub stop_reason: String,
+    /// Solver iterations.
     pub iterations: usize,
+    /// Measured samples fitted.
     pub samples: usize,
     /// Singular values of the Jacobian in relative parameters (each scaled
     /// by its start value), divided by the largest: a value near 0 names a

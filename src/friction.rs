@@ -11,6 +11,7 @@
 //! - rolling resistance at the contact, a torque e·N·sign(q̇) opposing the
 //!   rotation with the normal load's lever arm e (the classical rolling
 //!   friction of a wheel on a deforming surface; e in m).
+#![warn(missing_docs)]
 
 use serde::{Deserialize, Serialize};
 
@@ -34,11 +35,14 @@ pub enum Treatment {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FrictionSpec {
+    /// μ_s, static.
     pub mu_s: f64,
+    /// μ_k, kinetic.
     pub mu_k: f64,
     /// Stribeck decay rate, s/m.
     pub c_f: f64,
     #[serde(default)]
+    /// How sign(v) is handled.
     pub treatment: Treatment,
     /// Smoothing velocity for `smooth`, m/s.
     #[serde(default = "default_eps")]
@@ -55,11 +59,17 @@ fn default_eps() -> f64 {
 /// Validated friction.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Friction {
+    /// μ_s, static.
     pub mu_s: f64,
+    /// μ_k, kinetic (and eq 20's viscous coefficient).
     pub mu_k: f64,
+    /// C_f, Stribeck decay rate, s/m.
     pub c_f: f64,
+    /// How sign(v) is handled.
     pub treatment: Treatment,
+    /// Smoothing velocity for `smooth`, m/s.
     pub eps: f64,
+    /// Normal force, N (None: the model's, Fv as the paper).
     pub normal_force: Option<f64>,
     /// μ_v, the viscous coefficient (1/(m/s)); None: μ_k, as eq 20.
     pub viscous: Option<f64>,
@@ -146,8 +156,9 @@ impl Friction {
         }
     }
 
-    /// μ(v) (eq 20, or with its own viscous coefficient μ_v), with the
-    /// sign as [`Friction::sign`] has it.
+    /// μ(v) (eq 20, or with its own viscous coefficient μ_v), with sign(v)
+    /// fixed by `direction` during a slip phase, or else the treatment's own
+    /// (tanh(v/ε) for smooth, sign(0) = 0 for paper).
     pub fn mu<D: Scalar>(&self, v: D, direction: Option<f64>) -> D {
         self.sign(v, direction) * self.stribeck(v) + v * self.viscous.unwrap_or(self.mu_k)
     }

@@ -6,6 +6,7 @@
 //! values of any scalar type, so a spline whose values are dual numbers is
 //! differentiable in them (what inverse design needs) and a 4096-point shape
 //! file costs no more per point than a 16-knot one.
+#![warn(missing_docs)]
 
 use crate::error::{field_error, Result};
 use crate::scalar::Scalar;
@@ -16,9 +17,13 @@ pub const MAX_KNOTS: usize = 4096;
 /// A spline's value and first three derivatives at a point.
 #[derive(Debug, Clone, Copy)]
 pub struct SplinePoint<D> {
+    /// S(x).
     pub value: D,
+    /// S'(x).
     pub d1: D,
+    /// S''(x).
     pub d2: D,
+    /// S'''(x), constant on a piece.
     pub d3: D,
 }
 

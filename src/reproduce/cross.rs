@@ -10,6 +10,7 @@
 //! of the calibration shape as a further unknown (the paper's text and its
 //! Figure 8 disagree on KS2's). The paper's own coefficients are the
 //! baseline.
+#![warn(missing_docs)]
 
 use rayon::prelude::*;
 
@@ -135,6 +136,7 @@ impl Law {
 pub struct Case {
     /// `KS1` or `KS2`.
     pub name: &'static str,
+    /// The shape's problem (the paper's coefficients: the calibration's start).
     pub problem: Problem,
     /// Measured x, m (relative to its value at t = 0).
     pub x: Measured,
@@ -194,11 +196,15 @@ pub fn rms_against(rows: &[Row], measured: &Measured) -> f64 {
 /// A run of a case's problem against its measured curves.
 #[derive(Debug, Clone)]
 pub struct Prediction {
+    /// The run's rows.
     pub rows: Vec<Row>,
+    /// Why the run ended.
     pub stop_reason: &'static str,
+    /// Travel at the end, m.
     pub x_end: f64,
-    /// RMS x, m, and v, m/s, against the measured curves.
+    /// RMS x, m, against the measured curve.
     pub rms_x: f64,
+    /// RMS v, m/s, against the measured curve.
     pub rms_v: f64,
 }
 
@@ -216,12 +222,15 @@ fn predict(problem: &Problem, case: &Case) -> Result<Prediction> {
 /// One calibration and the prediction it makes.
 #[derive(Debug, Clone)]
 pub struct CrossRow {
+    /// The model reading.
     pub reading: Reading,
+    /// The friction law.
     pub law: Law,
     /// Calibrated on.
     pub from: &'static str,
     /// Predicted.
     pub to: &'static str,
+    /// The calibration, with standard errors and identifiability.
     pub fit: FitReport,
     /// The calibration shape's run at the fitted parameters.
     pub calibrated: Prediction,
@@ -278,15 +287,20 @@ pub fn calibrate_and_predict(
 /// The paper's coefficients on one case under one reading.
 #[derive(Debug, Clone)]
 pub struct Baseline {
+    /// The model reading.
     pub reading: Reading,
+    /// `KS1` or `KS2`.
     pub case: &'static str,
+    /// The run with the paper's coefficients.
     pub prediction: Prediction,
 }
 
 /// Everything the cross-validation section reports.
 #[derive(Debug, Clone)]
 pub struct CrossValidation {
+    /// Every calibration that ran.
     pub rows: Vec<CrossRow>,
+    /// The paper's coefficients on both shapes.
     pub baselines: Vec<Baseline>,
 }
 
