@@ -236,7 +236,12 @@ slider.addEventListener("input", () => { playing = false; button.textContent = "
 draw(0);
 if (location.hash === "#selftest") {
   button.click();
+  // Drive the play loop from timers too, on a clock of its own: headless
+  // browsers may not fire requestAnimationFrame under virtual time.
+  let selfNow = 0;
+  const drive = setInterval(() => { selfNow += 20; tick(selfNow); }, 20);
   setTimeout(() => {
+    clearInterval(drive);
     document.getElementById("selftest").textContent = "selftest frame=" + frame + " frames_drawn=" + frames_drawn + " errors=" + errors + (frame > 0 && errors === 0 ? " ok" : " FAILED");
   }, 1500);
 }
