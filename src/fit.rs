@@ -241,6 +241,18 @@ impl FitProblem {
     }
 }
 
+/// `problem` with the given parameters set (physical units); an error
+/// names a parameter the problem does not have (friction on a frictionless
+/// problem, a platform mass on the ground, …).
+pub fn with_parameters(problem: &Problem, values: &[(Parameter, f64)]) -> Result<Problem> {
+    let mut out = problem.clone();
+    for (param, value) in values {
+        current(problem, *param)?;
+        set(&mut out, *param, *value);
+    }
+    Ok(out)
+}
+
 fn scale(start: f64) -> f64 {
     if start.abs() > 1e-12 {
         start.abs()

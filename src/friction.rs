@@ -160,7 +160,12 @@ impl Friction {
     /// fixed by `direction` during a slip phase, or else the treatment's own
     /// (tanh(v/ε) for smooth, sign(0) = 0 for paper).
     pub fn mu<D: Scalar>(&self, v: D, direction: Option<f64>) -> D {
-        self.sign(v, direction) * self.stribeck(v) + v * self.viscous.unwrap_or(self.mu_k)
+        self.mu_with_sign(v, self.sign(v, direction))
+    }
+
+    /// μ(v) for a sign(v) already worked out.
+    fn mu_with_sign<D: Scalar>(&self, v: D, sign: D) -> D {
+        sign * self.stribeck(v) + v * self.viscous.unwrap_or(self.mu_k)
     }
 
     /// The generalised friction force on the rotation q: −N(μ(v)·dx/dq +
@@ -173,11 +178,13 @@ impl Friction {
         normal: D,
         lever: D,
     ) -> D {
-        let sliding = self.mu(v, direction) * normal * lever;
+        // One sign for both terms (under smooth friction it is a tanh).
+        let sign = self.sign(v, direction);
+        let sliding = self.mu_with_sign(v, sign) * normal * lever;
         if self.rolling_arm == 0.0 {
             -sliding
         } else {
-            -(sliding + self.sign(v, direction) * normal * self.rolling_arm)
+            -(sliding + sign * normal * self.rolling_arm)
         }
     }
 
@@ -188,7 +195,10 @@ impl Friction {
 
     /// Whether there is any friction.
     pub fn is_active(&self) -> bool {
-        self.mu_s > 0.0 || self.mu_k > 0.0 || self.rolling_arm > 0.0 || self.viscous > Some(0.0)
+        self.mu_s > 0.0
+            || self.mu_k > 0.0
+            || self.rolling_arm > 0.0
+            || self.viscous.is_some_and(|v| v > 0.0)
     }
 }
 

@@ -16,7 +16,7 @@ use rayon::prelude::*;
 
 use super::Curves;
 use crate::error::Result;
-use crate::fit::{fit, FitProblem, FitReport, Measured, Parameter};
+use crate::fit::{fit, with_parameters, FitProblem, FitReport, Measured, Parameter};
 use crate::friction::Treatment;
 use crate::model::ModelKind;
 use crate::problem::Problem;
@@ -264,13 +264,8 @@ pub fn calibrate_and_predict(
         .filter(|(p, _)| law.transfers(**p))
         .map(|(p, v)| (*p, *v))
         .collect();
-    let target = FitProblem::new(
-        reading.apply(&to.problem),
-        &transferred.iter().map(|p| p.0).collect::<Vec<_>>(),
-        to.x.clone(),
-    )?;
     let predicted = predict(
-        &target.apply(&transferred.iter().map(|p| p.1).collect::<Vec<_>>()),
+        &with_parameters(&reading.apply(&to.problem), &transferred)?,
         to,
     )?;
     Ok(CrossRow {
