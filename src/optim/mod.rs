@@ -11,6 +11,7 @@
 #![warn(missing_docs)]
 
 mod constraints;
+mod dual_qp;
 mod settings;
 mod solver;
 mod status;

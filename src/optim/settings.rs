@@ -46,7 +46,7 @@ impl Default for Settings {
             gradient_tolerance: 1e-6,
             step_tolerance: 1e-12,
             objective_tolerance: 1e-14,
-            max_step: 1.0,
+            max_step: 1.25,
             initial_damping: 1e-3,
             geodesic_acceleration: true,
             acceleration_ratio: 0.75,

@@ -13,7 +13,8 @@ use std::time::Instant;
 
 use nalgebra::{DMatrix, DVector};
 
-use super::step::{active_set_qp, polish, solve_qp, DampedSystem, QpStep};
+use super::dual_qp::capped_dual_qp;
+use super::step::{polish, solve_qp, DampedSystem, QpStep};
 use super::{Constraints, Iteration, LeastSquares, Outcome, Settings, StopReason, Work};
 
 /// Receives every iteration, and may ask the solver to stop between them.
@@ -286,14 +287,14 @@ impl Solver<'_> {
                 damping,
             });
         }
-        if self.feasible(c) {
-            let clock = Instant::now();
-            let found = active_set_qp(&system, c, self.settings.max_step, tol);
-            self.work.active_set_s += clock.elapsed().as_secs_f64();
-            if let Some(step) = found {
-                self.work.qps += 1;
-                return Ok(Direction::exact(step, system, damping));
-            }
+        // The exact QP at this λ with the step cap, by the dual active-set
+        // method; the interior-point QP only where that fails.
+        let clock = Instant::now();
+        let found = capped_dual_qp(&system, c, tol, self.settings.max_step);
+        self.work.active_set_s += clock.elapsed().as_secs_f64();
+        if let Some(step) = found {
+            self.work.qps += 1;
+            return Ok(Direction::exact(step, system, damping));
         }
         let elastic = state.penalty.max(1.0) * 1e3;
         for _ in 0..WORKING_SET_ROUNDS {

@@ -36,6 +36,26 @@ impl DampedSystem {
         })
     }
 
+    /// The same model with a ridge μ·I added to H: the KKT form of a
+    /// Euclidean step cap whose multiplier is μ/2.
+    pub fn with_ridge(&self, ridge: f64) -> Option<Self> {
+        let mut hessian = self.hessian.clone();
+        for j in 0..hessian.nrows() {
+            hessian[(j, j)] += ridge;
+        }
+        let factor = Cholesky::new(hessian.clone())?;
+        Some(DampedSystem {
+            gradient: self.gradient.clone(),
+            hessian,
+            factor,
+        })
+    }
+
+    /// The Cholesky factor L of H = LLᵀ.
+    pub fn lower(&self) -> DMatrix<f64> {
+        self.factor.l()
+    }
+
     /// Solve H x = −b.
     pub fn solve_negative(&self, b: &DVector<f64>) -> DVector<f64> {
         -self.factor.solve(b)
@@ -221,57 +241,6 @@ pub fn polish(system: &DampedSystem, c: &Constraints, step: &QpStep, tol: f64) -
         ineq_multipliers: active.into_iter().zip(z).collect(),
         eq_multipliers: y,
     })
-}
-
-/// A primal active-set solve of the QP from a feasible point (no elastic
-/// slack needed): start from no active rows, add the most broken row or
-/// drop the most negative multiplier, one at a time, until the KKT point of
-/// the working set keeps every row. Dense and exact, it is far cheaper than
-/// an interior-point solve for the 16–256 variables and handful of active
-/// rows of a design step. `None` (then clarabel decides) when it does not
-/// settle within its rounds, the working set becomes degenerate, or the
-/// step exceeds `max_step`.
-pub fn active_set_qp(
-    system: &DampedSystem,
-    c: &Constraints,
-    max_step: f64,
-    tol: f64,
-) -> Option<QpStep> {
-    let n = system.gradient.len();
-    let mut working: Vec<usize> = Vec::new();
-    let tol = tol.max(1e-9) * 1e-3;
-    for _ in 0..4 * n + 8 {
-        let (d, z, y) = solve_kkt(system, c, &working)?;
-        if let Some((k, _)) = z
-            .iter()
-            .enumerate()
-            .filter(|(_, v)| **v < -1e-12)
-            .min_by(|a, b| a.1.total_cmp(b.1))
-        {
-            working.remove(k);
-            continue;
-        }
-        let worst = c
-            .linearised_all(&d)
-            .into_iter()
-            .enumerate()
-            .filter(|(i, v)| *v < -tol && !working.contains(i))
-            .min_by(|a, b| a.1.total_cmp(&b.1));
-        match worst {
-            Some((i, _)) => working.push(i),
-            None => {
-                if d.iter().map(|x| x * x).sum::<f64>().sqrt() > max_step {
-                    return None;
-                }
-                return Some(QpStep {
-                    d,
-                    ineq_multipliers: working.into_iter().zip(z).collect(),
-                    eq_multipliers: y,
-                });
-            }
-        }
-    }
-    None
 }
 
 /// Column-major CSC of a dense matrix, only its upper triangle if asked.

@@ -295,6 +295,8 @@ pub struct SolverSpec {
     #[serde(default = "default_tolerance")]
     pub rms_tolerance: f64,
     /// Longest step on the ln R knot values (2-norm): a cap on every step.
+    /// 1.25 by default: recover_ks2 at 16, 32 and 64 knots reaches 0.5 mm
+    /// in ≤ 9 iterations for every cap from 1.2 to 1.6 (README, benchmarks).
     #[serde(default = "default_radius")]
     pub initial_radius: f64,
     /// How much harder the solver damps steps that bend the outline than
@@ -328,7 +330,7 @@ fn default_tolerance() -> f64 {
 }
 
 fn default_radius() -> f64 {
-    1.0
+    1.25
 }
 
 impl Default for SolverSpec {
@@ -336,7 +338,7 @@ impl Default for SolverSpec {
         SolverSpec {
             max_iterations: 60,
             rms_tolerance: 1e-4,
-            initial_radius: 1.0,
+            initial_radius: 1.25,
             smoothing: 1.0,
             starts: 1,
         }

@@ -1,0 +1,449 @@
+//! The dense dual active-set QP of Goldfarb & Idnani (1983, "A numerically
+//! stable dual method for solving strictly convex quadratic programs"):
+//! min ½dᵀHd + gᵀd s.t. g_i + G_i d ≥ 0, h + E d = 0, H positive definite.
+//!
+//! Why a dual method: it starts at the unconstrained minimum, the plain
+//! damped step already factored, and adds the most broken row at a time,
+//! keeping the multipliers of the working set ≥ 0. Each change of the
+//! working set is one triangular solve pair with the Cholesky factor L of H
+//! and a thin QR of the m active normals (O(n² + n m²)), and the objective
+//! rises at every step, so no working set repeats: it ends in finitely many
+//! steps, where a primal add/drop heuristic can cycle on the hundreds of
+//! nearly parallel convexity rows of a fine spline.
+
+use nalgebra::{DMatrix, DVector};
+
+use super::step::{DampedSystem, QpStep};
+use super::Constraints;
+
+/// A row of the working set.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Row {
+    Equality(usize),
+    Inequality(usize),
+}
+
+/// The working set: its rows, their normals scaled by L⁻¹ and their multipliers.
+#[derive(Default)]
+struct WorkingSet {
+    rows: Vec<Row>,
+    /// L⁻¹ nⱼ for each row j, the columns of W.
+    scaled: Vec<DVector<f64>>,
+    multipliers: Vec<f64>,
+}
+
+/// What adding a normal n⁺ to the working set would do.
+struct Directions {
+    /// L⁻¹ n⁺.
+    scaled: DVector<f64>,
+    /// The primal direction z = H⁻¹(I − N N*) n⁺ (the step that moves only
+    /// the new row's value, keeping the working rows' values).
+    primal: DVector<f64>,
+    /// The dual direction r = N* n⁺ (how the working multipliers move).
+    dual: DVector<f64>,
+    /// zᵀn⁺ = ‖(I − W W⁺) L⁻¹n⁺‖², 0 when n⁺ depends on the working normals.
+    curvature: f64,
+}
+
+impl WorkingSet {
+    fn contains(&self, row: Row) -> bool {
+        self.rows.contains(&row)
+    }
+
+    /// The primal and dual directions for normal n⁺, with H⁻¹ = L⁻ᵀL⁻¹:
+    /// r = argmin ‖W r − L⁻¹n⁺‖ and z = L⁻ᵀ(L⁻¹n⁺ − W r).
+    fn directions(&self, lower: &DMatrix<f64>, normal: &DVector<f64>) -> Option<Directions> {
+        let scaled = lower.solve_lower_triangular(normal)?;
+        let (dual, projected) = if self.scaled.is_empty() {
+            (DVector::zeros(0), scaled.clone())
+        } else {
+            let w = DMatrix::from_columns(&self.scaled);
+            let m = w.ncols();
+            let qr = w.clone().qr();
+            let mut qtw = scaled.clone();
+            qr.q_tr_mul(&mut qtw);
+            let dual = qr
+                .r()
+                .solve_upper_triangular(&qtw.rows(0, m).into_owned())?;
+            let projected = &scaled - &w * &dual;
+            (dual, projected)
+        };
+        let curvature = projected.norm_squared();
+        // A normal within rounding of the working normals' span adds nothing.
+        let curvature = if curvature > 1e-20 * scaled.norm_squared() {
+            curvature
+        } else {
+            0.0
+        };
+        let primal = lower.tr_solve_lower_triangular(&projected)?;
+        if !(primal.iter().all(|v| v.is_finite()) && dual.iter().all(|v| v.is_finite())) {
+            return None;
+        }
+        Some(Directions {
+            scaled,
+            primal,
+            dual,
+            curvature,
+        })
+    }
+
+    /// Move the working multipliers by −t·r.
+    fn step_multipliers(&mut self, t: f64, dual: &DVector<f64>) {
+        for (u, r) in self.multipliers.iter_mut().zip(dual.iter()) {
+            *u -= t * r;
+        }
+    }
+
+    fn push(&mut self, row: Row, scaled: DVector<f64>, multiplier: f64) {
+        self.rows.push(row);
+        self.scaled.push(scaled);
+        self.multipliers.push(multiplier);
+    }
+
+    fn remove(&mut self, j: usize) {
+        self.rows.remove(j);
+        self.scaled.remove(j);
+        self.multipliers.remove(j);
+    }
+
+    /// The largest t ≤ ∞ that keeps every working inequality's multiplier
+    /// u − t r ≥ 0, and the row that reaches 0 there.
+    fn partial_step(&self, dual: &DVector<f64>) -> (f64, Option<usize>) {
+        let mut best = (f64::INFINITY, None);
+        for (j, row) in self.rows.iter().enumerate() {
+            if matches!(row, Row::Inequality(_)) && dual[j] > 0.0 {
+                let t = self.multipliers[j].max(0.0) / dual[j];
+                if t < best.0 {
+                    best = (t, Some(j));
+                }
+            }
+        }
+        best
+    }
+}
+
+/// Solve the step's QP exactly by the dual active-set method (no step cap:
+/// the caller damps more while the step is too long). `None` (then the
+/// caller's interior-point QP decides) when the linearised rows cannot all
+/// be met, the equalities depend on each other, or the rounds run out (a
+/// numerical breakdown).
+pub fn dual_active_set_qp(system: &DampedSystem, c: &Constraints, tol: f64) -> Option<QpStep> {
+    let n = system.gradient.len();
+    let lower = system.lower();
+    let mut x = system.solve_negative(&system.gradient);
+    let mut set = WorkingSet::default();
+
+    // Phase 1: the equalities, each by a full step; their multipliers are free.
+    for k in 0..c.eq.len() {
+        let normal = c.eq_jac.row(k).transpose();
+        let dir = set.directions(&lower, &normal)?;
+        if dir.curvature == 0.0 {
+            return None;
+        }
+        let t = -(c.eq[k] + normal.dot(&x)) / dir.curvature;
+        x.axpy(t, &dir.primal, 1.0);
+        set.step_multipliers(t, &dir.dual);
+        set.push(Row::Equality(k), dir.scaled, t);
+    }
+
+    // Phase 2: add the most broken inequality row until none is broken.
+    let tol = tol.max(1e-9) * 1e-3;
+    let mut rounds = 0;
+    let max_rounds = 4 * (n + c.ineq.len()) + 8;
+    loop {
+        let values = c.linearised_all(x.as_slice());
+        let broken = values
+            .iter()
+            .enumerate()
+            .filter(|(i, v)| **v < -tol && !set.contains(Row::Inequality(*i)))
+            .min_by(|a, b| a.1.total_cmp(b.1));
+        let Some((p, _)) = broken else { break };
+        let normal = c.ineq_jac.row(p).transpose();
+        let mut added = 0.0;
+        loop {
+            rounds += 1;
+            if rounds > max_rounds {
+                return None;
+            }
+            let dir = set.directions(&lower, &normal)?;
+            let value = c.linearised_ineq(p, x.as_slice());
+            if value >= -tol {
+                // Met by the partial steps already: keep it only if it carries weight.
+                if added > 0.0 && dir.curvature > 0.0 {
+                    set.push(Row::Inequality(p), dir.scaled, added);
+                }
+                break;
+            }
+            let (t_partial, blocking) = set.partial_step(&dir.dual);
+            let t_full = if dir.curvature > 0.0 {
+                -value / dir.curvature
+            } else {
+                f64::INFINITY
+            };
+            let t = t_partial.min(t_full);
+            if !t.is_finite() {
+                return None; // the linearised rows cannot all be met
+            }
+            if t_full.is_finite() {
+                x.axpy(t, &dir.primal, 1.0);
+            }
+            set.step_multipliers(t, &dir.dual);
+            added += t;
+            if t_full <= t_partial {
+                set.push(Row::Inequality(p), dir.scaled, added);
+                break;
+            }
+            set.remove(blocking?);
+        }
+    }
+
+    if !x.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let mut eq_multipliers = vec![0.0; c.eq.len()];
+    let mut ineq_multipliers = Vec::new();
+    for (row, u) in set.rows.iter().zip(&set.multipliers) {
+        match *row {
+            Row::Equality(k) => eq_multipliers[k] = *u,
+            Row::Inequality(i) => ineq_multipliers.push((i, u.max(0.0))),
+        }
+    }
+    Some(QpStep {
+        d: x.iter().copied().collect(),
+        ineq_multipliers,
+        eq_multipliers,
+    })
+}
+
+/// The QP with the step cap ‖d‖₂ ≤ Δ as well. The cap's KKT condition adds a
+/// ridge μ·I to H, and ‖d(μ)‖ falls as μ grows (compare the optimality of
+/// two ridges), so μ is found by a safeguarded secant on 1/‖d(μ)‖ − 1/Δ,
+/// nearly linear in μ (Moré & Sorensen 1983), to within 5 % of Δ from
+/// below. `None` when no ridge brings the step inside the cap (the
+/// linearised rows lie beyond it) or the dual QP fails.
+pub fn capped_dual_qp(
+    system: &DampedSystem,
+    c: &Constraints,
+    tol: f64,
+    max_step: f64,
+) -> Option<QpStep> {
+    let solve = |ridge: f64| -> Option<(QpStep, f64)> {
+        let step = if ridge == 0.0 {
+            dual_active_set_qp(system, c, tol)?
+        } else {
+            dual_active_set_qp(&system.with_ridge(ridge)?, c, tol)?
+        };
+        let size = step.d.iter().map(|v| v * v).sum::<f64>().sqrt();
+        Some((step, size))
+    };
+    let gap = |size: f64| 1.0 / size.max(1e-300) - 1.0 / max_step;
+    let (first, size) = solve(0.0)?;
+    if size <= max_step {
+        return Some(first);
+    }
+    // Bracket: (lo, gap < 0) too long, (hi, gap ≥ 0) inside the cap.
+    let scale = system.hessian.diagonal().amax().max(1e-300);
+    let mut lo = (0.0, gap(size));
+    let mut ridge = (system.gradient.norm() / max_step).max(1e-6 * scale);
+    let mut hi = loop {
+        let (step, size) = solve(ridge)?;
+        if size <= max_step {
+            break (ridge, gap(size), step, size);
+        }
+        lo = (ridge, gap(size));
+        ridge *= 8.0;
+        if ridge > 1e12 * scale {
+            return None;
+        }
+    };
+    for _ in 0..12 {
+        if hi.3 >= 0.95 * max_step {
+            break;
+        }
+        let (a, b) = (lo.0, hi.0);
+        let secant = a - lo.1 * (b - a) / (hi.1 - lo.1);
+        let ridge = secant.clamp(a + 0.05 * (b - a), b - 0.05 * (b - a));
+        let (step, size) = solve(ridge)?;
+        if size <= max_step {
+            hi = (ridge, gap(size), step, size);
+        } else {
+            lo = (ridge, gap(size));
+        }
+    }
+    Some(hi.2)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::optim::step::solve_qp;
+
+    fn system(h: DMatrix<f64>, g: &[f64]) -> DampedSystem {
+        let n = g.len();
+        DampedSystem::new(
+            &h,
+            &DVector::from_column_slice(g),
+            0.0,
+            &DMatrix::identity(n, n),
+        )
+        .expect("positive definite")
+    }
+
+    fn rows(values: Vec<f64>, jac: DMatrix<f64>, n: usize) -> Constraints {
+        Constraints {
+            ineq: values,
+            ineq_jac: jac,
+            ..Constraints::none(n)
+        }
+    }
+
+    /// A deterministic, well-spread sequence in (−1, 1).
+    fn noise(k: usize) -> f64 {
+        ((k as f64 * 0.618_033_988_75).fract() * 2.0 - 1.0) * 0.999
+    }
+
+    /// Hd + g = Gᵀz + Eᵀy, z ≥ 0, rows met, zᵢ(gᵢ + Gᵢd) = 0.
+    fn assert_kkt(s: &DampedSystem, c: &Constraints, step: &QpStep, tol: f64) {
+        let d = DVector::from_column_slice(&step.d);
+        let mut lagrangian = &s.hessian * &d + &s.gradient;
+        for &(i, z) in &step.ineq_multipliers {
+            assert!(z >= 0.0);
+            assert!(
+                c.linearised_ineq(i, &step.d).abs() <= tol * (1.0 + z),
+                "row {i} not active"
+            );
+            lagrangian -= c.ineq_jac.row(i).transpose() * z;
+        }
+        for (k, y) in step.eq_multipliers.iter().enumerate() {
+            lagrangian -= c.eq_jac.row(k).transpose() * *y;
+            assert!((c.eq[k] + c.eq_jac.row(k).dot(&d.transpose())).abs() <= tol);
+        }
+        assert!(
+            lagrangian.amax() <= tol,
+            "KKT residual {}",
+            lagrangian.amax()
+        );
+        assert!(c.linearised_all(&step.d).iter().all(|v| *v >= -tol));
+    }
+
+    #[test]
+    fn one_binding_bound_has_the_textbook_answer() {
+        // min ½‖d‖² − 2d₁ − 2d₂ s.t. 1 − d₁ ≥ 0: d = (1, 2), z = 1.
+        let s = system(DMatrix::identity(2, 2), &[-2.0, -2.0]);
+        let c = rows(vec![1.0], DMatrix::from_row_slice(1, 2, &[-1.0, 0.0]), 2);
+        let step = dual_active_set_qp(&s, &c, 1e-9).expect("solves");
+        assert!((step.d[0] - 1.0).abs() < 1e-12 && (step.d[1] - 2.0).abs() < 1e-12);
+        assert_eq!(step.ineq_multipliers.len(), 1);
+        assert!((step.ineq_multipliers[0].1 - 1.0).abs() < 1e-12);
+        assert_kkt(&s, &c, &step, 1e-10);
+    }
+
+    #[test]
+    fn a_row_added_first_is_dropped_when_a_later_one_makes_it_slack() {
+        // min ½‖d − (0, 4)‖² s.t. d₂ ≤ 1 (most broken, added first) and
+        // 0.1d₁ + 0.9d₂ ≤ 0.61, whose own projection already keeps d₂ < 1:
+        // the first row's multiplier would turn negative, so it is dropped.
+        let s = system(DMatrix::identity(2, 2), &[0.0, -4.0]);
+        let c = rows(
+            vec![1.0, 0.61],
+            DMatrix::from_row_slice(2, 2, &[0.0, -1.0, -0.1, -0.9]),
+            2,
+        );
+        let step = dual_active_set_qp(&s, &c, 1e-9).expect("solves");
+        let t = 2.99 / 0.82;
+        assert!((step.d[0] + 0.1 * t).abs() < 1e-12, "{:?}", step.d);
+        assert!((step.d[1] - (4.0 - 0.9 * t)).abs() < 1e-12, "{:?}", step.d);
+        assert_eq!(step.ineq_multipliers.len(), 1);
+        assert_eq!(step.ineq_multipliers[0].0, 1);
+        assert!((step.ineq_multipliers[0].1 - t).abs() < 1e-12);
+        assert_kkt(&s, &c, &step, 1e-10);
+    }
+
+    #[test]
+    fn a_corner_keeps_both_rows() {
+        // min ½‖d − (3, 0)‖² s.t. d₁ + d₂ ≤ 1, d₁ − d₂ ≤ 1: the corner (1, 0), z = (1, 1).
+        let s = system(DMatrix::identity(2, 2), &[-3.0, 0.0]);
+        let c = rows(
+            vec![1.0, 1.0, 10.0],
+            DMatrix::from_row_slice(3, 2, &[-1.0, -1.0, -1.0, 1.0, 0.0, -1.0]),
+            2,
+        );
+        let step = dual_active_set_qp(&s, &c, 1e-9).expect("solves");
+        assert!((step.d[0] - 1.0).abs() < 1e-12 && step.d[1].abs() < 1e-12);
+        assert_eq!(step.ineq_multipliers.len(), 2);
+        assert!(step
+            .ineq_multipliers
+            .iter()
+            .all(|m| (m.1 - 1.0).abs() < 1e-12));
+        assert_kkt(&s, &c, &step, 1e-10);
+    }
+
+    #[test]
+    fn matches_the_interior_point_qp_on_many_nearly_parallel_rows() {
+        // 24 variables, 300 rows in a narrow fan (like fine convexity rows)
+        // and one equality: the exact answer and clarabel's agree.
+        let n = 24;
+        let mut a = DMatrix::from_fn(n, n, |i, j| noise(7 * i + 3 * j + 1));
+        a += DMatrix::identity(n, n) * 3.0;
+        let h = a.transpose() * &a;
+        let g: Vec<f64> = (0..n).map(|j| 4.0 * noise(j + 100)).collect();
+        let m = 300;
+        let jac = DMatrix::from_fn(m, n, |i, j| {
+            (if j % 5 == i % 5 { 1.0 } else { 0.0 }) + 0.05 * noise(i * n + j + 500)
+        });
+        let values: Vec<f64> = (0..m).map(|i| 0.2 + 0.1 * noise(i + 9000)).collect();
+        let mut c = rows(values, jac, n);
+        c.eq = vec![0.1];
+        c.eq_jac = DMatrix::from_fn(1, n, |_, j| noise(j + 7000));
+        let s = system(h, &g);
+        let exact = dual_active_set_qp(&s, &c, 1e-9).expect("solves");
+        assert!(!exact.ineq_multipliers.is_empty(), "some rows bind");
+        assert_kkt(&s, &c, &exact, 1e-8);
+        let all: Vec<usize> = (0..m).collect();
+        let ipm = solve_qp(&s, &c, &all, 1e9, 1e6).expect("clarabel solves");
+        let gap = exact
+            .d
+            .iter()
+            .zip(&ipm.d)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(gap < 1e-5, "exact and interior-point steps differ by {gap}");
+    }
+
+    #[test]
+    fn rows_that_cannot_all_hold_give_none() {
+        // d₁ ≥ 1 and d₁ ≤ 0.
+        let s = system(DMatrix::identity(2, 2), &[0.0, 0.0]);
+        let c = rows(
+            vec![-1.0, 0.0],
+            DMatrix::from_row_slice(2, 2, &[1.0, 0.0, -1.0, 0.0]),
+            2,
+        );
+        assert!(dual_active_set_qp(&s, &c, 1e-9).is_none());
+    }
+
+    #[test]
+    fn the_cap_is_met_from_below_and_agrees_with_the_cone_qp() {
+        // Unconstrained step (5, 5) with d₂ ≤ 4, capped at Δ = 2.
+        let s = system(
+            DMatrix::from_row_slice(2, 2, &[2.0, 0.5, 0.5, 1.0]),
+            &[-12.5, -7.5],
+        );
+        let c = rows(vec![4.0], DMatrix::from_row_slice(1, 2, &[0.0, -1.0]), 2);
+        let capped = capped_dual_qp(&s, &c, 1e-9, 2.0).expect("solves");
+        let size = capped.d.iter().map(|v| v * v).sum::<f64>().sqrt();
+        assert!((0.95 * 2.0..=2.0).contains(&size), "step {size}");
+        let cone = solve_qp(&s, &c, &[0], 2.0, 1e6).expect("clarabel solves");
+        let gap = capped
+            .d
+            .iter()
+            .zip(&cone.d)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(gap < 0.1, "capped {:?} against cone {:?}", capped.d, cone.d);
+        // Within the cap the capped QP is the plain one.
+        let loose = capped_dual_qp(&s, &c, 1e-9, 100.0).expect("solves");
+        let plain = dual_active_set_qp(&s, &c, 1e-9).expect("solves");
+        assert_eq!(loose.d, plain.d);
+    }
+}
