@@ -16,8 +16,7 @@ use crate::model::Rig;
 use crate::optim::{self, rms as residual_rms, Constraints, Group, LeastSquares, Settings};
 use crate::problem::Problem;
 use crate::spec::design::Channel;
-use crate::trajectory::run_problem;
-use crate::trajectory::sample;
+use crate::trajectory::{self, Frame};
 
 /// A model parameter `fit` can estimate.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -365,21 +364,16 @@ impl LeastSquares for FitProblem {
     fn residuals(&self, q: &[f64]) -> Vec<f64> {
         let problem = self.apply(&self.physical(q));
         let nan = || vec![f64::NAN; self.measured.t.len()];
-        let Ok(out) = run_problem(&problem, None) else {
+        let Ok(run) = trajectory::run(&problem, None, Frame::Travel) else {
             return nan();
         };
-        // Past the end of a run (stopped by an edge or at rest) the state is held.
+        // Only the measured channel at the measured times: no rows, no summary.
         let channel = self.measured.channel;
-        let last = out
-            .rows
-            .last()
-            .and_then(|r| r.channel(channel))
-            .unwrap_or(f64::NAN);
         self.measured
             .t
             .iter()
             .zip(&self.measured.value)
-            .map(|(t, v)| sample(&out.rows, *t, self.measured.channel).unwrap_or(last) - v)
+            .map(|(t, v)| run.at(*t, channel) - v)
             .collect()
     }
 

@@ -82,7 +82,10 @@ pub struct Summary {
     pub setup: &'static str,
     pub friction: String,
     pub integrator: String,
-    /// +1 if travel is the way the shape rolls as θ decreases, −1 otherwise.
+    /// The sign the rows' x, v and a carry: +1 if they count positive the
+    /// way the shape rolls as θ decreases, −1 if the run went the other way
+    /// and its rows were turned to it (`Frame::Travel`; a design's rows stay
+    /// in its targets' frame, +1).
     pub travel_direction: f64,
     pub stop_reason: &'static str,
     pub stop_detail: String,
@@ -115,15 +118,48 @@ pub struct Summary {
     pub notes: Vec<String>,
 }
 
-/// A finished simulation.
+/// A finished simulation, as written: rows and the summary.
 #[derive(Debug, Clone)]
 pub struct SimOutput {
+    /// One row per output sample (and the final state).
     pub rows: Vec<Row>,
+    /// What the run reports.
     pub summary: Summary,
 }
 
-/// Run a problem with its own model or `kind`.
-pub fn run_problem(problem: &Problem, kind: Option<ModelKind>) -> Result<SimOutput> {
+/// Which way x, v and a count positive ([`Channel::follows_travel`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Frame {
+    /// The way the run actually goes: the sign of its first noticeable
+    /// output velocity. For simulations, fits and reproductions, whose
+    /// measured curves are recorded in the direction of travel.
+    Travel,
+    /// The way the shape travels as θ decreases, whatever the run does:
+    /// the frame of design targets, which must not change sign with the
+    /// shape being designed (and the frame of the design Jacobian).
+    ThetaDecreasing,
+}
+
+/// A run of a problem before anything is written of it: the model, its
+/// samples and the frame's sign. Channel values are computed on demand
+/// ([`Trajectory::value`], [`Trajectory::at`]) by the same
+/// [`channel_value`] the design residuals use; rows and the summary only
+/// where they are written ([`Trajectory::output`]).
+pub struct Trajectory<'a> {
+    problem: &'a Problem,
+    kind: ModelKind,
+    model: Box<dyn Model<f64> + 'a>,
+    plate: crate::plate::MassProperties<f64>,
+    run: Run<f64>,
+    /// The samples, the final state last.
+    samples: Vec<Sample<f64>>,
+    /// +1 if x counts positive the way the shape rolls as θ decreases, −1 if not.
+    direction: f64,
+}
+
+/// Simulate a problem with its own model or `kind`, x counted in `frame`.
+/// A run that blows up where a load is not finite is refused, naming the load.
+pub fn run(problem: &Problem, kind: Option<ModelKind>, frame: Frame) -> Result<Trajectory<'_>> {
     let kind = kind.unwrap_or(problem.model);
     let shape: &dyn Shape<f64> = &problem.shape;
     let (model, plate) = problem.model_for(shape, kind);
@@ -138,48 +174,132 @@ pub fn run_problem(problem: &Problem, kind: Option<ModelKind>) -> Result<SimOutp
             return Err(e);
         }
     }
-    let dynamics = |direction| Dynamics {
-        model: model.as_ref(),
-        friction: problem.setup.friction,
-        direction,
-        energy: true,
-    };
     let mut samples = run.samples.clone();
     if samples.last().is_none_or(|s| run.end.t > s.t + 1e-12) {
         samples.push(run.end.clone());
     }
-    let rows: Vec<Row> = samples
-        .iter()
-        .map(|s| row(model.as_ref(), shape, &dynamics(s.direction), s))
-        .collect();
-    let (rows, direction) = orient(energy_reference(rows));
-    if let Some(bad) = rows.iter().find(|r| !row_is_finite(r)) {
-        return Err(Error::Numerical(format!(
-            "non-finite output at t = {} s in {}",
-            bad.t, problem.name
-        )));
+    let mut trajectory = Trajectory {
+        problem,
+        kind,
+        model,
+        plate,
+        run,
+        samples,
+        direction: 1.0,
+    };
+    if frame == Frame::Travel {
+        trajectory.direction = (0..trajectory.samples.len())
+            .map(|i| trajectory.value(Channel::V, i))
+            .find(|v| v.abs() > 1e-9)
+            .map_or(1.0, f64::signum);
     }
-    let mut summary = summarise(problem, kind, &run, &rows, plate.mass, plate.inertia_axle);
-    summary.travel_direction = direction;
-    Ok(SimOutput { rows, summary })
+    Ok(trajectory)
 }
 
-/// Make x positive in the direction of travel: the sign of the first
-/// noticeable output velocity (+1: the way the shape rolls as θ decreases).
-fn orient(mut rows: Vec<Row>) -> (Vec<Row>, f64) {
-    let sign = rows
-        .iter()
-        .find(|r| r.v.abs() > 1e-9)
-        .map_or(1.0, |r| r.v.signum());
-    if sign < 0.0 {
-        for r in &mut rows {
-            r.x = -r.x;
-            r.v = -r.v;
-            r.a = -r.a;
-            r.a_eq22 = -r.a_eq22;
+/// Run a problem with its own model or `kind` and make its rows and
+/// summary, x in the direction of travel.
+pub fn run_problem(problem: &Problem, kind: Option<ModelKind>) -> Result<SimOutput> {
+    run(problem, kind, Frame::Travel)?.output()
+}
+
+impl Trajectory<'_> {
+    fn dynamics(&self, direction: Option<f64>) -> Dynamics<'_, f64> {
+        Dynamics {
+            model: self.model.as_ref(),
+            friction: self.problem.setup.friction,
+            direction,
+            energy: true,
         }
     }
-    (rows, sign)
+
+    /// Number of samples (the final state included).
+    pub fn len(&self) -> usize {
+        self.samples.len()
+    }
+
+    /// Whether the run has no samples (never: it has at least its start).
+    pub fn is_empty(&self) -> bool {
+        self.samples.is_empty()
+    }
+
+    /// Time of sample `i`, s.
+    pub fn time(&self, i: usize) -> f64 {
+        self.samples[i].t
+    }
+
+    /// +1 if x counts positive the way the shape rolls as θ decreases, −1 if not.
+    pub fn direction(&self) -> f64 {
+        self.direction
+    }
+
+    /// `channel` at sample `i`, in this trajectory's frame.
+    pub fn value(&self, channel: Channel, i: usize) -> f64 {
+        let s = &self.samples[i];
+        let raw = channel_value(channel, &self.dynamics(s.direction), &self.problem.shape, s);
+        if channel.follows_travel() {
+            raw * self.direction
+        } else {
+            raw
+        }
+    }
+
+    /// `channel` at time t by linear interpolation between samples; past
+    /// the end (a run stopped by an edge or at rest) the last value is held.
+    pub fn at(&self, t: f64, channel: Channel) -> f64 {
+        let last = self.samples.len() - 1;
+        let i = self.samples.partition_point(|s| s.t <= t);
+        if i > last {
+            return self.value(channel, last);
+        }
+        if i == 0 {
+            return self.value(channel, 0);
+        }
+        let (a, b) = (&self.samples[i - 1], &self.samples[i]);
+        let w = (t - a.t) / (b.t - a.t);
+        let (va, vb) = (self.value(channel, i - 1), self.value(channel, i));
+        va + w * (vb - va)
+    }
+
+    /// The rows of every sample, in this trajectory's frame.
+    pub fn rows(&self) -> Result<Vec<Row>> {
+        let shape: &dyn Shape<f64> = &self.problem.shape;
+        let mut rows: Vec<Row> = self
+            .samples
+            .iter()
+            .map(|s| row(self.model.as_ref(), shape, &self.dynamics(s.direction), s))
+            .collect();
+        energy_reference(&mut rows);
+        if self.direction < 0.0 {
+            for r in &mut rows {
+                r.x = -r.x;
+                r.v = -r.v;
+                r.a = -r.a;
+                r.a_eq22 = -r.a_eq22;
+            }
+        }
+        if let Some(bad) = rows.iter().find(|r| !row_is_finite(r)) {
+            return Err(Error::Numerical(format!(
+                "non-finite output at t = {} s in {}",
+                bad.t, self.problem.name
+            )));
+        }
+        Ok(rows)
+    }
+
+    /// The rows and the summary, for writing.
+    pub fn output(&self) -> Result<SimOutput> {
+        let rows = self.rows()?;
+        let mut summary = summarise(
+            self.problem,
+            self.kind,
+            &self.run,
+            &rows,
+            self.plate.mass,
+            self.plate.inertia_axle,
+        );
+        summary.travel_direction = self.direction;
+        Ok(SimOutput { rows, summary })
+    }
 }
 
 fn row(
@@ -212,14 +332,13 @@ fn row(
 }
 
 /// Fill in the energy balance relative to the first row.
-fn energy_reference(mut rows: Vec<Row>) -> Vec<Row> {
+fn energy_reference(rows: &mut [Row]) {
     if let Some(first) = rows.first().copied() {
         let e0 = first.kinetic + first.potential;
-        for r in &mut rows {
+        for r in rows {
             r.energy_balance = r.kinetic + r.potential - e0 - r.work_applied - r.work_friction;
         }
     }
-    rows
 }
 
 fn row_is_finite(r: &Row) -> bool {

@@ -186,14 +186,19 @@ pub fn designed_problem(
 }
 
 /// Add every output of a design run to `output`; returns the designed
-/// shape's run (simulated once here, for trajectory.csv and the report).
+/// shape's run (simulated once here, for trajectory.csv and the report),
+/// x counted as the targets count it: positive the way the shape rolls as
+/// θ decreases (`Frame::ThetaDecreasing`), whichever way it goes.
 pub fn write_design(
     output: &mut Output,
     design: &DesignProblem,
     outcome: &DesignOutcome,
 ) -> Result<crate::trajectory::SimOutput> {
     let summary = to_json_pretty(&outcome.summary)?;
-    let trajectory = crate::trajectory::run_problem(&designed_problem(design, outcome), None)?;
+    let designed = designed_problem(design, outcome);
+    let trajectory =
+        crate::trajectory::run(&designed, None, crate::trajectory::Frame::ThetaDecreasing)?
+            .output()?;
     let mut plots = Vec::new();
     for (i, (channel, target, achieved)) in target_series(design, outcome).into_iter().enumerate() {
         let svg = line_plot(

@@ -64,9 +64,11 @@ pub enum Initial {
 
 /// The channels of a run: what a target, a fit or a plot can name. The
 /// one channel type; values come from `trajectory::channel_value` (on any
-/// scalar, for design) or `trajectory::Row::channel` (f64 rows). x is the
-/// raw travel of the model coordinate (the report's rows are turned to the
-/// direction of travel, see `Summary::travel_direction`).
+/// scalar: design residuals, `trajectory::Trajectory` for fits) or
+/// `trajectory::Row::channel` (written rows). x, v and a count positive in
+/// a frame ([`Channel::follows_travel`], `trajectory::Frame`): design
+/// targets the way the shape rolls as θ decreases, simulations and fits the
+/// way the run actually goes (`Summary::travel_direction`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Channel {
@@ -114,6 +116,12 @@ impl Channel {
     /// The channel a name in problem files means.
     pub fn from_name(name: &str) -> Option<Channel> {
         Channel::ALL.into_iter().find(|c| c.name() == name)
+    }
+
+    /// Whether the channel changes sign with the frame's direction of
+    /// travel (x, v, a); angles and their rates do not.
+    pub fn follows_travel(self) -> bool {
+        matches!(self, Channel::X | Channel::V | Channel::A)
     }
 
     /// The SI unit of its values.
