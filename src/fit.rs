@@ -277,6 +277,7 @@ fn current(problem: &Problem, param: Parameter) -> Result<f64> {
             Rig::Platform {
                 platform_mass,
                 applied_mass,
+                ..
             } => Ok(if param == Parameter::PlatformMass {
                 platform_mass
             } else {
@@ -324,12 +325,14 @@ fn set(problem: &mut Problem, param: Parameter, value: f64) {
             if let Rig::Platform {
                 platform_mass,
                 applied_mass,
+                applied_mass_from_fv,
             } = &mut s.rig
             {
                 if param == Parameter::PlatformMass {
                     *platform_mass = value;
                 } else {
                     *applied_mass = value;
+                    *applied_mass_from_fv = false;
                 }
             }
         }

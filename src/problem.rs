@@ -125,11 +125,6 @@ pub struct Problem {
     pub base: PathBuf,
     /// The file (or argument) it came from, for messages.
     pub origin: String,
-    /// The setup as written, when the problem came from a file: a design's
-    /// load cases override parts of it (fv, fh, axle_mass) and are validated
-    /// as setups of their own. None for a problem assembled in code (a
-    /// ride's wheel engagement).
-    pub setup_spec: Option<SetupSpec>,
     /// The design section, validated against this problem by
     /// `design::build_design` (it needs the problem's shape and loads).
     pub design: Option<crate::spec::design::DesignSpec>,
@@ -220,7 +215,6 @@ impl Problem {
             stop_on_reversal: spec.stop_on_reversal,
             base: base.to_path_buf(),
             origin: origin.to_string(),
-            setup_spec: Some(spec.setup),
             design: spec.design,
         })
     }

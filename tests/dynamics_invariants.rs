@@ -32,6 +32,7 @@ fn platform(fv: f64, friction: Option<Friction>) -> Setup {
         rig: Rig::Platform {
             platform_mass: 2.5,
             applied_mass: fv / 9.81,
+            applied_mass_from_fv: true,
         },
         fv: Load::Constant(fv),
         fh: None,

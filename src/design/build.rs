@@ -5,7 +5,7 @@ use std::sync::Arc;
 use super::problem::{DesignProblem, Scenario, Target, TargetKind};
 use crate::error::{field_error, Error, Result};
 use crate::expr::Expr;
-use crate::model::SetupSpec;
+use crate::model::LoadCase;
 use crate::numeric::spline::{SampledBasis, SplineBasis};
 use crate::plate::PlateQuadrature;
 use crate::problem::Problem;
@@ -316,38 +316,22 @@ fn scenarios(problem: &Problem, spec: &DesignSpec) -> Result<Vec<Scenario>> {
                     "expected a weight > 0",
                 ));
             }
-            let Some(mut setup) = problem.setup_spec.clone() else {
-                return Err(field_error(
-                    format!("[{i}]"),
-                    "load cases need the problem's setup as written in a file",
-                ));
+            let load = |spec: &Option<crate::load::LoadSpec>, field: &str| {
+                spec.as_ref()
+                    .map(|l| {
+                        l.build(&problem.base)
+                            .map_err(|e| e.within("", &format!("[{i}].{field}")))
+                    })
+                    .transpose()
             };
-            match &mut setup {
-                SetupSpec::Platform(p) => {
-                    if let Some(fv) = &s.fv {
-                        p.fv = fv.clone();
-                    }
-                    if s.fh.is_some() || s.axle_mass.is_some() {
-                        return Err(field_error(
-                            format!("[{i}]"),
-                            "a platform setup takes only fv",
-                        ));
-                    }
-                }
-                SetupSpec::Ground(g) => {
-                    if let Some(fv) = &s.fv {
-                        g.fv = fv.clone();
-                    }
-                    if let Some(fh) = &s.fh {
-                        g.fh = Some(fh.clone());
-                    }
-                    if let Some(m) = s.axle_mass {
-                        g.axle_mass = Some(m);
-                    }
-                }
-            }
-            let built = setup
-                .build(&problem.base)
+            let case = LoadCase {
+                fv: load(&s.fv, "fv")?,
+                fh: load(&s.fh, "fh")?,
+                axle_mass: s.axle_mass,
+            };
+            let built = problem
+                .setup
+                .with_load_case(&case)
                 .map_err(|e| e.within("", &format!("[{i}]")))?;
             Ok(Scenario {
                 name: s.name.clone(),

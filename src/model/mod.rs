@@ -14,7 +14,8 @@ pub mod setup;
 pub use exact::ExactModel;
 pub use paper::PaperModel;
 pub use setup::{
-    CarriedMass, DirectionSpec, GroundSpec, Moves, PlatformSpec, Rig, Setup, SetupSpec, GRAVITY,
+    CarriedMass, DirectionSpec, GroundSpec, LoadCase, Moves, PlatformSpec, Rig, Setup, SetupSpec,
+    GRAVITY,
 };
 
 use serde::{Deserialize, Serialize};

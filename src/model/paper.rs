@@ -45,6 +45,7 @@ impl<'a, D: Scalar> PaperModel<'a, D> {
             Rig::Platform {
                 platform_mass,
                 applied_mass,
+                ..
             } => {
                 let carrier = if self.parts.options.carrier_inertia {
                     o2 * applied_mass

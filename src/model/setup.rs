@@ -147,11 +147,29 @@ impl<'de> Deserialize<'de> for SetupSpec {
 /// Which rig.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Rig {
+    /// The paper's rig: the shape under a platform it drives.
     Platform {
+        /// The platform's mass, kg.
         platform_mass: f64,
+        /// The mass pressing down through the axle, kg.
         applied_mass: f64,
+        /// Whether `applied_mass` is fv/g because the file gave none, so
+        /// that a load case overriding fv moves it too.
+        applied_mass_from_fv: bool,
     },
+    /// The shape rolling on the ground, its axle carrying the loads.
     Ground,
+}
+
+/// The overrides of one load case (a design scenario), validated.
+#[derive(Debug, Clone, Default)]
+pub struct LoadCase {
+    /// Replaces fv.
+    pub fv: Option<Load>,
+    /// Replaces fh (ground only).
+    pub fh: Option<Load>,
+    /// Replaces the axle mass, kg (ground only).
+    pub axle_mass: Option<f64>,
 }
 
 /// A validated setup.
@@ -190,23 +208,16 @@ impl SetupSpec {
                 applied_mass,
             }) => {
                 let fv = fv.build(base).map_err(|e| e.within("", "fv"))?;
+                let applied_mass_from_fv = applied_mass.is_none();
                 let applied_mass = match applied_mass {
                     Some(m) => positive(*m, "applied_mass")?,
-                    None => fv
-                        .constant()
-                        .map(|f| f / GRAVITY)
-                        .filter(|m| *m > 0.0)
-                        .ok_or_else(|| {
-                            field_error(
-                                "applied_mass",
-                                "expected kg: needed when fv is not a positive constant",
-                            )
-                        })?,
+                    None => applied_mass_of(&fv)?,
                 };
                 Ok(Setup {
                     rig: Rig::Platform {
                         platform_mass: positive(*platform_mass, "platform_mass")?,
                         applied_mass,
+                        applied_mass_from_fv,
                     },
                     fv,
                     fh: None,
@@ -270,7 +281,66 @@ impl SetupSpec {
     }
 }
 
+/// The applied mass a platform setup takes from a constant fv: fv/g.
+fn applied_mass_of(fv: &Load) -> Result<f64> {
+    fv.constant()
+        .map(|f| f / GRAVITY)
+        .filter(|m| *m > 0.0)
+        .ok_or_else(|| {
+            field_error(
+                "applied_mass",
+                "expected kg: needed when fv is not a positive constant",
+            )
+        })
+}
+
 impl Setup {
+    /// This setup under a load case's overrides. A platform takes only fv
+    /// (its applied mass follows fv when the file gave none); a ground setup
+    /// takes fv, fh and the axle mass. Field paths are relative to the case.
+    pub fn with_load_case(&self, case: &LoadCase) -> Result<Setup> {
+        let mut setup = self.clone();
+        if let Some(fv) = &case.fv {
+            setup.fv = fv.clone();
+        }
+        match &mut setup.rig {
+            Rig::Platform {
+                applied_mass,
+                applied_mass_from_fv,
+                ..
+            } => {
+                if case.fh.is_some() || case.axle_mass.is_some() {
+                    return Err(field_error("", "a platform setup takes only fv"));
+                }
+                if *applied_mass_from_fv && case.fv.is_some() {
+                    *applied_mass = applied_mass_of(&setup.fv)?;
+                }
+            }
+            Rig::Ground => {
+                if let Some(fh) = &case.fh {
+                    setup.fh = Some(fh.clone());
+                }
+                if let Some(m) = case.axle_mass {
+                    let mass = positive(m, "axle_mass")?;
+                    match setup
+                        .carried
+                        .iter_mut()
+                        .find(|c| c.name.as_deref() == Some(AXLE_MASS))
+                    {
+                        Some(axle) => axle.mass = mass,
+                        None => setup.carried.push(CarriedMass {
+                            mass,
+                            moves: Moves::Horizontal,
+                            weight_on_shape: false,
+                            name: Some(AXLE_MASS.into()),
+                        }),
+                    }
+                }
+            }
+        }
+        Ok(setup)
+    }
+
     /// Whether any load changes with time.
     pub fn varies_in_time(&self) -> bool {
         self.fv.varies_in_time() || self.fh.as_ref().is_some_and(Load::varies_in_time)
@@ -287,5 +357,90 @@ impl Setup {
                     w + if m.weight_on_shape { m.mass } else { 0.0 },
                 )
             })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn platform(applied_mass: Option<f64>) -> Setup {
+        SetupSpec::Platform(PlatformSpec {
+            platform_mass: 2.0,
+            fv: LoadSpec::Constant(589.0),
+            friction: None,
+            applied_mass,
+        })
+        .build(Path::new("."))
+        .expect("valid")
+    }
+
+    fn applied(setup: &Setup) -> f64 {
+        match setup.rig {
+            Rig::Platform { applied_mass, .. } => applied_mass,
+            Rig::Ground => panic!("a platform"),
+        }
+    }
+
+    #[test]
+    fn a_platform_load_case_moves_an_applied_mass_taken_from_fv_only() {
+        let heavier = LoadCase {
+            fv: Some(Load::Constant(932.0)),
+            ..LoadCase::default()
+        };
+        let from_fv = platform(None).with_load_case(&heavier).unwrap();
+        assert!((applied(&from_fv) - 932.0 / GRAVITY).abs() < 1e-12);
+        assert_eq!(from_fv.fv.constant(), Some(932.0));
+        let given = platform(Some(50.0)).with_load_case(&heavier).unwrap();
+        assert_eq!(applied(&given), 50.0);
+        let sideways = LoadCase {
+            fh: Some(Load::Constant(10.0)),
+            ..LoadCase::default()
+        };
+        let e = platform(None).with_load_case(&sideways).unwrap_err();
+        assert!(
+            e.to_string().contains("a platform setup takes only fv"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_ground_load_case_replaces_the_axle_mass_or_adds_it() {
+        let spec = |axle_mass| {
+            SetupSpec::Ground(GroundSpec {
+                fv: LoadSpec::Constant(800.0),
+                fh: None,
+                axle_mass,
+                carried: Vec::new(),
+                friction: None,
+                load_direction: None,
+            })
+            .build(Path::new("."))
+            .expect("valid")
+        };
+        let case = LoadCase {
+            fh: Some(Load::Constant(-20.0)),
+            axle_mass: Some(95.0),
+            ..LoadCase::default()
+        };
+        for start in [Some(60.0), None] {
+            let s = spec(start).with_load_case(&case).unwrap();
+            let axle: Vec<f64> = s
+                .carried
+                .iter()
+                .filter(|m| m.name.as_deref() == Some(AXLE_MASS))
+                .map(|m| m.mass)
+                .collect();
+            assert_eq!(axle, vec![95.0]);
+            assert_eq!(s.fh.as_ref().and_then(Load::constant), Some(-20.0));
+            assert_eq!(s.fv.constant(), Some(800.0));
+        }
+        let e = spec(None)
+            .with_load_case(&LoadCase {
+                axle_mass: Some(-1.0),
+                ..LoadCase::default()
+            })
+            .unwrap_err();
+        assert!(e.to_string().contains("axle_mass"), "{e}");
     }
 }
