@@ -51,7 +51,9 @@ pub const DERIVED: [&str; 5] = [
 /// One manifest row: its 1-based file line and its cells by column.
 #[derive(Debug, Clone)]
 pub struct Row {
+    /// 1-based line of the manifest file.
     pub line: usize,
+    /// (column, value) for each cell, in the header's order.
     pub cells: Vec<(String, String)>,
 }
 
@@ -77,8 +79,11 @@ impl Row {
 /// A validated manifest: its rows in order and the folder recordings are relative to.
 #[derive(Debug, Clone)]
 pub struct Manifest {
+    /// The manifest file.
     pub path: PathBuf,
+    /// Its header: the column names.
     pub columns: Vec<String>,
+    /// Its rows, in file order.
     pub rows: Vec<Row>,
 }
 
@@ -233,7 +238,9 @@ fn json_escape(s: &str) -> String {
 pub struct Job {
     /// Output folder name: `<id>-<side>` or `<id>-<side>-step<k>`.
     pub name: String,
+    /// The manifest row it comes from.
     pub row: Row,
+    /// The template filled with the row's values, as JSON.
     pub problem_json: String,
     /// FNV-1a of the inputs: the filled problem and the recording's bytes.
     pub hash: String,
@@ -365,19 +372,27 @@ pub fn jobs(
 pub struct RowResult {
     /// The manifest line.
     pub line: usize,
+    /// Output folder name: `<id>-<side>` (or with `-step<k>`).
     pub name: String,
     /// `designed`, `unchanged` (skipped: same inputs), or `failed`.
     pub status: String,
+    /// Whether the design converged with its constraints met.
     pub converged: bool,
     /// RMS target error, mm (NaN-free: 0 when failed).
     pub rms_mm: f64,
+    /// Solver iterations.
     pub iterations: usize,
+    /// Wall time of the row's design, s.
     pub seconds: f64,
+    /// Mass of the cut wheel, kg.
     pub mass_kg: f64,
+    /// Smallest radius of the wheel, mm.
     pub r_min_mm: f64,
+    /// Largest radius of the wheel, mm.
     pub r_max_mm: f64,
     /// "all met" or the violated constraints.
     pub constraints: String,
+    /// The stance phases found in the recording, in words.
     pub stances: String,
     /// The error of a failed row, else empty.
     pub error: String,

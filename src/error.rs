@@ -17,7 +17,12 @@ pub enum Error {
     Input(InputError),
     /// A file could not be read or written: exit code 2.
     #[error("{path}: {message}")]
-    Io { path: String, message: String },
+    Io {
+        /// The file.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
     /// A computation produced something it must not (NaN, a failed solve): exit code 1.
     #[error("numerical failure: {0}")]
     Numerical(String),

@@ -13,6 +13,7 @@ use crate::signal::{differentiate, filtfilt_lowpass};
 pub struct Noise(u64);
 
 impl Noise {
+    /// A generator with this seed.
     pub fn new(seed: u64) -> Self {
         Noise(seed)
     }
@@ -116,7 +117,9 @@ pub const MAX_COHORT: usize = 10_000;
 /// side (after a stroke: lower peak loads and longer stance on that side).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Person {
+    /// The person's identifier (`p001`, …).
     pub id: String,
+    /// Body mass, kg.
     pub body_mass_kg: f64,
     /// Belt-like target speed of the wheel, m/s.
     pub speed_m_s: f64,

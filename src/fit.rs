@@ -2,7 +2,6 @@
 //! measured trajectory with the design's Gauss–Newton solver, and report each
 //! value with its standard error from the Jacobian at the solution,
 //! cov = σ²(JᵀJ)⁻¹ with σ² = ‖r‖²/(m − n).
-#![warn(missing_docs)]
 
 use std::path::Path;
 

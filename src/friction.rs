@@ -11,7 +11,6 @@
 //! - rolling resistance at the contact, a torque e·N·sign(q̇) opposing the
 //!   rotation with the normal load's lever arm e (the classical rolling
 //!   friction of a wheel on a deforming surface; e in m).
-#![warn(missing_docs)]
 
 use serde::{Deserialize, Serialize};
 

@@ -72,8 +72,11 @@ impl StanceSettings {
 /// One stance phase, s, with its peak load, N.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Stance {
+    /// Start, s.
     pub start_s: f64,
+    /// End, s.
     pub end_s: f64,
+    /// Peak vertical load, N.
     pub peak_n: f64,
 }
 
@@ -87,15 +90,20 @@ impl Stance {
 /// A stance that was found but not kept, and why.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Dropped {
+    /// Start, s.
     pub start_s: f64,
+    /// End, s.
     pub end_s: f64,
+    /// Why it was not kept.
     pub reason: String,
 }
 
 /// The stances found in a recording.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Segmentation {
+    /// The stances kept, in time order.
     pub kept: Vec<Stance>,
+    /// The stances found and dropped, with why.
     pub dropped: Vec<Dropped>,
 }
 

@@ -36,27 +36,45 @@ pub struct Sample {
 /// Everything `info` prints.
 #[derive(Debug, Clone, Serialize)]
 pub struct ShapeInfo {
+    /// Start of the defined range, rad.
     pub from_rad: f64,
+    /// End of the defined range, rad.
     pub to_rad: f64,
+    /// Whether the shape closes on itself (a full turn).
     pub closed: bool,
+    /// Plate density, kg/m³ (None: given mass properties).
     pub density_kg_m3: Option<f64>,
+    /// Plate thickness, m (None: given mass properties).
     pub thickness_m: Option<f64>,
+    /// Whether no plate was given and the paper's pine was assumed.
     pub plate_assumed: bool,
+    /// Plate mass, kg.
     pub mass_kg: f64,
+    /// J_O, the moment of inertia about the axle, kg·m².
     pub inertia_axle_kg_m2: f64,
+    /// Centroid (x, y) from the axle, m.
     pub centroid_m: [f64; 2],
+    /// Area of the profile, m².
     pub area_m2: f64,
+    /// Perimeter of the profile, m.
     pub perimeter_m: f64,
+    /// Smallest radius, m.
     pub r_min_m: f64,
+    /// Where the smallest radius is, rad.
     pub theta_r_min_rad: f64,
+    /// Largest radius, m.
     pub r_max_m: f64,
+    /// Where the largest radius is, rad.
     pub theta_r_max_rad: f64,
+    /// Whether 1 + ψ' > 0 over the whole range.
     pub convex: bool,
     /// [from, to] angle ranges where 1 + ψ' ≤ 0, rad
     pub nonconvex_ranges_rad: Vec<[f64; 2]>,
     /// smallest radius of curvature over the convex part, m
     pub min_radius_of_curvature_m: f64,
+    /// Where the smallest radius of curvature is, rad.
     pub theta_min_radius_of_curvature_rad: f64,
+    /// The geometry at the asked angles.
     pub samples: Vec<Sample>,
 }
 

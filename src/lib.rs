@@ -17,6 +17,8 @@
 //! assert!((ks.radius(theta).r - eq33).abs() < 1e-12);
 //! ```
 
+#![warn(missing_docs)]
+
 pub mod batch;
 #[cfg(feature = "cli")]
 pub mod cli;

@@ -19,8 +19,11 @@ pub const MAX_ROWS: usize = 10_000_000;
     expecting = "a number (N), a formula in theta and t, or {\"csv\": path, \"time_column\": name, \"force_column\": name}"
 )]
 pub enum LoadSpec {
+    /// A constant force, N.
     Constant(f64),
+    /// A formula in `theta` and `t`, N.
     Formula(String),
+    /// A column of a CSV file, N.
     Csv(CsvLoadSpec),
 }
 
@@ -30,8 +33,10 @@ pub enum LoadSpec {
 pub struct CsvLoadSpec {
     /// Path, relative to the problem file.
     pub csv: String,
+    /// The column of times, s (default `t`).
     #[serde(default = "default_time_column")]
     pub time_column: String,
+    /// The column of forces, N.
     pub force_column: String,
     /// Multiplies every value (e.g. a sign, or N per unit).
     #[serde(default = "one")]
@@ -52,12 +57,15 @@ fn one() -> f64 {
 /// A validated load, N.
 #[derive(Debug, Clone)]
 pub enum Load {
+    /// A constant force, N.
     Constant(f64),
     /// Over (theta, t).
     Formula(Expr),
     /// Samples (t s, F N); held at the end values outside their span.
     Series {
+        /// Times, s, increasing.
         t: Vec<f64>,
+        /// Forces, N, one per time.
         f: Vec<f64>,
     },
 }

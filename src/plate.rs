@@ -57,11 +57,19 @@ pub struct PlateSpec {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Plate {
     /// Uniform plate: density kg/m³ and thickness m.
-    Uniform { density: f64, thickness: f64 },
+    Uniform {
+        /// kg/m³
+        density: f64,
+        /// m
+        thickness: f64,
+    },
     /// Given properties.
     Given {
+        /// kg
         mass: f64,
+        /// J_O about the axle, kg·m².
         inertia: f64,
+        /// (x, y) from the axle, m.
         centroid: [f64; 2],
     },
 }
@@ -72,6 +80,7 @@ pub const MAX_DENSITY: f64 = 1e5;
 pub const MAX_THICKNESS: f64 = 10.0;
 /// Heaviest given plate, kg, and largest given J_O, kg·m².
 pub const MAX_PLATE_MASS: f64 = 1e4;
+/// Largest given J_O, kg·m².
 pub const MAX_PLATE_INERTIA: f64 = 1e4;
 
 fn positive(value: f64, field: &str, unit: &str) -> Result<f64> {

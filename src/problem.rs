@@ -54,8 +54,10 @@ pub struct IntegratorSpec {
     /// Fixed step, s (rk4, euler).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dt: Option<f64>,
+    /// Relative tolerance (dopri).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rtol: Option<f64>,
+    /// Absolute tolerance (dopri).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub atol: Option<f64>,
 }
@@ -64,8 +66,11 @@ pub struct IntegratorSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum IntegratorKind {
+    /// Adaptive Dormand–Prince 5(4).
     Dopri,
+    /// Classic 4th-order Runge–Kutta, fixed step.
     Rk4,
+    /// Explicit Euler, fixed step.
     Euler,
 }
 
@@ -73,21 +78,29 @@ pub enum IntegratorKind {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ProblemSpec {
+    /// A name for outputs and messages (default: the file it came from).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
+    /// The shape.
     pub shape: ShapeSpec,
+    /// The plate it is cut from.
     pub plate: PlateSpec,
+    /// The rig, loads and friction.
     pub setup: SetupSpec,
+    /// The equations of motion: `exact` (default) or `paper`.
     #[serde(default = "default_model")]
     pub model: ModelKind,
+    /// Options of the model (the carrier's inertia, …).
     #[serde(default)]
     pub model_options: ModelOptions,
+    /// The release: θ and dθ/dt at t = 0.
     pub start: StartSpec,
     /// s
     pub duration: f64,
     /// Samples per second in the outputs.
     #[serde(default = "default_rate")]
     pub output_rate: f64,
+    /// How to integrate (default: Dormand–Prince, rtol 1e-9).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub integrator: Option<IntegratorSpec>,
     /// Stop at the first reversal of the output velocity.
@@ -109,17 +122,29 @@ fn default_rate() -> f64 {
 /// A validated problem, ready to run.
 #[derive(Debug, Clone)]
 pub struct Problem {
+    /// The problem's name.
     pub name: String,
+    /// The shape.
     pub shape: AnyShape,
+    /// The plate.
     pub plate: Plate,
+    /// The rig, loads and friction.
     pub setup: Setup,
+    /// The equations of motion.
     pub model: ModelKind,
+    /// Options of the model.
     pub options: ModelOptions,
+    /// Contact angle at release, rad.
     pub theta0: f64,
+    /// dθ/dt at release, rad/s.
     pub omega0: f64,
+    /// How long to run, s.
     pub duration: f64,
+    /// Output samples per second.
     pub output_rate: f64,
+    /// The integrator.
     pub method: Method,
+    /// Stop at the first reversal of the output velocity.
     pub stop_on_reversal: bool,
     /// Folder the file was in.
     pub base: PathBuf,

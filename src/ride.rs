@@ -31,8 +31,11 @@ use crate::trajectory::Row;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WheelSpec {
+    /// The wheel's name.
     pub name: String,
+    /// Its shape.
     pub shape: ShapeSpec,
+    /// The plate it is cut from.
     pub plate: PlateSpec,
     /// Column of the loads CSV pressing on this wheel, N.
     pub load_column: String,
@@ -44,19 +47,23 @@ pub struct WheelSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RideSpec {
+    /// The ride's name.
     pub name: String,
     /// kg
     pub board_mass: f64,
     /// kg
     pub user_mass: f64,
+    /// Friction resisting the board while a wheel drives it.
     pub friction: FrictionSpec,
     /// Rolling resistance while coasting on the rollers (default: `friction`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub coast_friction: Option<FrictionSpec>,
     /// CSV of the loads, relative to the file.
     pub loads: String,
+    /// The loads CSV's column of times, s (default `t`).
     #[serde(default = "default_time")]
     pub time_column: String,
+    /// The wheels, engaged in turn.
     pub wheels: Vec<WheelSpec>,
     /// A wheel engages above this load, N.
     pub engage_above: f64,
@@ -64,6 +71,7 @@ pub struct RideSpec {
     pub initial_speed: f64,
     /// s
     pub duration: f64,
+    /// The equations of motion (default `paper`).
     #[serde(default = "default_model")]
     pub model: ModelKind,
 }
@@ -99,9 +107,13 @@ impl Wheel {
 /// One sample of the ride.
 #[derive(Debug, Clone, Serialize)]
 pub struct RideRow {
+    /// Time, s.
     pub t: f64,
+    /// Board travel, m.
     pub x: f64,
+    /// Board speed, m/s.
     pub v: f64,
+    /// Board acceleration, m/s².
     pub a: f64,
     /// The engaged wheel, or "coast".
     pub phase: String,
@@ -110,21 +122,32 @@ pub struct RideRow {
 /// What a ride reports.
 #[derive(Debug, Clone, Serialize)]
 pub struct RideSummary {
+    /// The ride's name.
     pub name: String,
+    /// The equations of motion.
     pub model: ModelKind,
+    /// Distance travelled, m.
     pub distance_m: f64,
+    /// Mean speed, m/s.
     pub mean_speed_m_s: f64,
+    /// Each wheel engagement, in time order.
     pub engagements: Vec<Engagement>,
 }
 
 /// One wheel engagement.
 #[derive(Debug, Clone, Serialize)]
 pub struct Engagement {
+    /// The wheel engaged.
     pub wheel: String,
+    /// When it engaged, s.
     pub t_start: f64,
+    /// When it let go, s.
     pub t_end: f64,
+    /// Why its run ended.
     pub stop: String,
+    /// Largest board acceleration while engaged, m/s².
     pub peak_a: f64,
+    /// Speed gained while engaged, m/s.
     pub speed_gain: f64,
 }
 

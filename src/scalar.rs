@@ -2,7 +2,6 @@
 //!
 //! `f64` for plain runs; num-dual's dual numbers for exact derivatives. Writing
 //! the physics once over [`Scalar`] is what makes every model differentiable.
-#![warn(missing_docs)]
 
 use num_dual::DualNum;
 

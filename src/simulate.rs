@@ -23,8 +23,11 @@ const MAX_PHASES: usize = 100_000;
 /// The ODE of a model under a friction treatment; `direction` fixes sign(v)
 /// during a stick–slip phase.
 pub struct Dynamics<'a, D> {
+    /// The equations of motion.
     pub model: &'a dyn Model<D>,
+    /// Friction, if any.
     pub friction: Option<Friction>,
+    /// sign(v) held during a stick–slip phase (None: the treatment's own).
     pub direction: Option<f64>,
     /// Integrate the work of the loads and of friction too (states 4 and 5).
     pub energy: bool,
@@ -90,6 +93,7 @@ pub struct RunSettings {
     pub duration: f64,
     /// Samples per second.
     pub output_rate: f64,
+    /// The integrator.
     pub method: Method,
     /// Stop when the output velocity first reverses.
     pub stop_on_reversal: bool,
@@ -103,19 +107,39 @@ pub enum StopReason {
     /// Ran for the whole duration.
     Duration,
     /// Static friction held: the drive never beat μ_s N dx/dq.
-    Stuck { drive: f64, limit: f64 },
+    Stuck {
+        /// The drive, as a generalised force.
+        drive: f64,
+        /// The static limit it did not beat.
+        limit: f64,
+    },
     /// A corner of the radial closing edge reached the ground/platform.
-    EdgeCorner { edge_angle: f64 },
+    EdgeCorner {
+        /// The contact angle of the edge, rad.
+        edge_angle: f64,
+    },
     /// The contact reached the end of the defined range.
-    RangeEnd { theta: f64 },
+    RangeEnd {
+        /// The contact angle there, rad.
+        theta: f64,
+    },
     /// The contact entered a region where 1 + ψ' ≤ 0.
-    NonConvex { theta: f64 },
+    NonConvex {
+        /// The contact angle there, rad.
+        theta: f64,
+    },
     /// The output velocity reversed.
     Reversal,
     /// NaN or inf at time t.
-    NonFinite { t: f64 },
+    NonFinite {
+        /// When, s.
+        t: f64,
+    },
     /// The adaptive step size underflowed at t.
-    StepTooSmall { t: f64 },
+    StepTooSmall {
+        /// When, s.
+        t: f64,
+    },
     /// Too many stick–slip phases.
     Chatter,
 }
@@ -156,20 +180,28 @@ impl StopReason {
 /// treatment's own) and whether it was stuck.
 #[derive(Debug, Clone)]
 pub struct Sample<D> {
+    /// Time, s.
     pub t: f64,
+    /// The state: θ, the rate q̇, x, and the work integrals.
     pub y: Vec<D>,
+    /// sign(v) held there (None: the treatment's own).
     pub direction: Option<f64>,
+    /// Whether static friction held there.
     pub stuck: bool,
 }
 
 /// The raw result of a run.
 #[derive(Debug, Clone)]
 pub struct Run<D> {
+    /// The samples at the output times.
     pub samples: Vec<Sample<D>>,
     /// The final state.
     pub end: Sample<D>,
+    /// Why it ended.
     pub stop: StopReason,
+    /// Integrator steps taken.
     pub steps: usize,
+    /// Stick–slip phases.
     pub phases: usize,
     /// When a stick–slip run came to rest for good, s.
     pub rest_time: Option<f64>,

@@ -14,11 +14,14 @@ use crate::spec::design::Channel;
 /// One output row (SI units; see the README for the columns).
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct Row {
+    /// Time, s.
     pub t: f64,
     /// Contact angle, rad.
     pub theta: f64,
-    /// Output travel (platform, or axle on the ground), m, positive in the direction of travel.
+    /// Output travel (platform, or axle on the ground), m, positive in the
+    /// run's frame (`Frame`: the direction of travel, or θ decreasing).
     pub x: f64,
+    /// Output velocity, m/s.
     pub v: f64,
     /// dv/dt, m/s².
     pub a: f64,
@@ -30,9 +33,13 @@ pub struct Row {
     pub omega: f64,
     /// Rotation rate q̇ of the model's coordinate, rad/s.
     pub rate: f64,
+    /// Kinetic energy, J.
     pub kinetic: f64,
+    /// Potential energy, J.
     pub potential: f64,
+    /// Work done by the applied loads since t = 0, J.
     pub work_applied: f64,
+    /// Work done by friction since t = 0, J.
     pub work_friction: f64,
     /// (T + V) − (T + V)₀ − W_applied − W_friction, J: zero for an energy-consistent model.
     pub energy_balance: f64,
@@ -77,44 +84,72 @@ impl Row {
 /// What a run reports.
 #[derive(Debug, Clone, Serialize)]
 pub struct Summary {
+    /// The problem's name.
     pub name: String,
+    /// The equations of motion.
     pub model: ModelKind,
+    /// `platform` or `ground`.
     pub setup: &'static str,
+    /// Friction, in words.
     pub friction: String,
+    /// The integrator, in words.
     pub integrator: String,
     /// The sign the rows' x, v and a carry: +1 if they count positive the
     /// way the shape rolls as θ decreases, −1 if the run went the other way
     /// and its rows were turned to it (`Frame::Travel`; a design's rows stay
     /// in its targets' frame, +1).
     pub travel_direction: f64,
+    /// Why the run ended (tag).
     pub stop_reason: &'static str,
+    /// Why the run ended, in words.
     pub stop_detail: String,
+    /// When it ended, s.
     pub t_end: f64,
     /// When it came to rest for good (stick–slip), s.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub t_rest: Option<f64>,
+    /// Contact angle at the end, rad.
     pub theta_end: f64,
+    /// Travel at the end, m.
     pub x_end: f64,
+    /// Velocity at the end, m/s.
     pub v_end: f64,
+    /// Largest |acceleration|, m/s², with its sign.
     pub peak_a: f64,
+    /// When it was reached, s.
     pub t_peak_a: f64,
+    /// Largest |velocity|, m/s, with its sign.
     pub peak_v: f64,
+    /// Largest travel, m.
     pub x_max: f64,
+    /// First zero crossing of the acceleration, s.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub t_first_zero_a: Option<f64>,
+    /// First zero crossing of the velocity, s.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub t_first_zero_v: Option<f64>,
+    /// Half the range of x after the velocity first turns, m (an oscillating shape).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub oscillation_amplitude: Option<f64>,
+    /// Work of the applied loads over the run, J.
     pub work_applied_j: f64,
+    /// Work of friction over the run, J.
     pub work_friction_j: f64,
+    /// Kinetic energy at the end, J.
     pub kinetic_end_j: f64,
+    /// Potential energy at the end minus at the start, J.
     pub potential_change_j: f64,
+    /// Largest |energy balance| over the run, J.
     pub max_energy_balance_j: f64,
+    /// Plate mass, kg.
     pub plate_mass_kg: f64,
+    /// J_O, the plate's moment of inertia about the axle, kg·m².
     pub plate_inertia_kg_m2: f64,
+    /// Integrator steps.
     pub steps: usize,
+    /// Stick–slip phases.
     pub phases: usize,
+    /// Notes on the reading of the results.
     pub notes: Vec<String>,
 }
 

@@ -30,6 +30,7 @@ pub const MAX_CONSTRAINT_WORK: usize = 524_288;
 pub const MAX_JACOBIAN_ENTRIES: usize = 20_000_000;
 /// Largest target weight, and largest |value| of a target (SI units).
 pub const MAX_WEIGHT: f64 = 1e6;
+/// Largest |value| of a target, in its channel's SI unit.
 pub const MAX_TARGET_VALUE: f64 = 1e6;
 
 /// Build the design problem and its default start (the problem's shape at the knots).

@@ -27,6 +27,7 @@ use crate::shape::{AnyShape, LogSpline, ShapeSpec, SplineSpec};
 /// One constraint group's worst value at the solution.
 #[derive(Debug, Clone, Serialize)]
 pub struct ConstraintReport {
+    /// The constraint group (`r_min`, `r_max`, `convex`, …).
     pub name: String,
     /// The raw margin: the smallest g over the group (≥ 0 means met), as the
     /// solver sees it: ln(R/r_min), ln(r_max/R), (R² + 2R'² − RR'')/R² −
@@ -36,6 +37,7 @@ pub struct ConstraintReport {
     /// Angle (rad) where it is worst, if the group is over angles.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub at_theta: Option<f64>,
+    /// Met within the feasibility tolerance.
     pub ok: bool,
     /// Active at the solution with a positive multiplier.
     pub binding: bool,
@@ -89,17 +91,20 @@ fn short(v: f64) -> String {
 /// What a design run reports.
 #[derive(Debug, Clone, Serialize)]
 pub struct DesignSummary {
+    /// The problem's name.
     pub name: String,
     /// The solver stopped at a point that meets its convergence test (target
     /// reached or first-order stationary) with the constraints met.
     pub converged: bool,
     /// The RMS error is within `rms_tolerance` with the constraints met.
     pub target_met: bool,
+    /// Why the solver stopped, in words.
     pub stop_reason: String,
     /// Machine-readable stop reason (`target_reached`, `stationary`, …).
     pub stop: String,
     /// RMS target error, in `rms_unit`.
     pub rms_error: f64,
+    /// The RMS error at which the solver stops, in `rms_unit`.
     pub rms_tolerance: f64,
     /// The unit of `rms_error` and `rms_tolerance`: the targets' channel
     /// unit ("m", "m/s", "rad", …) when every target is one channel at weight
@@ -113,22 +118,34 @@ pub struct DesignSummary {
     pub objective_warm_start: Option<f64>,
     /// ½‖r‖² where the solver started (the better of the two).
     pub objective_start: f64,
+    /// ½‖r‖² at the result.
     pub objective_final: f64,
+    /// Which start was used (`the problem's shape at the knots`, `warm start …`).
     pub start: String,
+    /// Linearisations a step was tried from.
     pub iterations: usize,
+    /// Forward simulations (residual evaluations).
     pub forward_sims: usize,
+    /// Jacobian evaluations.
     pub jacobians: usize,
     /// QPs solved (steps where a constraint was within reach).
     pub qps: usize,
     /// Scaled gradient of the Lagrangian at the solution (0 at a stationary point).
     pub stationarity: f64,
+    /// Wall time of the solve, s.
     pub wall_s: f64,
+    /// Spline knots in ln R.
     pub knots: usize,
+    /// Whether the wheel is closed (period 2π).
     pub periodic: bool,
+    /// The optimised release angle, rad, when it was a design variable.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub release_angle: Option<f64>,
+    /// Every constraint met at the result.
     pub constraints_ok: bool,
+    /// Each constraint group's worst value at the result.
     pub constraints: Vec<ConstraintReport>,
+    /// The RMS error of each load case at the result.
     pub scenarios: Vec<ScenarioReport>,
     /// Every start of a multi-start solve (`solver.starts` > 1), the kept one marked.
     #[serde(skip_serializing_if = "Vec::is_empty")]
@@ -148,6 +165,7 @@ pub struct StartReport {
     pub rms_error: f64,
     /// Its stop reason (tag).
     pub stop: String,
+    /// Solver iterations of this start.
     pub iterations: usize,
     /// Whether it ended with the constraints met.
     pub feasible: bool,
@@ -246,17 +264,25 @@ fn solve_from_starts(
 /// Per-scenario RMS at the solution.
 #[derive(Debug, Clone, Serialize)]
 pub struct ScenarioReport {
+    /// The load case's name.
     pub name: String,
+    /// Its weight in the objective.
     pub weight: f64,
+    /// RMS target error of this load case, in the targets' units.
     pub rms_error: f64,
 }
 
 /// The result of a design run.
 pub struct DesignOutcome {
+    /// What the run reports (written as summary.json).
     pub summary: DesignSummary,
+    /// The solution: ln R at the knots (then the release angle, if designed).
     pub p: Vec<f64>,
+    /// The designed shape.
     pub shape: AnyShape,
+    /// The designed shape as a shape definition (knot angles and radii).
     pub shape_spec: ShapeSpec,
+    /// The solver's outcome: its history, work and stop reason.
     pub result: Outcome,
 }
 
@@ -402,16 +428,22 @@ impl DesignProblem {
 /// Where a design starts: parameters, a label, and ½‖r‖² at the problem's
 /// shape and at the warm start (when asked for one).
 pub struct Start {
+    /// The parameters: ln R at the knots (then the release angle, if designed).
     pub p: Vec<f64>,
+    /// What the start is, in words.
     pub label: String,
+    /// ½‖r‖² at the problem's shape and at the warm start (when made).
     pub objectives: (Option<f64>, Option<f64>),
 }
 
 /// A problem's design, ready to solve: the built design problem, its
 /// section as written, and the start chosen.
 pub struct Prepared {
+    /// The built design problem.
     pub design: DesignProblem,
+    /// The design section as written.
     pub spec: DesignSpec,
+    /// The start chosen.
     pub start: Start,
 }
 

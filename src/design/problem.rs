@@ -30,8 +30,11 @@ type Dual = DualSVec64<CHUNK>;
 /// A load case.
 #[derive(Debug, Clone)]
 pub struct Scenario {
+    /// The load case's name.
     pub name: String,
+    /// Its weight in the objective (residuals scaled by its square root).
     pub weight: f64,
+    /// The setup with the load case's overrides.
     pub setup: Setup,
 }
 
@@ -40,40 +43,62 @@ pub struct Scenario {
 pub enum TargetKind {
     /// A channel at given times.
     Series {
+        /// The channel compared.
         channel: Channel,
+        /// Target times, s.
         times: Vec<f64>,
+        /// Target values, in the channel's SI unit.
         values: Vec<f64>,
     },
     /// A channel at the end of the run (or at a time).
     Final {
+        /// The channel compared.
         channel: Channel,
+        /// The time, s (None: the end of the run).
         at: Option<f64>,
+        /// The target value, in the channel's SI unit.
         value: f64,
     },
     /// (ln R)' = Fr/Fv at angles: the static kinetic-shape target.
-    Force { angles: Vec<f64>, ratio: Vec<f64> },
+    Force {
+        /// The angles compared, rad.
+        angles: Vec<f64>,
+        /// Fr/Fv wanted at each angle.
+        ratio: Vec<f64>,
+    },
 }
 
 /// A weighted target.
 #[derive(Debug, Clone)]
 pub struct Target {
+    /// What is compared.
     pub kind: TargetKind,
+    /// Its weight: residuals are multiplied by it.
     pub weight: f64,
 }
 
 /// The assembled design problem.
 #[derive(Clone)]
 pub struct DesignProblem {
+    /// The problem the design starts from (its setup, plate and start shape).
     pub problem: Problem,
+    /// The spline basis of ln R over the knots.
     pub basis: Arc<SplineBasis>,
+    /// The load cases (one, `nominal`, when the file gives none).
     pub scenarios: Vec<Scenario>,
+    /// The targets.
     pub targets: Vec<Target>,
     /// Sorted union of all series target times, s.
     pub times: Vec<f64>,
+    /// How long each simulation runs, s: to the last target time (the problem's duration when a target is at the end of the run).
     pub duration: f64,
+    /// Angles where the shape constraints are enforced, rad.
     pub constraint_angles: Vec<f64>,
+    /// The constraints as written (validated).
     pub constraints: ConstraintSpec,
+    /// Whether the release angle is a design variable (the last parameter).
     pub release_angle: bool,
+    /// Gauss–Legendre points per knot interval for the plate's mass properties.
     pub quadrature: PlateQuadrature,
     /// Whether any target needs a simulation.
     pub dynamic: bool,

@@ -28,6 +28,7 @@ pub struct ExportSettings {
     pub tolerance: f64,
     /// Plate thickness for the STL, mm.
     pub thickness: f64,
+    /// A label written into the DXF, SVG and STL files.
     pub label: String,
 }
 
@@ -35,9 +36,13 @@ pub struct ExportSettings {
 /// outline before kerf (for reports and tests).
 #[derive(Debug, Clone)]
 pub struct Cut {
+    /// The outline before kerf.
     pub outline: Outline,
+    /// The outline the cutter follows (kerf applied), mm.
     pub cut_points: Vec<[f64; 2]>,
+    /// Radius of the axle hole the cutter follows, mm (0: no hole).
     pub hole_radius: f64,
+    /// Smallest radius of the outline, mm.
     pub min_radius: f64,
 }
 
@@ -98,9 +103,13 @@ pub fn outline_csv(cut: &Cut) -> String {
 /// Where each export goes (None: not made).
 #[derive(Debug, Clone, Default)]
 pub struct ExportPaths {
+    /// The DXF file (laser and CAD).
     pub dxf: Option<std::path::PathBuf>,
+    /// The SVG drawing at 1:1.
     pub svg: Option<std::path::PathBuf>,
+    /// The STL plate (3D printing).
     pub stl: Option<std::path::PathBuf>,
+    /// The outline as CSV (x, y mm).
     pub csv: Option<std::path::PathBuf>,
 }
 

@@ -34,7 +34,9 @@ pub struct Outline {
     pub points: Vec<[f64; 2]>,
     /// Contact angle of each vertex on the curve (None for the axle apex of a sector).
     pub angles: Vec<Option<f64>>,
+    /// How the outline closes (a full turn or a sector's radial edges).
     pub closure: Closure,
+    /// Largest chord deviation from the true curve, mm.
     pub tolerance_mm: f64,
 }
 

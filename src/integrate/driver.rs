@@ -8,11 +8,24 @@ use crate::scalar::Scalar;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Method {
     /// Classic 4th-order Runge–Kutta, fixed step `dt` (s).
-    Rk4 { dt: f64 },
+    Rk4 {
+        /// The step, s.
+        dt: f64,
+    },
     /// Explicit Euler, fixed step `dt` (s).
-    Euler { dt: f64 },
+    Euler {
+        /// The step, s.
+        dt: f64,
+    },
     /// Dormand–Prince 5(4), adaptive, with tolerances and a step cap (s).
-    Dopri { rtol: f64, atol: f64, max_step: f64 },
+    Dopri {
+        /// Relative tolerance.
+        rtol: f64,
+        /// Absolute tolerance.
+        atol: f64,
+        /// Longest step, s.
+        max_step: f64,
+    },
 }
 
 /// Which sign change of an event function counts.
@@ -31,7 +44,9 @@ pub type EventFn<'a> = Box<dyn Fn(f64, &[f64]) -> f64 + 'a>;
 
 /// An event g(t, y) = 0 that stops the integration, g evaluated on real parts.
 pub struct Event<'a> {
+    /// g(t, y), on the state's real parts.
     pub function: EventFn<'a>,
+    /// Which sign changes of g stop the run.
     pub direction: EventDirection,
 }
 
@@ -73,7 +88,9 @@ pub enum Stop {
 pub struct Outcome<D> {
     /// Where it stopped (time, s).
     pub t: f64,
+    /// The state where it stopped.
     pub y: Vec<D>,
+    /// Why it stopped.
     pub stop: Stop,
     /// The state at each requested output time reached.
     pub samples: Vec<(f64, Vec<D>)>,

@@ -7,6 +7,7 @@ use crate::shape::{Radius, Shape};
 /// Everything the models need about the contact at θ.
 #[derive(Debug, Clone, Copy)]
 pub struct Contact<D> {
+    /// R and its derivatives at θ.
     pub radius: Radius<D>,
     /// The contact angle θ.
     pub theta: D,

@@ -46,6 +46,7 @@ struct Motion<D> {
 }
 
 impl<'a, D: Scalar> ExactModel<'a, D> {
+    /// The exact model of these parts.
     pub fn new(parts: ModelParts<'a, D>) -> Self {
         let plate = parts.plate;
         let zero = D::zero();

@@ -64,7 +64,9 @@ pub struct ModelOptions {
 /// Kinetic and potential energy, J.
 #[derive(Debug, Clone, Copy)]
 pub struct Energies<D> {
+    /// Kinetic energy, J.
     pub kinetic: D,
+    /// Potential energy, J.
     pub potential: D,
 }
 
@@ -150,9 +152,13 @@ pub trait Model<D: Scalar>: Send + Sync {
 
 /// What a model is built from.
 pub struct ModelParts<'a, D> {
+    /// The shape.
     pub shape: &'a dyn Shape<D>,
+    /// The plate's mass properties.
     pub plate: MassProperties<D>,
+    /// The rig, loads, carried masses and friction.
     pub setup: &'a Setup,
+    /// Model options (the carrier's inertia, …).
     pub options: ModelOptions,
 }
 

@@ -21,6 +21,7 @@ pub struct PaperModel<'a, D> {
 }
 
 impl<'a, D: Scalar> PaperModel<'a, D> {
+    /// The paper's model of these parts.
     pub fn new(parts: ModelParts<'a, D>) -> Self {
         PaperModel { parts }
     }

@@ -34,10 +34,12 @@ pub enum Moves {
 pub struct CarriedMass {
     /// kg
     pub mass: f64,
+    /// How it moves: with the axle horizontally, vertically, or both.
     pub moves: Moves,
     /// Whether its weight presses on the shape (false when the applied load already contains it).
     #[serde(default)]
     pub weight_on_shape: bool,
+    /// Its name, for messages and for overrides (`axle_mass`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
 }
@@ -50,7 +52,10 @@ pub enum DirectionSpec {
     World(String),
     /// Fixed in the body: the force pushes the axle along the direction at this
     /// angle in the shape's own frame (rad, from the shape's +x axis).
-    Body { body_angle: f64 },
+    Body {
+        /// The direction's angle in the shape's frame, rad.
+        body_angle: f64,
+    },
 }
 
 /// The verification rig (Section 4): axle on vertical rails carrying the
@@ -62,6 +67,7 @@ pub struct PlatformSpec {
     pub platform_mass: f64,
     /// Applied load Fv = m_app g, N (carrier included).
     pub fv: LoadSpec,
+    /// Friction resisting the platform.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub friction: Option<FrictionSpec>,
     /// Mass moving with the carrier, kg (default Fv/g).
@@ -87,6 +93,7 @@ pub struct GroundSpec {
     /// Friction resisting the carried mass (N = Fv unless given).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub friction: Option<FrictionSpec>,
+    /// Direction of `fv`: world-vertical (default) or fixed in the body.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub load_direction: Option<DirectionSpec>,
 }
@@ -95,7 +102,9 @@ pub struct GroundSpec {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum SetupSpec {
+    /// The paper's verification rig.
     Platform(PlatformSpec),
+    /// Rolling on flat ground.
     Ground(GroundSpec),
 }
 
@@ -175,12 +184,17 @@ pub struct LoadCase {
 /// A validated setup.
 #[derive(Debug, Clone)]
 pub struct Setup {
+    /// Which rig.
     pub rig: Rig,
+    /// The main load through the axle, N.
     pub fv: Load,
+    /// The horizontal force at the axle, N (ground only).
     pub fh: Option<Load>,
     /// Body-frame angle of a body-fixed load, rad; None for world-vertical.
     pub body_angle: Option<f64>,
+    /// Masses carried at the axle.
     pub carried: Vec<CarriedMass>,
+    /// Friction, if any.
     pub friction: Option<Friction>,
 }
 

@@ -6,7 +6,6 @@
 //! values of any scalar type, so a spline whose values are dual numbers is
 //! differentiable in them (what inverse design needs) and a 4096-point shape
 //! file costs no more per point than a 16-knot one.
-#![warn(missing_docs)]
 
 use crate::error::{field_error, Result};
 use crate::scalar::Scalar;

@@ -8,8 +8,6 @@
 //! instead. Constraints that are linear in p (the radius bounds and fixed
 //! radii of a ln R spline) are exact there. See `solver.rs` for the loop.
 
-#![warn(missing_docs)]
-
 mod constraints;
 mod dual_qp;
 mod settings;

@@ -15,15 +15,21 @@ use crate::trajectory::Row;
 /// Which rig the animation draws.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Scene {
+    /// The shape rolling on the ground under its axle.
     Ground,
+    /// The shape under a platform it drives (the paper's rig).
     Platform,
 }
 
 /// Everything the page shows.
 pub struct Page<'a> {
+    /// The page title.
     pub title: &'a str,
+    /// The shape drawn.
     pub shape: &'a AnyShape,
+    /// The run animated and plotted.
     pub rows: &'a [Row],
+    /// Which rig is drawn.
     pub scene: Scene,
     /// +1 if the rows' x is the raw travel, −1 if flipped (see `Summary::travel_direction`).
     pub travel_direction: f64,

@@ -7,7 +7,9 @@ use crate::shape::Domain;
 
 /// One curve.
 pub struct Series<'a> {
+    /// Legend label.
     pub label: &'a str,
+    /// (x, y) points in plot units.
     pub points: Vec<(f64, f64)>,
     /// Dashed (a model) or solid (a measurement).
     pub dashed: bool,
@@ -35,7 +37,9 @@ fn bounds<'a>(values: impl Iterator<Item = &'a f64>) -> (f64, f64) {
 
 /// A shaded range of x behind the curves (the θ range a contact swept).
 pub struct Band {
+    /// Start of the band, in x units.
     pub from: f64,
+    /// End of the band, in x units.
     pub to: f64,
 }
 

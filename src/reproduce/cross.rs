@@ -10,7 +10,6 @@
 //! of the calibration shape as a further unknown (the paper's text and its
 //! Figure 8 disagree on KS2's). The paper's own coefficients are the
 //! baseline.
-#![warn(missing_docs)]
 
 use rayon::prelude::*;
 

@@ -19,7 +19,9 @@ use crate::trajectory::{run_problem, sample, Row, SimOutput};
 /// A digitised figure: named columns over time, None where not drawn.
 #[derive(Debug, Clone)]
 pub struct Curves {
+    /// Times, s.
     pub t: Vec<f64>,
+    /// Each digitised column by name, None where the figure draws nothing.
     pub columns: BTreeMap<String, Vec<Option<f64>>>,
 }
 
@@ -100,16 +102,23 @@ pub fn rms(
 
 /// One reading of one case.
 pub struct Variant {
+    /// The paper's case (`paper_ks1`, …).
     pub case: &'static str,
+    /// Folder name of the reading.
     pub slug: String,
+    /// The reading, in words.
     pub label: String,
+    /// The case's problem under this reading.
     pub problem: Problem,
+    /// Which equations of motion.
     pub model: ModelKind,
 }
 
 /// A finished variant.
 pub struct Outcome {
+    /// The reading run.
     pub variant: Variant,
+    /// Its rows and summary.
     pub output: SimOutput,
     /// RMS against each digitised column compared: (column, rms, n).
     pub fits: Vec<(String, f64, usize)>,

@@ -44,16 +44,24 @@ impl Default for Units {
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ShapeFile {
+    /// Always `kinshape-shape`.
     pub format: String,
+    /// The format's version.
     pub version: u32,
+    /// The shape's name.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub name: Option<String>,
+    /// Units of the samples' θ and R (`rad`, `m`).
     #[serde(default)]
     pub units: Units,
+    /// How the shape was defined, when known (rebuilt exactly on reading).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub definition: Option<ShapeSpec>,
+    /// Start of the range, rad.
     pub from: f64,
+    /// End of the range, rad.
     pub to: f64,
+    /// Whether the shape closes on itself.
     pub closed: bool,
     /// [θ (rad), R (m)] at evenly spaced angles from `from` to `to`.
     pub samples: Vec<[f64; 2]>,

@@ -18,7 +18,9 @@ use crate::scalar::Scalar;
 /// A force profile over the contact angle θ, in newtons.
 #[derive(Debug, Clone)]
 pub enum Profile {
+    /// A constant force, N.
     Constant(f64),
+    /// A formula in `theta`, N.
     Formula(Expr),
     /// Cubic spline through a table (θ, F).
     Table(CubicSpline<f64>),

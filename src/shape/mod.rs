@@ -20,16 +20,22 @@ use crate::scalar::Scalar;
 /// R and its first three derivatives with respect to θ.
 #[derive(Debug, Clone, Copy)]
 pub struct Radius<D> {
+    /// R, m.
     pub r: D,
+    /// dR/dθ, m/rad.
     pub dr: D,
+    /// d²R/dθ², m/rad².
     pub ddr: D,
+    /// d³R/dθ³, m/rad³.
     pub dddr: D,
 }
 
 /// The angular range a shape is defined on, and whether it closes on itself.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Domain {
+    /// Start of the range, rad.
     pub from: f64,
+    /// End of the range, rad.
     pub to: f64,
     /// R, R', R'' equal at both ends of a full turn: the contact angle wraps.
     pub closed: bool,
@@ -96,8 +102,11 @@ pub trait Shape<D: Scalar>: Send + Sync {
 /// Any shape the program can build from a file or the command line.
 #[derive(Debug, Clone)]
 pub enum AnyShape {
+    /// R(θ) given by a formula.
     Formula(FormulaShape),
+    /// A cubic spline in ln R through points.
     Spline(LogSpline<f64>),
+    /// The kinetic-shape equation's solution.
     Ks(KsShape),
 }
 

@@ -35,8 +35,10 @@ pub struct ShapeSpec {
     /// End of the range of a formula shape, rad (default 2π).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub to: Option<f64>,
+    /// A cubic spline in ln R through (θ, R) points.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub spline: Option<SplineSpec>,
+    /// The kinetic-shape equation from force profiles.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ks: Option<KsSpec>,
     /// A shape file, relative to the file that names it.
@@ -67,8 +69,10 @@ pub struct KsSpec {
     pub fv: ProfileSpec,
     /// R at `from`, m.
     pub r0: f64,
+    /// Start of the range, rad (default 0).
     #[serde(default)]
     pub from: f64,
+    /// End of the range, rad (default 2π).
     #[serde(default = "full_turn")]
     pub to: f64,
 }
@@ -84,9 +88,17 @@ fn full_turn() -> f64 {
     expecting = "a number (N), a formula in theta, or {\"theta\": [...], \"value\": [...]}"
 )]
 pub enum ProfileSpec {
+    /// A constant force, N.
     Constant(f64),
+    /// A formula in `theta`, N.
     Formula(String),
-    Table { theta: Vec<f64>, value: Vec<f64> },
+    /// A cubic spline through a table.
+    Table {
+        /// Angles, rad, increasing.
+        theta: Vec<f64>,
+        /// Forces, N, one per angle.
+        value: Vec<f64>,
+    },
 }
 
 impl ProfileSpec {

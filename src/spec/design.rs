@@ -27,15 +27,19 @@ pub struct DesignSpec {
     /// Knot range of an open shape, rad (default: the start shape's range).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub from: Option<f64>,
+    /// Knot range end, rad (default: the start shape's).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub to: Option<f64>,
     /// Where to start: "shape" (the problem's shape at the knots, default) or
     /// "warm_start" (from the KS equation and the target motion; the better of the two is used).
     #[serde(default)]
     pub initial: Initial,
+    /// What the motion (or the force) must be.
     pub targets: Vec<TargetSpec>,
+    /// Manufacturing constraints.
     #[serde(default)]
     pub constraints: ConstraintSpec,
+    /// Solver settings.
     #[serde(default)]
     pub solver: SolverSpec,
     /// Also optimise the release angle start.theta.
@@ -57,8 +61,10 @@ fn default_points() -> usize {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum Initial {
+    /// The problem's shape at the knots.
     #[default]
     Shape,
+    /// The KS equation's shape from the target motion.
     WarmStart,
 }
 
@@ -154,8 +160,11 @@ impl Channel {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TimesSpec {
+    /// First time, s.
     pub from: f64,
+    /// Last time, s.
     pub to: f64,
+    /// Spacing, s.
     pub step: f64,
 }
 
@@ -163,7 +172,9 @@ pub struct TimesSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SamplesSpec {
+    /// Times, s.
     pub t: Vec<f64>,
+    /// Values, in the channel's SI unit.
     pub value: Vec<f64>,
 }
 
@@ -171,9 +182,12 @@ pub struct SamplesSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CsvTargetSpec {
+    /// Path, relative to the problem file.
     pub csv: String,
+    /// Column of times, s (default `t`).
     #[serde(default = "default_time")]
     pub time_column: String,
+    /// Column of values, in the channel's SI unit.
     pub value_column: String,
 }
 
@@ -185,7 +199,9 @@ fn default_time() -> String {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ForceProfileSpec {
+    /// Horizontal reaction wanted, N.
     pub fr: ProfileSpec,
+    /// Force pressed through the axle, N.
     pub fv: ProfileSpec,
     /// Angles compared, evenly over the knot range.
     #[serde(default = "default_force_samples")]
@@ -202,25 +218,34 @@ fn default_force_samples() -> usize {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TargetSpec {
+    /// The channel compared (default x).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub channel: Option<Channel>,
+    /// Multiplies the target's residuals (default 1).
     #[serde(default = "one")]
     pub weight: f64,
+    /// Values at given times.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub samples: Option<SamplesSpec>,
+    /// Values from a CSV file.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub csv: Option<CsvTargetSpec>,
+    /// A formula in t, at `times`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub formula: Option<String>,
+    /// A reference shape simulated under the same setup, at `times`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub simulate: Option<ShapeSpec>,
+    /// The times of a `formula` or `simulate` target.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub times: Option<TimesSpec>,
     /// The channel's value at the end of the run (or at `at` s).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub final_value: Option<f64>,
+    /// When `final_value` applies, s (default: the end of the run).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub at: Option<f64>,
+    /// A static force target.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub force_profile: Option<ForceProfileSpec>,
 }
@@ -233,7 +258,9 @@ fn one() -> f64 {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FixedRadius {
+    /// The angle, rad.
     pub theta: f64,
+    /// The radius there, m.
     pub r: f64,
 }
 
@@ -260,8 +287,10 @@ pub struct ConstraintSpec {
     /// kg
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_mass: Option<f64>,
+    /// Radii the shape must have at given angles.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub fixed_radii: Vec<FixedRadius>,
+    /// Angles the constraints are enforced at (default 256).
     #[serde(default = "default_samples")]
     pub samples: usize,
 }
@@ -297,6 +326,7 @@ impl Default for ConstraintSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SolverSpec {
+    /// Most linearisations before stopping (default 60).
     #[serde(default = "default_iterations")]
     pub max_iterations: usize,
     /// Converged when the RMS target error (in the targets' units) is below this.
@@ -357,11 +387,15 @@ impl Default for SolverSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ScenarioSpec {
+    /// The load case's name.
     pub name: String,
+    /// Its weight in the objective (default 1).
     #[serde(default = "one")]
     pub weight: f64,
+    /// Replaces the setup's fv, N.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fv: Option<LoadSpec>,
+    /// Replaces the ground setup's fh, N.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fh: Option<LoadSpec>,
     /// Replaces the ground setup's axle_mass (board + user), kg.
