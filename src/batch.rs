@@ -587,7 +587,7 @@ fn radii(shape: &crate::shape::AnyShape) -> (f64, f64) {
 pub fn parse_shard(text: &str) -> Result<(usize, usize)> {
     let bad = || {
         field_error(
-            "--shard",
+            "shard",
             format!("expected K/N with 0 ≤ K < N (e.g. 0/16), got '{text}'"),
         )
     };

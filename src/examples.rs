@@ -186,7 +186,7 @@ pub fn walk_csv(person: &Person, side: &str, steps: usize, noise: &mut Noise) ->
 pub fn write_cohort(output: &mut Output, n: usize) -> Result<Vec<String>> {
     if !(1..=MAX_COHORT).contains(&n) {
         return Err(crate::error::field_error(
-            "--cohort",
+            "cohort",
             format!("expected 1 to {MAX_COHORT} people, got {n}"),
         ));
     }

@@ -195,7 +195,7 @@ impl FitProblem {
         );
         if first < -1e-9 || last > problem.duration + 1e-9 {
             return Err(field_error(
-                "--measured",
+                "measured",
                 format!(
                     "measured times {} – {} s lie outside the run, 0 – {} s (the problem's duration): trim the file or change duration",
                     crate::error::short_number(first),
@@ -206,7 +206,7 @@ impl FitProblem {
         }
         if measured.t.len() <= params.len() {
             return Err(field_error(
-                "--measured",
+                "measured",
                 format!(
                     "expected more samples ({}) than parameters ({})",
                     measured.t.len(),
@@ -571,7 +571,7 @@ pub fn derive(
 ) -> Result<Measured> {
     if !(rate_hz.is_finite() && rate_hz > 0.0) {
         return Err(field_error(
-            "--rate-hz",
+            "rate_hz",
             format!(
                 "expected a resampling rate > 0 Hz, got {}",
                 crate::error::short_number(rate_hz)
@@ -582,7 +582,7 @@ pub fn derive(
         measured.t.last().copied().unwrap_or(0.0) - measured.t.first().copied().unwrap_or(0.0);
     if span * rate_hz > MAX_DERIVED_SAMPLES {
         return Err(field_error(
-            "--rate-hz",
+            "rate_hz",
             format!(
                 "expected at most {MAX_DERIVED_SAMPLES:e} resampled points over the {span:.3} s measured; {} Hz makes {:.1e}",
                 crate::error::short_number(rate_hz),
@@ -592,7 +592,7 @@ pub fn derive(
     }
     if !(cutoff_hz.is_finite() && cutoff_hz > 0.0 && cutoff_hz < rate_hz / 2.0) {
         return Err(field_error(
-            "--filter-hz",
+            "filter_hz",
             format!(
                 "expected 0 < cutoff < rate/2 = {} Hz, got {}",
                 crate::error::short_number(rate_hz / 2.0),
@@ -609,7 +609,7 @@ pub fn derive(
         "a" => (crate::signal::differentiate(&v, dt), Channel::A),
         other => {
             return Err(field_error(
-                "--derive",
+                "derive",
                 format!("expected v or a, got {other}"),
             ))
         }

@@ -344,19 +344,17 @@ fn row(
     s: &Sample<f64>,
 ) -> Row {
     let (theta, rate, t) = (s.y[0], s.y[1], s.t);
-    let (f, accel, _) = dynamics.evaluate(t, theta, rate);
-    let accel = if s.stuck { 0.0 } else { accel };
-    let (lever, omega) = (f.lever, f.theta_rate);
+    let m = Motion::at(dynamics, s);
     let e = model.energies(theta, rate);
     Row {
         t,
         theta,
-        x: s.y[2],
-        v: lever * rate,
-        a: f.lever_rate * omega * rate + lever * accel,
-        a_eq22: lever * accel,
-        phi: crate::model::contact::contact(shape, theta).phi(),
-        omega,
+        x: channel_value(Channel::X, dynamics, shape, s),
+        v: m.v,
+        a: m.a,
+        a_eq22: m.a_eq22,
+        phi: channel_value(Channel::Phi, dynamics, shape, s),
+        omega: m.omega,
         rate,
         kinetic: e.kinetic,
         potential: e.potential,
@@ -539,15 +537,43 @@ pub fn channel_value<D: Scalar>(
         Channel::X => s.y[2],
         Channel::Theta => theta,
         Channel::Phi => crate::model::contact::contact(shape, theta).phi(),
-        _ => {
-            let (f, accel, _) = dynamics.evaluate(D::from(s.t), theta, rate);
-            let accel = if s.stuck { D::zero() } else { accel };
-            match channel {
-                Channel::V => f.lever * rate,
-                Channel::Omega => f.theta_rate,
-                Channel::A => f.lever_rate * f.theta_rate * rate + f.lever * accel,
-                _ => theta_ddot(dynamics.model, shape, theta, rate, accel, f.theta_rate),
-            }
+        Channel::V => Motion::at(dynamics, s).v,
+        Channel::Omega => Motion::at(dynamics, s).omega,
+        Channel::A => Motion::at(dynamics, s).a,
+        Channel::ThetaDdot => {
+            let m = Motion::at(dynamics, s);
+            theta_ddot(dynamics.model, shape, theta, rate, m.accel, m.omega)
+        }
+    }
+}
+
+/// The rates at a sample, from one evaluation of the dynamics: what
+/// [`channel_value`] and the written rows both read (a stuck sample has no
+/// acceleration).
+struct Motion<D> {
+    /// v = (dx/dq)·q̇, m/s.
+    v: D,
+    /// a = d(dx/dq)/dθ·θ̇·q̇ + (dx/dq)·q̈, m/s².
+    a: D,
+    /// Eq 22's acceleration (dx/dq)·q̈, m/s².
+    a_eq22: D,
+    /// dθ/dt, rad/s.
+    omega: D,
+    /// q̈, rad/s².
+    accel: D,
+}
+
+impl<D: Scalar> Motion<D> {
+    fn at(dynamics: &Dynamics<D>, s: &Sample<D>) -> Self {
+        let rate = s.y[1];
+        let (f, accel, _) = dynamics.evaluate(D::from(s.t), s.y[0], rate);
+        let accel = if s.stuck { D::zero() } else { accel };
+        Motion {
+            v: f.lever * rate,
+            a: f.lever_rate * f.theta_rate * rate + f.lever * accel,
+            a_eq22: f.lever * accel,
+            omega: f.theta_rate,
+            accel,
         }
     }
 }

@@ -118,7 +118,7 @@ pub(crate) fn run(args: BatchArgs) -> Result<()> {
     let template = crate::io::read_text(template_path)?;
     check_template(&template, &template_path.display().to_string(), &manifest)?;
     let (k, n) = match &args.shard {
-        Some(s) => parse_shard(s)?,
+        Some(s) => parse_shard(s).map_err(|e| super::with_flags(e, &["shard"]))?,
         None => (0, 1),
     };
     prepare_folder(&args.output)?;

@@ -45,7 +45,8 @@ pub struct ExampleArgs {
 pub(crate) fn run(args: ExampleArgs) -> Result<()> {
     let mut output = Output::folder(&args.output, args.force)?;
     let names = match args.cohort {
-        Some(n) => crate::examples::write_cohort(&mut output, n)?,
+        Some(n) => crate::examples::write_cohort(&mut output, n)
+            .map_err(|e| super::with_flags(e, &["cohort"]))?,
         None => crate::examples::write_examples(&mut output, &args.problems)?,
     };
     output.publish()?;

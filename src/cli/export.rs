@@ -108,7 +108,7 @@ pub(crate) fn run(args: ExportArgs) -> Result<()> {
             Error::Input(i)
         }
         Error::Input(mut i) => {
-            i.origin = std::mem::take(&mut i.field);
+            i.origin = super::flag(&std::mem::take(&mut i.field));
             Error::Input(i)
         }
         other => other,

@@ -68,6 +68,11 @@ pub struct FitArgs {
 }
 
 pub(crate) fn run(args: FitArgs) -> Result<()> {
+    fit_command(args)
+        .map_err(|e| super::with_flags(e, &["measured", "derive", "rate_hz", "filter_hz"]))
+}
+
+fn fit_command(args: FitArgs) -> Result<()> {
     let problem = read_problem(&args.problem)?;
     let mut measured = read_measured(&args.measured, &args.time_column, &args.column)?;
     if let Some(channel) = &args.derive {

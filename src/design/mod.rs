@@ -575,7 +575,11 @@ pub fn run_design(
         objective_warm_start: objectives.1,
         objective_start: result.objective_initial,
         objective_final: result.objective,
-        start: start.to_string(),
+        // The start the kept result came from (a multi-start may keep a perturbation).
+        start: match starts.iter().position(|s| s.kept) {
+            Some(k) if k > 0 => format!("{start}, perturbed as {}", starts[k].label),
+            _ => start.to_string(),
+        },
         iterations: result.iterations,
         forward_sims: result.work.residuals,
         jacobians: result.work.jacobians,

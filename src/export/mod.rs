@@ -49,8 +49,8 @@ pub struct Cut {
 /// Validate the settings against the shape and build the cut geometry.
 pub fn cut(shape: &AnyShape, s: &ExportSettings) -> Result<Cut> {
     for (value, name, max) in [
-        (s.kerf, "--kerf", MAX_KERF_MM),
-        (s.axle_diameter, "--axle-diameter", MAX_AXLE_MM),
+        (s.kerf, "kerf", MAX_KERF_MM),
+        (s.axle_diameter, "axle_diameter", MAX_AXLE_MM),
     ] {
         if !(value.is_finite() && (0.0..=max).contains(&value)) {
             return Err(field_error(
@@ -62,7 +62,7 @@ pub fn cut(shape: &AnyShape, s: &ExportSettings) -> Result<Cut> {
             ));
         }
     }
-    crate::error::positive_at_most(s.thickness, "--thickness", "mm", MAX_THICKNESS_MM)?;
+    crate::error::positive_at_most(s.thickness, "thickness", "mm", MAX_THICKNESS_MM)?;
     let outline = outline(shape, s.tolerance)?;
     let min_radius = min_radius_mm(shape);
     let hole_radius = if s.axle_diameter > 0.0 {
@@ -72,7 +72,7 @@ pub fn cut(shape: &AnyShape, s: &ExportSettings) -> Result<Cut> {
     };
     if s.axle_diameter > 0.0 && hole_radius <= 0.0 {
         return Err(field_error(
-            "--kerf",
+            "kerf",
             format!(
                 "a kerf of {} mm leaves no axle hole of {} mm",
                 s.kerf, s.axle_diameter
@@ -80,7 +80,7 @@ pub fn cut(shape: &AnyShape, s: &ExportSettings) -> Result<Cut> {
         ));
     }
     if hole_radius + 1.0 > min_radius {
-        return Err(field_error("--axle-diameter", format!("an axle hole of {} mm needs R ≥ {:.2} mm everywhere (1 mm wall); the shape's smallest radius is {min_radius:.2} mm", s.axle_diameter, hole_radius + 1.0)));
+        return Err(field_error("axle_diameter", format!("an axle hole of {} mm needs R ≥ {:.2} mm everywhere (1 mm wall); the shape's smallest radius is {min_radius:.2} mm", s.axle_diameter, hole_radius + 1.0)));
     }
     let cut_points = offset(&outline.points, 0.5 * s.kerf);
     Ok(Cut {
@@ -115,7 +115,8 @@ pub struct ExportPaths {
 
 /// Every file asked for in `paths`, built before any is written and held
 /// in an [`Output`](crate::output::Output) of loose files, with the cut
-/// geometry. Errors name the export's flag (`--tolerance`, `--axle-diameter`).
+/// geometry. Errors name the setting (`tolerance`, `axle_diameter`), which
+/// the command line reports as its flag.
 pub fn export_files(
     shape: &AnyShape,
     settings: &ExportSettings,
@@ -124,13 +125,13 @@ pub fn export_files(
     if paths.dxf.is_none() && paths.svg.is_none() && paths.stl.is_none() && paths.csv.is_none() {
         return Err(field_error(
             "",
-            "expected at least one of --dxf, --svg, --stl, --csv",
+            "expected at least one output path (dxf, svg, stl or csv)",
         ));
     }
     let cut = cut(shape, settings)?;
     if paths.stl.is_some() && cut.hole_radius <= 0.0 {
         return Err(field_error(
-            "--axle-diameter",
+            "axle_diameter",
             "the STL needs an axle hole (> 0 mm)",
         ));
     }

@@ -75,7 +75,7 @@ fn refine(
 ) -> Result<()> {
     if out.len() >= MAX_VERTICES {
         return Err(field_error(
-            "--tolerance",
+            "tolerance",
             format!("the outline needs more than {MAX_VERTICES} vertices at a chord tolerance of {tolerance} mm; choose a larger one"),
         ));
     }
@@ -93,7 +93,7 @@ fn refine(
 pub fn outline(shape: &AnyShape, tolerance_mm: f64) -> Result<Outline> {
     if !(tolerance_mm.is_finite() && tolerance_mm > 0.0) {
         return Err(field_error(
-            "--tolerance",
+            "tolerance",
             format!("expected a chord tolerance > 0 mm, got {tolerance_mm}"),
         ));
     }
@@ -112,7 +112,7 @@ pub fn outline(shape: &AnyShape, tolerance_mm: f64) -> Result<Outline> {
     let floor = (MIN_RELATIVE_TOLERANCE * r_max).max(1e-4);
     if tolerance_mm < floor {
         return Err(field_error(
-            "--tolerance",
+            "tolerance",
             format!(
                 "expected a chord tolerance ≥ {floor:.2e} mm (10⁻⁶ of the largest radius, {r_max:.1} mm), got {}",
                 crate::error::short_number(tolerance_mm)
