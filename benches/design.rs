@@ -12,14 +12,14 @@ use std::time::Instant;
 use criterion::{criterion_group, criterion_main, Criterion};
 use kinshape::design::{build_design, run_design, DesignOutcome, DesignProblem};
 use kinshape::optim::{LeastSquares, Silent};
-use kinshape::problem::read_problem;
+use kinshape::problem::read_problem_and_design;
 
 fn bench_problem(file: &str) -> (DesignProblem, kinshape::design::DesignSpec, Vec<f64>) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("problems")
         .join(file);
-    let problem = read_problem(&path).expect("benchmark problem loads");
-    let spec = problem.design.clone().expect("has a design section");
+    let (problem, design) = read_problem_and_design(&path).expect("benchmark problem loads");
+    let spec = design.expect("has a design section");
     let (design, p0) = build_design(&problem, &spec, "bench").expect("builds");
     (design, spec, p0)
 }

@@ -150,9 +150,6 @@ pub struct Problem {
     pub base: PathBuf,
     /// The file (or argument) it came from, for messages.
     pub origin: String,
-    /// The design section, validated against this problem by
-    /// `design::build_design` (it needs the problem's shape and loads).
-    pub design: Option<crate::spec::design::DesignSpec>,
 }
 
 impl Problem {
@@ -192,18 +189,33 @@ impl Problem {
     }
 }
 
-/// Read and validate a problem file.
+/// Read and validate a problem file (a design section, if any, is not read:
+/// see [`read_problem_and_design`]).
 pub fn read_problem(path: &Path) -> Result<Problem> {
-    let spec: ProblemSpec = crate::io::read_json(path)?;
+    Ok(read_problem_and_design(path)?.0)
+}
+
+/// Read and validate a problem file, and hand back its design section as
+/// written: `design::prepare` validates it against the problem (it needs the
+/// problem's shape and loads), so that `Problem` holds validated values only.
+pub fn read_problem_and_design(
+    path: &Path,
+) -> Result<(Problem, Option<crate::spec::design::DesignSpec>)> {
+    let mut spec: ProblemSpec = crate::io::read_json(path)?;
     let base = path
         .parent()
         .map(Path::to_path_buf)
         .unwrap_or_else(|| PathBuf::from("."));
-    Problem::from_spec(spec, &base, &path.display().to_string())
+    let design = spec.design.take();
+    Ok((
+        Problem::from_spec(spec, &base, &path.display().to_string())?,
+        design,
+    ))
 }
 
 impl Problem {
-    /// Validate a parsed file; `origin` names it in errors.
+    /// Validate a parsed file; `origin` names it in errors. Its design
+    /// section is left out (take it first: `spec.design.take()`).
     pub fn from_spec(spec: ProblemSpec, base: &Path, origin: &str) -> Result<Problem> {
         let shape = load_shape(&spec.shape, base, origin, "shape")?;
         let plate = spec.plate.build().map_err(|e| e.within(origin, "plate"))?;
@@ -240,7 +252,6 @@ impl Problem {
             stop_on_reversal: spec.stop_on_reversal,
             base: base.to_path_buf(),
             origin: origin.to_string(),
-            design: spec.design,
         })
     }
 }

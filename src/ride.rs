@@ -312,7 +312,6 @@ fn engage(spec: &RideSpec, wheel: &Wheel, t0: f64, v0: f64, until: f64) -> Resul
         stop_on_reversal: false,
         base: std::path::PathBuf::from("."),
         origin: format!("wheel {}", wheel.name),
-        design: None,
     };
     Ok(run_problem(&problem, None)?.rows)
 }

@@ -4,14 +4,14 @@ use std::path::Path;
 
 use kinshape::design::build_design;
 use kinshape::optim::LeastSquares;
-use kinshape::problem::read_problem;
+use kinshape::problem::read_problem_and_design;
 
 fn bench() -> (kinshape::design::DesignProblem, Vec<f64>) {
-    let problem = read_problem(
+    let (problem, design) = read_problem_and_design(
         &Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/bench_recover_ks2.json"),
     )
     .unwrap();
-    let spec = problem.design.clone().unwrap();
+    let spec = design.unwrap();
     build_design(&problem, &spec, "bench").unwrap()
 }
 
@@ -73,11 +73,11 @@ fn benchmark_jacobian_matches_finite_differences() {
 /// differences, and the values without the Jacobian equal to those with it.
 #[test]
 fn every_constraint_row_matches_finite_differences() {
-    let problem = read_problem(
+    let (problem, design) = read_problem_and_design(
         &Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/bench_recover_ks2.json"),
     )
     .unwrap();
-    let mut spec = problem.design.clone().unwrap();
+    let mut spec = design.unwrap();
     spec.release_angle = true;
     spec.constraints.min_curvature_radius = Some(0.01);
     spec.constraints.max_mass = Some(0.5);

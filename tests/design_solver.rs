@@ -4,15 +4,19 @@
 use std::path::Path;
 
 use kinshape::design::{build_design, choose_start, run_design, DesignOutcome};
-use kinshape::problem::{read_problem, Problem, ProblemSpec};
+use kinshape::problem::{read_problem_and_design, Problem, ProblemSpec};
+use kinshape::spec::design::DesignSpec;
+
+/// A problem and its design section as written.
+type Loaded = (Problem, Option<DesignSpec>);
 use kinshape::shape::Shape;
 
 fn problems() -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("problems")
 }
 
-fn solve(problem: &Problem) -> DesignOutcome {
-    let spec = problem.design.clone().expect("design section");
+fn solve((problem, design): &Loaded) -> DesignOutcome {
+    let spec = design.clone().expect("design section");
     let (design, p0) = build_design(problem, &spec, "test").expect("design builds");
     let start = choose_start(&design, &spec, p0);
     run_design(
@@ -26,14 +30,21 @@ fn solve(problem: &Problem) -> DesignOutcome {
     .expect("design runs")
 }
 
-fn from_json(text: &str) -> Problem {
-    let spec: ProblemSpec = kinshape::io::parse_json(text, "inline").unwrap();
-    Problem::from_spec(spec, &problems(), "inline").unwrap()
+fn loaded(mut spec: ProblemSpec, origin: &str) -> Loaded {
+    let design = spec.design.take();
+    (
+        Problem::from_spec(spec, &problems(), origin).unwrap(),
+        design,
+    )
+}
+
+fn from_json(text: &str) -> Loaded {
+    loaded(kinshape::io::parse_json(text, "inline").unwrap(), "inline")
 }
 
 #[test]
 fn recover_ks2_converges_with_constraints_met() {
-    let problem = read_problem(&problems().join("bench_recover_ks2.json")).unwrap();
+    let problem = read_problem_and_design(&problems().join("bench_recover_ks2.json")).unwrap();
     let out = solve(&problem);
     let s = &out.summary;
     eprintln!(
@@ -57,7 +68,7 @@ fn infeasible_request_stops_with_the_binding_constraint_and_a_feasible_shape() {
     let design = spec.design.as_mut().unwrap();
     design.constraints.r_max = Some(0.16);
     design.solver.max_iterations = 25;
-    let problem = Problem::from_spec(spec, &problems(), "inline").unwrap();
+    let problem = loaded(spec, "inline");
     let out = solve(&problem);
     let s = &out.summary;
     assert!(!s.converged, "{}", s.stop_reason);
@@ -164,7 +175,7 @@ fn round_trip_ground_paper_and_exact() {
 #[test]
 fn the_built_in_example_converges() {
     let spec: ProblemSpec = kinshape::io::read_json(&problems().join("gems_default.json")).unwrap();
-    let problem = Problem::from_spec(spec, &problems(), "gems").unwrap();
+    let problem = loaded(spec, "gems");
     let out = solve(&problem);
     assert!(out.summary.converged, "{}", out.summary.stop_reason);
     assert!(
@@ -203,7 +214,7 @@ fn multi_start_is_deterministic_and_keeps_the_best_feasible_start() {
     let design = spec.design.as_mut().unwrap();
     design.solver.starts = 4;
     design.solver.max_iterations = 12;
-    let problem = Problem::from_spec(spec, &problems(), "inline").unwrap();
+    let problem = loaded(spec, "inline");
     let (a, b) = (solve(&problem), solve(&problem));
     assert_eq!(a.p, b.p, "the same starts give the same result");
     let s = &a.summary;
@@ -219,7 +230,7 @@ fn multi_start_is_deterministic_and_keeps_the_best_feasible_start() {
 
 #[test]
 fn summary_says_which_arc_the_targets_shape() {
-    let problem = read_problem(&problems().join("bench_recover_ks2.json")).unwrap();
+    let problem = read_problem_and_design(&problems().join("bench_recover_ks2.json")).unwrap();
     let out = solve(&problem);
     let d = &out.summary.determined;
     // The benchmark's contact starts at θ0 = 4.9 and rolls toward larger θ
@@ -244,7 +255,7 @@ fn summary_says_which_arc_the_targets_shape() {
 
 #[test]
 fn constraints_are_reported_in_physical_units_with_their_limits() {
-    let problem = read_problem(&problems().join("gems_default.json")).unwrap();
+    let problem = read_problem_and_design(&problems().join("gems_default.json")).unwrap();
     let out = solve(&problem);
     let c = &out.summary.constraints;
     let r_min = c.iter().find(|c| c.name == "r_min").unwrap();

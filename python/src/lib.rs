@@ -353,8 +353,10 @@ fn design<'py>(
     };
     let observer_ref = &mut observer;
     let result = detached(py, move || {
-        let problem = problem_from(&problem_json, &base, &origin)?;
-        let prepared = prepare(&problem, &origin)?;
+        let mut spec: ProblemSpec = kinshape::io::parse_json(&problem_json, &origin)?;
+        let design = spec.design.take();
+        let problem = Problem::from_spec(spec, Path::new(&base), &origin)?;
+        let prepared = prepare(&problem, design, &origin)?;
         let outcome = solve_prepared(&prepared, ObserverRef(observer_ref))?;
         let design = &prepared.design;
         let mut files = Output::files();

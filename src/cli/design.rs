@@ -9,7 +9,8 @@ use crate::design::report::write_design;
 use crate::design::{describe_error, prepare, solve_prepared};
 use crate::error::Result;
 use crate::output::Output;
-use crate::problem::{read_problem, Problem, ProblemSpec};
+use crate::problem::{read_problem_and_design, Problem, ProblemSpec};
+use crate::spec::design::DesignSpec;
 
 const AFTER: &str =
     "The problem file is a simulate problem with a `design` section (see the README): design
@@ -52,14 +53,20 @@ pub struct DesignArgs {
     force: bool,
 }
 
-fn load(args: &DesignArgs) -> Result<(Problem, String)> {
+/// The problem, its design section as written, and where it came from.
+fn load(args: &DesignArgs) -> Result<(Problem, Option<DesignSpec>, String)> {
     match &args.problem {
-        Some(path) => Ok((read_problem(path)?, path.display().to_string())),
+        Some(path) => {
+            let (problem, design) = read_problem_and_design(path)?;
+            Ok((problem, design, path.display().to_string()))
+        }
         None => {
             let origin = "built-in example (problems/gems_default.json)";
-            let spec: ProblemSpec = crate::io::parse_json(DEFAULT_PROBLEM, origin)?;
+            let mut spec: ProblemSpec = crate::io::parse_json(DEFAULT_PROBLEM, origin)?;
+            let design = spec.design.take();
             Ok((
                 Problem::from_spec(spec, Path::new("problems"), origin)?,
+                design,
                 origin.to_string(),
             ))
         }
@@ -67,8 +74,8 @@ fn load(args: &DesignArgs) -> Result<(Problem, String)> {
 }
 
 pub(crate) fn run(args: DesignArgs) -> Result<()> {
-    let (problem, origin) = load(&args)?;
-    let prepared = prepare(&problem, &origin)?;
+    let (problem, design, origin) = load(&args)?;
+    let prepared = prepare(&problem, design, &origin)?;
     let (design, spec) = (&prepared.design, &prepared.spec);
     let mut output = Output::folder(&args.output, args.force)?;
     let bar = ProgressBar::new(spec.solver.max_iterations as u64);

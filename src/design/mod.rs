@@ -447,11 +447,13 @@ pub struct Prepared {
     pub start: Start,
 }
 
-/// Build the design section of `problem` (from `origin`) and choose the start.
-pub fn prepare(problem: &crate::problem::Problem, origin: &str) -> Result<Prepared> {
-    let spec = problem
-        .design
-        .clone()
+/// Build a problem's design section (from `origin`) and choose the start.
+pub fn prepare(
+    problem: &crate::problem::Problem,
+    design: Option<DesignSpec>,
+    origin: &str,
+) -> Result<Prepared> {
+    let spec = design
         .ok_or_else(|| crate::error::Error::input(origin, "design", "expected a design section"))?;
     let (design, p0) = build_design(problem, &spec, origin)?;
     let start = choose_start(&design, &spec, p0);
