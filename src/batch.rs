@@ -510,10 +510,8 @@ pub fn run_job(job: &Job, base: &Path, dir: &Path, force: bool) -> RowResult {
     }
     let origin = format!("{} (line {})", job.name, job.row.line);
     let attempt = (|| -> Result<RowResult> {
-        let mut spec: crate::problem::ProblemSpec =
-            crate::io::parse_json(&job.problem_json, &origin)?;
-        let design = spec.design.take();
-        let problem = crate::problem::Problem::from_spec(spec, base, &origin)?;
+        let spec: crate::problem::ProblemSpec = crate::io::parse_json(&job.problem_json, &origin)?;
+        let (problem, design) = crate::problem::Problem::with_design(spec, base, &origin)?;
         let prepared = crate::design::prepare(&problem, design, &origin)?;
         let outcome = crate::design::solve_prepared(&prepared, crate::optim::Silent)?;
         let mut output = Output::folder(&folder, true)?;

@@ -201,21 +201,28 @@ pub fn read_problem(path: &Path) -> Result<Problem> {
 pub fn read_problem_and_design(
     path: &Path,
 ) -> Result<(Problem, Option<crate::spec::design::DesignSpec>)> {
-    let mut spec: ProblemSpec = crate::io::read_json(path)?;
+    let spec: ProblemSpec = crate::io::read_json(path)?;
     let base = path
         .parent()
         .map(Path::to_path_buf)
         .unwrap_or_else(|| PathBuf::from("."));
-    let design = spec.design.take();
-    Ok((
-        Problem::from_spec(spec, &base, &path.display().to_string())?,
-        design,
-    ))
+    Problem::with_design(spec, &base, &path.display().to_string())
 }
 
 impl Problem {
+    /// A parsed file validated, with its design section as written beside
+    /// it (for `design::prepare`, which validates it against the problem).
+    pub fn with_design(
+        mut spec: ProblemSpec,
+        base: &Path,
+        origin: &str,
+    ) -> Result<(Problem, Option<crate::spec::design::DesignSpec>)> {
+        let design = spec.design.take();
+        Ok((Problem::from_spec(spec, base, origin)?, design))
+    }
+
     /// Validate a parsed file; `origin` names it in errors. Its design
-    /// section is left out (take it first: `spec.design.take()`).
+    /// section is left out (see [`Problem::with_design`]).
     pub fn from_spec(spec: ProblemSpec, base: &Path, origin: &str) -> Result<Problem> {
         let shape = load_shape(&spec.shape, base, origin, "shape")?;
         let plate = spec.plate.build().map_err(|e| e.within(origin, "plate"))?;

@@ -185,6 +185,7 @@ pub struct Trajectory<'a> {
     kind: ModelKind,
     model: Box<dyn Model<f64> + 'a>,
     plate: crate::plate::MassProperties<f64>,
+    /// The run's stop, step counts and rest time (its samples are `samples`).
     run: Run<f64>,
     /// The samples, the final state last.
     samples: Vec<Sample<f64>>,
@@ -200,7 +201,7 @@ pub fn run(problem: &Problem, kind: Option<ModelKind>, frame: Frame) -> Result<T
     let (model, plate) = problem.model_for(shape, kind);
     let settings = problem.run_settings(problem.duration);
     let y0 = initial_state(model.as_ref(), problem.theta0, problem.omega0);
-    let run = simulate(model.as_ref(), shape, problem.setup.friction, y0, &settings);
+    let mut run = simulate(model.as_ref(), shape, problem.setup.friction, y0, &settings);
     if matches!(
         run.stop,
         StopReason::NonFinite { .. } | StopReason::StepTooSmall { .. }
@@ -209,7 +210,8 @@ pub fn run(problem: &Problem, kind: Option<ModelKind>, frame: Frame) -> Result<T
             return Err(e);
         }
     }
-    let mut samples = run.samples.clone();
+    // The samples move out of the run (the summary reads only its stop and counts).
+    let mut samples = std::mem::take(&mut run.samples);
     if samples.last().is_none_or(|s| run.end.t > s.t + 1e-12) {
         samples.push(run.end.clone());
     }
@@ -245,26 +247,6 @@ impl Trajectory<'_> {
             direction,
             energy: true,
         }
-    }
-
-    /// Number of samples (the final state included).
-    pub fn len(&self) -> usize {
-        self.samples.len()
-    }
-
-    /// Whether the run has no samples (never: it has at least its start).
-    pub fn is_empty(&self) -> bool {
-        self.samples.is_empty()
-    }
-
-    /// Time of sample `i`, s.
-    pub fn time(&self, i: usize) -> f64 {
-        self.samples[i].t
-    }
-
-    /// +1 if x counts positive the way the shape rolls as θ decreases, −1 if not.
-    pub fn direction(&self) -> f64 {
-        self.direction
     }
 
     /// `channel` at sample `i`, in this trajectory's frame.

@@ -30,12 +30,8 @@ fn solve((problem, design): &Loaded) -> DesignOutcome {
     .expect("design runs")
 }
 
-fn loaded(mut spec: ProblemSpec, origin: &str) -> Loaded {
-    let design = spec.design.take();
-    (
-        Problem::from_spec(spec, &problems(), origin).unwrap(),
-        design,
-    )
+fn loaded(spec: ProblemSpec, origin: &str) -> Loaded {
+    Problem::with_design(spec, &problems(), origin).unwrap()
 }
 
 fn from_json(text: &str) -> Loaded {

@@ -10,9 +10,9 @@ use kinshape::problem::{Problem, ProblemSpec};
 fn robust_design_has_a_lower_worst_case_error_than_the_nominal_design() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("problems");
     let spec: ProblemSpec = kinshape::io::read_json(&dir.join("gems_wheel.json")).unwrap();
-    let solve = |mut spec: ProblemSpec| {
-        let design_spec = spec.design.take().unwrap();
-        let problem = Problem::from_spec(spec, &dir, "gems_wheel.json").unwrap();
+    let solve = |spec: ProblemSpec| {
+        let (problem, design_spec) = Problem::with_design(spec, &dir, "gems_wheel.json").unwrap();
+        let design_spec = design_spec.unwrap();
         let (design, p0) = build_design(&problem, &design_spec, "gems").unwrap();
         let start = choose_start(&design, &design_spec, p0);
         let out = run_design(

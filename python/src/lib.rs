@@ -353,9 +353,8 @@ fn design<'py>(
     };
     let observer_ref = &mut observer;
     let result = detached(py, move || {
-        let mut spec: ProblemSpec = kinshape::io::parse_json(&problem_json, &origin)?;
-        let design = spec.design.take();
-        let problem = Problem::from_spec(spec, Path::new(&base), &origin)?;
+        let spec: ProblemSpec = kinshape::io::parse_json(&problem_json, &origin)?;
+        let (problem, design) = Problem::with_design(spec, Path::new(&base), &origin)?;
         let prepared = prepare(&problem, design, &origin)?;
         let outcome = solve_prepared(&prepared, ObserverRef(observer_ref))?;
         let design = &prepared.design;

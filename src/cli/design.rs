@@ -62,13 +62,9 @@ fn load(args: &DesignArgs) -> Result<(Problem, Option<DesignSpec>, String)> {
         }
         None => {
             let origin = "built-in example (problems/gems_default.json)";
-            let mut spec: ProblemSpec = crate::io::parse_json(DEFAULT_PROBLEM, origin)?;
-            let design = spec.design.take();
-            Ok((
-                Problem::from_spec(spec, Path::new("problems"), origin)?,
-                design,
-                origin.to_string(),
-            ))
+            let spec: ProblemSpec = crate::io::parse_json(DEFAULT_PROBLEM, origin)?;
+            let (problem, design) = Problem::with_design(spec, Path::new("problems"), origin)?;
+            Ok((problem, design, origin.to_string()))
         }
     }
 }

@@ -253,12 +253,7 @@ impl SetupSpec {
                     positive(m.mass, &format!("carried[{i}].mass"))?;
                 }
                 if let Some(m) = axle_mass {
-                    masses.push(CarriedMass {
-                        mass: positive(*m, "axle_mass")?,
-                        moves: Moves::Horizontal,
-                        weight_on_shape: false,
-                        name: Some(AXLE_MASS.into()),
-                    });
+                    masses.push(CarriedMass::axle(positive(*m, "axle_mass")?));
                 }
                 let body_angle = match load_direction {
                     None => None,
@@ -291,6 +286,19 @@ impl SetupSpec {
                     friction: friction(f)?,
                 })
             }
+        }
+    }
+}
+
+impl CarriedMass {
+    /// A ground setup's `axle_mass` (board + user, eq 30): moves horizontally
+    /// with the axle, its weight already in fv.
+    fn axle(mass: f64) -> Self {
+        CarriedMass {
+            mass,
+            moves: Moves::Horizontal,
+            weight_on_shape: false,
+            name: Some(AXLE_MASS.into()),
         }
     }
 }
@@ -342,12 +350,7 @@ impl Setup {
                         .find(|c| c.name.as_deref() == Some(AXLE_MASS))
                     {
                         Some(axle) => axle.mass = mass,
-                        None => setup.carried.push(CarriedMass {
-                            mass,
-                            moves: Moves::Horizontal,
-                            weight_on_shape: false,
-                            name: Some(AXLE_MASS.into()),
-                        }),
+                        None => setup.carried.push(CarriedMass::axle(mass)),
                     }
                 }
             }

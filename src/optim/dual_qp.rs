@@ -13,6 +13,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use super::solver::norm;
 use super::step::{DampedSystem, QpStep};
 use super::Constraints;
 
@@ -122,11 +123,11 @@ impl WorkingSet {
     }
 }
 
-/// Solve the step's QP exactly by the dual active-set method (no step cap:
-/// the caller damps more while the step is too long). `None` (then the
-/// caller's interior-point QP decides) when the linearised rows cannot all
-/// be met, the equalities depend on each other, or the rounds run out (a
-/// numerical breakdown).
+/// Solve the step's QP exactly by the dual active-set method, without the
+/// step cap ([`capped_dual_qp`] adds it). `None` (then the caller's
+/// interior-point QP decides) when the linearised rows cannot all be met,
+/// the equalities depend on each other, or the rounds run out (a numerical
+/// breakdown).
 pub fn dual_active_set_qp(system: &DampedSystem, c: &Constraints, tol: f64) -> Option<QpStep> {
     let n = system.gradient.len();
     let lower = system.lower();
@@ -233,7 +234,7 @@ pub fn capped_dual_qp(
         } else {
             dual_active_set_qp(&system.with_ridge(ridge)?, c, tol)?
         };
-        let size = step.d.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let size = norm(&step.d);
         Some((step, size))
     };
     let gap = |size: f64| 1.0 / size.max(1e-300) - 1.0 / max_step;

@@ -273,9 +273,6 @@ impl Solver<'_> {
                 .collect()
         };
         let broken_v = broken(&v);
-        let mut rows: Vec<usize> = (0..c.ineq.len())
-            .filter(|&i| broken_v[i] || c.ineq[i] <= tol)
-            .collect();
         let plain_ok = c.eq.is_empty() && self.feasible(c) && !broken_v.iter().any(|b| *b);
         if plain_ok {
             return Ok(Direction {
@@ -296,6 +293,9 @@ impl Solver<'_> {
             self.work.qps += 1;
             return Ok(Direction::exact(step, system, damping));
         }
+        let mut rows: Vec<usize> = (0..c.ineq.len())
+            .filter(|&i| broken_v[i] || c.ineq[i] <= tol)
+            .collect();
         let elastic = state.penalty.max(1.0) * 1e3;
         for _ in 0..WORKING_SET_ROUNDS {
             let step = solve_qp(&system, c, &rows, self.settings.max_step, elastic)?;
@@ -594,7 +594,8 @@ fn normalised_metric(problem: &dyn LeastSquares, n: usize) -> DMatrix<f64> {
         .unwrap_or_else(|| DMatrix::identity(n, n))
 }
 
-fn norm(v: &[f64]) -> f64 {
+/// The Euclidean norm of a step.
+pub(super) fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 

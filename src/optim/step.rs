@@ -27,13 +27,7 @@ impl DampedSystem {
         damping: f64,
         metric: &DMatrix<f64>,
     ) -> Option<Self> {
-        let hessian = gauss_newton + metric * damping;
-        let factor = Cholesky::new(hessian.clone())?;
-        Some(DampedSystem {
-            gradient: gradient.clone(),
-            hessian,
-            factor,
-        })
+        Self::factored(gauss_newton + metric * damping, gradient.clone())
     }
 
     /// The same model with a ridge μ·I added to H: the KKT form of a
@@ -43,9 +37,14 @@ impl DampedSystem {
         for j in 0..hessian.nrows() {
             hessian[(j, j)] += ridge;
         }
+        Self::factored(hessian, self.gradient.clone())
+    }
+
+    /// H and its Cholesky factor; `None` if H is not positive definite.
+    fn factored(hessian: DMatrix<f64>, gradient: DVector<f64>) -> Option<Self> {
         let factor = Cholesky::new(hessian.clone())?;
         Some(DampedSystem {
-            gradient: self.gradient.clone(),
+            gradient,
             hessian,
             factor,
         })
