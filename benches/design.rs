@@ -14,18 +14,18 @@ use kinshape::design::{build_design, run_design, DesignOutcome, DesignProblem};
 use kinshape::optim::{LeastSquares, Silent};
 use kinshape::problem::read_problem_and_design;
 
-fn bench_problem(file: &str) -> (DesignProblem, kinshape::design::DesignSpec, Vec<f64>) {
+fn bench_problem(file: &str) -> (DesignProblem, Vec<f64>) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("problems")
         .join(file);
     let (problem, design) = read_problem_and_design(&path).expect("benchmark problem loads");
     let spec = design.expect("has a design section");
     let (design, p0) = build_design(&problem, &spec, "bench").expect("builds");
-    (design, spec, p0)
+    (design, p0)
 }
 
-fn solve(design: &DesignProblem, spec: &kinshape::design::DesignSpec, p0: &[f64]) -> DesignOutcome {
-    run_design(design, spec, p0.to_vec(), "bench", (None, None), Silent).expect("solves")
+fn solve(design: &DesignProblem, p0: &[f64]) -> DesignOutcome {
+    run_design(design, p0.to_vec(), "bench", (None, None), Silent).expect("solves")
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -60,12 +60,12 @@ fn anchor_seconds() -> Option<f64> {
 
 /// Whole solves of one problem: median wall time and the work split of one.
 fn side_by_side(name: &str, file: &str, reps: usize) -> f64 {
-    let (design, spec, p0) = bench_problem(file);
-    let warm = solve(&design, &spec, &p0);
+    let (design, p0) = bench_problem(file);
+    let warm = solve(&design, &p0);
     let times: Vec<f64> = (0..reps)
         .map(|_| {
             let clock = Instant::now();
-            black_box(solve(&design, &spec, &p0));
+            black_box(solve(&design, &p0));
             clock.elapsed().as_secs_f64()
         })
         .collect();
@@ -124,7 +124,7 @@ fn recover_ks2(c: &mut Criterion) {
             side_by_side(name, file, 3);
         }
     }
-    let (design, _, p0) = bench_problem("bench_recover_ks2.json");
+    let (design, p0) = bench_problem("bench_recover_ks2.json");
     let mut group = c.benchmark_group("recover_ks2");
     group.sample_size(20);
     group.bench_function("forward simulation (f64, 960 RK4 steps)", |b| {
@@ -143,9 +143,9 @@ fn recover_ks2(c: &mut Criterion) {
         ("recover_spiral whole solve", "bench_recover_spiral.json"),
         ("recover_trilobe whole solve", "bench_recover_trilobe.json"),
     ] {
-        let (design, spec, p0) = bench_problem(file);
+        let (design, p0) = bench_problem(file);
         group.bench_function(name, |b| {
-            b.iter(|| solve(&design, &spec, &p0).summary.rms_error)
+            b.iter(|| solve(&design, &p0).summary.rms_error)
         });
     }
     group.finish();

@@ -484,16 +484,18 @@ pub struct FitReport {
 /// Fit and report.
 pub fn fit(fp: &FitProblem, max_iterations: usize) -> Result<FitReport> {
     let q0 = vec![1.0; fp.dim()];
-    let settings = Settings {
-        max_iterations,
-        rms_tolerance: 0.0,
-        max_step: 0.3,
-        // Central differences: the Jacobian is good to ~1e-8, so the
-        // curvature probe for the geodesic acceleration is not worth a run.
-        geodesic_acceleration: false,
-        stagnation: (3, 1e-10),
-        ..Settings::default()
-    };
+    // Central differences: the Jacobian is good to ~1e-8, so the curvature
+    // probe for the geodesic acceleration is not worth a run.
+    let settings = Settings::builder()
+        .max_iterations(max_iterations)
+        .rms_tolerance(0.0)
+        .max_step(0.3)
+        .geodesic_acceleration(false)
+        .stagnation((3, 1e-10))
+        .build()
+        .map_err(|e| {
+            Error::input("", "iterations", format!("expected {}", e.expected))
+        })?;
     let result = optim::solve(fp, &q0, &settings, optim::Silent);
     if result.residuals.iter().any(|r| !r.is_finite()) {
         return Err(Error::Numerical(

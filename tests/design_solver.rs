@@ -21,7 +21,6 @@ fn solve((problem, design): &Loaded) -> DesignOutcome {
     let start = choose_start(&design, &spec, p0);
     run_design(
         &design,
-        &spec,
         start.p,
         &start.label,
         start.objectives,

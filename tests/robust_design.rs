@@ -17,7 +17,6 @@ fn robust_design_has_a_lower_worst_case_error_than_the_nominal_design() {
         let start = choose_start(&design, &design_spec, p0);
         let out = run_design(
             &design,
-            &design_spec,
             start.p,
             &start.label,
             start.objectives,

@@ -7,6 +7,7 @@ use crate::error::{field_error, Error, Result};
 use crate::expr::Expr;
 use crate::model::LoadCase;
 use crate::numeric::spline::{SampledBasis, SplineBasis};
+use crate::optim::Settings;
 use crate::plate::PlateQuadrature;
 use crate::problem::Problem;
 use crate::shape::{load_shape, Shape};
@@ -135,7 +136,7 @@ pub fn build_design(
             .collect()
     };
     check_constraints(spec, periodic, (from, to)).map_err(|e| at(e, "constraints"))?;
-    check_solver(spec).map_err(|e| e.within(origin, "design"))?;
+    let settings = check_solver(spec).map_err(|e| e.within(origin, "design"))?;
     let points = spec.quadrature_points.clamp(1, 32);
     let dynamic = targets
         .iter()
@@ -153,6 +154,8 @@ pub fn build_design(
         quadrature: PlateQuadrature::new(n, points),
         dynamic,
         smoothing: spec.solver.smoothing * (n * n) as f64,
+        settings,
+        starts: spec.solver.starts,
         sampled: Arc::new(SampledBasis::new(&basis, &constraint_angles)),
         fixed: Arc::new(SampledBasis::new(
             &basis,
@@ -271,19 +274,20 @@ fn check_constraints(spec: &DesignSpec, periodic: bool, (from, to): (f64, f64)) 
     Ok(())
 }
 
-fn check_solver(spec: &DesignSpec) -> Result<()> {
-    if !(spec.solver.rms_tolerance.is_finite() && spec.solver.rms_tolerance >= 0.0) {
-        return Err(field_error(
-            "solver.rms_tolerance",
-            "expected a value ≥ 0 (in the targets' units)",
-        ));
-    }
-    if !(spec.solver.initial_radius.is_finite() && spec.solver.initial_radius > 0.0) {
-        return Err(field_error(
-            "solver.initial_radius",
-            "expected a step cap > 0 (ln R units)",
-        ));
-    }
+/// The solver's settings, validated once here (`Settings::try_from`), and
+/// the design's own solver fields.
+fn check_solver(spec: &DesignSpec) -> Result<Settings> {
+    let settings = Settings::try_from(&spec.solver).map_err(|e| {
+        let renamed = if e.field == "max_step" {
+            " (initial_radius in older files)"
+        } else {
+            ""
+        };
+        field_error(
+            format!("solver.{}", e.field),
+            format!("expected {}{renamed}", e.expected),
+        )
+    })?;
     if !(spec.solver.smoothing.is_finite() && spec.solver.smoothing >= 0.0) {
         return Err(field_error("solver.smoothing", "expected a value ≥ 0"));
     }
@@ -293,10 +297,7 @@ fn check_solver(spec: &DesignSpec) -> Result<()> {
             format!("expected 1 to {MAX_STARTS} starts"),
         ));
     }
-    if spec.solver.max_iterations == 0 {
-        return Err(field_error("solver.max_iterations", "expected at least 1"));
-    }
-    Ok(())
+    Ok(settings)
 }
 
 fn scenarios(problem: &Problem, spec: &DesignSpec) -> Result<Vec<Scenario>> {

@@ -5,6 +5,7 @@ pub mod build;
 pub mod determined;
 pub mod problem;
 pub mod report;
+pub mod staging;
 pub mod warm_start;
 
 pub use crate::spec::DesignSpec;
@@ -195,6 +196,63 @@ fn start_point(design: &DesignProblem, p0: &[f64], i: usize) -> (Vec<f64>, Strin
     (p, label)
 }
 
+/// One solve from p0: on a design with targets on rates, first the
+/// integrated targets ([`staging::integrated`]), then the design as posed
+/// from there; iterations, work and history count both stages.
+fn solve_staged(
+    design: &DesignProblem,
+    p0: &[f64],
+    settings: &Settings,
+    mut observer: impl Observer,
+) -> Outcome {
+    let Some(stage) = staging::integrated(design) else {
+        return optim::solve(design, p0, settings, observer);
+    };
+    let first_settings = Settings {
+        rms_tolerance: staging::integrated_tolerance(design, settings.rms_tolerance),
+        stagnation: staging::INTEGRATED_STAGE_STAGNATION,
+        max_iterations: settings
+            .max_iterations
+            .min(staging::INTEGRATED_STAGE_ITERATIONS),
+        ..*settings
+    };
+    let first = optim::solve(&stage, p0, &first_settings, Offset(&mut observer, 0));
+    let second_settings = Settings {
+        max_iterations: settings.max_iterations.saturating_sub(first.iterations).max(1),
+        ..*settings
+    };
+    // The posed problem goes on from the integrated stage's answer, unless
+    // that is worse for it than the start.
+    let objective_initial = optim::half_norm2(&design.residuals(p0));
+    let staged = optim::half_norm2(&design.residuals(&first.p));
+    let from = if staged <= objective_initial || !objective_initial.is_finite() {
+        &first.p
+    } else {
+        p0
+    };
+    let offset = Offset(&mut observer, first.iterations);
+    let mut outcome = optim::solve(design, from, &second_settings, offset);
+    outcome.objective_initial = objective_initial;
+    outcome.work.residuals += 2;
+    outcome.after(first);
+    outcome
+}
+
+/// An observer seen through a later stage: iteration numbers continue.
+struct Offset<'a, O>(&'a mut O, usize);
+
+impl<O: Observer> Observer for Offset<'_, O> {
+    fn observe(&mut self, iteration: &optim::Iteration) {
+        let mut shifted = iteration.clone();
+        shifted.iteration += self.1;
+        self.0.observe(&shifted)
+    }
+
+    fn interrupted(&mut self) -> bool {
+        self.0.interrupted()
+    }
+}
+
 /// Solve from `count` starts, the first on this thread under the observer,
 /// the others in parallel; keep the best feasible outcome (the least
 /// infeasible if none is), ties to the earlier start.
@@ -206,7 +264,7 @@ fn solve_from_starts(
     observer: impl Observer,
 ) -> (Outcome, Vec<StartReport>) {
     if count <= 1 {
-        return (optim::solve(design, p0, settings, observer), Vec::new());
+        return (solve_staged(design, p0, settings, observer), Vec::new());
     }
     let points: Vec<(Vec<f64>, String)> = (0..count).map(|i| start_point(design, p0, i)).collect();
     // The observer need not be Send: the first start stays on this thread
@@ -215,10 +273,10 @@ fn solve_from_starts(
         let rest = scope.spawn(|| {
             points[1..]
                 .par_iter()
-                .map(|(p, _)| optim::solve(design, p, settings, optim::Silent))
+                .map(|(p, _)| solve_staged(design, p, settings, optim::Silent))
                 .collect::<Vec<Outcome>>()
         });
-        let first = optim::solve(design, &points[0].0, settings, observer);
+        let first = solve_staged(design, &points[0].0, settings, observer);
         (first, rest.join())
     });
     let mut outcomes = vec![first];
@@ -287,22 +345,17 @@ pub struct DesignOutcome {
 }
 
 impl DesignProblem {
-    /// Solver settings from the spec.
-    pub fn solver_settings(&self, spec: &DesignSpec) -> Settings {
-        let settings = Settings {
-            max_iterations: spec.solver.max_iterations,
-            rms_tolerance: spec.solver.rms_tolerance,
-            max_step: spec.solver.initial_radius,
-            ..Settings::default()
-        };
+    /// The solver's settings: as validated from the design section, or,
+    /// with only static targets (linear least squares in ln R), one
+    /// unrestricted, undamped step.
+    pub fn solver_settings(&self) -> Settings {
         if self.dynamic {
-            settings
+            self.settings
         } else {
-            // Only static targets: linear least squares in ln R, solved in one unrestricted step.
             Settings {
                 max_step: 1e6,
                 initial_damping: 1e-12,
-                ..settings
+                ..self.settings
             }
         }
     }
@@ -469,7 +522,6 @@ pub fn solve_prepared(prepared: &Prepared, observer: impl Observer) -> Result<De
     let start = &prepared.start;
     run_design(
         &prepared.design,
-        &prepared.spec,
         start.p.clone(),
         &start.label,
         start.objectives,
@@ -513,15 +565,14 @@ pub fn choose_start(design: &DesignProblem, spec: &DesignSpec, p0: Vec<f64>) -> 
 /// `objectives` are ½‖r‖² at the problem's shape and (if made) at the warm start.
 pub fn run_design(
     design: &DesignProblem,
-    spec: &DesignSpec,
     p0: Vec<f64>,
     start: &str,
     objectives: (Option<f64>, Option<f64>),
     observer: impl Observer,
 ) -> Result<DesignOutcome> {
     let clock = Instant::now();
-    let settings = design.solver_settings(spec);
-    let (result, starts) = solve_from_starts(design, &p0, &settings, spec.solver.starts, observer);
+    let settings = design.solver_settings();
+    let (result, starts) = solve_from_starts(design, &p0, &settings, design.starts, observer);
     let wall_s = clock.elapsed().as_secs_f64();
     let determined = determined::determined(design, &result.p, Some(&result.jacobian));
     let constraints = design.reports(&result);

@@ -13,7 +13,7 @@ use rayon::prelude::*;
 
 use crate::model::{self, ModelKind, ModelParts, Setup};
 use crate::numeric::spline::{SampledBasis, SplineBasis};
-use crate::optim::{Constraints, Group, LeastSquares};
+use crate::optim::{Constraints, Group, LeastSquares, Settings};
 use crate::plate::{properties, Plate, PlateQuadrature};
 use crate::problem::Problem;
 use crate::scalar::Scalar;
@@ -105,6 +105,10 @@ pub struct DesignProblem {
     /// Weight of the outline's bending in the solver's damping metric
     /// (`solver.smoothing` × knots²).
     pub smoothing: f64,
+    /// The solver's settings, validated when the design was built.
+    pub settings: Settings,
+    /// Starts to solve from (`solver.starts`).
+    pub starts: usize,
     /// S, S', S'' at the constraint angles as linear maps of the knot values.
     pub sampled: Arc<SampledBasis>,
     /// S at the fixed radii's angles.

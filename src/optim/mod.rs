@@ -9,11 +9,17 @@
 //! radii of a ln R spline) are exact there. See `solver.rs` for the loop.
 
 mod constraints;
+mod curvature;
+mod damping;
+mod direction;
 mod dual_qp;
+mod iterate;
 mod settings;
 mod solver;
+mod stationarity;
 mod status;
 mod step;
+mod trial;
 #[cfg(test)]
 mod test_problems;
 

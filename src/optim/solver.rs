@@ -1,20 +1,25 @@
-//! The solve loop, read as named phases: linearise, find the damped step
-//! (a QP only when a constraint is in reach), probe the curvature for the
-//! geodesic acceleration, try the step, update the damping, record.
+//! The solve loop, read as named phases (the shape of Clarabel's
+//! `solver/core/solver.rs`): initialise; then, until
+//! [`Solver::check_termination`] says stop, take one step from the current
+//! linearisation ([`Solver::step`]: damped trials until one lowers the
+//! merit) and accept it ([`Solver::accept`]: relinearise, update the
+//! damping, build the next model); record; finish with the best point.
 //!
-//! Levenberg–Marquardt with Moré's (1978) scaling D² = running max of
-//! diag(JᵀJ), Nielsen's damping update, and Transtrum & Sethna's (2012)
-//! geodesic acceleration a = −H⁻¹Jᵀr_vv, where r_vv, the second directional
-//! derivative of r along the velocity v, costs one residual evaluation by
-//! finite differences. Constraints enter as linearised rows of a QP with an
-//! elastic slack, and steps are judged on the ℓ₁ merit ½‖r‖² + μ·violation.
+//! Levenberg–Marquardt with Moré's (1978) scaling, Nielsen's damping update
+//! ([`Damping`]) and Transtrum & Sethna's (2012) geodesic acceleration
+//! (`trial.rs`); constraints enter as linearised rows of a QP
+//! (`direction.rs`), and steps are judged on the ℓ₁ merit ½‖r‖² + μ·violation.
 
 use std::time::Instant;
 
 use nalgebra::{DMatrix, DVector};
 
-use super::dual_qp::capped_dual_qp;
-use super::step::{polish, solve_qp, DampedSystem, QpStep};
+use super::curvature::update_curvature;
+use super::damping::Damping;
+use super::direction::Direction;
+use super::iterate::{Best, Iterate};
+use super::stationarity::stationarity;
+use super::trial::Trial;
 use super::{Constraints, Iteration, LeastSquares, Outcome, Settings, StopReason, Work};
 
 /// Receives every iteration, and may ask the solver to stop between them.
@@ -72,531 +77,109 @@ pub fn rms(r: &[f64]) -> f64 {
     }
 }
 
-/// A row this close to its bound (relative to its gradient) counts as
-/// active when the multipliers are fitted for the stationarity test.
-const NEAR_ACTIVE: f64 = 1e-6;
-/// Most that λ falls after one very good step (ratio ≈ 1). Nielsen's rule
-/// caps it at 3; the curvature-aware metric damps weakly determined, rough
-/// directions hard, and a faster release reaches them sooner (recover_ks2
-/// at 16/32/64 knots: 5/15/12 iterations, against 5/21/24 with 3).
-const MAX_DAMPING_DROP: f64 = 30.0;
+/// The Euclidean norm of a step.
+pub(super) fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
 /// A small step or a small decrease means convergence only while λ is at
 /// most this: a step shrunk by heavy damping says the model is poor there,
 /// not that the iterate is a fixed point (it then ends as stagnation or no
 /// descent, which do not count as converged).
-const SMALL_STEP_DAMPING: f64 = 1.0;
-/// Smallest damping λ kept.
-const MIN_DAMPING: f64 = 1e-12;
-/// Finite-difference step (in units of v) for the second directional derivative.
-const PROBE: f64 = 0.1;
-/// Rounds of adding violated rows to the QP's working set.
-const WORKING_SET_ROUNDS: usize = 6;
+pub(super) const SMALL_STEP_DAMPING: f64 = 1.0;
 
-/// Where the solver stands.
-struct State {
-    p: Vec<f64>,
-    r: Vec<f64>,
-    jac: DMatrix<f64>,
-    /// The last iteration's first trial was accepted.
-    took_first_trial: bool,
-    c: Constraints,
-    objective: f64,
-    /// λ and Nielsen's growth factor ν.
-    damping: f64,
-    growth: f64,
-    /// s·M: the problem's damping metric M (identity by default) scaled by
-    /// s, the running max of diag(JᵀJ), so that λ is dimensionless.
-    metric: DMatrix<f64>,
-    /// M normalised to a largest diagonal entry of 1.
-    shape: DMatrix<f64>,
-    /// The running max of diag(JᵀJ).
-    scale: f64,
-    /// μ of the ℓ₁ merit.
-    penalty: f64,
-    /// Accepted steps in a row that barely lowered the objective.
-    slow: usize,
-    /// −Σ zᵢ∇²gᵢ − Σ yᵢ∇²hᵢ, the constraints' share of the Lagrangian's
-    /// Hessian, by BFGS secant updates (kept positive semidefinite: negative
-    /// curvature is left to the damping).
-    curvature: DMatrix<f64>,
+/// The damped model at one linearisation, and its first step.
+pub(super) struct Model {
+    /// JᵀJ + C (C: the constraints' curvature).
+    gauss_newton: DMatrix<f64>,
+    /// Jᵀr.
+    gradient: DVector<f64>,
+    /// The step at the damping the model was made with, or why the QP failed.
+    pub first: Result<Direction, String>,
+    /// The relative decrease of ½‖r‖² the model predicts for that step.
+    pub predicted_reduction: f64,
 }
 
-impl State {
-    fn merit(&self) -> f64 {
-        self.objective + self.penalty * self.c.violation()
-    }
-
-    fn update_scale(&mut self, gauss_newton: &DMatrix<f64>) {
-        let top = (0..gauss_newton.nrows())
-            .map(|i| gauss_newton[(i, i)])
-            .fold(self.scale, f64::max);
-        self.scale = top.max(1e-300);
-        self.metric = &self.shape * self.scale;
-    }
-
-    /// ‖x‖ in the damping metric.
-    fn metric_norm(&self, x: &[f64]) -> f64 {
-        let x = DVector::from_column_slice(x);
-        x.dot(&(&self.shape * &x)).max(0.0).sqrt()
-    }
+/// What the last iteration's step came to.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) enum Progress {
+    /// A step was accepted; `negligible` when it was below the parameters'
+    /// resolution, or lowered the objective by less than the tolerance as
+    /// predicted (MINPACK's xtol and ftol), at light damping.
+    Accepted {
+        /// The step says the iterate is a fixed point.
+        negligible: bool,
+    },
+    /// No damped step lowered the merit.
+    NoDescent,
+    /// A step's QP failed.
+    Failed(String),
 }
 
-/// One candidate step at the current damping.
-struct Direction {
-    v: Vec<f64>,
-    ineq_multipliers: Vec<(usize, f64)>,
-    eq_multipliers: Vec<f64>,
-    qp: bool,
-    system: DampedSystem,
-    /// The λ this step was made with (raised to fit the step cap).
-    damping: f64,
-}
-
-impl Direction {
-    /// The QP's step, polished on its active set where that holds.
-    fn from_qp(
-        step: QpStep,
-        system: DampedSystem,
-        damping: f64,
-        c: &Constraints,
-        tol: f64,
-    ) -> Self {
-        let step = polish(&system, c, &step, tol).unwrap_or(step);
-        Direction::exact(step, system, damping)
-    }
-
-    /// A QP step that is already exact (the active-set solve, or a polished one).
-    fn exact(step: QpStep, system: DampedSystem, damping: f64) -> Self {
-        Direction {
-            v: step.d,
-            ineq_multipliers: step.ineq_multipliers,
-            eq_multipliers: step.eq_multipliers,
-            qp: true,
-            system,
-            damping,
-        }
-    }
-}
-
-/// A step tried and its outcome.
-struct Trial {
-    p: Vec<f64>,
-    r: Vec<f64>,
-    /// The Jacobian at `p`, when the trial was evaluated as a linearisation.
-    jac: Option<DMatrix<f64>>,
-    objective: f64,
-    ratio: f64,
-    predicted_objective: f64,
+/// The last step an iteration tried, for its record.
+#[derive(Debug, Clone, Copy, Default)]
+struct Tried {
+    /// ‖step‖₂.
     size: f64,
+    /// Made by a QP.
+    qp: bool,
+    /// Accepted with the geodesic acceleration.
     accelerated: bool,
 }
 
-struct Solver<'a> {
+impl Tried {
+    fn accepted(trial: &Trial, dir: &Direction) -> Self {
+        Tried {
+            size: trial.size,
+            qp: dir.qp,
+            accelerated: trial.accelerated,
+        }
+    }
+
+    fn rejected(dir: &Direction) -> Self {
+        Tried {
+            size: norm(&dir.v),
+            qp: dir.qp,
+            accelerated: false,
+        }
+    }
+}
+
+/// Where the solver stands.
+pub(super) struct State {
+    /// The current point.
+    pub current: Iterate,
+    /// The model at the current point (`None` when the point met the target
+    /// on arrival and was not linearised).
+    pub model: Option<Model>,
+    /// λ and its metric.
+    pub damping: Damping,
+    /// μ of the ℓ₁ merit.
+    pub penalty: f64,
+    /// −Σ zᵢ∇²gᵢ − Σ yᵢ∇²hᵢ, the constraints' share of the Lagrangian's Hessian.
+    pub curvature: DMatrix<f64>,
+    /// The last iteration's first trial was accepted.
+    pub took_first_trial: bool,
+    /// Accepted steps in a row that barely lowered the objective.
+    pub slow: usize,
+    /// Iterations: linearisations a step was tried from.
+    pub iteration: usize,
+    /// The last iteration's outcome (`None` before the first).
+    pub last: Option<Progress>,
+}
+
+impl State {
+    /// ½‖r‖² + μ·violation at the current point.
+    pub fn merit(&self) -> f64 {
+        self.current.objective + self.penalty * self.current.constraints.violation()
+    }
+}
+
+/// The problem, the settings and the work counters of one solve.
+pub(super) struct Solver<'a> {
     problem: &'a dyn LeastSquares,
-    settings: &'a Settings,
-    work: Work,
-}
-
-impl Solver<'_> {
-    fn residuals(&mut self, p: &[f64]) -> Vec<f64> {
-        let clock = Instant::now();
-        let r = self.problem.residuals(p);
-        self.work.residuals += 1;
-        self.work.residual_s += clock.elapsed().as_secs_f64();
-        r
-    }
-
-    fn linearise(&mut self, p: &[f64]) -> (Vec<f64>, DMatrix<f64>) {
-        let clock = Instant::now();
-        let out = self.problem.jacobian(p);
-        self.work.jacobians += 1;
-        self.work.jacobian_s += clock.elapsed().as_secs_f64();
-        out
-    }
-
-    fn constraints(&mut self, p: &[f64]) -> Constraints {
-        let clock = Instant::now();
-        let c = self.problem.constraints(p);
-        self.work.constraint_s += clock.elapsed().as_secs_f64();
-        c
-    }
-
-    fn constraint_values(&mut self, p: &[f64]) -> Constraints {
-        let clock = Instant::now();
-        let c = self.problem.constraint_values(p);
-        self.work.constraint_s += clock.elapsed().as_secs_f64();
-        c
-    }
-
-    fn feasible(&self, c: &Constraints) -> bool {
-        c.violation() <= self.settings.feasibility_tolerance
-    }
-
-    /// Phase: the damped step at λ. The plain LM step when it keeps every
-    /// linearised constraint; otherwise the QP over a working set of the rows
-    /// it breaks (and those active now), grown until no row is broken.
-    fn direction(
-        &mut self,
-        state: &State,
-        gn: &DMatrix<f64>,
-        g: &DVector<f64>,
-    ) -> Result<Direction, String> {
-        let clock = Instant::now();
-        let result = self.direction_inner(state, gn, g);
-        self.work.linear_s += clock.elapsed().as_secs_f64();
-        result
-    }
-
-    fn direction_inner(
-        &mut self,
-        state: &State,
-        gn: &DMatrix<f64>,
-        g: &DVector<f64>,
-    ) -> Result<Direction, String> {
-        // The step cap: damp more until the plain step fits (cheap: n × n).
-        let mut damping = state.damping;
-        let (system, v) = loop {
-            let system = DampedSystem::new(gn, g, damping, &state.metric)
-                .ok_or("the damped Gauss–Newton matrix is not positive definite")?;
-            let v: Vec<f64> = system.solve_negative(g).iter().copied().collect();
-            if norm(&v) <= self.settings.max_step || damping > 1e30 {
-                break (system, v);
-            }
-            damping *= 4.0;
-        };
-        let c = &state.c;
-        let tol = self.settings.feasibility_tolerance;
-        let broken = |d: &[f64]| -> Vec<bool> {
-            c.linearised_all(d)
-                .iter()
-                .map(|v| *v < -tol * 1e-3)
-                .collect()
-        };
-        let broken_v = broken(&v);
-        let plain_ok = c.eq.is_empty() && self.feasible(c) && !broken_v.iter().any(|b| *b);
-        if plain_ok {
-            return Ok(Direction {
-                v,
-                ineq_multipliers: Vec::new(),
-                eq_multipliers: Vec::new(),
-                qp: false,
-                system,
-                damping,
-            });
-        }
-        // The exact QP at this λ with the step cap, by the dual active-set
-        // method; the interior-point QP only where that fails.
-        let clock = Instant::now();
-        let found = capped_dual_qp(&system, c, tol, self.settings.max_step);
-        self.work.active_set_s += clock.elapsed().as_secs_f64();
-        if let Some(step) = found {
-            self.work.qps += 1;
-            return Ok(Direction::exact(step, system, damping));
-        }
-        let mut rows: Vec<usize> = (0..c.ineq.len())
-            .filter(|&i| broken_v[i] || c.ineq[i] <= tol)
-            .collect();
-        let elastic = state.penalty.max(1.0) * 1e3;
-        for _ in 0..WORKING_SET_ROUNDS {
-            let step = solve_qp(&system, c, &rows, self.settings.max_step, elastic)?;
-            self.work.qps += 1;
-            let broken_d = broken(&step.d);
-            let extra: Vec<usize> = (0..c.ineq.len())
-                .filter(|i| broken_d[*i] && !rows.contains(i))
-                .collect();
-            if extra.is_empty() {
-                return Ok(Direction::from_qp(step, system, damping, c, tol));
-            }
-            rows.extend(extra);
-            rows.sort_unstable();
-        }
-        let step = solve_qp(
-            &system,
-            c,
-            &(0..c.ineq.len()).collect::<Vec<_>>(),
-            self.settings.max_step,
-            elastic,
-        )?;
-        self.work.qps += 1;
-        Ok(Direction::from_qp(step, system, damping, c, tol))
-    }
-
-    /// The scaled gradient of the Lagrangian, ‖Jᵀr − Gᵀz − Eᵀy‖∞ /
-    /// (max_j ‖J_j‖ ‖r‖), with multipliers fitted by least squares over the
-    /// equalities and the inequality rows active now (z ≥ 0: rows whose
-    /// fitted multiplier comes out negative are dropped and the fit redone).
-    /// Independent of the QP's tolerance and of the damping.
-    fn stationarity(state: &State, g: &DVector<f64>) -> (f64, Vec<(usize, f64)>) {
-        let c = &state.c;
-        let mut active: Vec<usize> = (0..c.ineq.len())
-            .filter(|&i| c.ineq[i].abs() <= NEAR_ACTIVE * c.ineq_jac.row(i).norm().max(1.0))
-            .collect();
-        let n = g.len();
-        let mut grad = g.clone();
-        let mut fitted = Vec::new();
-        for _ in 0..4 {
-            let rows = active.len() + c.eq.len();
-            if rows == 0 {
-                break;
-            }
-            let a = DMatrix::from_fn(n, rows, |j, k| {
-                if k < active.len() {
-                    c.ineq_jac[(active[k], j)]
-                } else {
-                    c.eq_jac[(k - active.len(), j)]
-                }
-            });
-            let Ok(z) = a.clone().svd(true, true).solve(g, 1e-12) else {
-                break;
-            };
-            let negative: Vec<usize> = (0..active.len()).filter(|&k| z[k] < 0.0).collect();
-            if negative.is_empty() {
-                grad = g - &a * &z;
-                fitted = active.iter().enumerate().map(|(k, i)| (*i, z[k])).collect();
-                break;
-            }
-            active = active
-                .iter()
-                .enumerate()
-                .filter(|(k, _)| !negative.contains(k))
-                .map(|(_, i)| *i)
-                .collect();
-        }
-        let column = (0..state.jac.ncols())
-            .map(|j| state.jac.column(j).norm())
-            .fold(0.0, f64::max);
-        let scale = column * norm(&state.r);
-        let measure = if scale > 0.0 {
-            grad.amax() / scale
-        } else {
-            0.0
-        };
-        (measure, fitted)
-    }
-
-    /// Phase: the geodesic acceleration a = −H⁻¹Jᵀr_vv along v, with r_vv
-    /// from one residual evaluation; `None` if the probe is not finite.
-    fn acceleration(&mut self, state: &State, dir: &Direction) -> Option<(Vec<f64>, DVector<f64>)> {
-        let probe: Vec<f64> = state
-            .p
-            .iter()
-            .zip(&dir.v)
-            .map(|(p, v)| p + PROBE * v)
-            .collect();
-        let r_probe = self.residuals(&probe);
-        if r_probe.iter().any(|x| !x.is_finite()) {
-            return None;
-        }
-        let jv = &state.jac * DVector::from_column_slice(&dir.v);
-        let r_vv = DVector::from_iterator(
-            state.r.len(),
-            (0..state.r.len()).map(|i| 2.0 / PROBE * ((r_probe[i] - state.r[i]) / PROBE - jv[i])),
-        );
-        let a = dir.system.solve_negative(&(state.jac.transpose() * &r_vv));
-        Some((a.iter().copied().collect(), r_vv))
-    }
-
-    /// p + d + d̂ with d̂ the least-norm step that moves each active row that
-    /// came out below its linearisation back onto it.
-    fn second_order_correction(
-        &self,
-        state: &State,
-        dir: &Direction,
-        d: &[f64],
-        at: &Constraints,
-    ) -> Option<Vec<f64>> {
-        let tol = self.settings.feasibility_tolerance;
-        let c = &state.c;
-        let mut rows: Vec<(Vec<f64>, f64)> = Vec::new();
-        for &(i, z) in &dir.ineq_multipliers {
-            let lin = c.linearised_ineq(i, d);
-            if (z > 1e-12 || lin.abs() <= tol.max(1e-12)) && at.ineq[i] < lin.min(0.0) {
-                rows.push((
-                    c.ineq_jac.row(i).iter().copied().collect(),
-                    lin.min(0.0) - at.ineq[i],
-                ));
-            }
-        }
-        for i in 0..c.eq.len() {
-            let lin = c.eq[i]
-                + c.eq_jac
-                    .row(i)
-                    .iter()
-                    .zip(d)
-                    .map(|(g, x)| g * x)
-                    .sum::<f64>();
-            rows.push((c.eq_jac.row(i).iter().copied().collect(), lin - at.eq[i]));
-        }
-        if rows.is_empty() {
-            return None;
-        }
-        let n = d.len();
-        let g = DMatrix::from_fn(rows.len(), n, |i, j| rows[i].0[j]);
-        let rhs = DVector::from_iterator(rows.len(), rows.iter().map(|r| r.1));
-        let correction = g.svd(true, true).solve(&rhs, 1e-12).ok()?;
-        if !correction.iter().all(|v| v.is_finite()) {
-            return None;
-        }
-        Some(
-            state
-                .p
-                .iter()
-                .zip(d)
-                .zip(correction.iter())
-                .map(|((p, d), h)| p + d + h)
-                .collect(),
-        )
-    }
-
-    /// Phase: try p + s, s = v (+ ½a), and judge it on the merit function.
-    fn try_step(&mut self, state: &State, dir: &Direction) -> Option<Trial> {
-        let mut s = dir.v.clone();
-        let mut model_r =
-            DVector::from_column_slice(&state.r) + &state.jac * DVector::from_column_slice(&dir.v);
-        let mut accelerated = false;
-        if self.settings.geodesic_acceleration && !dir.qp {
-            let (a, r_vv) = self.acceleration(state, dir)?;
-            let scaled = |x: &[f64]| state.metric_norm(x);
-            // Where the valley bends faster than the step can follow
-            // (Transtrum & Sethna's 2|a| > α|v|), the plain step is tried
-            // instead of damping at once: it is often accepted (recover_ks2
-            // at 32 knots: 14 iterations, against 15 when such steps were
-            // rejected outright).
-            let follows = 2.0 * scaled(&a) <= self.settings.acceleration_ratio * scaled(&dir.v);
-            let with: Vec<f64> = s.iter().zip(&a).map(|(v, a)| v + 0.5 * a).collect();
-            let keeps = (0..state.c.ineq.len()).all(|i| {
-                state.c.linearised_ineq(i, &with) >= -self.settings.feasibility_tolerance * 1e-3
-                    || state.c.ineq[i] < 0.0
-            });
-            if follows && keeps && norm(&with) <= self.settings.max_step {
-                model_r += 0.5 * (&state.jac * DVector::from_column_slice(&a) + r_vv);
-                s = with;
-                accelerated = true;
-            }
-        }
-        // The model judges the step as planned; the correction below only
-        // repairs the constraints' curvature (the usual SOC convention).
-        let planned = s.clone();
-        let mut p: Vec<f64> = state.p.iter().zip(&s).map(|(p, s)| p + s).collect();
-        let mut c = self.constraint_values(&p);
-        if dir.qp {
-            // Second-order correction: the constraints are cheap next to a
-            // simulation, so pull the active rows back onto their
-            // linearised values before simulating (against the Maratos effect).
-            if let Some(corrected) = self.second_order_correction(state, dir, &s, &c) {
-                let c2 = self.constraint_values(&corrected);
-                if c2.violation() < c.violation() {
-                    s = corrected.iter().zip(&state.p).map(|(a, b)| a - b).collect();
-                    p = corrected;
-                    c = c2;
-                }
-            }
-        }
-        // The model's prediction, before the evaluation, decides how to
-        // evaluate: a Jacobian pass gives the residuals too, so when the
-        // last step was taken at once (it probably will be again) and the
-        // target is not predicted to be reached (then no Jacobian is
-        // needed), evaluate the trial as the next linearisation.
-        let sv = DVector::from_column_slice(&planned);
-        let predicted_objective =
-            0.5 * model_r.norm_squared() + 0.5 * sv.dot(&(&state.curvature * &sv));
-        let predicted_rms = (2.0 * predicted_objective / state.r.len().max(1) as f64).sqrt();
-        let speculate = state.took_first_trial && predicted_rms > 1.5 * self.settings.rms_tolerance;
-        let (r, jac) = if speculate {
-            let (r, jac) = self.linearise(&p);
-            (r, Some(jac))
-        } else {
-            (self.residuals(&p), None)
-        };
-        let objective = half_norm2(&r);
-        let finite = objective.is_finite() && c.ineq.iter().chain(&c.eq).all(|v| v.is_finite());
-        let merit = if finite {
-            objective + state.penalty * c.violation()
-        } else {
-            f64::INFINITY
-        };
-        // The model of the Lagrangian: the constraints' curvature along s
-        // is what the second-order correction will cost the objective.
-        let predicted = state.objective - predicted_objective
-            + state.penalty * (state.c.violation() - state.c.linearised_violation(&planned));
-        let actual = state.merit() - merit;
-        let ratio = if predicted > 0.0 {
-            actual / predicted
-        } else {
-            -1.0
-        };
-        Some(Trial {
-            size: norm(&s),
-            p,
-            r,
-            jac,
-            objective,
-            ratio,
-            predicted_objective,
-            accelerated,
-        })
-    }
-}
-
-/// BFGS update of the constraints' curvature from a step s and the change
-/// of the constraint Jacobians, weighted by the step's multipliers:
-/// w = −Σ zᵢ(∇gᵢ(p + s) − ∇gᵢ(p)) − Σ yᵢ(∇hᵢ(p + s) − ∇hᵢ(p)) ≈ C s.
-/// Reset when no constraint carried a multiplier.
-fn update_curvature(
-    curvature: &mut DMatrix<f64>,
-    s: &[f64],
-    before: &Constraints,
-    after: &Constraints,
-    (ineq, eq): &(Vec<(usize, f64)>, Vec<f64>),
-) {
-    let n = s.len();
-    let mut w = DVector::zeros(n);
-    let mut any = false;
-    for &(i, z) in ineq {
-        if z > 0.0 && i < after.ineq.len() {
-            w -= (after.ineq_jac.row(i) - before.ineq_jac.row(i)).transpose() * z;
-            any = true;
-        }
-    }
-    for (i, y) in eq.iter().enumerate() {
-        if i < after.eq.len() {
-            w -= (after.eq_jac.row(i) - before.eq_jac.row(i)).transpose() * *y;
-            any |= *y != 0.0;
-        }
-    }
-    if !any {
-        curvature.fill(0.0);
-        return;
-    }
-    let s = DVector::from_column_slice(s);
-    let sw = s.dot(&w);
-    if sw.is_nan() || sw <= 1e-12 * s.norm() * w.norm() {
-        return;
-    }
-    let cs = &*curvature * &s;
-    let scs = s.dot(&cs);
-    if scs > 1e-12 * sw {
-        *curvature -= &cs * cs.transpose() / scs;
-    }
-    *curvature += &w * w.transpose() / sw;
-}
-
-/// The problem's damping metric with a largest diagonal entry of 1
-/// (identity if it gives none or one that is not positive definite).
-fn normalised_metric(problem: &dyn LeastSquares, n: usize) -> DMatrix<f64> {
-    problem
-        .damping_metric()
-        .filter(|m| m.shape() == (n, n) && m.iter().all(|v| v.is_finite()))
-        .and_then(|m| {
-            let top = m.diagonal().max();
-            (top > 0.0 && m.clone().cholesky().is_some()).then(|| m / top)
-        })
-        .unwrap_or_else(|| DMatrix::identity(n, n))
-}
-
-/// The Euclidean norm of a step.
-pub(super) fn norm(v: &[f64]) -> f64 {
-    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+    pub settings: &'a Settings,
+    pub work: Work,
 }
 
 /// Minimise ½‖r(p)‖² from `p0` under the problem's constraints.
@@ -611,258 +194,356 @@ pub fn solve(
         settings,
         work: Work::default(),
     };
-    // Phase: initialise.
-    let (r, jac) = solver.linearise(p0);
-    solver.work.residuals += 1;
-    let c = solver.constraints(p0);
-    let objective_initial = half_norm2(&r);
-    let mut state = State {
-        p: p0.to_vec(),
-        took_first_trial: true,
-        metric: DMatrix::identity(p0.len(), p0.len()),
-        shape: normalised_metric(problem, p0.len()),
-        scale: 0.0,
-        r,
-        jac,
-        c,
-        objective: objective_initial,
-        damping: settings.initial_damping,
-        growth: 2.0,
-        penalty: 1.0,
-        slow: 0,
-        curvature: DMatrix::zeros(p0.len(), p0.len()),
-    };
+    let mut state = solver.initialise(p0);
+    let objective_initial = state.current.objective;
+    let mut best = Best::new(&state.current, settings.feasibility_tolerance);
     let mut history = Vec::new();
-    let mut best = (
-        state.p.clone(),
-        state.r.clone(),
-        state.c.clone(),
-        state.objective,
-    );
-    let mut multipliers: Vec<(usize, f64)> = Vec::new();
-    let mut stationarity = f64::INFINITY;
-    let mut iteration = 0;
-    let start_finite = objective_initial.is_finite()
-        && state.jac.iter().all(|v| v.is_finite())
-        && state
-            .c
-            .ineq
-            .iter()
-            .chain(&state.c.eq)
-            .all(|v| v.is_finite());
-    let mut stop = if start_finite {
-        StopReason::MaxIterations
-    } else {
-        StopReason::Failed("the residuals or constraints are not finite at the start".into())
-    };
-    while start_finite && iteration < settings.max_iterations {
+    let stop = loop {
         if observer.interrupted() {
-            stop = StopReason::Interrupted;
-            break;
+            break StopReason::Interrupted;
         }
-        if rms(&state.r) <= settings.rms_tolerance && solver.feasible(&state.c) {
-            stop = StopReason::TargetReached;
-            break;
+        if let Some(stop) = solver.check_termination(&state) {
+            break stop;
         }
-        iteration += 1;
-        // Phase: the damped model at this linearisation.
-        let jt = state.jac.transpose();
-        let gn = &jt * &state.jac + &state.curvature;
-        let g = &jt * DVector::from_column_slice(&state.r);
-        state.update_scale(&gn);
-        let mut trials = 0;
-        let mut last_size = 0.0;
-        let mut accepted = None;
-        let mut qp = false;
-        let mut step_multipliers = (Vec::new(), Vec::new());
-        while trials < settings.max_trials {
-            let dir = match solver.direction(&state, &gn, &g) {
-                Ok(d) => d,
-                Err(e) => {
-                    stop = StopReason::Failed(format!("QP: {e}"));
-                    break;
-                }
+        state.iteration += 1;
+        let record = solver.step(&mut state);
+        best.offer(&state.current);
+        observer.observe(&record);
+        history.push(record);
+    };
+    solver.finish(best, stop, objective_initial, state.iteration, history)
+}
+
+impl Solver<'_> {
+    /// Phase: evaluate and linearise the start, and build its model.
+    fn initialise(&mut self, p0: &[f64]) -> State {
+        let (r, jacobian) = self.linearise(p0);
+        self.work.residuals += 1;
+        let constraints = self.constraints(p0);
+        let n = p0.len();
+        let mut state = State {
+            current: Iterate {
+                p: p0.to_vec(),
+                objective: half_norm2(&r),
+                r,
+                constraints,
+                jacobian,
+                multipliers: Vec::new(),
+                stationarity: f64::INFINITY,
+            },
+            model: None,
+            damping: Damping::new(
+                self.settings.initial_damping,
+                normalised_metric(self.problem, n),
+            ),
+            penalty: 1.0,
+            curvature: DMatrix::zeros(n, n),
+            took_first_trial: true,
+            slow: 0,
+            iteration: 0,
+            last: None,
+        };
+        if state.current.is_finite() && !self.target_met(&state.current) {
+            self.build_model(&mut state);
+        }
+        state
+    }
+
+    /// Phase: the damped model at the current linearisation, its first step,
+    /// the stationarity measure with that step's multipliers, and the merit's
+    /// penalty raised to twice the largest multiplier.
+    fn build_model(&mut self, state: &mut State) {
+        let at = &state.current;
+        let jt = at.jacobian.transpose();
+        let gauss_newton = &jt * &at.jacobian + &state.curvature;
+        let gradient = &jt * DVector::from_column_slice(&at.r);
+        state.damping.rescale(&gauss_newton);
+        let first = self.direction(state, &gauss_newton, &gradient);
+        let predicted_reduction = first.as_ref().map_or(f64::INFINITY, |dir| {
+            let d = DVector::from_column_slice(&dir.v);
+            let model_r = DVector::from_column_slice(&at.r) + &at.jacobian * &d;
+            let predicted = 0.5 * model_r.norm_squared() + 0.5 * d.dot(&(&state.curvature * &d));
+            (at.objective - predicted) / at.objective.max(1e-300)
+        });
+        if let Ok(dir) = &first {
+            let (measure, fitted) = stationarity(&state.current, &gradient);
+            state.current.stationarity = measure;
+            state.current.multipliers = fitted;
+            state
+                .current
+                .multipliers
+                .extend(dir.ineq_multipliers.iter().copied());
+            if dir.qp {
+                state.penalty = dir
+                    .ineq_multipliers
+                    .iter()
+                    .map(|m| m.1.abs())
+                    .chain(dir.eq_multipliers.iter().map(|y| y.abs()))
+                    .fold(state.penalty, |a, z| a.max(2.0 * z));
+            }
+        }
+        state.model = Some(Model {
+            gauss_newton,
+            gradient,
+            first,
+            predicted_reduction,
+        });
+    }
+
+    /// The one stop test, on the state as it stands before an iteration.
+    pub(super) fn check_termination(&self, state: &State) -> Option<StopReason> {
+        let at = &state.current;
+        if state.iteration == 0 && !at.is_finite() {
+            let why = "the residuals or constraints are not finite at the start";
+            return Some(StopReason::Failed(why.into()));
+        }
+        if self.target_met(at) {
+            return Some(StopReason::TargetReached);
+        }
+        match &state.last {
+            Some(Progress::Failed(e)) => return Some(StopReason::Failed(format!("QP: {e}"))),
+            Some(Progress::NoDescent) => return Some(StopReason::NoDescent),
+            Some(Progress::Accepted { negligible: true }) => return Some(StopReason::SmallStep),
+            _ => {}
+        }
+        if state.slow >= self.settings.stagnation.0 {
+            return Some(StopReason::Stagnated);
+        }
+        if let Some(model) = &state.model {
+            let dir = match &model.first {
+                Ok(dir) => dir,
+                Err(e) => return Some(StopReason::Failed(format!("QP: {e}"))),
             };
-            if trials == 0 {
-                // Phase: stationarity, with the multipliers of this step.
-                let (measure, fitted) = Solver::stationarity(&state, &g);
-                stationarity = measure;
-                // Binding: rows with a positive multiplier, fitted on the
-                // active rows or given by this step's QP.
-                multipliers = fitted;
-                multipliers.extend(dir.ineq_multipliers.iter().copied());
-                if dir.qp {
-                    state.penalty = dir
-                        .ineq_multipliers
-                        .iter()
-                        .map(|m| m.1.abs())
-                        .chain(dir.eq_multipliers.iter().map(|y| y.abs()))
-                        .fold(state.penalty, |a, z| a.max(2.0 * z));
-                }
-                if stationarity <= settings.gradient_tolerance && solver.feasible(&state.c) {
-                    stop = StopReason::Stationary;
-                    break;
-                }
-                // A step below the parameters' resolution: a fixed point
-                // (zero-residual problems end here, MINPACK's xtol).
-                let size = norm(&dir.v);
-                if size <= settings.step_tolerance * (norm(&state.p) + settings.step_tolerance)
-                    && dir.damping <= SMALL_STEP_DAMPING
-                    && solver.feasible(&state.c)
-                {
-                    stop = StopReason::SmallStep;
-                    break;
-                }
+            let feasible = self.feasible(&at.constraints);
+            if feasible && at.stationarity <= self.settings.gradient_tolerance {
+                return Some(StopReason::Stationary);
             }
+            // The model says the objective is flat: its step at light damping
+            // would lower ½‖r‖² by a negligible fraction, and the scaled
+            // gradient agrees (both first-order: the predicted decrease of a
+            // Gauss–Newton step is ½gᵀH⁻¹g). Ill-conditioned problems reach
+            // this well before the gradient alone falls to its tolerance.
+            let flat = model.predicted_reduction <= self.settings.reduction_tolerance
+                && at.stationarity <= self.settings.gradient_tolerance.sqrt();
+            if feasible && dir.damping <= SMALL_STEP_DAMPING && flat {
+                return Some(StopReason::Stationary);
+            }
+            // A step below the parameters' resolution: a fixed point
+            // (zero-residual problems end here, MINPACK's xtol).
+            if feasible && dir.damping <= SMALL_STEP_DAMPING && self.negligible(&dir.v, &at.p) {
+                return Some(StopReason::SmallStep);
+            }
+        }
+        (state.iteration >= self.settings.max_iterations).then_some(StopReason::MaxIterations)
+    }
+
+    /// Phase: damped trials from the current model until one lowers the
+    /// merit (Nielsen: λ grows after each rejection), then accept it.
+    fn step(&mut self, state: &mut State) -> Iteration {
+        let Some(model) = state.model.take() else {
+            let why = "no model at the current point".to_string();
+            return self.conclude(state, Progress::Failed(why), None, 0);
+        };
+        let mut next = model.first;
+        let mut trials = 0;
+        loop {
+            let dir = match next {
+                Ok(dir) => dir,
+                Err(e) => return self.conclude(state, Progress::Failed(e), None, trials),
+            };
             trials += 1;
-            qp = dir.qp;
-            state.damping = dir.damping;
-            step_multipliers = (dir.ineq_multipliers.clone(), dir.eq_multipliers.clone());
-            last_size = norm(&dir.v);
-            match solver.try_step(&state, &dir) {
-                Some(t) if t.ratio > settings.accept_ratio && t.ratio.is_finite() => {
-                    accepted = Some(t);
-                    break;
-                }
-                _ => {
-                    // Phase: damp more and retry (Nielsen).
-                    state.damping *= state.growth;
-                    state.growth *= 2.0;
-                }
+            state.damping.lambda = dir.damping;
+            let tried = self.try_step(state, &dir);
+            let accept_ratio = self.settings.accept_ratio;
+            if let Some(trial) = tried.filter(|t| t.ratio > accept_ratio && t.ratio.is_finite()) {
+                let tried = Tried::accepted(&trial, &dir);
+                let progress = self.accept(state, trial, &dir);
+                return self.conclude(state, progress, Some(tried), trials);
             }
-        }
-        if matches!(
-            stop,
-            StopReason::Stationary | StopReason::SmallStep | StopReason::Failed(_)
-        ) {
-            if trials == 0 {
-                // Only the stop test ran, at a point the last iteration
-                // reached and linearised: not an iteration (as the target
-                // test at the top of the loop is not).
-                iteration -= 1;
+            state.damping.reject();
+            if trials >= self.settings.max_trials {
+                let tried = Tried::rejected(&dir);
+                return self.conclude(state, Progress::NoDescent, Some(tried), trials);
             }
-            break;
+            next = self.direction(state, &model.gauss_newton, &model.gradient);
         }
-        let was_accepted = accepted.is_some();
-        state.took_first_trial = was_accepted && trials == 1;
-        let mut accelerated = false;
-        match accepted {
-            Some(t) => {
-                // Phase: accept, relinearise, update λ.
-                let actual_rel = (state.objective - t.objective) / state.objective.max(1e-300);
-                let predicted_rel =
-                    (state.objective - t.predicted_objective) / state.objective.max(1e-300);
-                let p_norm = norm(&t.p);
-                let used_damping = state.damping;
-                state.damping = (state.damping
-                    * MAX_DAMPING_DROP
-                        .recip()
-                        .max(1.0 - (2.0 * t.ratio - 1.0).powi(3)))
-                .max(MIN_DAMPING);
-                state.growth = 2.0;
-                accelerated = t.accelerated;
-                last_size = t.size;
-                // The trial's constraints are values only: the full set
-                // (with Jacobians) is made once a step is kept.
-                let c = solver.constraints(&t.p);
-                let s: Vec<f64> = t.p.iter().zip(&state.p).map(|(a, b)| a - b).collect();
-                if solver.feasible(&state.c) && solver.feasible(&c) {
-                    // Multipliers of an elastic (infeasible) QP price the
-                    // slack, not the curvature: learn only between feasible points.
-                    update_curvature(&mut state.curvature, &s, &state.c, &c, &step_multipliers);
-                }
-                if rms(&t.r) <= settings.rms_tolerance && solver.feasible(&c) {
-                    // Done: no Jacobian is needed at the last point.
-                    stop = StopReason::TargetReached;
-                    state.r = t.r;
-                } else {
-                    let (r, jac) = match t.jac {
-                        Some(jac) => (t.r, jac),
-                        None => solver.linearise(&t.p),
-                    };
-                    state.r = r;
-                    state.jac = jac;
-                }
-                state.p = t.p;
-                state.c = c;
-                state.objective = t.objective;
-                state.slow = if actual_rel.abs() < settings.stagnation.1 {
-                    state.slow + 1
-                } else {
-                    0
-                };
-                let feasible = solver.feasible(&state.c);
-                if feasible
-                    && used_damping <= SMALL_STEP_DAMPING
-                    && (t.size <= settings.step_tolerance * (p_norm + settings.step_tolerance)
-                        || (actual_rel.abs() <= settings.objective_tolerance
-                            && predicted_rel.abs() <= settings.objective_tolerance
-                            && t.ratio <= 2.0))
-                {
-                    stop = StopReason::SmallStep;
-                }
-            }
-            None => stop = StopReason::NoDescent,
-        }
-        let better = if solver.feasible(&best.2) {
-            solver.feasible(&state.c) && state.objective < best.3
-        } else {
-            solver.feasible(&state.c) || state.c.violation() < best.2.violation()
-        };
-        if better {
-            best = (
-                state.p.clone(),
-                state.r.clone(),
-                state.c.clone(),
-                state.objective,
-            );
-        }
-        let it = Iteration {
-            iteration,
-            objective: state.objective,
-            rms: rms(&state.r),
-            step: last_size,
-            damping: state.damping,
-            violation: state.c.violation(),
-            accepted: was_accepted,
+    }
+
+    /// Phase: record what an iteration's trials came to.
+    fn conclude(
+        &mut self,
+        state: &mut State,
+        progress: Progress,
+        tried: Option<Tried>,
+        trials: usize,
+    ) -> Iteration {
+        let accepted = matches!(progress, Progress::Accepted { .. });
+        state.took_first_trial = accepted && trials == 1;
+        state.last = Some(progress);
+        let tried = tried.unwrap_or_default();
+        Iteration {
+            iteration: state.iteration,
+            objective: state.current.objective,
+            rms: rms(&state.current.r),
+            step: tried.size,
+            damping: state.damping.lambda,
+            violation: state.current.constraints.violation(),
+            accepted,
             trials,
-            accelerated,
-            qp,
+            accelerated: tried.accelerated,
+            qp: tried.qp,
+        }
+    }
+
+    /// Phase: accept a trial. Update λ, take the full constraints at the new
+    /// point, learn their curvature, relinearise (unless the target is met
+    /// there: no Jacobian is needed) and build the next model.
+    fn accept(&mut self, state: &mut State, trial: Trial, dir: &Direction) -> Progress {
+        let before = state.current.objective.max(1e-300);
+        let actual_rel = (state.current.objective - trial.objective) / before;
+        let predicted_rel = (state.current.objective - trial.predicted_objective) / before;
+        let used_damping = state.damping.lambda;
+        state.damping.accept(trial.ratio);
+        let constraints = self.constraints(&trial.p);
+        let s: Vec<f64> = trial.p.iter().zip(&state.current.p).map(|(a, b)| a - b).collect();
+        if self.feasible(&state.current.constraints) && self.feasible(&constraints) {
+            // Multipliers of an elastic (infeasible) QP price the slack, not
+            // the curvature: learn only between feasible points.
+            let multipliers = (&dir.ineq_multipliers[..], &dir.eq_multipliers[..]);
+            let before = &state.current.constraints;
+            update_curvature(&mut state.curvature, &s, before, &constraints, multipliers);
+        }
+        let feasible = self.feasible(&constraints);
+        let negligible = feasible
+            && used_damping <= SMALL_STEP_DAMPING
+            && (self.negligible(&s, &trial.p)
+                || (actual_rel.abs() <= self.settings.objective_tolerance
+                    && predicted_rel.abs() <= self.settings.objective_tolerance
+                    && trial.ratio <= 2.0));
+        state.slow = if actual_rel.abs() < self.settings.stagnation.1 {
+            state.slow + 1
+        } else {
+            0
         };
-        observer.observe(&it);
-        history.push(it);
-        if matches!(
+        let target = rms(&trial.r) <= self.settings.rms_tolerance && feasible;
+        let (r, jacobian) = match (target, trial.jac) {
+            (true, _) => (trial.r, state.current.jacobian.clone()),
+            (false, Some(jac)) => (trial.r, jac),
+            (false, None) => self.linearise(&trial.p),
+        };
+        state.current = Iterate {
+            p: trial.p,
+            r,
+            objective: trial.objective,
+            constraints,
+            jacobian,
+            multipliers: dir.ineq_multipliers.clone(),
+            stationarity: state.current.stationarity,
+        };
+        if !target {
+            self.build_model(state);
+        }
+        Progress::Accepted { negligible }
+    }
+
+    /// Phase: the outcome, from the best point.
+    fn finish(
+        self,
+        best: Best,
+        stop: StopReason,
+        objective_initial: f64,
+        iterations: usize,
+        history: Vec<Iteration>,
+    ) -> Outcome {
+        let mut point = best.point;
+        if !point.stationarity.is_finite() {
+            // Never measured: the start met the target on arrival.
+            let gradient = point.jacobian.transpose() * DVector::from_column_slice(&point.r);
+            let (measure, fitted) = stationarity(&point, &gradient);
+            point.stationarity = if measure.is_finite() { measure } else { 0.0 };
+            point.multipliers = fitted;
+        }
+        let stop = if self.target_met(&point) && point.is_finite() {
+            StopReason::TargetReached
+        } else {
+            stop
+        };
+        Outcome {
+            binding: point.binding(),
+            stationarity: point.stationarity,
+            objective: point.objective,
+            p: point.p,
+            residuals: point.r,
+            constraints: point.constraints,
+            jacobian: point.jacobian,
             stop,
-            StopReason::SmallStep | StopReason::NoDescent | StopReason::TargetReached
-        ) {
-            break;
-        }
-        if state.slow >= settings.stagnation.0 {
-            stop = StopReason::Stagnated;
-            break;
+            iterations,
+            work: self.work,
+            objective_initial,
+            history,
         }
     }
-    if rms(&best.1) <= settings.rms_tolerance && solver.feasible(&best.2) && start_finite {
-        stop = StopReason::TargetReached;
+
+    /// The target RMS reached with the constraints met.
+    fn target_met(&self, at: &Iterate) -> bool {
+        rms(&at.r) <= self.settings.rms_tolerance && self.feasible(&at.constraints)
     }
-    let (p, residuals, constraints, objective) = best;
-    let binding = multipliers
-        .iter()
-        .filter(|(i, z)| *z > 1e-9 && constraints.ineq.get(*i).is_some_and(|g| g.abs() < 1e-6))
-        .map(|(i, _)| *i)
-        .collect();
-    Outcome {
-        p,
-        objective,
-        residuals,
-        constraints,
-        stop,
-        iterations: iteration,
-        work: solver.work,
-        objective_initial,
-        binding,
-        stationarity,
-        jacobian: state.jac,
-        history,
+
+    /// A step below the parameters' resolution (MINPACK's xtol).
+    fn negligible(&self, step: &[f64], p: &[f64]) -> bool {
+        let xtol = self.settings.step_tolerance;
+        norm(step) <= xtol * (norm(p) + xtol)
     }
+
+    /// The constraints met to the feasibility tolerance.
+    pub(super) fn feasible(&self, c: &Constraints) -> bool {
+        c.violation() <= self.settings.feasibility_tolerance
+    }
+
+    /// r(p), counted and timed.
+    pub(super) fn residuals(&mut self, p: &[f64]) -> Vec<f64> {
+        let clock = Instant::now();
+        let r = self.problem.residuals(p);
+        self.work.residuals += 1;
+        self.work.residual_s += clock.elapsed().as_secs_f64();
+        r
+    }
+
+    /// r(p) and its Jacobian, counted and timed.
+    pub(super) fn linearise(&mut self, p: &[f64]) -> (Vec<f64>, DMatrix<f64>) {
+        let clock = Instant::now();
+        let out = self.problem.jacobian(p);
+        self.work.jacobians += 1;
+        self.work.jacobian_s += clock.elapsed().as_secs_f64();
+        out
+    }
+
+    /// The constraints at p with their Jacobians, timed.
+    fn constraints(&mut self, p: &[f64]) -> Constraints {
+        let clock = Instant::now();
+        let c = self.problem.constraints(p);
+        self.work.constraint_s += clock.elapsed().as_secs_f64();
+        c
+    }
+
+    /// The constraint values at p (Jacobians may be empty), timed.
+    pub(super) fn constraint_values(&mut self, p: &[f64]) -> Constraints {
+        let clock = Instant::now();
+        let c = self.problem.constraint_values(p);
+        self.work.constraint_s += clock.elapsed().as_secs_f64();
+        c
+    }
+}
+
+/// The problem's damping metric with a largest diagonal entry of 1
+/// (identity if it gives none or one that is not positive definite).
+fn normalised_metric(problem: &dyn LeastSquares, n: usize) -> DMatrix<f64> {
+    problem
+        .damping_metric()
+        .filter(|m| m.shape() == (n, n) && m.iter().all(|v| v.is_finite()))
+        .and_then(|m| {
+            let top = m.diagonal().max();
+            (top > 0.0 && m.clone().cholesky().is_some()).then(|| m / top)
+        })
+        .unwrap_or_else(|| DMatrix::identity(n, n))
 }

@@ -119,6 +119,19 @@ pub struct Work {
     pub active_set_s: f64,
 }
 
+impl std::ops::AddAssign for Work {
+    fn add_assign(&mut self, other: Work) {
+        self.residuals += other.residuals;
+        self.jacobians += other.jacobians;
+        self.qps += other.qps;
+        self.residual_s += other.residual_s;
+        self.jacobian_s += other.jacobian_s;
+        self.constraint_s += other.constraint_s;
+        self.linear_s += other.linear_s;
+        self.active_set_s += other.active_set_s;
+    }
+}
+
 /// The result of a solve.
 #[derive(Debug, Clone)]
 pub struct Outcome {
@@ -151,6 +164,20 @@ pub struct Outcome {
 }
 
 impl Outcome {
+    /// This outcome as the last stage of a staged solve that began with
+    /// `earlier`: iterations, work and history count both stages.
+    pub fn after(&mut self, earlier: Outcome) {
+        let offset = earlier.iterations;
+        let mut history = earlier.history;
+        history.extend(self.history.drain(..).map(|mut it| {
+            it.iteration += offset;
+            it
+        }));
+        self.history = history;
+        self.iterations += offset;
+        self.work += earlier.work;
+    }
+
     /// Converged in the one sense [`StopReason::is_converged`] gives, with the
     /// constraints met.
     pub fn converged(&self, feasibility_tolerance: f64) -> bool {

@@ -322,64 +322,58 @@ impl Default for ConstraintSpec {
     }
 }
 
-/// Solver settings.
+/// Solver settings. Omitted fields take [`SolverSpec::default`]'s values,
+/// which take the solver's own defaults ([`crate::optim::Settings`]) where
+/// the two share a setting.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct SolverSpec {
     /// Most linearisations before stopping (default 60).
-    #[serde(default = "default_iterations")]
     pub max_iterations: usize,
-    /// Converged when the RMS target error (in the targets' units) is below this.
-    #[serde(default = "default_tolerance")]
+    /// Converged when the RMS target error (in the targets' units) is below
+    /// this (default 1e-4).
     pub rms_tolerance: f64,
     /// Longest step on the ln R knot values (2-norm): a cap on every step.
     /// 1.25 by default: recover_ks2 at 16, 32 and 64 knots reaches 0.5 mm
     /// in ≤ 9 iterations for every cap from 1.2 to 1.6 (README, benchmarks).
-    #[serde(default = "default_radius")]
-    pub initial_radius: f64,
+    /// Older files call it `initial_radius`.
+    #[serde(alias = "initial_radius")]
+    pub max_step: f64,
     /// How much harder the solver damps steps that bend the outline than
     /// steps that move it evenly, in units of knots²: the damping metric is
     /// I + smoothing·n²·(mean ∇S''ᵀ∇S'', normalised). 0 damps all knots
     /// alike. It shapes the path, not the answer: the damping vanishes as
     /// the solver converges.
-    #[serde(default = "default_smoothing")]
     pub smoothing: f64,
     /// Solves from this many starts (in parallel): the chosen start, then
     /// deterministic smooth perturbations of it (ln R ± 0.1 cos(mθ + φ),
     /// m = 1, 2, 3). The best feasible result is kept; 1 is a single solve.
-    #[serde(default = "one_start")]
     pub starts: usize,
-}
-
-fn one_start() -> usize {
-    1
-}
-
-fn default_smoothing() -> f64 {
-    1.0
-}
-
-fn default_iterations() -> usize {
-    60
-}
-
-fn default_tolerance() -> f64 {
-    1e-4
-}
-
-fn default_radius() -> f64 {
-    1.25
 }
 
 impl Default for SolverSpec {
     fn default() -> Self {
+        let solver = crate::optim::Settings::default();
         SolverSpec {
-            max_iterations: 60,
+            max_iterations: solver.max_iterations,
             rms_tolerance: 1e-4,
-            initial_radius: 1.25,
+            max_step: solver.max_step,
             smoothing: 1.0,
             starts: 1,
         }
+    }
+}
+
+/// The solver's settings for a design, validated where they are built.
+impl TryFrom<&SolverSpec> for crate::optim::Settings {
+    type Error = crate::optim::SettingsError;
+
+    fn try_from(spec: &SolverSpec) -> Result<Self, Self::Error> {
+        crate::optim::Settings::builder()
+            .max_iterations(spec.max_iterations)
+            .rms_tolerance(spec.rms_tolerance)
+            .max_step(spec.max_step)
+            .build()
     }
 }
 

@@ -1,0 +1,287 @@
+//! The recovery suite: design problems with a known answer. A true shape
+//! is simulated, its motion (with or without noise) is the target, and the
+//! design starts elsewhere; recovered means the designed shape, simulated
+//! again, follows the noise-free truth within the tolerance (or 1.2× the
+//! noise). Shared by tests/recovery_suite.rs and benches/recovery.rs.
+#![allow(dead_code)]
+
+use kinshape::design::{prepare, solve_prepared, DesignOutcome, DesignProblem, TargetKind};
+use kinshape::optim::{rms, LeastSquares, Silent};
+use kinshape::problem::{Problem, ProblemSpec};
+
+/// The rig a case runs on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Rig {
+    /// The paper's platform rig (Fv 120 N, 2.5 kg platform).
+    Platform,
+    /// Rolling on the ground with a body on the axle (Fv 600 N, 60 kg).
+    Ground,
+}
+
+/// Where the design starts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StartKind {
+    /// The problem's shape, near the truth (a KS2-like profile).
+    Plain,
+    /// The KS equation's warm start from the target.
+    KsWarm,
+    /// A far start: a circle, or an opposite profile.
+    Far,
+}
+
+/// One recovery problem.
+#[derive(Debug, Clone)]
+pub struct Case {
+    /// A short name.
+    pub name: &'static str,
+    /// The true shape, a formula in theta.
+    pub truth: &'static str,
+    /// The start shape, a formula in theta.
+    pub start: &'static str,
+    /// The start's kind (KsWarm asks for the warm start).
+    pub start_kind: StartKind,
+    /// Range of the shape (closed when 0..2π).
+    pub range: (f64, f64),
+    /// Spline knots.
+    pub knots: usize,
+    /// The target channel's name in problem files.
+    pub channel: &'static str,
+    /// The RMS tolerance, in the channel's SI unit.
+    pub tolerance: f64,
+    /// Release angle, rad.
+    pub theta0: f64,
+    /// Gaussian noise added to the target, in the channel's SI unit (0: none).
+    pub noise: f64,
+    /// The rig.
+    pub rig: Rig,
+}
+
+const TAU: f64 = std::f64::consts::TAU;
+const KS2: &str = "0.127*exp(-0.71*cos(theta))";
+const KS2_START: &str = "0.127*exp(-0.30*cos(theta))";
+
+fn closed(name: &'static str, truth: &'static str, knots: usize, channel: &'static str) -> Case {
+    let tolerance = match channel {
+        "x" => 5e-4,
+        "v" => 5e-3,
+        "a" => 5e-2,
+        "theta" => 1e-3,
+        "omega" => 1e-2,
+        _ => 0.5,
+    };
+    Case {
+        name,
+        truth,
+        start: KS2_START,
+        start_kind: StartKind::Plain,
+        range: (0.0, TAU),
+        knots,
+        channel,
+        tolerance,
+        theta0: 4.9,
+        noise: 0.0,
+        rig: Rig::Platform,
+    }
+}
+
+/// Every case of the suite: channels x, v, θ, θ̈, a and ω; 16 to 128 knots;
+/// closed and open shapes and a sector; the platform and the ground rig; 0
+/// and 1 mm noise; plain, KS-warm and far starts; release angles away from
+/// the benchmark's.
+pub fn cases() -> Vec<Case> {
+    let mut out = vec![
+        closed("ks2 x 16", KS2, 16, "x"),
+        closed("ks2 x 32", KS2, 32, "x"),
+        closed("ks2 x 64", KS2, 64, "x"),
+        closed("ks2 x 128", KS2, 128, "x"),
+        closed("ks2 v 16", KS2, 16, "v"),
+        closed("ks2 theta 16", KS2, 16, "theta"),
+        closed("ks2 omega 16", KS2, 16, "omega"),
+        closed("ks2 theta_ddot 16", KS2, 16, "theta_ddot"),
+        closed("ks2 a 16", KS2, 16, "a"),
+        closed("ks2 a 32", KS2, 32, "a"),
+        closed("lobed x 32", "0.127*exp(-0.5*cos(theta)+0.15*sin(2*theta))", 32, "x"),
+        closed("shifted x 32", "0.10*exp(-0.6*cos(theta-0.5))", 32, "x"),
+        closed("two-lobe x 32", "0.14*exp(-0.4*cos(theta)-0.15*cos(2*theta))", 32, "x"),
+        closed("rotated x 64", "0.127*exp(-0.71*cos(theta+0.4))", 64, "x"),
+    ];
+    out.push(Case {
+        theta0: 1.75,
+        start: "0.12+0*theta",
+        start_kind: StartKind::Far,
+        ..closed("trilobe x 16 from a circle", "0.12*exp(0.09*cos(3*theta))", 16, "x")
+    });
+    out.push(Case {
+        noise: 1e-3,
+        ..closed("ks2 x 16, 1 mm noise", KS2, 16, "x")
+    });
+    out.push(Case {
+        noise: 1e-3,
+        ..closed("ks2 x 64, 1 mm noise", KS2, 64, "x")
+    });
+    out.push(Case {
+        theta0: 5.3,
+        ..closed("ks2 x 16, released at 5.3", KS2, 16, "x")
+    });
+    out.push(Case {
+        theta0: 4.5,
+        ..closed("ks2 x 32, released at 4.5", KS2, 32, "x")
+    });
+    out.push(Case {
+        start: "0.10+0*theta",
+        start_kind: StartKind::Far,
+        ..closed("ks2 x 16 from a circle", KS2, 16, "x")
+    });
+    out.push(Case {
+        start_kind: StartKind::KsWarm,
+        ..closed("ks2 x 16, KS warm start", KS2, 16, "x")
+    });
+    out.push(Case {
+        truth: "0.05*exp(0.25*theta+0.03*sin(theta))",
+        start: "0.05*exp(0.12*theta)",
+        range: (0.0, 5.5),
+        theta0: 5.3,
+        ..closed("open spiral x 12", KS2, 12, "x")
+    });
+    out.push(Case {
+        truth: "0.05*exp(0.25*theta+0.03*sin(theta))",
+        start: "0.05*exp(0.12*theta)",
+        range: (0.0, 5.5),
+        theta0: 5.3,
+        ..closed("open spiral theta 12", KS2, 12, "theta")
+    });
+    out.push(Case {
+        truth: "0.08*exp(0.4*theta)",
+        start: "0.08*exp(0.25*theta)",
+        range: (0.0, 2.0),
+        theta0: 1.9,
+        ..closed("sector x 8", KS2, 8, "x")
+    });
+    out.push(Case {
+        rig: Rig::Ground,
+        ..closed("ks2 on the ground x 16", KS2, 16, "x")
+    });
+    out.push(Case {
+        rig: Rig::Ground,
+        ..closed("ks2 on the ground theta 32", KS2, 32, "theta")
+    });
+    out
+}
+
+/// The problem file of a case, as text (the target simulated from the truth).
+pub fn problem_json(case: &Case) -> String {
+    let setup = match case.rig {
+        Rig::Platform => r#"{"kind": "platform", "platform_mass": 2.5, "fv": 120.0,
+            "friction": {"mu_s": 0.35, "mu_k": 0.125, "c_f": 9.0, "treatment": "smooth", "eps": 0.01}}"#,
+        Rig::Ground => r#"{"kind": "ground", "fv": 600.0, "axle_mass": 60.0,
+            "friction": {"mu_s": 0.6, "mu_k": 0.4, "c_f": 9.0, "treatment": "smooth", "eps": 0.01}}"#,
+    };
+    let periodic = case.range.1 - case.range.0 > TAU - 1e-9;
+    let initial = if case.start_kind == StartKind::KsWarm {
+        "warm_start"
+    } else {
+        "shape"
+    };
+    format!(
+        r#"{{
+  "name": "recovery: {name}",
+  "shape": {{"formula": "{start}", "from": {from}, "to": {to}}},
+  "plate": {{"density": 633.0, "thickness": 0.0159}},
+  "setup": {setup},
+  "model": "paper",
+  "start": {{"theta": {theta0}, "omega": 0.0}},
+  "duration": 0.8,
+  "output_rate": 120,
+  "integrator": {{"method": "rk4", "dt": 0.0008333333333333334}},
+  "design": {{
+    "knots": {knots},
+    "periodic": {periodic},
+    "initial": "{initial}",
+    "targets": [{{"channel": "{channel}",
+                 "simulate": {{"formula": "{truth}", "from": {from}, "to": {to}}},
+                 "times": {{"from": 0.008333333333333333, "to": 0.8, "step": 0.008333333333333333}}}}],
+    "constraints": {{"r_min": 0.02, "r_max": 0.4, "convex": true, "samples": 256}},
+    "solver": {{"rms_tolerance": {tolerance}, "max_iterations": 60}}
+  }}
+}}"#,
+        name = case.name,
+        start = case.start,
+        truth = case.truth,
+        from = case.range.0,
+        to = case.range.1,
+        theta0 = case.theta0,
+        knots = case.knots,
+        channel = case.channel,
+        tolerance = case.tolerance,
+    )
+}
+
+/// What one recovery came to.
+pub struct Recovery {
+    /// The design's own outcome (against the target it was given).
+    pub outcome: DesignOutcome,
+    /// RMS of the designed motion against the noise-free truth.
+    pub rms_truth: f64,
+    /// What recovered means for this case: the tolerance, or 1.2× the noise.
+    pub threshold: f64,
+    /// Seconds of the solve.
+    pub seconds: f64,
+}
+
+impl Recovery {
+    /// Whether the truth was recovered.
+    pub fn recovered(&self) -> bool {
+        self.rms_truth <= self.threshold && self.outcome.summary.constraints_ok
+    }
+}
+
+/// Deterministic Gaussian noise (Box–Muller on a 64-bit LCG).
+fn noise(n: usize, sigma: f64) -> Vec<f64> {
+    let mut state: u64 = 0x2545_f491_4f6c_dd1d;
+    let mut uniform = || {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    };
+    (0..n)
+        .map(|_| {
+            let (u, v) = (uniform(), uniform());
+            sigma * (-2.0 * u.ln()).sqrt() * (TAU * v).cos()
+        })
+        .collect()
+}
+
+fn add_noise(design: &mut DesignProblem, sigma: f64) {
+    for target in &mut design.targets {
+        if let TargetKind::Series { values, .. } = &mut target.kind {
+            let errors = noise(values.len(), sigma);
+            for (v, e) in values.iter_mut().zip(errors) {
+                *v += e;
+            }
+        }
+    }
+}
+
+/// Build, perturb by the case's noise, solve, and judge against the truth.
+pub fn recover(case: &Case) -> Recovery {
+    let dir = std::env::temp_dir();
+    let spec: ProblemSpec = kinshape::io::parse_json(&problem_json(case), case.name).unwrap();
+    let (problem, design) = Problem::with_design(spec, &dir, case.name).unwrap();
+    let mut prepared = prepare(&problem, design, case.name).unwrap();
+    let clean = prepared.design.clone();
+    if case.noise > 0.0 {
+        add_noise(&mut prepared.design, case.noise);
+    }
+    let clock = std::time::Instant::now();
+    let outcome = solve_prepared(&prepared, Silent).unwrap();
+    let seconds = clock.elapsed().as_secs_f64();
+    let rms_truth = rms(&clean.residuals(&outcome.p));
+    let threshold = case.tolerance.max(1.2 * case.noise);
+    Recovery {
+        outcome,
+        rms_truth,
+        threshold,
+        seconds,
+    }
+}
