@@ -154,19 +154,20 @@ pub fn export_files(
     ];
     let mut output = crate::output::Output::files();
     if let Some(p) = &paths.dxf {
-        output.add(p, dxf::dxf_bytes(&cut, &settings.label)?);
+        output.add_labelled("dxf", p, dxf::dxf_bytes(&cut, &settings.label)?);
     }
     if let Some(p) = &paths.svg {
-        output.add(p, svg::stencil(&cut, &settings.label, &notes));
+        output.add_labelled("svg", p, svg::stencil(&cut, &settings.label, &notes));
     }
     if let Some(p) = &paths.stl {
-        output.add(
+        output.add_labelled(
+            "stl",
             p,
             stl::stl_bytes(&stl::solid(&cut, settings.thickness), &settings.label),
         );
     }
     if let Some(p) = &paths.csv {
-        output.add(p, outline_csv(&cut));
+        output.add_labelled("csv", p, outline_csv(&cut));
     }
     Ok((output, cut))
 }
