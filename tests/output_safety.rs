@@ -1,4 +1,4 @@
-//! Output safety (src/output.rs) seen from the command line: concurrent runs
+//! Output safety (src/output/) seen from the command line: concurrent runs
 //! into one folder do not mix, an interrupted run leaves nothing behind, a
 //! failed write changes nothing, and no command overwrites a user's files
 //! without `--force`.

@@ -9,7 +9,7 @@
 //! 1. refuses two outputs that resolve to one file (`--dxf P --svg P`,
 //!    or `P` and `./P`), before anything is written;
 //! 2. takes an exclusive lock beside each destination folder (see
-//!    [`lock`](self::lock): it holds the process id and start time, so a
+//!    `src/output/lock.rs`: it holds the process id and start time, so a
 //!    lock left by a dead run, or whose id now belongs to another program,
 //!    or that is empty or garbled, is taken over), so a concurrent run into
 //!    the same folder fails with a clear message instead of mixing its files
@@ -29,13 +29,14 @@
 //! Temporaries and staging folders have unpredictable names and are created
 //! exclusively (`O_CREAT | O_EXCL | O_NOFOLLOW`, `mkdir`), so a link planted
 //! beside a destination can neither be guessed nor followed (names in
-//! [`names`](self::names)). The checks of step 3 and the creations of step 4 are
-//! separate system calls: a hostile process racing between them can make a
-//! write fail, but a rename or an exclusive create still never follows a
-//! link.
+//! `src/output/names.rs`). What is already at a destination when the run
+//! publishes is checked, not trusted; a process that swaps a checked folder
+//! for a link in the instant between the check and the write is not guarded
+//! against (that needs folder handles and `openat`), but a final rename or
+//! exclusive create never follows a link.
 //!
 //! Every temporary, staging folder, lock and folder made on the way is
-//! registered before it is created (see [`registry`](self::registry));
+//! registered before it is created (`src/output/registry.rs`);
 //! [`remove_temporaries`] deletes them and stops every further write, and
 //! the command line calls it from its SIGINT/SIGTERM handler before
 //! exiting, so an interrupted run leaves no trace. Folders the run had to
