@@ -538,3 +538,59 @@ fn force_into_a_folder_never_follows_a_link_inside_it() {
     assert!(leftovers(&run).is_empty() && leftovers(&cohort).is_empty());
     let _ = std::fs::remove_dir_all(&base);
 }
+
+#[test]
+fn a_batch_row_folder_that_is_a_link_is_not_followed_by_force() {
+    let base = scratch("batchlink");
+    let cohort = base.join("cohort");
+    let made = bounded(kinshape(&[
+        "example-data",
+        "--cohort",
+        "1",
+        "-o",
+        &s(&cohort),
+    ]));
+    assert!(made.status.success(), "{}", stderr(&made));
+    // One row only (p001-left), to keep the test fast.
+    let manifest = cohort.join("manifest.csv");
+    let text = std::fs::read_to_string(&manifest).unwrap();
+    let first_row: Vec<&str> = text.lines().take(2).collect();
+    std::fs::write(&manifest, first_row.join("\n") + "\n").unwrap();
+    let row = first_row[1]
+        .split(',')
+        .take(2)
+        .collect::<Vec<_>>()
+        .join("-");
+    // A batch folder whose row folder is a link to the user's folder.
+    let out = base.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join(".kinshape-batch"), "").unwrap();
+    let user = base.join("user");
+    std::fs::create_dir_all(&user).unwrap();
+    std::fs::write(user.join("shape.json"), "my own shape").unwrap();
+    std::os::unix::fs::symlink(&user, out.join(&row)).unwrap();
+    let run = bounded(kinshape(&[
+        "batch",
+        &s(&manifest),
+        "--template",
+        "problems/gems_cohort.json",
+        "-o",
+        &s(&out),
+        "--force",
+    ]));
+    assert!(!run.status.success(), "the linked row cannot be written");
+    let table = std::fs::read_to_string(out.join("cohort.csv")).unwrap_or_default();
+    assert!(
+        table.contains("symbolic link") || stderr(&run).contains("symbolic link"),
+        "{table} {}",
+        stderr(&run)
+    );
+    let names: Vec<_> = std::fs::read_dir(&user).unwrap().collect();
+    assert_eq!(names.len(), 1, "the user's folder is untouched");
+    assert_eq!(
+        std::fs::read_to_string(user.join("shape.json")).unwrap(),
+        "my own shape"
+    );
+    assert_eq!(node(&out.join(&row)), "link");
+    let _ = std::fs::remove_dir_all(&base);
+}
