@@ -52,7 +52,11 @@ fn inode(_: &fs::Metadata) -> u64 {
 impl Lock {
     /// Lock the folder `dir`; also says whether a stale lock was taken over.
     pub(super) fn take(dir: &Path) -> Result<(Lock, bool)> {
-        let path = super::parent_of(dir).join(names::lock(dir));
+        Lock::at(super::parent_of(dir).join(names::lock(dir)), dir)
+    }
+
+    /// Take the lock file `path`, guarding writes into `dir`.
+    pub(super) fn at(path: PathBuf, dir: &Path) -> Result<(Lock, bool)> {
         let mut stale = false;
         for _ in 0..4 {
             let created = registry::create(&path, Kind::File, |p| {

@@ -61,6 +61,30 @@ use destination::Node;
 use lock::Lock;
 use registry::Kind;
 
+/// An exclusive lock held by this run on a lock file of the caller's
+/// choosing (a batch's lock inside its folder), with the rules of every
+/// output lock: it holds the process id and start time, a stale, reused,
+/// empty or garbled lock is taken over, and an interrupt removes it.
+/// Released on drop.
+pub struct HeldLock {
+    _lock: Lock,
+    stale: bool,
+}
+
+impl HeldLock {
+    /// Take the lock file `path`, guarding writes into the folder `dir`
+    /// (named in the message when another live run holds it).
+    pub fn take(path: &Path, dir: &Path) -> Result<HeldLock> {
+        let (lock, stale) = Lock::at(path.to_path_buf(), dir)?;
+        Ok(HeldLock { _lock: lock, stale })
+    }
+
+    /// Whether a stale lock (a dead run's) was taken over.
+    pub fn was_stale(&self) -> bool {
+        self.stale
+    }
+}
+
 /// Whether a folder holds files (or anything at all).
 pub fn is_busy(dir: &Path) -> Result<bool> {
     Ok(fs::read_dir(dir)
@@ -485,6 +509,29 @@ mod tests {
         assert!(out.publish().is_err());
         assert!(!root.join("ok.dxf").exists());
         assert_eq!(fs::read_to_string(root.join("file")).unwrap(), "");
+        let _ = fs::remove_dir_all(&root);
+    }
+
+    #[test]
+    fn a_lock_file_of_the_callers_choosing_follows_the_same_rules() {
+        let root = scratch("held");
+        fs::create_dir_all(&root).unwrap();
+        let path = root.join(".batch.lock");
+        let held = HeldLock::take(&path, &root).unwrap();
+        assert!(!held.was_stale());
+        let text = fs::read_to_string(&path).unwrap();
+        assert!(
+            text.starts_with(&format!("{} ", std::process::id())),
+            "{text}"
+        );
+        assert!(HeldLock::take(&path, &root).is_err(), "held by a live run");
+        drop(held);
+        assert!(!path.exists(), "released on drop");
+        fs::write(&path, format!("{} 1", std::process::id())).unwrap();
+        assert!(
+            HeldLock::take(&path, &root).unwrap().was_stale(),
+            "a reused id"
+        );
         let _ = fs::remove_dir_all(&root);
     }
 
