@@ -594,3 +594,34 @@ fn a_batch_row_folder_that_is_a_link_is_not_followed_by_force() {
     assert_eq!(node(&out.join(&row)), "link");
     let _ = std::fs::remove_dir_all(&base);
 }
+
+#[test]
+fn sigterm_while_a_folder_is_staged_leaves_nothing_behind() {
+    let base = scratch("staging-signal");
+    // 300 people: 601 files staged, so signals land while files are written.
+    for (k, wait_ms) in [60u64, 120, 180, 240, 300, 360, 420, 480]
+        .into_iter()
+        .enumerate()
+    {
+        let dir = base.join(format!("cohort{k}"));
+        let mut child = kinshape(&["example-data", "--cohort", "300", "-o", &s(&dir)])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(wait_ms));
+        let _ = Command::new("kill")
+            .args(["-TERM", &child.id().to_string()])
+            .status();
+        let status = child.wait().unwrap();
+        assert!(leftovers(&base).is_empty(), "{:?}", leftovers(&base));
+        if status.success() {
+            let n = std::fs::read_dir(dir.join("recordings")).unwrap().count();
+            assert_eq!(n, 600, "a finished run's folder is whole");
+        } else {
+            assert_eq!(status.code(), Some(130));
+            assert!(!dir.exists(), "an interrupted run leaves no folder");
+        }
+    }
+    let _ = std::fs::remove_dir_all(&base);
+}
