@@ -1,7 +1,10 @@
 //! Output safety (src/output/) seen from the command line: concurrent runs
 //! into one folder do not mix, an interrupted run leaves nothing behind, a
-//! failed write changes nothing, and no command overwrites a user's files
-//! without `--force`.
+//! failed write changes nothing, no command overwrites a user's files
+//! without `--force`, and nothing planted where outputs go (links, FIFOs,
+//! devices, stale locks, a dead run's staging folders) redirects or
+//! survives a write. Unix only: they plant links and FIFOs and send signals.
+#![cfg(unix)]
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
