@@ -1,4 +1,4 @@
-"""The one exception kinshape raises."""
+"""The exceptions kinshape raises."""
 
 from typing import Optional
 
@@ -9,9 +9,20 @@ class KinshapeError(ValueError):
     ``str(error)`` is the message the command line would print, naming the
     file or argument and the field. Attributes:
 
-    - ``origin``: the file (or argument) the error is about, ``None`` if none;
-    - ``field``: the field path inside it (``"setup.friction.mu_s"``), or ``None``;
+    - ``origin``: the file, argument or call the error is about (``"problem"``,
+      a path, ``"Shape.r"``), ``None`` if none;
+    - ``field``: the field path inside it (``"setup.friction.mu_s"``,
+      ``"theta"``), or ``None``;
     - ``kind``: ``"input"``, ``"io"`` or ``"numerical"`` (an internal failure).
+
+    Examples
+    --------
+    >>> import kinshape
+    >>> try:
+    ...     kinshape.Shape.from_formula("0.1", to=float("nan"))
+    ... except kinshape.KinshapeError as e:
+    ...     print(e.field)
+    to
     """
 
     def __init__(self, message: str, origin: str = "", field: str = "", kind: str = "input"):
@@ -19,3 +30,9 @@ class KinshapeError(ValueError):
         self.origin: Optional[str] = origin or None
         self.field: Optional[str] = field or None
         self.kind: str = kind
+
+
+class KinshapeTypeError(KinshapeError, TypeError):
+    """A value of the wrong type (``None``, a complex number, a string or an
+    object where numbers go): both a :class:`KinshapeError` and a
+    :class:`TypeError`, so either ``except`` catches it."""

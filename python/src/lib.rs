@@ -72,13 +72,61 @@ fn flat_rows(rows: &[Row]) -> Vec<f64> {
     rows.iter().flat_map(|r| r.values()).collect()
 }
 
-/// R, R', R'' and ψ at a set of angles, as NumPy arrays.
-type Evaluated<'py> = (
-    Bound<'py, PyArray1<f64>>,
-    Bound<'py, PyArray1<f64>>,
-    Bound<'py, PyArray1<f64>>,
-    Bound<'py, PyArray1<f64>>,
-);
+/// Most angles one call evaluates (`kinshape.MAX_ANGLES`): 10^7 angles make
+/// an 80 MB result; more are refused before anything is allocated.
+const MAX_ANGLES: usize = 10_000_000;
+
+/// Largest |θ| accepted on a closed shape (its angle wraps), rad: the
+/// command line's `info --at` bound.
+const MAX_CLOSED_ANGLE: f64 = 1000.0;
+
+/// Which value of the shape [`PyShape::evaluate`] returns.
+#[derive(Clone, Copy)]
+enum Quantity {
+    R,
+    Dr,
+    Ddr,
+    Psi,
+}
+
+impl Quantity {
+    fn of(which: &str) -> Option<Quantity> {
+        Some(match which {
+            "r" => Quantity::R,
+            "dr" => Quantity::Dr,
+            "ddr" => Quantity::Ddr,
+            "psi" => Quantity::Psi,
+            _ => return None,
+        })
+    }
+}
+
+/// Whether `theta` is on the shape: inside an open shape's range (it is
+/// never extrapolated), within ±[`MAX_CLOSED_ANGLE`] on a closed one.
+fn angle_error(domain: &kinshape::shape::Domain, theta: f64) -> Option<String> {
+    let on = if !theta.is_finite() {
+        false
+    } else if domain.closed {
+        theta.abs() <= MAX_CLOSED_ANGLE
+    } else {
+        (domain.from..=domain.to).contains(&theta)
+    };
+    if on {
+        return None;
+    }
+    let range = if domain.closed {
+        format!("|θ| ≤ {MAX_CLOSED_ANGLE} rad (the shape is closed)")
+    } else {
+        format!(
+            "an angle on the shape's range [{}, {}] rad (an open shape is not extrapolated)",
+            domain.from, domain.to
+        )
+    };
+    Some(format!(
+        "expected {range}, got {}",
+        kinshape::error::short_number(theta)
+    ))
+}
 
 /// A shape R(θ): a formula, a spline through points, the kinetic-shape
 /// equation, or a shape file.
@@ -91,28 +139,55 @@ struct PyShape {
 
 #[pymethods]
 impl PyShape {
-    /// R, R', R'' (m, m/rad, m/rad²) and ψ (rad) at the angles `theta` (rad).
+    /// One of R, R', R'' (m, m/rad, m/rad²) or ψ (rad) at the angles
+    /// `theta` (rad), as `which` says (`"r"`, `"dr"`, `"ddr"`, `"psi"`).
+    /// `method` names the Python call in errors. Every angle is checked
+    /// before any value is computed: finite, on the shape, at most
+    /// [`MAX_ANGLES`]; a value that is not finite (a pole) is refused too.
     fn evaluate<'py>(
         &self,
         py: Python<'py>,
         theta: PyReadonlyArray1<'py, f64>,
-    ) -> PyResult<Evaluated<'py>> {
-        let theta = theta.as_slice()?.to_vec();
-        let mut out = [Vec::new(), Vec::new(), Vec::new(), Vec::new()];
-        for t in theta {
-            let r = Shape::<f64>::radius(&self.shape, t);
-            out[0].push(r.r);
-            out[1].push(r.dr);
-            out[2].push(r.ddr);
-            out[3].push(kinshape::geometry::psi(&r));
-        }
-        let [r, dr, ddr, psi] = out;
-        Ok((
-            PyArray1::from_vec(py, r),
-            PyArray1::from_vec(py, dr),
-            PyArray1::from_vec(py, ddr),
-            PyArray1::from_vec(py, psi),
-        ))
+        which: &str,
+        method: &str,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let refuse = |message: String| Error::input(method, "theta", message);
+        let quantity = Quantity::of(which)
+            .ok_or_else(|| raise(py, refuse(format!("unknown quantity {which:?}"))))?;
+        let theta = theta.as_slice()?;
+        let shape = &self.shape;
+        let out = detached(py, move || {
+            if theta.len() > MAX_ANGLES {
+                return Err(refuse(format!(
+                    "expected at most {MAX_ANGLES} angles in one call, got {}; evaluate in chunks",
+                    theta.len()
+                )));
+            }
+            let domain = Shape::<f64>::domain(shape);
+            for (i, &t) in theta.iter().enumerate() {
+                if let Some(message) = angle_error(&domain, t) {
+                    return Err(refuse(format!("{message} (at index {i})")));
+                }
+            }
+            let mut out = Vec::with_capacity(theta.len());
+            for (i, &t) in theta.iter().enumerate() {
+                let r = Shape::<f64>::radius(shape, t);
+                let value = match quantity {
+                    Quantity::R => r.r,
+                    Quantity::Dr => r.dr,
+                    Quantity::Ddr => r.ddr,
+                    Quantity::Psi => kinshape::geometry::psi(&r),
+                };
+                if !value.is_finite() {
+                    return Err(refuse(format!(
+                        "{which} is not finite at θ = {t} rad (index {i}: a kink or a pole of the shape); choose another angle"
+                    )));
+                }
+                out.push(value);
+            }
+            Ok(out)
+        })?;
+        Ok(PyArray1::from_vec(py, out))
     }
 
     /// (from, to, closed): the angular range in rad and whether it closes.
@@ -151,6 +226,7 @@ impl PyShape {
     fn save(&self, py: Python<'_>, path: PathBuf, name: Option<String>) -> PyResult<()> {
         let text = self.file_json(py, name)?;
         detached(py, move || {
+            refuse_special(&path)?;
             let mut out = Output::files();
             out.add(&path, text);
             out.publish()
@@ -185,6 +261,9 @@ impl PyShape {
                 thickness,
                 label,
             };
+            for path in [&dxf, &svg, &stl, &csv].into_iter().flatten() {
+                refuse_special(path)?;
+            }
             let paths = ExportPaths { dxf, svg, stl, csv };
             let (output, cut) =
                 export_files(&shape, &settings, &paths).map_err(|e| e.within("export", ""))?;
@@ -261,6 +340,7 @@ fn simulate<'py>(
         let problem = problem_from(&problem_json, &base, &origin)?;
         let out = run(&problem, model.as_deref())?;
         if let Some(path) = report {
+            refuse_special(&path)?;
             let load = kinshape::report::write::ReactionLoad::of(
                 &problem.setup.fv,
                 problem.theta0,
@@ -288,10 +368,53 @@ fn publish_one(files: &mut Output, name: &str, path: &Path) -> kinshape::Result<
     out.publish()
 }
 
+/// The text of a JSON file (a problem), read as the command line reads one
+/// (a regular file within the size cap) and checked to be JSON, so syntax
+/// errors carry the file, line and column.
+#[pyfunction]
+fn read_json(py: Python<'_>, path: PathBuf) -> PyResult<String> {
+    detached(py, move || {
+        let text = kinshape::io::read_text(&path)?;
+        kinshape::io::parse_json::<serde_json::Value>(&text, &path.display().to_string())?;
+        Ok(text)
+    })
+}
+
+/// Refuse an output path that exists and is neither a regular file nor a
+/// symbolic link (a device, FIFO or socket would be renamed over). The
+/// library's writer enforces this when it publishes; checking here too
+/// names the path before any work.
+fn refuse_special(path: &Path) -> kinshape::Result<()> {
+    match std::fs::symlink_metadata(path) {
+        Ok(m) if !(m.is_file() || m.is_symlink() || m.is_dir()) => Err(Error::input(
+            path.display().to_string(),
+            "",
+            "exists and is not a regular file (a device, FIFO or socket); choose another path (nothing was written)",
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// Write `bytes` to `path` through the library's output writer (whole or
+/// not at all, the same rules for existing files and folders as the
+/// command line's).
+#[pyfunction]
+fn write_file(py: Python<'_>, path: PathBuf, bytes: Vec<u8>) -> PyResult<()> {
+    detached(py, move || {
+        refuse_special(&path)?;
+        let mut out = Output::files();
+        out.add(&path, bytes);
+        out.publish()
+    })
+}
+
 /// Watches a design from Python: calls `on_iteration(dict)` and checks for
 /// Ctrl-C (KeyboardInterrupt) between iterations, holding the GIL only then.
 struct PythonObserver {
     callback: Option<Py<PyAny>>,
+    /// The unit the callback's `rms` is given in and its factor from the
+    /// targets' SI unit: what the command line prints (mm for m, …).
+    rms_unit: (&'static str, f64),
     failure: Option<PyErr>,
     stop: AtomicBool,
 }
@@ -304,7 +427,9 @@ impl Observer for PythonObserver {
                 let filled = (|| -> PyResult<()> {
                     info.set_item("iteration", it.iteration)?;
                     info.set_item("objective", it.objective)?;
-                    info.set_item("rms", it.rms)?;
+                    info.set_item("rms", it.rms * self.rms_unit.1)?;
+                    info.set_item("rms_unit", self.rms_unit.0)?;
+                    info.set_item("trials", it.trials)?;
                     info.set_item("step", it.step)?;
                     info.set_item("damping", it.damping)?;
                     info.set_item("violation", it.violation)?;
@@ -348,6 +473,7 @@ fn design<'py>(
 ) -> PyResult<(String, PyShape, String, Bound<'py, PyArray1<f64>>, Vec<u8>)> {
     let mut observer = PythonObserver {
         callback: on_iteration,
+        rms_unit: ("weighted", 1.0),
         failure: None,
         stop: AtomicBool::new(false),
     };
@@ -356,6 +482,7 @@ fn design<'py>(
         let spec: ProblemSpec = kinshape::io::parse_json(&problem_json, &origin)?;
         let (problem, design) = Problem::with_design(spec, Path::new(&base), &origin)?;
         let prepared = prepare(&problem, design, &origin)?;
+        observer_ref.rms_unit = display_unit(prepared.design.error_unit());
         let outcome = solve_prepared(&prepared, ObserverRef(observer_ref))?;
         let design = &prepared.design;
         let mut files = Output::files();
@@ -384,6 +511,19 @@ fn design<'py>(
         PyArray1::from_vec(py, rows),
         html,
     ))
+}
+
+/// The unit the command line prints an RMS error in (`describe_error`), and
+/// its factor from the SI unit `unit`: mm for m, mm/s, mm/s², mrad for rad;
+/// other units (rad/s, Fr/Fv, weighted) as they are.
+fn display_unit(unit: &'static str) -> (&'static str, f64) {
+    match unit {
+        "m" => ("mm", 1e3),
+        "m/s" => ("mm/s", 1e3),
+        "m/s²" => ("mm/s²", 1e3),
+        "rad" => ("mrad", 1e3),
+        other => (other, 1.0),
+    }
 }
 
 /// Forwards to a borrowed observer (the solve takes its observer by value).
@@ -438,5 +578,7 @@ fn _kinshape(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(design, m)?)?;
     m.add_function(wrap_pyfunction!(fit, m)?)?;
+    m.add_function(wrap_pyfunction!(write_file, m)?)?;
+    m.add_function(wrap_pyfunction!(read_json, m)?)?;
     Ok(())
 }
