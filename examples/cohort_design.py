@@ -16,14 +16,20 @@ import json
 import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+from typing import Any, Dict, List, Sequence, Tuple
 
 import kinshape
 
 ROOT = Path(__file__).resolve().parents[1]
-TEMPLATE = json.loads((ROOT / "problems" / "gems_default.json").read_text())
+TEMPLATE: Dict[str, Any] = json.loads((ROOT / "problems" / "gems_default.json").read_text())
 
-#: (id, side, body mass kg, target belt speed m/s): an asymmetric target is one column.
-COHORT = [
+#: One cohort row: (id, side, body mass kg, target belt speed m/s).
+Row = Tuple[str, str, float, float]
+#: One designed wheel: (id-side, R at the spline's knots in m, RMS error in mm, converged).
+Wheel = Tuple[str, List[float], float, bool]
+
+#: An asymmetric target is one column.
+COHORT: List[Row] = [
     ("p01", "left", 62.0, 0.25),
     ("p01", "right", 62.0, 0.20),
     ("p02", "left", 75.0, 0.25),
@@ -35,9 +41,11 @@ COHORT = [
 ]
 
 
-def problem_for(person, side, mass_kg, speed):
-    """The template problem for one person and side (SI units)."""
-    p = json.loads(json.dumps(TEMPLATE))
+def problem_for(person: str, side: str, mass_kg: float, speed: float) -> Dict[str, Any]:
+    """The template problem for one person and side (SI units); its relative
+    file names resolve against the problems folder (``base``)."""
+    p: Dict[str, Any] = json.loads(json.dumps(TEMPLATE))
+    p["base"] = str(ROOT / "problems")
     p["name"] = f"{person}-{side}"
     # The stance load scales with body weight (the template is 75 kg).
     p["setup"]["fv"] = f"{mass_kg / 75.0}*({TEMPLATE['setup']['fv']})"
@@ -46,25 +54,28 @@ def problem_for(person, side, mass_kg, speed):
     return p
 
 
-def design_row(row):
-    """Design one row: (id-side, designed ln R knots, RMS error in mm, converged)."""
+def design_row(row: Row) -> Wheel:
+    """Design one row: (id-side, R at the knots in m, RMS error in mm, converged)."""
     person, side, mass_kg, speed = row
     result = kinshape.design(problem_for(person, side, mass_kg, speed))
-    knots = result.shape.to_dict()["definition"]["spline"]["r"]
-    return f"{person}-{side}", knots, 1000.0 * result.rms_error, result.converged
+    # result.rms_error is in the targets' SI unit (rms_unit "m" for these x targets).
+    return f"{person}-{side}", result.x.tolist(), 1000.0 * result.rms_error, result.success
 
 
-def with_threads(rows, workers=2):
+def with_threads(rows: Sequence[Row], workers: int = 2) -> List[Wheel]:
+    """Every row designed on a thread pool (kinshape releases the GIL)."""
     with ThreadPoolExecutor(max_workers=workers) as pool:
         return list(pool.map(design_row, rows))
 
 
-def with_dask(rows, client):
+def with_dask(rows: Sequence[Row], client: Any) -> List[Wheel]:
+    """Every row designed on a Dask cluster through ``client``."""
     futures = client.map(design_row, rows, pure=False)
-    return client.gather(futures)
+    wheels: List[Wheel] = client.gather(futures)
+    return wheels
 
 
-def main():
+def main() -> None:
     serial = [design_row(r) for r in COHORT]
     threaded = with_threads(COHORT)
     assert [s[1] for s in serial] == [t[1] for t in threaded]

@@ -344,12 +344,24 @@ def _profile(value: Any, field: str) -> Any:
 # Results
 
 
+def _short_repr(maxlevel: int, limit: int, items: int) -> reprlib.Repr:
+    r = reprlib.Repr()
+    r.maxlevel, r.maxstring, r.maxother = maxlevel, limit, limit
+    r.maxlist = r.maxtuple = r.maxdict = items
+    return r
+
+
+_BRIEF_DICT = _short_repr(1, 40, 4)
+_BRIEF_OTHER = _short_repr(2, 80, 6)
+
+
 def _brief(value: Any) -> str:
+    """A value as an OptimizeResult line shows it: arrays and dicts shortened."""
     if isinstance(value, np.ndarray):
         return np.array2string(value, threshold=8, edgeitems=3, precision=4, separator=" ")
     if isinstance(value, dict):
-        return reprlib.Repr(maxdict=4, maxlevel=1, maxstring=40, maxother=40).repr(value)
-    return reprlib.Repr(maxlist=6, maxlevel=2, maxstring=80, maxother=80).repr(value)
+        return _BRIEF_DICT.repr(value)
+    return _BRIEF_OTHER.repr(value)
 
 
 class OptimizeResult(Dict[str, Any]):
@@ -963,9 +975,10 @@ class FitResult(OptimizeResult):
         Iterations.
     uncertainty : str or None
         ``None``, or why the standard errors, ``identified`` and the
-        correlations are not given: the residuals are all zero (the model
-        reproduces the measurement exactly), so there is no scatter to
-        estimate them from.
+        correlations are not given (``None``): the residuals are at
+        round-off, below 10^-12 of the data's RMS (the model reproduces the
+        measurement exactly, as at a synthetic run's own parameters), so
+        there is no scatter to estimate them from.
     params : dict
         ``{name: {"value", "std", "identified"}}``.
     rms_residual, converged, stop_reason, iterations, samples, singular_values, correlation, order
@@ -1014,9 +1027,9 @@ class FitResult(OptimizeResult):
         self.std = np.array([report["params"][n]["std"] for n in order], dtype=float)
         if perfect:
             why = (
-                "the residuals are all zero (the model reproduces the measurement exactly): "
-                "with no scatter, standard errors, identification and correlations cannot be "
-                "estimated; fit noisy data or start away from a perfect fit"
+                f"the model reproduces the measurement to round-off (RMS residual {rms:.3g} against "
+                f"{scale:.3g} for the data): with no scatter, standard errors, identification and "
+                "correlations cannot be estimated; fit measured (noisy) data"
             )
             self.uncertainty = why
             message = f"{message}; {why}"
@@ -1060,8 +1073,8 @@ def simulate(problem: ProblemLike, model: Optional[str] = None) -> Run:
     Examples
     --------
     >>> run = kinshape.simulate("problems/paper_ks1.json", model="paper")
-    >>> round(run.t[-1], 3) == round(run.summary["t_end"], 3)
-    True
+    >>> bool(run.t[-1] == run.summary["t_end"]), run.summary["model"]
+    (True, 'paper')
     """
     text, base, origin = _problem(problem)
     if model is not None and not isinstance(model, str):
@@ -1166,8 +1179,9 @@ def fit(
     >>> p = kinshape.load_problem("problems/paper_ks1.json")
     >>> p["model"] = "exact"
     >>> truth = kinshape.simulate(p)
+    >>> measured = truth.x + 1e-4 * np.sin(37 * truth.t)       # 0.1 mm of "noise"
     >>> p["setup"]["friction"]["mu_k"] = 0.2
-    >>> result = kinshape.fit(p, truth.t, truth.x, params=["mu_k"])
+    >>> result = kinshape.fit(p, truth.t, measured, params=["mu_k"])
     >>> round(float(result.x[0]), 4), result["params"]["mu_k"]["identified"]
     (0.125, True)
     """

@@ -46,7 +46,7 @@ def test_shapes_match_closed_forms():
     assert ks2.r(theta).shape == (3, 3)
     np.testing.assert_allclose(ks2.r(theta), expect, rtol=1e-14)
     np.testing.assert_allclose(ks2.dr(theta), expect * 0.71 * np.sin(theta), rtol=1e-12, atol=1e-15)
-    # ψ = atan2(R, −R'): π/2 where R' = 0.
+    # ψ = atan2(R, R'): π/2 where R' = 0.
     assert ks2.psi(0.0) == pytest.approx(math.pi / 2)
     assert isinstance(ks2.r(1.0), float)
     # A log spiral from the KS equation: R = r0 exp(θ Fr/Fv) (eq 36).
@@ -111,7 +111,8 @@ def test_design_equals_the_command_line(tmp_path):
     knots = result.shape.to_dict()["definition"]["spline"]["r"]
     np.testing.assert_allclose(knots, expected, rtol=1e-12)
     assert result.converged and result.summary["rms_unit"] == "m"
-    assert len(seen) == result.summary["iterations"] and seen[-1]["rms"] == pytest.approx(result.rms_error)
+    # The callback's rms is in mm, as the command line prints it.
+    assert len(seen) == result.summary["iterations"] and seen[-1]["rms"] == pytest.approx(1000 * result.rms_error)
     assert len(result.run) > 10
 
 
@@ -214,7 +215,9 @@ def test_export_and_report_write_files(tmp_path):
 
 
 def test_the_readme_python_examples_run(tmp_path, monkeypatch):
-    """Every ```python block of README.md runs as written, from the repository root."""
+    """Every ```python block of README.md runs as written, from the repository
+    root, as a script would (``__name__ == "__main__"``); the Dask block is
+    run as a real script by test_scipy_habits.py (its workers re-import it)."""
     text = (ROOT / "README.md").read_text()
     blocks = []
     inside = None
@@ -233,5 +236,11 @@ def test_the_readme_python_examples_run(tmp_path, monkeypatch):
     shutil.copytree(PROBLEMS, tmp_path / "problems")
     shutil.copytree(ROOT / "examples", tmp_path / "examples")
     monkeypatch.chdir(tmp_path)
+    ran = 0
     for code in blocks:
-        exec(compile(code, "README.md", "exec"), {"__name__": "readme"})
+        if "LocalCluster" in code:
+            continue
+        exec(compile(code, "README.md", "exec"), {"__name__": "__main__"})
+        ran += 1
+    assert ran >= 1
+    assert (tmp_path / "wheel.dxf").exists() and (tmp_path / "report.html").exists()
