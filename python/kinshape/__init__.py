@@ -603,6 +603,21 @@ class Shape:
     def to_dict(self, name: Optional[str] = None) -> Dict[str, Any]:
         """The shape file as a dict: format, range, definition, 721 samples.
 
+        Parameters
+        ----------
+        name : str, optional
+            The name recorded in it (default: the shape's own, if any).
+
+        Returns
+        -------
+        dict
+            What :meth:`save` writes, parsed.
+
+        Raises
+        ------
+        KinshapeError
+            The shape cannot be sampled (an internal failure).
+
         Examples
         --------
         >>> sorted(kinshape.Shape.from_formula("0.05").to_dict())[:3]
@@ -668,7 +683,22 @@ class Shape:
     @overload
     def dr(self, theta: ArrayLike) -> FloatArray: ...
     def dr(self, theta: Any) -> Any:
-        """dR/dθ in m/rad, at angles as for :meth:`r`.
+        """dR/dθ in m/rad.
+
+        Parameters
+        ----------
+        theta : float or array_like
+            Angles in rad, as for :meth:`r`.
+
+        Returns
+        -------
+        float or numpy.ndarray
+            A float for a number, else an array of ``theta``'s shape.
+
+        Raises
+        ------
+        KinshapeError, KinshapeTypeError
+            As for :meth:`r`.
 
         Examples
         --------
@@ -684,7 +714,22 @@ class Shape:
     @overload
     def ddr(self, theta: ArrayLike) -> FloatArray: ...
     def ddr(self, theta: Any) -> Any:
-        """d²R/dθ² in m/rad², at angles as for :meth:`r`.
+        """d²R/dθ² in m/rad².
+
+        Parameters
+        ----------
+        theta : float or array_like
+            Angles in rad, as for :meth:`r`.
+
+        Returns
+        -------
+        float or numpy.ndarray
+            A float for a number, else an array of ``theta``'s shape.
+
+        Raises
+        ------
+        KinshapeError, KinshapeTypeError
+            As for :meth:`r`.
 
         Examples
         --------
@@ -700,7 +745,21 @@ class Shape:
     def psi(self, theta: Any) -> Any:
         """The polar tangential angle ψ = atan2(R, R′) in rad, in (0, π)
         (eq 11): the angle between the radius and the tangent; π/2 where R′ = 0.
-        Angles as for :meth:`r`.
+
+        Parameters
+        ----------
+        theta : float or array_like
+            Angles in rad, as for :meth:`r`.
+
+        Returns
+        -------
+        float or numpy.ndarray
+            A float for a number, else an array of ``theta``'s shape.
+
+        Raises
+        ------
+        KinshapeError, KinshapeTypeError
+            As for :meth:`r`.
 
         Examples
         --------
@@ -852,7 +911,24 @@ class Run:
         return int(self._table.shape[0])
 
     def to_pandas(self) -> Any:
-        """The trajectory as a pandas DataFrame indexed by t (needs pandas)."""
+        """The trajectory as a pandas DataFrame.
+
+        Returns
+        -------
+        pandas.DataFrame
+            One column per entry of :data:`COLUMNS` but ``t``, indexed by ``t`` (s).
+
+        Raises
+        ------
+        ImportError
+            pandas is not installed.
+
+        Examples
+        --------
+        >>> frame = kinshape.simulate("problems/paper_ks1.json").to_pandas()
+        >>> frame.index.name, list(frame.columns[:3])
+        ('t', ['theta', 'x', 'v'])
+        """
         try:
             import pandas as pd
         except ImportError as e:  # pragma: no cover - depends on the machine
@@ -1205,7 +1281,38 @@ def fit(
 
 
 def export(shape: Shape, **settings: Any) -> int:
-    """``shape.export(**settings)``: DXF/SVG/STL/CSV files in mm (see :meth:`Shape.export`)."""
+    """Files for making a shape: ``shape.export(**settings)``.
+
+    Parameters
+    ----------
+    shape : Shape
+    **settings
+        ``dxf``, ``svg``, ``stl``, ``csv`` (paths), ``kerf``,
+        ``axle_diameter``, ``tolerance``, ``thickness`` (mm), ``label``: see
+        :meth:`Shape.export`.
+
+    Returns
+    -------
+    int
+        The outline's vertex count.
+
+    Raises
+    ------
+    KinshapeError
+        As :meth:`Shape.export`.
+    KinshapeTypeError
+        ``shape`` is not a :class:`Shape`.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> folder = tempfile.mkdtemp()
+    >>> disc = kinshape.Shape.from_formula("0.05")
+    >>> kinshape.export(disc, csv=os.path.join(folder, "disc.csv"), tolerance=0.05) > 20
+    True
+    """
+    if not isinstance(shape, Shape):
+        raise _refuse_type("export", "shape", f"expected a kinshape.Shape, got {_type_name(shape)}")
     return shape.export(**settings)
 
 

@@ -196,22 +196,27 @@ def test_callback_rms_is_in_mm_as_the_command_line_prints(tmp_path):
 
 PUBLIC = [
     kinshape.Shape.from_formula, kinshape.Shape.from_spline, kinshape.Shape.from_ks,
-    kinshape.Shape.load, kinshape.Shape.save, kinshape.Shape.r, kinshape.Shape.properties,
-    kinshape.Shape.export, kinshape.simulate, kinshape.design, kinshape.fit, kinshape.report,
-    kinshape.load_problem,
+    kinshape.Shape.load, kinshape.Shape.save, kinshape.Shape.to_dict, kinshape.Shape.r,
+    kinshape.Shape.dr, kinshape.Shape.ddr, kinshape.Shape.psi, kinshape.Shape.properties,
+    kinshape.Shape.export, kinshape.Run.to_pandas, kinshape.simulate, kinshape.design,
+    kinshape.fit, kinshape.export, kinshape.report, kinshape.load_problem,
 ]
+#: Calls that return nothing have no Returns section; to_pandas takes no arguments.
+NO_RETURNS = {"Shape.save", "report"}
+NO_PARAMETERS = {"Run.to_pandas"}
 
 
 @pytest.mark.parametrize("func", PUBLIC, ids=lambda f: f.__qualname__)
 def test_public_calls_have_numpydoc_sections_and_an_example(func):
     doc = func.__doc__ or ""
+    name = func.__qualname__
     for section in ("Parameters", "Returns", "Raises", "Examples"):
-        if section in ("Parameters",) and func.__qualname__ in ("Shape.r",):
-            pass
-        if section == "Returns" and func.__qualname__ in ("Shape.save", "report"):
+        if (section == "Returns" and name in NO_RETURNS) or (section == "Parameters" and name in NO_PARAMETERS):
             continue
-        assert re.search(rf"^\s*{section}\n\s*-{{3,}}", doc, re.M), f"{func.__qualname__}: no {section}"
+        assert re.search(rf"^\s*{section}\n\s*-{{3,}}", doc, re.M), f"{name}: no {section}"
     assert ">>>" in doc
+    for cls in (kinshape.Design, kinshape.FitResult, kinshape.OptimizeResult, kinshape.Shape, kinshape.Run):
+        assert ">>>" in (cls.__doc__ or ""), cls
 
 
 def test_the_docstring_examples_run(monkeypatch):
