@@ -352,7 +352,7 @@ def _short_repr(maxlevel: int, limit: int, items: int) -> reprlib.Repr:
 
 
 _BRIEF_DICT = _short_repr(1, 40, 4)
-_BRIEF_OTHER = _short_repr(2, 80, 6)
+_BRIEF_OTHER = _short_repr(2, 160, 6)
 
 
 def _brief(value: Any) -> str:
@@ -361,6 +361,8 @@ def _brief(value: Any) -> str:
         return np.array2string(value, threshold=8, edgeitems=3, precision=4, separator=" ")
     if isinstance(value, dict):
         return _BRIEF_DICT.repr(value)
+    if isinstance(value, str):
+        return value
     return _BRIEF_OTHER.repr(value)
 
 
