@@ -224,7 +224,8 @@ def test_the_docstring_examples_run(monkeypatch):
     finder = doctest.DocTestFinder()
     runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
     globs = {"kinshape": kinshape, "np": np, "os": os, "math": math}
-    tests = finder.find(kinshape, "kinshape", globs=globs) + finder.find(kinshape.errors, "kinshape.errors", globs=globs)
+    modules = [kinshape, kinshape.errors, kinshape._checks, kinshape._shape, kinshape._results]
+    tests = [t for m in modules for t in finder.find(m, m.__name__, globs=globs)]
     examples = sum(len(t.examples) for t in tests)
     assert examples >= 40, examples
     for t in tests:

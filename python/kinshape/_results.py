@@ -1,0 +1,331 @@
+"""What the calls return: a simulated :class:`Run`, and the solvers'
+results with SciPy's ``OptimizeResult`` habits (:class:`Design`,
+:class:`FitResult`)."""
+
+from __future__ import annotations
+
+import json
+import reprlib
+from typing import Any, Dict, List, Mapping, Optional, Tuple
+
+import numpy as np
+
+from . import _kinshape as _native
+from ._checks import FloatArray
+from ._shape import Shape
+
+def _short_repr(maxlevel: int, limit: int, items: int) -> reprlib.Repr:
+    r = reprlib.Repr()
+    r.maxlevel, r.maxstring, r.maxother = maxlevel, limit, limit
+    r.maxlist = r.maxtuple = r.maxdict = items
+    return r
+
+
+_BRIEF_DICT = _short_repr(1, 40, 4)
+_BRIEF_OTHER = _short_repr(2, 160, 6)
+
+
+def _brief(value: Any) -> str:
+    """A value as an OptimizeResult line shows it: arrays and dicts shortened."""
+    if isinstance(value, np.ndarray):
+        return np.array2string(value, threshold=8, edgeitems=3, precision=4, separator=" ")
+    if isinstance(value, dict):
+        return _BRIEF_DICT.repr(value)
+    if isinstance(value, str):
+        return value
+    return _BRIEF_OTHER.repr(value)
+
+
+class OptimizeResult(Dict[str, Any]):
+    """A solver's result, with SciPy's ``OptimizeResult`` habits: a dict
+    whose keys are also attributes (``result.x`` is ``result["x"]``),
+    printed one key a line.
+
+    Examples
+    --------
+    >>> r = kinshape.OptimizeResult(x=np.array([1.0, 2.0]), success=True)
+    >>> r.success, float(r["x"][1])
+    (True, 2.0)
+    >>> print(r)
+          x: [1. 2.]
+    success: True
+    """
+
+    def __getattr__(self, name: str) -> Any:
+        try:
+            return self[name]
+        except KeyError as e:
+            raise AttributeError(name) from e
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        self[name] = value
+
+    def __delattr__(self, name: str) -> None:
+        del self[name]
+
+    def __dir__(self) -> List[str]:
+        return list(self.keys())
+
+    def __repr__(self) -> str:
+        if not self:
+            return f"{type(self).__name__}()"
+        width = max(map(len, self.keys()))
+        lines = []
+        for k, v in self.items():
+            text = _brief(v).replace("\n", "\n" + " " * (width + 2))
+            lines.append(f"{k.rjust(width)}: {text}")
+        return "\n".join(lines)
+
+    __str__ = __repr__
+
+
+class Run:
+    """A simulated run: one NumPy array per column (see :data:`COLUMNS` for
+    units) and ``summary``, the dict ``kinshape simulate`` writes as
+    summary.json.
+
+    Examples
+    --------
+    >>> run = kinshape.simulate("problems/paper_ks1.json")
+    >>> run.columns == list(kinshape.COLUMNS)
+    True
+    >>> bool(run.to_pandas()["x"].iloc[-1] == run.x[-1])
+    True
+    """
+
+    t: FloatArray
+    theta: FloatArray
+    x: FloatArray
+    v: FloatArray
+    a: FloatArray
+    a_eq22: FloatArray
+    phi: FloatArray
+    omega: FloatArray
+    rate: FloatArray
+    kinetic: FloatArray
+    potential: FloatArray
+    work_applied: FloatArray
+    work_friction: FloatArray
+    energy_balance: FloatArray
+
+    def __init__(self, summary_json: str, flat: FloatArray, source: Optional[Tuple[str, str, str, Optional[str]]] = None):
+        names = _native.columns()
+        table = np.asarray(flat, dtype=float).reshape(-1, len(names))
+        self.summary: Dict[str, Any] = json.loads(summary_json)
+        self.columns: List[str] = list(names)
+        self._table = table
+        self._source = source
+        for i, name in enumerate(names):
+            setattr(self, name, table[:, i])
+
+    def __len__(self) -> int:
+        return int(self._table.shape[0])
+
+    def to_pandas(self) -> Any:
+        """The trajectory as a pandas DataFrame.
+
+        Returns
+        -------
+        pandas.DataFrame
+            One column per entry of :data:`COLUMNS` but ``t``, indexed by ``t`` (s).
+
+        Raises
+        ------
+        ImportError
+            pandas is not installed.
+
+        Examples
+        --------
+        >>> frame = kinshape.simulate("problems/paper_ks1.json").to_pandas()
+        >>> frame.index.name, list(frame.columns[:3])
+        ('t', ['theta', 'x', 'v'])
+        """
+        try:
+            import pandas as pd
+        except ImportError as e:  # pragma: no cover - depends on the machine
+            raise ImportError("Run.to_pandas needs pandas: pip install pandas") from e
+        return pd.DataFrame(self._table, columns=self.columns).set_index("t")
+
+    def __repr__(self) -> str:
+        s = self.summary
+        return f"<kinshape.Run {s.get('name')!r}: {len(self)} samples, x_end {s.get('x_end', float('nan')):.4f} m, {s.get('stop_detail')}>"
+
+
+def _stop(summary: Mapping[str, Any]) -> Tuple[str, str]:
+    """(stop code, stop message) of a design summary."""
+    code = summary.get("stop_code", summary.get("stop", ""))
+    message = summary.get("stop_message", summary.get("stop_reason", ""))
+    return str(code), str(message)
+
+
+class Design(OptimizeResult):
+    """A design's result, like SciPy's ``OptimizeResult``.
+
+    Attributes (also keys)
+    ----------------------
+    x : numpy.ndarray
+        The designed spline's knot radii R in m (``shape.json``'s
+        ``definition.spline.r``), at the angles ``knots_theta`` (rad).
+    knots_theta : numpy.ndarray
+        The knots' angles, rad.
+    success : bool
+        Converged: target reached or first-order stationary, constraints met.
+    status : str
+        The stop code (``target_reached``, ``stationary``, ``max_iterations``, …).
+    message : str
+        Why the solver stopped, in words.
+    fun : float
+        ½‖r‖² at the result, the objective minimised (residuals in their
+        targets' SI units times their weights).
+    nit, nfev, njev : int
+        Iterations, forward simulations, Jacobian evaluations.
+    rms_error : float
+        RMS target error, in ``rms_unit`` (SI: m for x targets).
+    rms_unit : str
+    converged : bool
+        The same as ``success``.
+    shape : Shape
+        The designed shape.
+    run : Run
+        The designed shape simulated.
+    summary : dict
+        Everything ``kinshape design`` writes as summary.json.
+
+    Examples
+    --------
+    >>> result = kinshape.design("problems/bench_recover_ks2.json")
+    >>> result.success, result.status, result.nit == result.summary["iterations"]
+    (True, 'target_reached', True)
+    >>> result.x.shape
+    (16,)
+    """
+
+    x: FloatArray
+    knots_theta: FloatArray
+    success: bool
+    status: str
+    message: str
+    fun: float
+    nit: int
+    nfev: int
+    njev: int
+    rms_error: float
+    rms_unit: str
+    converged: bool
+    shape: Shape
+    run: Run
+    summary: Dict[str, Any]
+
+    def __init__(self, summary_json: str, shape: Any, run_summary: str, flat: FloatArray, html: bytes):
+        super().__init__()
+        summary: Dict[str, Any] = json.loads(summary_json)
+        designed = Shape(shape)
+        spline = designed.to_dict().get("definition", {}).get("spline", {})
+        code, message = _stop(summary)
+        self.message = message
+        self.success = bool(summary["converged"])
+        self.status = code
+        self.fun = float(summary["objective_final"])
+        self.x = np.asarray(spline.get("r", []), dtype=float)
+        self.knots_theta = np.asarray(spline.get("theta", []), dtype=float)
+        self.nit = int(summary["iterations"])
+        self.nfev = int(summary["forward_sims"])
+        self.njev = int(summary["jacobians"])
+        self.rms_error = float(summary["rms_error"])
+        self.rms_unit = str(summary["rms_unit"])
+        self.converged = self.success
+        self.shape = designed
+        self.run = Run(run_summary, flat)
+        self.summary = summary
+        object.__setattr__(self, "_html", bytes(html))
+
+
+class FitResult(OptimizeResult):
+    """A fit's result, like SciPy's ``OptimizeResult``; the keys of
+    ``kinshape fit --json`` are kept (``result["params"]["mu_k"]["value"]``).
+
+    Attributes (also keys)
+    ----------------------
+    x : numpy.ndarray
+        The fitted values, in the order of ``order`` (each in its unit).
+    std : numpy.ndarray or None
+        Their standard errors; ``None`` when they cannot be estimated (see
+        ``uncertainty``).
+    success : bool
+        Converged.
+    message : str
+        Why the solver stopped, and, at a perfect fit, why there are no
+        standard errors.
+    fun : float
+        ½ Σ r², the objective minimised (residuals in the channel's unit).
+    nit : int
+        Iterations.
+    uncertainty : str or None
+        ``None``, or why the standard errors, ``identified`` and the
+        correlations are not given (``None``): the residuals are at
+        round-off, below 10^-12 of the data's RMS (the model reproduces the
+        measurement exactly, as at a synthetic run's own parameters), so
+        there is no scatter to estimate them from.
+    params : dict
+        ``{name: {"value", "std", "identified"}}``.
+    rms_residual, converged, stop_reason, iterations, samples, singular_values, correlation, order
+        As ``kinshape fit --json`` prints them.
+    summary : dict
+        That report, unchanged.
+
+    Examples
+    --------
+    >>> p = kinshape.load_problem("problems/paper_ks1.json")
+    >>> truth = kinshape.simulate(p)
+    >>> at_truth = kinshape.fit(p, truth.t, truth.x, params=["mu_k"])
+    >>> at_truth.std is None, at_truth.params["mu_k"]["identified"]
+    (True, None)
+    """
+
+    x: FloatArray
+    std: Optional[FloatArray]
+    success: bool
+    message: str
+    fun: float
+    nit: int
+    uncertainty: Optional[str]
+    params: Dict[str, Dict[str, Any]]
+    rms_residual: float
+    converged: bool
+    stop_reason: str
+    iterations: int
+    samples: int
+    singular_values: List[float]
+    correlation: Optional[List[List[float]]]
+    order: List[str]
+    summary: Dict[str, Any]
+
+    def __init__(self, report: Dict[str, Any], measured: FloatArray):
+        super().__init__()
+        summary = json.loads(json.dumps(report))
+        self.update(report)
+        order: List[str] = list(report["order"])
+        rms = float(report["rms_residual"])
+        scale = float(np.sqrt(np.mean(measured**2))) if measured.size else 0.0
+        perfect = rms <= 1e-12 * scale
+        message = str(report["stop_reason"])
+        self.uncertainty = None
+        self.x = np.array([report["params"][n]["value"] for n in order], dtype=float)
+        self.std = np.array([report["params"][n]["std"] for n in order], dtype=float)
+        if perfect:
+            why = (
+                f"the model reproduces the measurement to round-off (RMS residual {rms:.3g} against "
+                f"{scale:.3g} for the data): with no scatter, standard errors, identification and "
+                "correlations cannot be estimated; fit measured (noisy) data"
+            )
+            self.uncertainty = why
+            message = f"{message}; {why}"
+            self.std = None
+            self.correlation = None
+            for n in order:
+                self.params[n] = {**self.params[n], "std": None, "identified": None, "reason": why}
+        self.success = bool(report["converged"])
+        self.message = message
+        self.fun = 0.5 * float(report["samples"]) * rms * rms
+        self.nit = int(report["iterations"])
+        self.summary = summary
