@@ -72,7 +72,8 @@ fn flat_rows(rows: &[Row]) -> Vec<f64> {
     rows.iter().flat_map(|r| r.values()).collect()
 }
 
-/// Most angles one call evaluates (`kinshape.MAX_ANGLES`): 10^7 angles make
+/// Most angles one call evaluates (`kinshape.MAX_ARRAY_SIZE` on the Python
+/// side, which refuses first): 10^7 angles make
 /// an 80 MB result; more are refused before anything is allocated.
 const MAX_ANGLES: usize = 10_000_000;
 
