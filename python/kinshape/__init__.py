@@ -1,52 +1,83 @@
 """kinshape: design kinetic shapes from Python.
 
 Wheel, cam and foot profiles R(θ) that, pressed onto flat ground through
-their axle, roll with a force or a motion chosen in advance (after Sharpe et
-al., *Two-Dimensional Kinetic Shape Dynamics*). The library is the Rust one
-the ``kinshape`` command line runs; this package calls it directly, with
-NumPy arrays in and out, and releases the GIL while it works.
+their axle, roll with a force or a motion chosen in advance (after
+*Two-Dimensional Kinetic Shape Dynamics*). The library is the Rust one the
+``kinshape`` command line runs; this package calls it directly, with NumPy
+arrays in and out, and releases the GIL while it works.
 
 Units are SI throughout (m, s, N, kg, rad) unless a name says otherwise
-(``mm`` in export settings). A *problem* is a dict with the schema of the
-JSON problem files (see the project README), or the path of such a file.
+(``mm`` in export settings, ``rms`` in an iteration callback). A *problem*
+is a dict with the schema of the JSON problem files (see the project
+README), or the path of such a file; :func:`load_problem` reads one into a
+dict whose ``base`` is the file's folder.
 
-    >>> import numpy as np, kinshape
-    >>> wheel = kinshape.Shape.from_formula("0.127*exp(-0.71*cos(theta))")
-    >>> wheel.r(np.array([0.0, np.pi]))            # m
-    >>> run = kinshape.simulate("problems/paper_ks1.json")
-    >>> run.x[-1], run.summary["stop_detail"]
+Arrays may be anything array-like: lists, tuples, NumPy arrays, pandas
+Series (a DataFrame's columns). Every input is checked before any work:
+NaN, inf, ``None``, complex or object values, arrays longer than
+:data:`MAX_ARRAY_SIZE` and angles off a shape are refused with a
+:class:`KinshapeError` (a :class:`KinshapeTypeError` for a wrong type) that
+names the argument or field.
+
+Examples
+--------
+>>> import numpy as np, kinshape
+>>> wheel = kinshape.Shape.from_formula("0.127*exp(-0.71*cos(theta))")
+>>> wheel.r(np.array([0.0, np.pi])).round(4)            # m
+array([0.0624, 0.2583])
+>>> run = kinshape.simulate("problems/paper_ks1.json")
+>>> run.summary["stop_reason"], round(float(run.x[-1]), 3)
+('edge_corner', 1.029)
 """
 
 from __future__ import annotations
 
 import json
-import math
 import os
-import tempfile
-from pathlib import Path
-from typing import Any, Callable, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Union
-
-import numpy as np
+from typing import Any, Callable, Dict, Iterable, Optional, Union
 
 from . import _kinshape as _native
-from .errors import KinshapeError
+from ._checks import (
+    MAX_ARRAY_SIZE,
+    MAX_DEPTH,
+    ArrayLike,
+    PathLike,
+    ProblemLike,
+    _is_real,
+    _numbers,
+    _output_path,
+    _problem,
+    _refuse,
+    _refuse_type,
+    _type_name,
+)
+from ._results import Design, FitResult, OptimizeResult, Run
+from ._shape import TAU, Shape
+from .errors import KinshapeError, KinshapeTypeError
 
 __all__ = [
     "KinshapeError",
+    "KinshapeTypeError",
     "Shape",
     "Run",
     "Design",
+    "FitResult",
+    "OptimizeResult",
     "simulate",
     "design",
     "fit",
     "export",
     "report",
+    "load_problem",
     "COLUMNS",
+    "MAX_ARRAY_SIZE",
+    "MAX_DEPTH",
+    "ITERATION_KEYS",
+    "TAU",
+    "ArrayLike",
 ]
 
 __version__ = "0.1.0"
-
-TAU = 2.0 * math.pi
 
 #: The trajectory columns of a :class:`Run`, in order, with their units.
 COLUMNS: Dict[str, str] = {
@@ -66,294 +97,267 @@ COLUMNS: Dict[str, str] = {
     "energy_balance": "J",
 }
 
-ProblemLike = Union[str, "os.PathLike[str]", Mapping[str, Any]]
 
+def load_problem(path: PathLike) -> Dict[str, Any]:
+    """Read a problem file into a dict, with ``base`` set to its folder.
 
-def _plain(value: Any) -> Any:
-    """A problem dict made JSON-ready: NumPy arrays and scalars as lists and
-    floats, and the target shorthand ``{"channel", "t", "value"}`` written as
-    the schema's ``{"channel", "samples": {"t", "value"}}``."""
-    if isinstance(value, np.ndarray):
-        return value.astype(float).tolist()
-    if isinstance(value, (np.floating, np.integer)):
-        return value.item()
-    if isinstance(value, Mapping):
-        out = {str(k): _plain(v) for k, v in value.items()}
-        if "channel" in out and "t" in out and "value" in out and "samples" not in out:
-            out["samples"] = {"t": out.pop("t"), "value": out.pop("value")}
-        return out
-    if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
-    return value
+    Edit the dict and pass it to :func:`simulate`, :func:`design` or
+    :func:`fit`: file names inside it (recordings, initial shapes) still
+    resolve against the file's folder, wherever Python runs.
 
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A JSON problem file.
 
-def _problem(problem: ProblemLike) -> Tuple[str, str, str]:
-    """(JSON text, base folder, origin) of a problem dict or file."""
-    if isinstance(problem, Mapping):
-        try:
-            text = json.dumps(_plain(problem), allow_nan=False)
-        except (TypeError, ValueError) as e:
-            raise KinshapeError(f"problem: {e} (expected numbers, strings, lists and dicts; no NaN)", "problem") from None
-        return text, os.getcwd(), "problem"
-    path = Path(os.fspath(problem))
-    if not path.is_file():
-        raise KinshapeError(f"{path}: expected a problem file (a regular file)", str(path), "", "io")
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except (OSError, UnicodeDecodeError) as e:
-        raise KinshapeError(f"{path}: {e}", str(path), "", "io") from None
-    return text, str(path.parent), str(path)
+    Returns
+    -------
+    dict
+        The problem, with ``"base"``: the file's folder as an absolute path.
 
+    Raises
+    ------
+    KinshapeError
+        The file is missing, not a regular file, too large or not JSON (the
+        message gives the line and column).
 
-def _as_angles(theta: Any) -> Tuple[np.ndarray, Tuple[int, ...], bool]:
-    a = np.asarray(theta, dtype=float)
-    return np.ascontiguousarray(a.ravel()), a.shape, a.ndim == 0
-
-
-def _profile(value: Any) -> Any:
-    """A KS force profile: a number (N), a formula in theta, or a table (θ, F)."""
-    if isinstance(value, (int, float, np.floating, np.integer)):
-        return float(value)
-    if isinstance(value, str):
-        return value
-    theta, force = value
-    return {"theta": _plain(np.asarray(theta, float)), "value": _plain(np.asarray(force, float))}
-
-
-class Shape:
-    """A shape R(θ), R in m, θ in rad (the contact angle, from the shape's +x axis).
-
-    Make one with :meth:`from_formula`, :meth:`from_spline`, :meth:`from_ks`
-    or :meth:`load`; a design returns one as ``Design.shape``.
+    Examples
+    --------
+    >>> import kinshape
+    >>> p = kinshape.load_problem("problems/paper_ks1.json")
+    >>> p["setup"]["friction"]["mu_k"] = 0.2
+    >>> bool(kinshape.simulate(p).x[-1] < kinshape.simulate("problems/paper_ks1.json").x[-1])
+    True
     """
-
-    def __init__(self, native: Any):
-        self._native = native
-
-    @classmethod
-    def _from_spec(cls, spec: Mapping[str, Any], base: str = ".") -> "Shape":
-        return cls(_native.shape_from_spec(json.dumps(_plain(spec), allow_nan=False), base))
-
-    @classmethod
-    def from_formula(cls, formula: str, from_: float = 0.0, to: float = TAU) -> "Shape":
-        """R(θ) in m from a formula in ``theta`` over [from_, to] rad (a full turn closes)."""
-        return cls._from_spec({"formula": formula, "from": from_, "to": to})
-
-    @classmethod
-    def from_spline(cls, theta: Sequence[float], r: Sequence[float], periodic: bool = True) -> "Shape":
-        """The cubic spline in ln R through the points (θ rad, R m); periodic
-        with period 2π (a closed wheel) or open (not-a-knot ends)."""
-        return cls._from_spec({"spline": {"theta": theta, "r": r, "periodic": bool(periodic)}})
-
-    @classmethod
-    def from_ks(cls, fr: Any, fv: Any, r0: float, from_: float = 0.0, to: float = TAU) -> "Shape":
-        """The kinetic-shape equation's R(θ) (physics.md eq 9: R'/R = Fr/Fv),
-        R(from_) = r0 m; ``fr`` and ``fv`` (N) are each a number, a formula in
-        ``theta`` or a table ``(theta, force)``."""
-        ks = {"fr": _profile(fr), "fv": _profile(fv), "r0": r0, "from": from_, "to": to}
-        return cls._from_spec({"ks": ks})
-
-    @classmethod
-    def load(cls, path: Union[str, "os.PathLike[str]"]) -> "Shape":
-        """A shape file (``kinshape-shape`` JSON, as ``kinshape shape`` writes)."""
-        return cls(_native.shape_load(os.fspath(path)))
-
-    def save(self, path: Union[str, "os.PathLike[str]"], name: Optional[str] = None) -> None:
-        """Write the shape file (written whole or not at all)."""
-        self._native.save(os.fspath(path), name)
-
-    def to_dict(self, name: Optional[str] = None) -> Dict[str, Any]:
-        """The shape file as a dict (format, range, definition, 721 samples)."""
-        return json.loads(self._native.file_json(name))
-
-    @property
-    def domain(self) -> Tuple[float, float, bool]:
-        """(from, to, closed): the range in rad and whether the outline closes."""
-        return self._native.domain()
-
-    def _eval(self, theta: Any, k: int) -> Any:
-        flat, shape, scalar = _as_angles(theta)
-        values = self._native.evaluate(flat)[k]
-        return float(values[0]) if scalar else values.reshape(shape)
-
-    def r(self, theta: Any) -> Any:
-        """R(θ) in m at angles θ in rad (a number or an array of any shape)."""
-        return self._eval(theta, 0)
-
-    def dr(self, theta: Any) -> Any:
-        """dR/dθ in m/rad."""
-        return self._eval(theta, 1)
-
-    def ddr(self, theta: Any) -> Any:
-        """d²R/dθ² in m/rad²."""
-        return self._eval(theta, 2)
-
-    def psi(self, theta: Any) -> Any:
-        """The polar tangential angle ψ = atan2(R, −R') in rad (physics.md eq 3)."""
-        return self._eval(theta, 3)
-
-    def properties(self, density: float = 633.0, thickness: float = 0.0159) -> Dict[str, Any]:
-        """Mass properties and geometry of the shape cut from a plate of
-        ``density`` kg/m³ and ``thickness`` m (default: the paper's pine).
-        Keys carry their unit: ``mass_kg``, ``inertia_axle_kg_m2``,
-        ``centroid_m``, ``area_m2``, ``perimeter_m``, ``r_min_m``, ``r_max_m``, …"""
-        return json.loads(self._native.properties_json(float(density), float(thickness)))
-
-    def export(
-        self,
-        dxf: Optional[Union[str, "os.PathLike[str]"]] = None,
-        svg: Optional[Union[str, "os.PathLike[str]"]] = None,
-        stl: Optional[Union[str, "os.PathLike[str]"]] = None,
-        csv: Optional[Union[str, "os.PathLike[str]"]] = None,
-        kerf: float = 0.0,
-        axle_diameter: float = 8.0,
-        tolerance: float = 0.02,
-        thickness: float = 10.0,
-        label: Optional[str] = None,
-    ) -> int:
-        """Files for making it, all lengths in **mm**: DXF (R2000, mm) for a
-        laser cutter, a 1:1 SVG stencil, an STL plate ``thickness`` mm thick,
-        a CSV outline. ``kerf`` (mm) moves the outline out and the axle hole in
-        by half; no chord strays more than ``tolerance`` mm from the curve.
-        Every file is written, or none. Returns the outline's vertex count."""
-        paths = [None if p is None else os.fspath(p) for p in (dxf, svg, stl, csv)]
-        return self._native.export(*paths, float(kerf), float(axle_diameter), float(tolerance), float(thickness), label)
-
-    def __repr__(self) -> str:
-        a, b, closed = self.domain
-        return f"<kinshape.Shape θ {a:.3f}–{b:.3f} rad{' closed' if closed else ''}>"
-
-
-class Run:
-    """A simulated run: one NumPy array per column (see :data:`COLUMNS` for
-    units; ``run.t`` in s, ``run.x`` in m, …) and ``summary``, the dict that
-    ``kinshape simulate`` writes as summary.json."""
-
-    def __init__(self, summary_json: str, flat: np.ndarray, source: Optional[Tuple[str, str, str, Optional[str]]] = None):
-        names = _native.columns()
-        table = np.asarray(flat, dtype=float).reshape(-1, len(names))
-        self.summary: Dict[str, Any] = json.loads(summary_json)
-        self.columns: List[str] = list(names)
-        self._table = table
-        self._source = source
-        for i, name in enumerate(names):
-            setattr(self, name, table[:, i])
-
-    t: np.ndarray
-    theta: np.ndarray
-    x: np.ndarray
-    v: np.ndarray
-    a: np.ndarray
-    phi: np.ndarray
-    omega: np.ndarray
-    kinetic: np.ndarray
-    potential: np.ndarray
-
-    def __len__(self) -> int:
-        return self._table.shape[0]
-
-    def to_pandas(self) -> Any:
-        """The trajectory as a pandas DataFrame indexed by t (needs pandas)."""
-        try:
-            import pandas as pd
-        except ImportError as e:  # pragma: no cover - depends on the machine
-            raise ImportError("Run.to_pandas needs pandas: pip install pandas") from e
-        return pd.DataFrame(self._table, columns=self.columns).set_index("t")
-
-    def __repr__(self) -> str:
-        s = self.summary
-        return f"<kinshape.Run {s.get('name')!r}: {len(self)} samples, x_end {s.get('x_end', float('nan')):.4f} m, {s.get('stop_detail')}>"
-
-
-class Design:
-    """A design's result: ``shape`` (a :class:`Shape`), ``summary`` (the dict
-    ``kinshape design`` writes as summary.json: RMS error in ``rms_unit``,
-    iterations, constraints in their units, …) and ``run``, the designed
-    shape simulated (a :class:`Run`)."""
-
-    def __init__(self, summary_json: str, shape: Any, run_summary: str, flat: np.ndarray, html: bytes):
-        self.summary: Dict[str, Any] = json.loads(summary_json)
-        self.shape = Shape(shape)
-        self.run = Run(run_summary, flat)
-        self._html = bytes(html)
-
-    @property
-    def converged(self) -> bool:
-        """Target reached or first-order stationary, constraints met."""
-        return bool(self.summary["converged"])
-
-    @property
-    def rms_error(self) -> float:
-        """RMS target error, in ``summary["rms_unit"]`` (m for x targets)."""
-        return float(self.summary["rms_error"])
-
-    def __repr__(self) -> str:
-        s = self.summary
-        return f"<kinshape.Design {s.get('name')!r}: {s.get('stop_reason')}>"
+    path = os.fspath(path)
+    problem: Dict[str, Any] = json.loads(_native.read_json(path))
+    if not isinstance(problem, dict):
+        raise _refuse(path, "", "expected a JSON object (a problem)")
+    problem["base"] = os.path.dirname(os.path.abspath(path))
+    return problem
 
 
 def simulate(problem: ProblemLike, model: Optional[str] = None) -> Run:
-    """Run a problem forward (``kinshape simulate``). ``model``: ``"paper"``
-    or ``"exact"`` to override the problem's. Returns a :class:`Run`."""
+    """Run a problem forward, as ``kinshape simulate`` does.
+
+    Parameters
+    ----------
+    problem : dict, str or os.PathLike
+        A problem dict (the problem file's schema; arrays may be NumPy or
+        pandas; ``base`` names the folder relative file names start from,
+        default the working directory) or the path of a problem file.
+    model : {"paper", "exact"}, optional
+        Override the problem's equations of motion.
+
+    Returns
+    -------
+    Run
+
+    Raises
+    ------
+    KinshapeError
+        Anything the command line refuses, with ``.origin`` (the file or
+        ``"problem"``) and ``.field`` (``"setup.friction.mu_s"``).
+
+    Examples
+    --------
+    >>> run = kinshape.simulate("problems/paper_ks1.json", model="paper")
+    >>> bool(run.t[-1] == run.summary["t_end"]), run.summary["model"]
+    (True, 'paper')
+    """
     text, base, origin = _problem(problem)
+    if model is not None and not isinstance(model, str):
+        raise _refuse_type("simulate", "model", f'expected "paper" or "exact", got {_type_name(model)}')
     summary, flat = _native.simulate(text, base, origin, model, None)
     return Run(summary, flat, (text, base, origin, model))
 
 
-def design(problem: ProblemLike, on_iteration: Optional[Callable[[Dict[str, Any]], None]] = None) -> Design:
-    """Inverse design (``kinshape design``): the problem's ``design`` section
-    says what to reach. Targets may be given as arrays:
-    ``{"channel": "x", "t": t, "value": x}`` (s, SI units of the channel).
-    ``on_iteration(info)`` is called after each iteration with ``iteration``,
-    ``objective``, ``rms`` (target units), ``step``, ``damping``,
-    ``violation``, ``accepted``, ``accelerated``, ``qp``; an exception it
-    raises, or Ctrl-C, stops the design between iterations and is raised."""
+#: The keys of the dict an iteration callback receives, with their units.
+ITERATION_KEYS: Dict[str, str] = {
+    "iteration": "count, from 1",
+    "objective": "½‖r‖², residuals in their targets' SI units times their weights",
+    "rms": "RMS target error in rms_unit: mm for x targets, mm/s, mm/s², mrad for rad (as the command line prints)",
+    "rms_unit": "the unit of rms",
+    "step": "2-norm of the step in the design variables (ln R at the knots, dimensionless; rad for a release angle)",
+    "damping": "the Levenberg–Marquardt damping λ, dimensionless",
+    "violation": "sum of the constraint shortfalls in the solver's scaled units (0: every constraint met)",
+    "accepted": "bool: a step was accepted",
+    "trials": "steps tried, damped retries included",
+    "accelerated": "bool: the step carried geodesic acceleration",
+    "qp": "bool: a QP was solved (a constraint was within reach)",
+}
+
+
+def design(problem: ProblemLike, on_iteration: Optional[Callable[[Dict[str, Any]], Any]] = None) -> Design:
+    """Inverse design, as ``kinshape design`` does: the problem's ``design``
+    section says what to reach.
+
+    Parameters
+    ----------
+    problem : dict, str or os.PathLike
+        As for :func:`simulate`. Targets may be arrays:
+        ``{"channel": "x", "t": t, "value": x}`` (s, the channel's SI unit),
+        NumPy arrays or a DataFrame's columns.
+    on_iteration : callable, optional
+        Called after each iteration with a dict (:data:`ITERATION_KEYS`
+        gives each key's unit); ``rms`` is in mm for x targets, as the
+        command line prints. An exception it raises, or Ctrl-C, stops the
+        design between iterations and is raised.
+
+    Returns
+    -------
+    Design
+        ``.x``, ``.success``, ``.message``, ``.nit``, ``.fun``, ``.shape``,
+        ``.run``, ``.summary``.
+
+    Raises
+    ------
+    KinshapeError
+        Bad input, with ``.origin`` and ``.field``.
+
+    Examples
+    --------
+    >>> seen = []
+    >>> result = kinshape.design("problems/bench_recover_ks2.json", on_iteration=seen.append)
+    >>> seen[-1]["rms_unit"], round(seen[-1]["rms"], 6) == round(1000 * result.rms_error, 6)
+    ('mm', True)
+    """
     text, base, origin = _problem(problem)
+    if on_iteration is not None and not callable(on_iteration):
+        raise _refuse_type("design", "on_iteration", f"expected a function of one dict, got {_type_name(on_iteration)}")
     return Design(*_native.design(text, base, origin, on_iteration))
 
 
 def fit(
     problem: ProblemLike,
-    t: Sequence[float],
-    measured: Sequence[float],
+    t: ArrayLike,
+    measured: ArrayLike,
     params: Iterable[str] = ("mu_s", "mu_k"),
     channel: str = "x",
     max_iterations: int = 60,
-) -> Dict[str, Any]:
-    """Calibrate model parameters (``mu_s``, ``mu_k``, ``c_f``,
-    ``platform_mass``, ``applied_mass``, ``axle_mass``, ``fv_offset``) so the
-    run's ``channel`` (x m, v m/s, a m/s², theta rad) follows ``measured`` at
-    times ``t`` (s). Returns ``{"params": {name: {"value", "std"}},
-    "rms_residual", "converged", "stop_reason", "iterations", "samples"}``."""
+) -> FitResult:
+    """Calibrate model parameters so a run follows a measurement.
+
+    Parameters
+    ----------
+    problem : dict, str or os.PathLike
+        As for :func:`simulate`; its values are the start.
+    t : array_like
+        Times of the measured samples, s (a list, NumPy array, pandas Series).
+    measured : array_like
+        The measured channel at ``t``: x in m, v in m/s, a in m/s², theta in rad.
+    params : iterable of str
+        From ``mu_s``, ``mu_k``, ``c_f``, ``platform_mass``,
+        ``applied_mass``, ``axle_mass``, ``fv_offset``.
+    channel : {"x", "v", "a", "theta"}
+    max_iterations : int
+
+    Returns
+    -------
+    FitResult
+        ``.x`` (values in the order of ``.order``), ``.std``, ``.success``,
+        ``.message``, ``.nit``, ``.fun``; dict keys as ``kinshape fit --json``.
+
+    Raises
+    ------
+    KinshapeError
+        Bad input (``.field`` names it: ``"t[4]"``, ``"channel"``).
+
+    Examples
+    --------
+    >>> p = kinshape.load_problem("problems/paper_ks1.json")
+    >>> p["model"] = "exact"
+    >>> truth = kinshape.simulate(p)
+    >>> measured = truth.x + 1e-4 * np.sin(37 * truth.t)       # 0.1 mm of "noise"
+    >>> p["setup"]["friction"]["mu_k"] = 0.2
+    >>> result = kinshape.fit(p, truth.t, measured, params=["mu_k"])
+    >>> round(float(result.x[0]), 4), result["params"]["mu_k"]["identified"]
+    (0.125, True)
+    """
     text, base, origin = _problem(problem)
-    tt = np.ascontiguousarray(np.asarray(t, dtype=float).ravel())
-    mm = np.ascontiguousarray(np.asarray(measured, dtype=float).ravel())
-    return json.loads(_native.fit(text, base, origin, tt, mm, channel, list(params), int(max_iterations)))
+    tt, _, _ = _numbers(t, "fit", "t")
+    mm, _, _ = _numbers(measured, "fit", "measured")
+    if tt.size != mm.size:
+        raise _refuse("fit", "measured", f"expected as many values as t ({tt.size}), got {mm.size}")
+    if isinstance(params, str):
+        params = [params]
+    names = list(params)
+    for i, n in enumerate(names):
+        if not isinstance(n, str):
+            raise _refuse_type("fit", f"params[{i}]", f"expected a parameter name, got {_type_name(n)}")
+    if not isinstance(channel, str):
+        raise _refuse_type("fit", "channel", f"expected x, v, a or theta, got {_type_name(channel)}")
+    if not _is_real(max_iterations) or int(max_iterations) != max_iterations or max_iterations < 0:
+        raise _refuse_type("fit", "max_iterations", f"expected a whole number ≥ 0, got {max_iterations!r}")
+    report = json.loads(_native.fit(text, base, origin, tt, mm, channel, names, int(max_iterations)))
+    return FitResult(report, mm)
 
 
 def export(shape: Shape, **settings: Any) -> int:
-    """``shape.export(**settings)``: DXF/SVG/STL/CSV files in mm (see :meth:`Shape.export`)."""
+    """Files for making a shape: ``shape.export(**settings)``.
+
+    Parameters
+    ----------
+    shape : Shape
+    **settings
+        ``dxf``, ``svg``, ``stl``, ``csv`` (paths), ``kerf``,
+        ``axle_diameter``, ``tolerance``, ``thickness`` (mm), ``label``: see
+        :meth:`Shape.export`.
+
+    Returns
+    -------
+    int
+        The outline's vertex count.
+
+    Raises
+    ------
+    KinshapeError
+        As :meth:`Shape.export`.
+    KinshapeTypeError
+        ``shape`` is not a :class:`Shape`.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> folder = tempfile.mkdtemp()
+    >>> disc = kinshape.Shape.from_formula("0.05")
+    >>> kinshape.export(disc, csv=os.path.join(folder, "disc.csv"), tolerance=0.05) > 20
+    True
+    """
+    if not isinstance(shape, Shape):
+        raise _refuse_type("export", "shape", f"expected a kinshape.Shape, got {_type_name(shape)}")
     return shape.export(**settings)
 
 
-def report(result: Union[Run, Design], path: Union[str, "os.PathLike[str]"]) -> None:
-    """Write the self-contained report.html of a :class:`Run` or :class:`Design`:
-    the animated motion, the summary with units and every plot."""
-    target = os.fspath(path)
+def report(result: Union[Run, Design], path: PathLike) -> None:
+    """Write the self-contained report.html of a run or a design.
+
+    Parameters
+    ----------
+    result : Run or Design
+        From :func:`simulate` or :func:`design`.
+    path : str or os.PathLike
+        The file, written whole or not at all; its folder must exist.
+
+    Raises
+    ------
+    KinshapeError
+        A missing folder, a path that is a folder, device or FIFO.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> page = os.path.join(tempfile.mkdtemp(), "run.html")
+    >>> kinshape.report(kinshape.simulate("problems/paper_ks1.json"), page)
+    >>> "<canvas" in open(page).read()
+    True
+    """
     if isinstance(result, Design):
-        folder = os.path.dirname(os.path.abspath(target))
-        fd, tmp = tempfile.mkstemp(prefix=".report.", suffix=".tmp", dir=folder)
-        try:
-            with os.fdopen(fd, "wb") as f:
-                f.write(result._html)
-            os.replace(tmp, target)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
+        _native.write_file(_output_path(path, "report", "path"), result._html)
         return
     if isinstance(result, Run) and result._source is not None:
+        target = _output_path(path, "report", "path")
         text, base, origin, model = result._source
         _native.simulate(text, base, origin, model, target)
         return
-    raise KinshapeError("report: expected a Run from kinshape.simulate or a Design from kinshape.design", "report")
+    raise _refuse_type("report", "result", "expected a Run from kinshape.simulate or a Design from kinshape.design")
