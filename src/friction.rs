@@ -137,9 +137,16 @@ impl Friction {
         }
     }
 
-    /// The magnitude part μ_k + (μ_s − μ_k) e^{−C_f|v|}.
-    fn stribeck<D: Scalar>(&self, v: D) -> D {
-        (v.abs() * (-self.c_f)).exp() * (self.mu_s - self.mu_k) + self.mu_k
+    /// The magnitude part μ_k + (μ_s − μ_k) e^{−C_f|v|}. In a slip phase
+    /// (`direction` = s) |v| is s·v where v is exactly 0 (a phase starting
+    /// from rest), so the derivative parts a dual v carries there follow the
+    /// phase's direction, not the sign bit of a zero; the value is the same.
+    fn stribeck<D: Scalar>(&self, v: D, direction: Option<f64>) -> D {
+        let speed = match direction {
+            Some(s) if v.re() == 0.0 => v * s,
+            _ => v.abs(),
+        };
+        (speed * (-self.c_f)).exp() * (self.mu_s - self.mu_k) + self.mu_k
     }
 
     /// sign(v) as the treatment has it: `direction` = ±1 during a slip
@@ -159,12 +166,12 @@ impl Friction {
     /// fixed by `direction` during a slip phase, or else the treatment's own
     /// (tanh(v/ε) for smooth, sign(0) = 0 for paper).
     pub fn mu<D: Scalar>(&self, v: D, direction: Option<f64>) -> D {
-        self.mu_with_sign(v, self.sign(v, direction))
+        self.mu_with_sign(v, self.sign(v, direction), direction)
     }
 
     /// μ(v) for a sign(v) already worked out.
-    fn mu_with_sign<D: Scalar>(&self, v: D, sign: D) -> D {
-        sign * self.stribeck(v) + v * self.viscous.unwrap_or(self.mu_k)
+    fn mu_with_sign<D: Scalar>(&self, v: D, sign: D, direction: Option<f64>) -> D {
+        sign * self.stribeck(v, direction) + v * self.viscous.unwrap_or(self.mu_k)
     }
 
     /// The generalised friction force on the rotation q: −N(μ(v)·dx/dq +
@@ -179,7 +186,7 @@ impl Friction {
     ) -> D {
         // One sign for both terms (under smooth friction it is a tanh).
         let sign = self.sign(v, direction);
-        let sliding = self.mu_with_sign(v, sign) * normal * lever;
+        let sliding = self.mu_with_sign(v, sign, direction) * normal * lever;
         if self.rolling_arm == 0.0 {
             -sliding
         } else {
@@ -188,8 +195,8 @@ impl Friction {
     }
 
     /// The most resistance friction can offer at rest: N(μ_s|dx/dq| + e).
-    pub fn static_limit(&self, normal: f64, lever: f64) -> f64 {
-        normal.abs() * (self.mu_s * lever.abs() + self.rolling_arm)
+    pub fn static_limit<D: Scalar>(&self, normal: D, lever: D) -> D {
+        normal.abs() * (lever.abs() * self.mu_s + self.rolling_arm)
     }
 
     /// Whether there is any friction.

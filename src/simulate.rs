@@ -236,18 +236,35 @@ const EV_RANGE_FROM: usize = 4;
 const EV_RANGE_TO: usize = 5;
 const EV_REVERSAL: usize = 6;
 
+/// Height above the contact line of the corner at body angle `edge`, from
+/// the contact at θ and R(edge): p − R(edge) sin(θ + ψ − edge).
+fn corner_height<S: Scalar>(contact: &Contact<S>, theta: S, r_edge: S, edge: f64) -> S {
+    contact.support - r_edge * (theta + contact.psi() - edge).sin()
+}
+
 impl<'a, D: Scalar> Events<'a, D> {
-    /// The contact in real numbers: events need no derivatives.
+    /// The contact in real numbers: locating an event needs no derivatives.
     fn at(&self, theta: f64) -> Contact<f64> {
         contact_at(self.shape.radius_real(theta), theta)
     }
 
-    /// Height above the contact line of the corner at body angle `edge`:
-    /// p − R(edge) sin(θ + ψ − edge).
-    fn corner_height(&self, theta: f64, edge: f64) -> f64 {
-        let c = self.at(theta);
-        let r_edge = self.shape.radius_real(edge).r;
-        c.support - r_edge * (theta + c.psi() - edge).sin()
+    /// The contact on the run's scalar: the located event's derivative parts.
+    fn exact_at(&self, theta: D) -> Contact<D> {
+        contact_at(self.shape.radius(theta), theta)
+    }
+
+    /// The corner at body angle `edge`: an event on real parts and on D.
+    fn corner(&'a self, edge: f64) -> Event<'a, D> {
+        Event::new(
+            EventDirection::Falling,
+            move |_, y: &[f64]| {
+                corner_height(&self.at(y[0]), y[0], self.shape.radius_real(edge).r, edge)
+            },
+            move |_, y: &[D]| {
+                let r_edge = self.shape.radius(D::from(edge)).r;
+                corner_height(&self.exact_at(y[0]), y[0], r_edge, edge)
+            },
+        )
     }
 
     /// The events that can fire in this run, each with its kind.
@@ -256,39 +273,46 @@ impl<'a, D: Scalar> Events<'a, D> {
         slip: Option<f64>,
         model: &'a dyn Model<D>,
         reversal: Option<f64>,
-    ) -> (Vec<usize>, Vec<Event<'a>>) {
+    ) -> (Vec<usize>, Vec<Event<'a, D>>) {
         let domain = self.shape.domain();
         let speed = move |y: &[f64]| model.lever(D::from(y[0])).re() * y[1];
+        let exact_speed = move |y: &[D]| model.lever(y[0]) * y[1];
+        // Falling through zero of s·(output speed): the slip ends or reverses.
+        let stops_moving = move |s: f64| {
+            Event::new(
+                EventDirection::Falling,
+                move |_, y: &[f64]| s * speed(y),
+                move |_, y: &[D]| exact_speed(y) * s,
+            )
+        };
         let mut kinds = vec![EV_NONCONVEX];
-        let mut list = vec![Event::new(EventDirection::Falling, move |_, y| {
-            self.at(y[0]).kappa
-        })];
+        let mut list = vec![Event::new(
+            EventDirection::Falling,
+            move |_, y: &[f64]| self.at(y[0]).kappa,
+            move |_, y: &[D]| self.exact_at(y[0]).kappa,
+        )];
         if let Some(s) = slip {
             kinds.push(EV_SLIP_END);
-            list.push(Event::new(EventDirection::Falling, move |_, y| {
-                s * speed(y)
-            }));
+            list.push(stops_moving(s));
         }
         if !domain.closed {
             kinds.extend([EV_CORNER_TO, EV_CORNER_FROM, EV_RANGE_FROM, EV_RANGE_TO]);
-            list.push(Event::new(EventDirection::Falling, move |_, y| {
-                self.corner_height(y[0], domain.to)
-            }));
-            list.push(Event::new(EventDirection::Falling, move |_, y| {
-                self.corner_height(y[0], domain.from)
-            }));
-            list.push(Event::new(EventDirection::Falling, move |_, y| {
-                y[0] - domain.from
-            }));
-            list.push(Event::new(EventDirection::Falling, move |_, y| {
-                domain.to - y[0]
-            }));
+            list.push(self.corner(domain.to));
+            list.push(self.corner(domain.from));
+            list.push(Event::new(
+                EventDirection::Falling,
+                move |_, y: &[f64]| y[0] - domain.from,
+                move |_, y: &[D]| y[0] - domain.from,
+            ));
+            list.push(Event::new(
+                EventDirection::Falling,
+                move |_, y: &[f64]| domain.to - y[0],
+                move |_, y: &[D]| -y[0] + domain.to,
+            ));
         }
         if let Some(s) = reversal {
             kinds.push(EV_REVERSAL);
-            list.push(Event::new(EventDirection::Falling, move |_, y| {
-                s * speed(y)
-            }));
+            list.push(stops_moving(s));
         }
         (kinds, list)
     }
@@ -337,6 +361,9 @@ pub fn simulate_at<D: Scalar>(
         rest_time: None,
     };
     let mut reversal: Option<f64> = None;
+    // The derivative parts of the time the current phase starts at (the
+    // event or break-away that ended the last one): zero on real runs.
+    let mut shift = D::zero();
     loop {
         let (t, y) = (run.end.t, run.end.y.clone());
         let speed = model.lever(y[0]).re() * y[1].re();
@@ -353,18 +380,24 @@ pub fn simulate_at<D: Scalar>(
             ) {
                 Ok(d) => Some(d),
                 Err(stuck) => {
-                    if !settings.loads_vary
-                        || !wait_while_stuck(
+                    let broke = if settings.loads_vary {
+                        wait_while_stuck(
                             model,
                             friction.expect("checked"),
                             &mut run,
                             outputs,
                             settings.duration,
                         )
-                    {
-                        run.stop = stuck;
-                        hold(&mut run, outputs, settings.duration);
-                        return run;
+                    } else {
+                        None
+                    };
+                    match broke {
+                        Some(at) => shift = at,
+                        None => {
+                            run.stop = stuck;
+                            hold(&mut run, outputs, settings.duration);
+                            return run;
+                        }
                     }
                     continue;
                 }
@@ -382,6 +415,7 @@ pub fn simulate_at<D: Scalar>(
             direction,
             energy: y.len() >= STATE,
         };
+        start_at_shifted_time(&system, t, &mut y, shift);
         let (kinds, list) = events.list(if stick_slip { direction } else { None }, model, reversal);
         let out = integrate(
             &system,
@@ -394,6 +428,7 @@ pub fn simulate_at<D: Scalar>(
         );
         run.steps += out.steps;
         run.phases += 1;
+        shift = out.t_shift;
         for (ts, ys) in out.samples {
             if run.samples.last().is_none_or(|s| ts > s.t + 1e-12) {
                 run.samples.push(Sample {
@@ -436,6 +471,22 @@ pub fn simulate_at<D: Scalar>(
     }
 }
 
+/// Start a phase at the real time t whose true start t + `shift` moves with
+/// the parameters (`shift` has no real part): the phase's solution at t is
+/// y − f(t, y)·shift to first order, so the jump of the state's
+/// sensitivities at a switch, (f⁻ − f⁺)·dt*/dp, follows from the old
+/// phase's state at t* (which carries f⁻·dt*/dp) and the new phase's f⁺.
+fn start_at_shifted_time<D: Scalar>(system: &Dynamics<'_, D>, t: f64, y: &mut [D], shift: D) {
+    if D::NDERIV == 0 {
+        return;
+    }
+    let mut f = vec![D::zero(); y.len()];
+    system.rhs(D::from(t), y, &mut f);
+    for (yi, fi) in y.iter_mut().zip(&f) {
+        *yi -= *fi * shift;
+    }
+}
+
 /// From the state, the sign friction opposes in the next slip phase; Err if
 /// at rest and static friction holds.
 fn start_direction<D: Scalar>(
@@ -449,6 +500,7 @@ fn start_direction<D: Scalar>(
         return Ok(speed.signum());
     }
     let (drive, limit) = stiction(model, friction, t, y[0]);
+    let (drive, limit) = (drive.re(), limit.re());
     if drive.abs() > limit {
         Ok(drive.signum())
     } else {
@@ -460,30 +512,29 @@ fn start_direction<D: Scalar>(
 }
 
 /// Drive at rest and the static-friction limit N(μ_s|dx/dq| + e).
-fn stiction<D: Scalar>(model: &dyn Model<D>, friction: Friction, t: f64, theta: D) -> (f64, f64) {
+fn stiction<D: Scalar>(model: &dyn Model<D>, friction: Friction, t: f64, theta: D) -> (D, D) {
     let (drive, _) = model.drive_and_mass(D::from(t), theta, D::zero());
-    let limit = friction.static_limit(
-        model.normal_force(D::from(t), theta).re(),
-        model.lever(theta).re(),
-    );
-    (drive.re(), limit)
+    let limit = friction.static_limit(model.normal_force(D::from(t), theta), model.lever(theta));
+    (drive, limit)
 }
 
 /// Hold the state while stuck under time-varying loads, until the drive
-/// beats static friction (true) or the run ends (false).
+/// beats static friction (the derivative parts of that time, see
+/// [`break_away_shift`]) or the run ends (None).
 fn wait_while_stuck<D: Scalar>(
     model: &dyn Model<D>,
     friction: Friction,
     run: &mut Run<D>,
     outputs: &[f64],
     duration: f64,
-) -> bool {
+) -> Option<D> {
     let dt = 1e-3;
     let theta = run.end.y[0];
-    let breaks = |t: f64| {
+    let exact_breaks = |t: f64| {
         let (d, l) = stiction(model, friction, t, theta);
         d.abs() - l
     };
+    let breaks = |t: f64| exact_breaks(t).re();
     let mut t = run.end.t;
     while t < duration {
         let t1 = (t + dt).min(duration);
@@ -500,11 +551,29 @@ fn wait_while_stuck<D: Scalar>(
             push_held(run, outputs, b);
             run.end.t = b;
             run.end.y[1] = D::zero();
-            return true;
+            return Some(break_away_shift(&exact_breaks, b));
         }
         t = t1;
     }
-    false
+    None
+}
+
+/// The derivative parts of the break-away time b, where |drive| − limit
+/// crosses zero: one Newton step on duals at the located root, −(∂B/∂p)/(dB/dt),
+/// the slope by a fourth-order central difference on real parts.
+fn break_away_shift<D: Scalar>(breaks: &dyn Fn(f64) -> D, b: f64) -> D {
+    if D::NDERIV == 0 {
+        return D::zero();
+    }
+    let value = breaks(b);
+    let eta = 1e-6;
+    let g = |t: f64| breaks(t).re();
+    let slope =
+        (g(b - 2.0 * eta) - 8.0 * g(b - eta) + 8.0 * g(b + eta) - g(b + 2.0 * eta)) / (12.0 * eta);
+    if !(slope.is_finite() && slope != 0.0) {
+        return D::zero();
+    }
+    -(value - D::from(value.re())) / slope
 }
 
 /// Fill outputs up to `until` with the current (resting) state.

@@ -39,22 +39,38 @@ pub enum EventDirection {
     Either,
 }
 
-/// An event function g(t, y) on real parts.
+/// An event function g(t, y) on real parts: what locates the root.
 pub type EventFn<'a> = Box<dyn Fn(f64, &[f64]) -> f64 + 'a>;
 
-/// An event g(t, y) = 0 that stops the integration, g evaluated on real parts.
-pub struct Event<'a> {
+/// The same event function on the run's scalar: what gives the located
+/// time its derivative parts.
+pub type ExactEventFn<'a, D> = Box<dyn Fn(D, &[D]) -> D + 'a>;
+
+/// An event g(t, y) = 0 that stops the integration.
+///
+/// The root is located on real parts (`function`); one Newton step on the
+/// run's scalar at that root (`exact`) then gives the event time its
+/// derivative parts, so a run on dual numbers differentiates through the
+/// event: dt*/dp = −(∂g/∂p)/(dg/dt) at the root.
+pub struct Event<'a, D> {
     /// g(t, y), on the state's real parts.
     pub function: EventFn<'a>,
+    /// g(t, y) on the run's scalar; its real part equals `function`'s.
+    pub exact: ExactEventFn<'a, D>,
     /// Which sign changes of g stop the run.
     pub direction: EventDirection,
 }
 
-impl<'a> Event<'a> {
-    /// An event from a closure.
-    pub fn new(direction: EventDirection, function: impl Fn(f64, &[f64]) -> f64 + 'a) -> Self {
+impl<'a, D> Event<'a, D> {
+    /// An event from its function on real parts and on the run's scalar.
+    pub fn new(
+        direction: EventDirection,
+        function: impl Fn(f64, &[f64]) -> f64 + 'a,
+        exact: impl Fn(D, &[D]) -> D + 'a,
+    ) -> Self {
         Event {
             function: Box::new(function),
+            exact: Box::new(exact),
             direction,
         }
     }
@@ -88,6 +104,10 @@ pub enum Stop {
 pub struct Outcome<D> {
     /// Where it stopped (time, s).
     pub t: f64,
+    /// The derivative parts of the stop time (zero real part): an event's
+    /// time moves with the parameters, t* = `t` + `t_shift`. Zero unless an
+    /// event stopped a run on dual numbers.
+    pub t_shift: D,
     /// The state where it stopped.
     pub y: Vec<D>,
     /// Why it stopped.
@@ -127,13 +147,14 @@ pub fn integrate<D: Scalar>(
     y0: Vec<D>,
     t_end: f64,
     outputs: &[f64],
-    events: &[Event],
+    events: &[Event<D>],
 ) -> Outcome<D> {
     let n = sys.dim();
     let mut f0 = vec![D::zero(); n];
     sys.rhs(D::from(t0), &y0, &mut f0);
     let mut out = Outcome {
         t: t0,
+        t_shift: D::zero(),
         y: y0,
         stop: Stop::End,
         samples: Vec::new(),
@@ -249,7 +270,9 @@ pub fn integrate<D: Scalar>(
             next_output += 1;
         }
         if let Some((index, s)) = fired {
-            out.y = dense.at(D::from(s), hh);
+            let (shift, y) = at_root(&events[index], &dense, out.t, hh, s);
+            out.y = y;
+            out.t_shift = shift * hh;
             out.t = t_stop;
             out.stop = Stop::Event(index);
             return out;
@@ -323,7 +346,7 @@ fn adaptive_step<D: Scalar>(
 
 /// Root of the event function inside the step by the Illinois method on the
 /// interpolant; returns the fraction of the step.
-fn locate<D: Scalar>(event: &Event, dense: &Dense<D>, t0: f64, h: f64, g0: f64) -> f64 {
+fn locate<D: Scalar>(event: &Event<D>, dense: &Dense<D>, t0: f64, h: f64, g0: f64) -> f64 {
     let g = |s: f64| (event.function)(t0 + s * h, &real(&dense.at(D::from(s), h)));
     let (mut a, mut b) = (0.0, 1.0);
     let (mut ga, mut gb) = (g0, g(1.0));
@@ -358,6 +381,32 @@ fn locate<D: Scalar>(event: &Event, dense: &Dense<D>, t0: f64, h: f64, g0: f64) 
         }
     }
     b
+}
+
+/// The state at the located root s (a fraction of the step), and the
+/// derivative parts of s: one Newton step on the run's scalar,
+/// s* = s − g(s)/g'(s), of which only the derivative parts are kept (the
+/// root's real part is `locate`'s, so real runs are unchanged). The state is
+/// the interpolant at s*, so it moves with the event time: y(t*) = y(s) +
+/// y'(s)·(s* − s) in dual arithmetic. g' is the slope along the interpolant
+/// on real parts, by a fourth-order central difference (the interpolant is a
+/// polynomial in s; its error is far below the derivative parts' own).
+fn at_root<D: Scalar>(event: &Event<D>, dense: &Dense<D>, t0: f64, h: f64, s: f64) -> (D, Vec<D>) {
+    let y = dense.at(D::from(s), h);
+    if D::NDERIV == 0 {
+        return (D::zero(), y);
+    }
+    let g = (event.exact)(D::from(t0 + s * h), &y);
+    let real_g = |s: f64| (event.function)(t0 + s * h, &real(&dense.at(D::from(s), h)));
+    let eta = 1e-3;
+    let slope = (real_g(s - 2.0 * eta) - 8.0 * real_g(s - eta) + 8.0 * real_g(s + eta)
+        - real_g(s + 2.0 * eta))
+        / (12.0 * eta);
+    if !(slope.is_finite() && slope != 0.0) {
+        return (D::zero(), y);
+    }
+    let shift = -(g - D::from(g.re())) / slope;
+    (shift, dense.at(D::from(s) + shift, h))
 }
 
 #[cfg(test)]
@@ -411,7 +460,11 @@ mod tests {
     #[test]
     fn event_located_to_tolerance() {
         // y = cos t first reaches 0 at π/2, falling.
-        let events = [Event::new(EventDirection::Falling, |_t, y| y[0])];
+        let events = [Event::new(
+            EventDirection::Falling,
+            |_t, y: &[f64]| y[0],
+            |_t, y: &[f64]| y[0],
+        )];
         for method in [
             Method::Dopri {
                 rtol: 1e-12,
