@@ -227,14 +227,25 @@ struct Events<'a, D> {
     shape: &'a dyn Shape<D>,
 }
 
-/// Event indices.
-const EV_SLIP_END: usize = 0;
-const EV_NONCONVEX: usize = 1;
-const EV_CORNER_TO: usize = 2;
-const EV_CORNER_FROM: usize = 3;
-const EV_RANGE_FROM: usize = 4;
-const EV_RANGE_TO: usize = 5;
-const EV_REVERSAL: usize = 6;
+/// What a simulation event means: the kind an [`Event`] carries back.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum EventKind {
+    /// The output speed reached zero in a stick–slip phase.
+    SlipEnd,
+    /// The contact entered a region where 1 + ψ' ≤ 0.
+    NonConvex,
+    /// The corner of the radial edge at this body angle reached the contact line.
+    Corner {
+        /// The edge's body angle, rad.
+        edge: f64,
+    },
+    /// The contact reached an end of the shape's range.
+    RangeEnd,
+    /// The output velocity reversed.
+    Reversal,
+}
+
+type SimEvent<'a, D> = Event<'a, D, EventKind>;
 
 /// Height above the contact line of the corner at body angle `edge`, from
 /// the contact at θ and R(edge): p − R(edge) sin(θ + ψ − edge).
@@ -254,8 +265,9 @@ impl<'a, D: Scalar> Events<'a, D> {
     }
 
     /// The corner at body angle `edge`: an event on real parts and on D.
-    fn corner(&'a self, edge: f64) -> Event<'a, D> {
+    fn corner(&'a self, edge: f64) -> SimEvent<'a, D> {
         Event::new(
+            EventKind::Corner { edge },
             EventDirection::Falling,
             move |_, y: &[f64]| {
                 corner_height(&self.at(y[0]), y[0], self.shape.radius_real(edge).r, edge)
@@ -267,54 +279,54 @@ impl<'a, D: Scalar> Events<'a, D> {
         )
     }
 
-    /// The events that can fire in this run, each with its kind.
+    /// The events that can fire in this run, in the order that breaks ties.
     fn list(
         &'a self,
         slip: Option<f64>,
         model: &'a dyn Model<D>,
         reversal: Option<f64>,
-    ) -> (Vec<usize>, Vec<Event<'a, D>>) {
+    ) -> Vec<SimEvent<'a, D>> {
         let domain = self.shape.domain();
         let speed = move |y: &[f64]| model.lever(D::from(y[0])).re() * y[1];
         let exact_speed = move |y: &[D]| model.lever(y[0]) * y[1];
         // Falling through zero of s·(output speed): the slip ends or reverses.
-        let stops_moving = move |s: f64| {
+        let stops_moving = move |kind: EventKind, s: f64| {
             Event::new(
+                kind,
                 EventDirection::Falling,
                 move |_, y: &[f64]| s * speed(y),
                 move |_, y: &[D]| exact_speed(y) * s,
             )
         };
-        let mut kinds = vec![EV_NONCONVEX];
         let mut list = vec![Event::new(
+            EventKind::NonConvex,
             EventDirection::Falling,
             move |_, y: &[f64]| self.at(y[0]).kappa,
             move |_, y: &[D]| self.exact_at(y[0]).kappa,
         )];
         if let Some(s) = slip {
-            kinds.push(EV_SLIP_END);
-            list.push(stops_moving(s));
+            list.push(stops_moving(EventKind::SlipEnd, s));
         }
         if !domain.closed {
-            kinds.extend([EV_CORNER_TO, EV_CORNER_FROM, EV_RANGE_FROM, EV_RANGE_TO]);
             list.push(self.corner(domain.to));
             list.push(self.corner(domain.from));
             list.push(Event::new(
+                EventKind::RangeEnd,
                 EventDirection::Falling,
                 move |_, y: &[f64]| y[0] - domain.from,
                 move |_, y: &[D]| y[0] - domain.from,
             ));
             list.push(Event::new(
+                EventKind::RangeEnd,
                 EventDirection::Falling,
                 move |_, y: &[f64]| domain.to - y[0],
                 move |_, y: &[D]| -y[0] + domain.to,
             ));
         }
         if let Some(s) = reversal {
-            kinds.push(EV_REVERSAL);
-            list.push(stops_moving(s));
+            list.push(stops_moving(EventKind::Reversal, s));
         }
-        (kinds, list)
+        list
     }
 }
 
@@ -336,7 +348,35 @@ pub fn simulate<D: Scalar>(
     )
 }
 
-/// Simulate, sampling at the given increasing times (s).
+/// One run: the model, the shape, friction, the settings and the output
+/// times, and the state carried from one stick–slip phase to the next.
+struct Phases<'r, D> {
+    model: &'r dyn Model<D>,
+    events: Events<'r, D>,
+    friction: Option<Friction>,
+    stick_slip: bool,
+    settings: &'r RunSettings,
+    outputs: &'r [f64],
+    /// The output speed's sign to watch for a reversal, once moving.
+    reversal: Option<f64>,
+    /// The derivative parts of the time the next phase starts at (the
+    /// event or break-away that ended the last one): zero on real runs.
+    shift: D,
+}
+
+/// How the next phase starts.
+enum Start<D> {
+    /// Slipping with this sign of friction (None: the treatment's own).
+    Moving(Option<f64>),
+    /// Static friction held until the loads broke it free; look again.
+    BrokeFree(D),
+    /// Static friction holds for the rest of the run.
+    Stuck(StopReason),
+}
+
+/// Simulate, sampling at the given increasing times (s): a loop over
+/// stick–slip phases (one phase without stick–slip friction), each an
+/// integration to the first event.
 pub fn simulate_at<D: Scalar>(
     model: &dyn Model<D>,
     shape: &dyn Shape<D>,
@@ -345,8 +385,16 @@ pub fn simulate_at<D: Scalar>(
     settings: &RunSettings,
     outputs: &[f64],
 ) -> Run<D> {
-    let events = Events { shape };
-    let stick_slip = friction.is_some_and(|f| f.is_active() && f.treatment == Treatment::StickSlip);
+    let mut phases = Phases {
+        model,
+        events: Events { shape },
+        friction,
+        stick_slip: friction.is_some_and(|f| f.is_active() && f.treatment == Treatment::StickSlip),
+        settings,
+        outputs,
+        reversal: None,
+        shift: D::zero(),
+    };
     let mut run = Run {
         samples: Vec::new(),
         end: Sample {
@@ -360,75 +408,82 @@ pub fn simulate_at<D: Scalar>(
         phases: 0,
         rest_time: None,
     };
-    let mut reversal: Option<f64> = None;
-    // The derivative parts of the time the current phase starts at (the
-    // event or break-away that ended the last one): zero on real runs.
-    let mut shift = D::zero();
     loop {
-        let (t, y) = (run.end.t, run.end.y.clone());
-        let speed = model.lever(y[0]).re() * y[1].re();
-        if settings.stop_on_reversal && reversal.is_none() && speed.abs() > REST_SPEED {
-            reversal = Some(speed.signum());
+        let direction = match phases.start(&mut run) {
+            Start::Moving(direction) => direction,
+            Start::BrokeFree(shift) => {
+                phases.shift = shift;
+                continue;
+            }
+            Start::Stuck(stuck) => {
+                run.stop = stuck;
+                hold(&mut run, outputs, settings.duration);
+                return run;
+            }
+        };
+        if let Some(stop) = phases.integrate(&mut run, direction) {
+            run.stop = stop;
+            return run;
         }
-        let direction = if stick_slip {
-            match start_direction(
-                model,
-                friction.expect("stick-slip has friction"),
-                t,
-                &y,
-                speed,
-            ) {
-                Ok(d) => Some(d),
-                Err(stuck) => {
-                    let broke = if settings.loads_vary {
-                        wait_while_stuck(
-                            model,
-                            friction.expect("checked"),
-                            &mut run,
-                            outputs,
-                            settings.duration,
-                        )
-                    } else {
-                        None
-                    };
-                    match broke {
-                        Some(at) => shift = at,
-                        None => {
-                            run.stop = stuck;
-                            hold(&mut run, outputs, settings.duration);
-                            return run;
-                        }
-                    }
-                    continue;
+    }
+}
+
+impl<D: Scalar> Phases<'_, D> {
+    /// How the next phase starts from the run's end state: the sign friction
+    /// takes, or stuck (waiting for time-varying loads to break it free).
+    fn start(&mut self, run: &mut Run<D>) -> Start<D> {
+        let y = &run.end.y;
+        let speed = self.model.lever(y[0]).re() * y[1].re();
+        if self.settings.stop_on_reversal && self.reversal.is_none() && speed.abs() > REST_SPEED {
+            self.reversal = Some(speed.signum());
+        }
+        let Some(friction) = self.friction.filter(|_| self.stick_slip) else {
+            return Start::Moving(None);
+        };
+        match start_direction(self.model, friction, run.end.t, y, speed) {
+            Ok(d) => Start::Moving(Some(d)),
+            Err(stuck) if !self.settings.loads_vary => Start::Stuck(stuck),
+            Err(stuck) => {
+                let (outputs, duration) = (self.outputs, self.settings.duration);
+                match wait_while_stuck(self.model, friction, run, outputs, duration) {
+                    Some(shift) => Start::BrokeFree(shift),
+                    None => Start::Stuck(stuck),
                 }
             }
-        } else {
-            None
-        };
-        let mut y = y;
-        if stick_slip && speed.abs() <= REST_SPEED {
+        }
+    }
+
+    /// Integrate one phase from the run's end state to its first event,
+    /// appending its samples; the run's stop, or None when a stick–slip
+    /// phase ended and the next one follows.
+    fn integrate(&mut self, run: &mut Run<D>, direction: Option<f64>) -> Option<StopReason> {
+        let (t, mut y) = (run.end.t, run.end.y.clone());
+        let speed = self.model.lever(y[0]).re() * y[1].re();
+        if self.stick_slip && speed.abs() <= REST_SPEED {
             y[1] = D::zero();
         }
         let system = Dynamics {
-            model,
-            friction,
+            model: self.model,
+            friction: self.friction,
             direction,
             energy: y.len() >= STATE,
         };
-        start_at_shifted_time(&system, t, &mut y, shift);
-        let (kinds, list) = events.list(if stick_slip { direction } else { None }, model, reversal);
+        start_at_shifted_time(&system, t, &mut y, self.shift);
+        let slip = if self.stick_slip { direction } else { None };
+        let list = self.events.list(slip, self.model, self.reversal);
+        let settings = self.settings;
         let out = integrate(
             &system,
             settings.method,
             t,
             y,
             settings.duration,
-            outputs,
+            self.outputs,
             &list,
         );
         run.steps += out.steps;
         run.phases += 1;
-        shift = out.t_shift;
+        self.shift = out.t_shift;
         for (ts, ys) in out.samples {
             if run.samples.last().is_none_or(|s| ts > s.t + 1e-12) {
                 run.samples.push(Sample {
@@ -446,28 +501,17 @@ pub fn simulate_at<D: Scalar>(
             stuck: false,
         };
         let theta = run.end.y[0].re();
-        let stop = match out.stop {
-            Stop::Event(i) => Stop::Event(kinds[i]),
-            other => other,
-        };
-        run.stop = match stop {
+        Some(match out.stop {
             Stop::End => StopReason::Duration,
-            Stop::Event(EV_SLIP_END) if run.phases < MAX_PHASES => continue,
-            Stop::Event(EV_SLIP_END) => StopReason::Chatter,
-            Stop::Event(EV_NONCONVEX) => StopReason::NonConvex { theta },
-            Stop::Event(EV_CORNER_TO) => StopReason::EdgeCorner {
-                edge_angle: shape.domain().to,
-            },
-            Stop::Event(EV_CORNER_FROM) => StopReason::EdgeCorner {
-                edge_angle: shape.domain().from,
-            },
-            Stop::Event(EV_RANGE_FROM) | Stop::Event(EV_RANGE_TO) => StopReason::RangeEnd { theta },
-            Stop::Event(EV_REVERSAL) => StopReason::Reversal,
-            Stop::Event(_) => StopReason::Duration,
+            Stop::Event(EventKind::SlipEnd) if run.phases < MAX_PHASES => return None,
+            Stop::Event(EventKind::SlipEnd) => StopReason::Chatter,
+            Stop::Event(EventKind::NonConvex) => StopReason::NonConvex { theta },
+            Stop::Event(EventKind::Corner { edge }) => StopReason::EdgeCorner { edge_angle: edge },
+            Stop::Event(EventKind::RangeEnd) => StopReason::RangeEnd { theta },
+            Stop::Event(EventKind::Reversal) => StopReason::Reversal,
             Stop::NonFinite(t) => StopReason::NonFinite { t },
             Stop::StepTooSmall(t) => StopReason::StepTooSmall { t },
-        };
-        return run;
+        })
     }
 }
 

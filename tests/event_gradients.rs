@@ -41,6 +41,7 @@ fn event_time_and_state_carry_their_derivatives() {
         },
     ] {
         let events = [Event::new(
+            (),
             EventDirection::Falling,
             |_t, y: &[f64]| y[0] - 0.5,
             |_t, y: &[Dual64]| y[0] - 0.5,
@@ -55,7 +56,7 @@ fn event_time_and_state_carry_their_derivatives() {
             &[],
             &events,
         );
-        assert_eq!(out.stop, Stop::Event(0));
+        assert_eq!(out.stop, Stop::Event(()));
         assert!((out.t - t_star).abs() < 1e-9, "{method:?}");
         assert_eq!(out.t_shift.re, 0.0, "the shift has no real part");
         assert!(

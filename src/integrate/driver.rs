@@ -1,32 +1,9 @@
-//! The integration loop: steps, output sampling, event location, guards.
+//! The integration loop: a [`Stepper`] driven to the end time, with output
+//! sampling and events located on its interpolant.
 
-use super::steppers::{dopri, euler, rk4_into, Dense, Rk4Work};
-use super::OdeSystem;
+use super::stepper::{StepOutcome, Stepper, EVENT_TOLERANCE};
+use super::{Method, OdeSystem};
 use crate::scalar::Scalar;
-
-/// How to step.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Method {
-    /// Classic 4th-order Runge–Kutta, fixed step `dt` (s).
-    Rk4 {
-        /// The step, s.
-        dt: f64,
-    },
-    /// Explicit Euler, fixed step `dt` (s).
-    Euler {
-        /// The step, s.
-        dt: f64,
-    },
-    /// Dormand–Prince 5(4), adaptive, with tolerances and a step cap (s).
-    Dopri {
-        /// Relative tolerance.
-        rtol: f64,
-        /// Absolute tolerance.
-        atol: f64,
-        /// Longest step, s.
-        max_step: f64,
-    },
-}
 
 /// Which sign change of an event function counts.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -46,13 +23,16 @@ pub type EventFn<'a> = Box<dyn Fn(f64, &[f64]) -> f64 + 'a>;
 /// time its derivative parts.
 pub type ExactEventFn<'a, D> = Box<dyn Fn(D, &[D]) -> D + 'a>;
 
-/// An event g(t, y) = 0 that stops the integration.
+/// An event g(t, y) = 0 that stops the integration, tagged with what it
+/// means to the caller (`kind`, returned as [`Stop::Event`]).
 ///
 /// The root is located on real parts (`function`); one Newton step on the
 /// run's scalar at that root (`exact`) then gives the event time its
 /// derivative parts, so a run on dual numbers differentiates through the
 /// event: dt*/dp = −(∂g/∂p)/(dg/dt) at the root.
-pub struct Event<'a, D> {
+pub struct Event<'a, D, K> {
+    /// What the event means to the caller.
+    pub kind: K,
     /// g(t, y), on the state's real parts.
     pub function: EventFn<'a>,
     /// g(t, y) on the run's scalar; its real part equals `function`'s.
@@ -61,14 +41,16 @@ pub struct Event<'a, D> {
     pub direction: EventDirection,
 }
 
-impl<'a, D> Event<'a, D> {
-    /// An event from its function on real parts and on the run's scalar.
+impl<'a, D, K> Event<'a, D, K> {
+    /// An event from its kind and its function on real parts and on the run's scalar.
     pub fn new(
+        kind: K,
         direction: EventDirection,
         function: impl Fn(f64, &[f64]) -> f64 + 'a,
         exact: impl Fn(D, &[D]) -> D + 'a,
     ) -> Self {
         Event {
+            kind,
             function: Box::new(function),
             exact: Box::new(exact),
             direction,
@@ -88,11 +70,11 @@ impl<'a, D> Event<'a, D> {
 
 /// Why the integration stopped.
 #[derive(Debug, Clone, PartialEq)]
-pub enum Stop {
+pub enum Stop<K> {
     /// Reached the end time.
     End,
-    /// The event with this index fired.
-    Event(usize),
+    /// An event of this kind fired.
+    Event(K),
     /// A state became NaN or infinite at this time.
     NonFinite(f64),
     /// The adaptive step fell below its floor at this time.
@@ -101,7 +83,7 @@ pub enum Stop {
 
 /// The result of a run.
 #[derive(Debug, Clone)]
-pub struct Outcome<D> {
+pub struct Outcome<D, K> {
     /// Where it stopped (time, s).
     pub t: f64,
     /// The derivative parts of the stop time (zero real part): an event's
@@ -111,243 +93,163 @@ pub struct Outcome<D> {
     /// The state where it stopped.
     pub y: Vec<D>,
     /// Why it stopped.
-    pub stop: Stop,
+    pub stop: Stop<K>,
     /// The state at each requested output time reached.
     pub samples: Vec<(f64, Vec<D>)>,
     /// Accepted steps.
     pub steps: usize,
 }
 
-/// Event times are located to this tolerance in s.
-pub const EVENT_TOLERANCE: f64 = 1e-12;
-const MIN_STEP: f64 = 1e-13;
-/// Most steps one integration may take: fixed steps are checked against it
-/// when a problem is validated (duration / dt), and the adaptive step may
-/// not fall below (t_end − t0) / MAX_STEPS, so every run's time is bounded.
-pub const MAX_STEPS: f64 = 1e7;
-
 fn real(y: &[impl Scalar]) -> Vec<f64> {
     y.iter().map(|v| v.re()).collect()
 }
 
-struct Step<D> {
-    t1: f64,
-    y1: Vec<D>,
-    f1: Vec<D>,
-    /// The adaptive method's own interpolant; fixed steps build one on demand.
-    dense: Option<Dense<D>>,
-}
-
 /// Integrate from (t0, y0) to t_end, sampling at `outputs` (increasing times)
-/// and stopping at the first event that fires.
-pub fn integrate<D: Scalar>(
+/// and stopping at the first event that fires (the earliest in the step; the
+/// first listed on a tie).
+pub fn integrate<D: Scalar, K: Copy>(
     sys: &dyn OdeSystem<D>,
     method: Method,
     t0: f64,
     y0: Vec<D>,
     t_end: f64,
     outputs: &[f64],
-    events: &[Event<D>],
-) -> Outcome<D> {
-    let n = sys.dim();
-    let mut f0 = vec![D::zero(); n];
-    sys.rhs(D::from(t0), &y0, &mut f0);
-    let mut out = Outcome {
-        t: t0,
-        t_shift: D::zero(),
-        y: y0,
-        stop: Stop::End,
-        samples: Vec::new(),
-        steps: 0,
-    };
-    let mut next_output = outputs.partition_point(|t| *t < t0);
-    if outputs
-        .get(next_output)
-        .is_some_and(|t| (*t - t0).abs() <= EVENT_TOLERANCE)
-    {
-        out.samples.push((outputs[next_output], out.y.clone()));
-        next_output += 1;
-    }
-    let mut g_prev: Vec<f64> = events
-        .iter()
-        .map(|e| (e.function)(t0, &real(&out.y)))
-        .collect();
-    let mut h = initial_step(method, t0, t_end);
-    let mut k = 0usize;
-    // Fixed steps run without allocating: RK4's stages live in `work`, and
-    // the buffers of the state a step replaces are handed back to it.
-    let mut work = Rk4Work::default();
-    let mut y1_real: Vec<f64> = Vec::with_capacity(n);
-    let mut g1: Vec<f64> = Vec::with_capacity(events.len());
-    while out.t < t_end - EVENT_TOLERANCE {
-        let step = match method {
-            Method::Rk4 { dt } | Method::Euler { dt } => {
-                k += 1;
-                let t1 = (t0 + dt * k as f64).min(t_end);
-                let t1 = if t_end - t1 < 1e-9 * dt { t_end } else { t1 };
-                let hh = t1 - out.t;
-                let (y1, f1) = if matches!(method, Method::Rk4 { .. }) {
-                    rk4_into(sys, D::from(out.t), &out.y, &f0, hh, &mut work);
-                    (std::mem::take(&mut work.y1), std::mem::take(&mut work.f1))
-                } else {
-                    euler(sys, D::from(out.t), &out.y, &f0, hh)
-                };
-                Step {
-                    t1,
-                    y1,
-                    f1,
-                    dense: None,
-                }
-            }
-            Method::Dopri {
-                rtol,
-                atol,
-                max_step,
-            } => match adaptive_step(
-                sys,
-                &out,
-                &f0,
-                &mut h,
-                (t_end, MIN_STEP.max((t_end - t0) / MAX_STEPS)),
-                rtol,
-                atol,
-                max_step,
-            ) {
-                Some(step) => step,
-                None => {
-                    out.stop = Stop::StepTooSmall(out.t);
-                    return out;
-                }
-            },
-        };
-        if step
-            .y1
-            .iter()
-            .chain(step.f1.iter())
-            .any(|v| !v.re().is_finite())
-        {
-            out.stop = Stop::NonFinite(step.t1);
-            return out;
+    events: &[Event<D, K>],
+) -> Outcome<D, K> {
+    let mut sampler = Sampler::new(outputs, t0, &y0);
+    let mut stepper = Stepper::new(sys, method, t0, y0, t_end);
+    let mut watch = Watch::new(events, t0, stepper.state());
+    let stop = loop {
+        match stepper.step() {
+            StepOutcome::Stepped => {}
+            StepOutcome::AtStop => break Stop::End,
+            StepOutcome::NonFinite(t) => break Stop::NonFinite(t),
+            StepOutcome::StepTooSmall(t) => break Stop::StepTooSmall(t),
         }
-        out.steps += 1;
-        let hh = step.t1 - out.t;
-        y1_real.clear();
-        y1_real.extend(step.y1.iter().map(|v| v.re()));
-        g1.clear();
-        g1.extend(events.iter().map(|e| (e.function)(step.t1, &y1_real)));
-        let crossed: Vec<usize> = (0..events.len())
-            .filter(|&i| events[i].crossed(g_prev[i], g1[i]))
-            .collect();
-        let wants_output =
-            next_output < outputs.len() && outputs[next_output] <= step.t1 + EVENT_TOLERANCE;
-        if crossed.is_empty() && !wants_output {
-            out.t = step.t1;
-            work.y1 = std::mem::replace(&mut out.y, step.y1);
-            work.f1 = std::mem::replace(&mut f0, step.f1);
-            std::mem::swap(&mut g_prev, &mut g1);
+        let crossed = watch.crossed(&stepper);
+        if !crossed && !sampler.wants(stepper.t()) {
+            watch.advance();
             continue;
         }
-        // Only now build the interpolant (cubic Hermite for fixed steps).
-        let dense = step.dense.unwrap_or_else(|| Dense::Hermite {
-            y0: out.y.clone(),
-            f0: f0.clone(),
-            y1: step.y1.clone(),
-            f1: step.f1.clone(),
-        });
-        let fired = crossed
-            .iter()
-            .map(|&i| (i, locate(&events[i], &dense, out.t, hh, g_prev[i])))
-            .min_by(|a, b| a.1.total_cmp(&b.1));
-        let t_stop = fired.map_or(step.t1, |(_, s)| out.t + s * hh);
-        while next_output < outputs.len() && outputs[next_output] <= t_stop + EVENT_TOLERANCE {
-            let s = ((outputs[next_output] - out.t) / hh).clamp(0.0, 1.0);
-            let y = if s == 1.0 {
-                step.y1.clone()
-            } else {
-                dense.at(D::from(s), hh)
-            };
-            out.samples.push((outputs[next_output], y));
-            next_output += 1;
-        }
+        let fired = watch.first_root(&stepper);
+        let (t_prev, h) = stepper.last_step();
+        let t_stop = fired.map_or(stepper.t(), |(_, s)| t_prev + s * h);
+        sampler.take_until(t_stop, &stepper);
         if let Some((index, s)) = fired {
-            let (shift, y) = at_root(&events[index], &dense, out.t, hh, s);
-            out.y = y;
-            out.t_shift = shift * hh;
-            out.t = t_stop;
-            out.stop = Stop::Event(index);
-            return out;
+            let (shift, y) = at_root(&events[index], &stepper, s);
+            return Outcome {
+                t: t_stop,
+                t_shift: shift * h,
+                y,
+                stop: Stop::Event(events[index].kind),
+                samples: sampler.samples,
+                steps: stepper.steps(),
+            };
         }
-        out.t = step.t1;
-        work.y1 = std::mem::replace(&mut out.y, step.y1);
-        work.f1 = std::mem::replace(&mut f0, step.f1);
-        std::mem::swap(&mut g_prev, &mut g1);
+        watch.advance();
+    };
+    Outcome {
+        t: stepper.t(),
+        t_shift: D::zero(),
+        steps: stepper.steps(),
+        y: stepper.into_state(),
+        stop,
+        samples: sampler.samples,
     }
-    out
 }
 
-fn initial_step(method: Method, t0: f64, t_end: f64) -> f64 {
-    match method {
-        Method::Rk4 { dt } | Method::Euler { dt } => dt,
-        Method::Dopri { max_step, .. } => {
-            let h = max_step.min((t_end - t0) / 100.0).min(1e-3);
-            if h > MIN_STEP * 10.0 {
-                h
-            } else {
-                MIN_STEP * 10.0
+/// The output times and the samples taken so far.
+struct Sampler<'o, D> {
+    outputs: &'o [f64],
+    next: usize,
+    samples: Vec<(f64, Vec<D>)>,
+}
+
+impl<'o, D: Scalar> Sampler<'o, D> {
+    /// Outputs from t0 on; one at t0 is the initial state.
+    fn new(outputs: &'o [f64], t0: f64, y0: &[D]) -> Self {
+        let mut sampler = Sampler {
+            outputs,
+            next: outputs.partition_point(|t| *t < t0),
+            samples: Vec::new(),
+        };
+        if let Some(&t) = outputs.get(sampler.next) {
+            if (t - t0).abs() <= EVENT_TOLERANCE {
+                sampler.samples.push((t, y0.to_vec()));
+                sampler.next += 1;
             }
         }
+        sampler
+    }
+
+    /// Whether an output falls at or before t.
+    fn wants(&self, t: f64) -> bool {
+        self.outputs
+            .get(self.next)
+            .is_some_and(|o| *o <= t + EVENT_TOLERANCE)
+    }
+
+    /// Sample the last step at every output up to t.
+    fn take_until(&mut self, t: f64, stepper: &Stepper<D>) {
+        while let Some(&o) = self.outputs.get(self.next) {
+            if o > t + EVENT_TOLERANCE {
+                break;
+            }
+            self.samples.push((o, stepper.interpolate(o)));
+            self.next += 1;
+        }
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-fn adaptive_step<D: Scalar>(
-    sys: &dyn OdeSystem<D>,
-    at: &Outcome<D>,
-    f0: &[D],
-    h: &mut f64,
-    (t_end, min_step): (f64, f64),
-    rtol: f64,
-    atol: f64,
-    max_step: f64,
-) -> Option<Step<D>> {
-    loop {
-        let hh = h.min(max_step).min(t_end - at.t);
-        if hh < min_step && hh < t_end - at.t {
-            return None;
+/// The events' values at the last step's start and end, on real parts.
+struct Watch<'e, 'a, D, K> {
+    events: &'e [Event<'a, D, K>],
+    g_prev: Vec<f64>,
+    g: Vec<f64>,
+    y_real: Vec<f64>,
+}
+
+impl<'e, 'a, D: Scalar, K> Watch<'e, 'a, D, K> {
+    fn new(events: &'e [Event<'a, D, K>], t0: f64, y0: &[D]) -> Self {
+        let y = real(y0);
+        Watch {
+            events,
+            g_prev: events.iter().map(|e| (e.function)(t0, &y)).collect(),
+            g: Vec::with_capacity(events.len()),
+            y_real: Vec::with_capacity(y0.len()),
         }
-        let attempt = dopri(sys, D::from(at.t), &at.y, f0, hh, rtol, atol);
-        let factor = if attempt.error == 0.0 {
-            5.0
-        } else {
-            (0.9 * attempt.error.powf(-0.2)).clamp(0.2, 5.0)
-        };
-        if attempt.error.is_finite() && attempt.error <= 1.0 {
-            *h = hh * factor;
-            let t1 = if t_end - (at.t + hh) < min_step {
-                t_end
-            } else {
-                at.t + hh
-            };
-            return Some(Step {
-                t1,
-                y1: attempt.y1,
-                f1: attempt.f1,
-                dense: Some(attempt.dense),
-            });
-        }
-        *h = hh
-            * if attempt.error.is_finite() {
-                factor.min(0.9)
-            } else {
-                0.25
-            };
+    }
+
+    /// Evaluate the events at the end of the last step: did any cross?
+    fn crossed(&mut self, stepper: &Stepper<D>) -> bool {
+        self.y_real.clear();
+        self.y_real.extend(stepper.state().iter().map(|v| v.re()));
+        let (t, y) = (stepper.t(), &self.y_real);
+        self.g.clear();
+        self.g
+            .extend(self.events.iter().map(|e| (e.function)(t, y)));
+        (0..self.events.len()).any(|i| self.events[i].crossed(self.g_prev[i], self.g[i]))
+    }
+
+    /// The earliest root in the last step: (event index, fraction of the step).
+    fn first_root(&self, stepper: &Stepper<D>) -> Option<(usize, f64)> {
+        (0..self.events.len())
+            .filter(|&i| self.events[i].crossed(self.g_prev[i], self.g[i]))
+            .map(|i| (i, locate(&self.events[i], stepper, self.g_prev[i])))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+    }
+
+    /// The step is taken: its end values become the next step's start values.
+    fn advance(&mut self) {
+        std::mem::swap(&mut self.g_prev, &mut self.g);
     }
 }
 
-/// Root of the event function inside the step by the Illinois method on the
-/// interpolant; returns the fraction of the step.
-fn locate<D: Scalar>(event: &Event<D>, dense: &Dense<D>, t0: f64, h: f64, g0: f64) -> f64 {
-    let g = |s: f64| (event.function)(t0 + s * h, &real(&dense.at(D::from(s), h)));
+/// Root of the event function inside the last step by the Illinois method on
+/// the interpolant; returns the fraction of the step.
+fn locate<D: Scalar, K>(event: &Event<D, K>, stepper: &Stepper<D>, g0: f64) -> f64 {
+    let (t0, h) = stepper.last_step();
+    let g = |s: f64| (event.function)(t0 + s * h, &real(&stepper.at_fraction(D::from(s))));
     let (mut a, mut b) = (0.0, 1.0);
     let (mut ga, mut gb) = (g0, g(1.0));
     let mut side = 0;
@@ -383,7 +285,7 @@ fn locate<D: Scalar>(event: &Event<D>, dense: &Dense<D>, t0: f64, h: f64, g0: f6
     b
 }
 
-/// The state at the located root s (a fraction of the step), and the
+/// The state at the located root s (a fraction of the last step), and the
 /// derivative parts of s: one Newton step on the run's scalar,
 /// s* = s − g(s)/g'(s), of which only the derivative parts are kept (the
 /// root's real part is `locate`'s, so real runs are unchanged). The state is
@@ -391,13 +293,14 @@ fn locate<D: Scalar>(event: &Event<D>, dense: &Dense<D>, t0: f64, h: f64, g0: f6
 /// y'(s)·(s* − s) in dual arithmetic. g' is the slope along the interpolant
 /// on real parts, by a fourth-order central difference (the interpolant is a
 /// polynomial in s; its error is far below the derivative parts' own).
-fn at_root<D: Scalar>(event: &Event<D>, dense: &Dense<D>, t0: f64, h: f64, s: f64) -> (D, Vec<D>) {
-    let y = dense.at(D::from(s), h);
+fn at_root<D: Scalar, K>(event: &Event<D, K>, stepper: &Stepper<D>, s: f64) -> (D, Vec<D>) {
+    let y = stepper.at_fraction(D::from(s));
     if D::NDERIV == 0 {
         return (D::zero(), y);
     }
+    let (t0, h) = stepper.last_step();
     let g = (event.exact)(D::from(t0 + s * h), &y);
-    let real_g = |s: f64| (event.function)(t0 + s * h, &real(&dense.at(D::from(s), h)));
+    let real_g = |s: f64| (event.function)(t0 + s * h, &real(&stepper.at_fraction(D::from(s))));
     let eta = 1e-3;
     let slope = (real_g(s - 2.0 * eta) - 8.0 * real_g(s - eta) + 8.0 * real_g(s + eta)
         - real_g(s + 2.0 * eta))
@@ -406,7 +309,7 @@ fn at_root<D: Scalar>(event: &Event<D>, dense: &Dense<D>, t0: f64, h: f64, s: f6
         return (D::zero(), y);
     }
     let shift = -(g - D::from(g.re())) / slope;
-    (shift, dense.at(D::from(s) + shift, h))
+    (shift, stepper.at_fraction(D::from(s) + shift))
 }
 
 #[cfg(test)]
@@ -440,7 +343,16 @@ mod tests {
             (Method::Rk4 { dt: 1e-3 }, 1e-10),
             (Method::Euler { dt: 1e-5 }, 1e-3),
         ] {
-            let out = integrate(&Oscillator, method, 0.0, vec![1.0, 0.0], t_end, &[5.0], &[]);
+            let none: &[Event<f64, ()>] = &[];
+            let out = integrate(
+                &Oscillator,
+                method,
+                0.0,
+                vec![1.0, 0.0],
+                t_end,
+                &[5.0],
+                none,
+            );
             assert_eq!(out.stop, Stop::End);
             assert!((out.t - t_end).abs() < 1e-12);
             assert!(
@@ -461,6 +373,7 @@ mod tests {
     fn event_located_to_tolerance() {
         // y = cos t first reaches 0 at π/2, falling.
         let events = [Event::new(
+            (),
             EventDirection::Falling,
             |_t, y: &[f64]| y[0],
             |_t, y: &[f64]| y[0],
@@ -474,7 +387,7 @@ mod tests {
             Method::Rk4 { dt: 1e-3 },
         ] {
             let out = integrate(&Oscillator, method, 0.0, vec![1.0, 0.0], 10.0, &[], &events);
-            assert_eq!(out.stop, Stop::Event(0));
+            assert_eq!(out.stop, Stop::Event(()));
             assert!(
                 (out.t - std::f64::consts::FRAC_PI_2).abs() < 1e-9,
                 "{method:?}: {}",

@@ -56,49 +56,37 @@ const DENSE: [f64; 7] = [
     69997945.0 / 29380423.0,
 ];
 
-/// The interpolant over one accepted step [t0, t0 + h].
-#[derive(Debug, Clone)]
-pub enum Dense<D> {
-    /// Dormand–Prince 4th-order continuous extension.
-    Dopri { rcont: [Vec<D>; 5] },
-    /// Cubic Hermite through the end values and slopes.
-    Hermite {
-        y0: Vec<D>,
-        f0: Vec<D>,
-        y1: Vec<D>,
-        f1: Vec<D>,
-    },
+/// The Dormand–Prince 4th-order continuous extension at fraction s ∈ [0, 1]
+/// of its step.
+pub fn dopri_at<D: Scalar>(rcont: &[Vec<D>; 5], s: D) -> Vec<D> {
+    let one = D::one();
+    (0..rcont[0].len())
+        .map(|i| {
+            let [r1, r2, r3, r4, r5] = [
+                rcont[0][i],
+                rcont[1][i],
+                rcont[2][i],
+                rcont[3][i],
+                rcont[4][i],
+            ];
+            r1 + s * (r2 + (one - s) * (r3 + s * (r4 + (one - s) * r5)))
+        })
+        .collect()
 }
 
-impl<D: Scalar> Dense<D> {
-    /// State at fraction s ∈ [0, 1] of a step of length h.
-    pub fn at(&self, s: D, h: f64) -> Vec<D> {
-        let one = D::one();
-        match self {
-            Dense::Dopri { rcont } => (0..rcont[0].len())
-                .map(|i| {
-                    let [r1, r2, r3, r4, r5] = [
-                        rcont[0][i],
-                        rcont[1][i],
-                        rcont[2][i],
-                        rcont[3][i],
-                        rcont[4][i],
-                    ];
-                    r1 + s * (r2 + (one - s) * (r3 + s * (r4 + (one - s) * r5)))
-                })
-                .collect(),
-            Dense::Hermite { y0, f0, y1, f1 } => {
-                let (s2, s3) = (s * s, s * s * s);
-                let h00 = s3 * 2.0 - s2 * 3.0 + one;
-                let h10 = s3 - s2 * 2.0 + s;
-                let h01 = s2 * 3.0 - s3 * 2.0;
-                let h11 = s3 - s2;
-                (0..y0.len())
-                    .map(|i| h00 * y0[i] + h10 * f0[i] * h + h01 * y1[i] + h11 * f1[i] * h)
-                    .collect()
-            }
-        }
-    }
+/// The cubic Hermite interpolant through the end values and slopes of a step
+/// of length h, at fraction s ∈ [0, 1].
+pub fn hermite_at<D: Scalar>(ends: [&[D]; 4], s: D, h: f64) -> Vec<D> {
+    let [y0, f0, y1, f1] = ends;
+    let one = D::one();
+    let (s2, s3) = (s * s, s * s * s);
+    let h00 = s3 * 2.0 - s2 * 3.0 + one;
+    let h10 = s3 - s2 * 2.0 + s;
+    let h01 = s2 * 3.0 - s3 * 2.0;
+    let h11 = s3 - s2;
+    (0..y0.len())
+        .map(|i| h00 * y0[i] + h10 * f0[i] * h + h01 * y1[i] + h11 * f1[i] * h)
+        .collect()
 }
 
 fn axpy<D: Scalar>(y: &[D], h: D, terms: &[(&[D], f64)]) -> Vec<D> {
@@ -214,12 +202,12 @@ pub fn euler<D: Scalar>(
 }
 
 /// A Dormand–Prince attempt: y1, f(t1, y1) (FSAL), the scaled error norm and
-/// the interpolant.
+/// the interpolant's coefficients (see [`dopri_at`]).
 pub struct DopriStep<D> {
     pub y1: Vec<D>,
     pub f1: Vec<D>,
     pub error: f64,
-    pub dense: Dense<D>,
+    pub rcont: [Vec<D>; 5],
 }
 
 /// One Dormand–Prince 5(4) attempt of length h.
@@ -262,8 +250,6 @@ pub fn dopri<D: Scalar>(
         y1,
         f1,
         error,
-        dense: Dense::Dopri {
-            rcont: [y.to_vec(), r2, r3, r4, r5],
-        },
+        rcont: [y.to_vec(), r2, r3, r4, r5],
     }
 }
