@@ -209,22 +209,23 @@ fn design_jacobian_through_a_reversal_and_a_stick() {
 }
 
 /// KS2 on the ground starts stuck; a growing horizontal load breaks it free
-/// at t ≈ 0.07 s (the break-away time moves with the shape). Under the
-/// Stribeck law μ(0) = μ_s, so q̈ = 0 at the break and the time's own
-/// sensitivity drops out of the state (the jump f·dt_b/dp is zero): this
-/// guards the stuck-then-free path on duals, which the code before exact
-/// event times also passed; the two tests above are the ones it failed.
+/// at t ≈ 0.07 s (the break-away time moves with the shape), and it
+/// reverses at t ≈ 0.56 s and rolls on. Under the Stribeck law μ(0) = μ_s,
+/// so q̈ = 0 at the break and the break's own time drops out of the state
+/// (the jump f·dt_b/dp is zero); the reversal after it is what fails when
+/// the fixed-step grid restarts at the break (relative error 2.4e-3).
 #[test]
-fn design_jacobian_through_a_break_away() {
+fn design_jacobian_through_a_break_away_and_a_reversal() {
     let setup = r#"{"kind": "ground", "fv": 120.0, "fh": "-60*t", "axle_mass": 2.0,
         "friction": {"mu_s": 0.35, "mu_k": 0.125, "c_f": 9.0, "treatment": "stick_slip", "eps": 0.01}}"#;
     let (design, p0) = design_from(
         "break_away",
-        &problem_json(KS2, setup, 3.6, 0.5, (8, true), KS2_TARGET),
+        &problem_json(KS2, setup, 3.6, 0.7, (8, true), KS2_TARGET),
     );
     let (run, _) = design.run(&design.scenarios[0].setup, &p0, design.problem.model);
     assert!(run.samples[1].stuck, "starts stuck");
     assert!(!run.samples.last().unwrap().stuck, "breaks free");
+    assert!(run.phases >= 2, "reverses: {} phases", run.phases);
     let error = jacobian_error(&design, &p0);
     eprintln!("relative error {error:e}");
     assert!(error < TOLERANCE, "relative error {error:e}");

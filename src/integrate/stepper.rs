@@ -58,7 +58,8 @@ pub enum StepOutcome {
 pub struct Stepper<'s, D> {
     sys: &'s dyn OdeSystem<D>,
     method: Method,
-    t0: f64,
+    /// Fixed steps land on the multiples of dt: t_k = (grid + k)·dt.
+    grid: f64,
     stop: f64,
     min_step: f64,
     t: f64,
@@ -73,7 +74,7 @@ pub struct Stepper<'s, D> {
     rcont: Option<[Vec<D>; 5]>,
     /// The adaptive step to try next.
     h: f64,
-    /// Fixed steps taken: t_k = t0 + k·dt, so the grid does not drift.
+    /// Fixed steps taken: t_k = (grid + k)·dt, so the grid does not drift.
     k: usize,
     /// RK4's stages, and the buffer the next step's state is written into.
     work: Rk4Work<D>,
@@ -82,13 +83,23 @@ pub struct Stepper<'s, D> {
 
 impl<'s, D: Scalar> Stepper<'s, D> {
     /// A stepper at (t0, y0) that steps up to `stop`.
+    ///
+    /// Fixed steps land on the multiples of dt whatever t0 is (the first
+    /// step runs to the next one): a run restarted at an event then steps on
+    /// the same grid as one that was not, so the grid does not move with the
+    /// event's time, and a run on dual numbers differentiates the same
+    /// computation that its real parts are.
     pub fn new(sys: &'s dyn OdeSystem<D>, method: Method, t0: f64, y0: Vec<D>, stop: f64) -> Self {
         let mut f = vec![D::zero(); sys.dim()];
         sys.rhs(D::from(t0), &y0, &mut f);
+        let grid = match method {
+            Method::Rk4 { dt } | Method::Euler { dt } => (t0 / dt + 1e-9).floor(),
+            Method::Dopri { .. } => 0.0,
+        };
         Stepper {
             sys,
             method,
-            t0,
+            grid,
             stop,
             min_step: MIN_STEP.max((stop - t0) / MAX_STEPS),
             t: t0,
@@ -191,10 +202,10 @@ impl<'s, D: Scalar> Stepper<'s, D> {
         }
     }
 
-    /// One fixed step to t0 + k·dt (or the stop time): (t1, y1, f(t1, y1)).
+    /// One fixed step to (grid + k)·dt (or the stop time): (t1, y1, f(t1, y1)).
     fn fixed_step(&mut self, dt: f64) -> (f64, Vec<D>, Vec<D>) {
         self.k += 1;
-        let t1 = (self.t0 + dt * self.k as f64).min(self.stop);
+        let t1 = (dt * (self.grid + self.k as f64)).min(self.stop);
         let t1 = if self.stop - t1 < 1e-9 * dt {
             self.stop
         } else {
