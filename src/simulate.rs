@@ -227,70 +227,106 @@ struct Events<'a, D> {
     shape: &'a dyn Shape<D>,
 }
 
-/// Event indices.
-const EV_SLIP_END: usize = 0;
-const EV_NONCONVEX: usize = 1;
-const EV_CORNER_TO: usize = 2;
-const EV_CORNER_FROM: usize = 3;
-const EV_RANGE_FROM: usize = 4;
-const EV_RANGE_TO: usize = 5;
-const EV_REVERSAL: usize = 6;
+/// What a simulation event means: the kind an [`Event`] carries back.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum EventKind {
+    /// The output speed reached zero in a stick–slip phase.
+    SlipEnd,
+    /// The contact entered a region where 1 + ψ' ≤ 0.
+    NonConvex,
+    /// The corner of the radial edge at this body angle reached the contact line.
+    Corner {
+        /// The edge's body angle, rad.
+        edge: f64,
+    },
+    /// The contact reached an end of the shape's range.
+    RangeEnd,
+    /// The output velocity reversed.
+    Reversal,
+}
+
+type SimEvent<'a, D> = Event<'a, D, EventKind>;
+
+/// Height above the contact line of the corner at body angle `edge`, from
+/// the contact at θ and R(edge): p − R(edge) sin(θ + ψ − edge).
+fn corner_height<S: Scalar>(contact: &Contact<S>, theta: S, r_edge: S, edge: f64) -> S {
+    contact.support - r_edge * (theta + contact.psi() - edge).sin()
+}
 
 impl<'a, D: Scalar> Events<'a, D> {
-    /// The contact in real numbers: events need no derivatives.
+    /// The contact in real numbers: locating an event needs no derivatives.
     fn at(&self, theta: f64) -> Contact<f64> {
         contact_at(self.shape.radius_real(theta), theta)
     }
 
-    /// Height above the contact line of the corner at body angle `edge`:
-    /// p − R(edge) sin(θ + ψ − edge).
-    fn corner_height(&self, theta: f64, edge: f64) -> f64 {
-        let c = self.at(theta);
-        let r_edge = self.shape.radius_real(edge).r;
-        c.support - r_edge * (theta + c.psi() - edge).sin()
+    /// The contact on the run's scalar: the located event's derivative parts.
+    fn exact_at(&self, theta: D) -> Contact<D> {
+        contact_at(self.shape.radius(theta), theta)
     }
 
-    /// The events that can fire in this run, each with its kind.
+    /// The corner at body angle `edge`: an event on real parts and on D.
+    fn corner(&'a self, edge: f64) -> SimEvent<'a, D> {
+        Event::new(
+            EventKind::Corner { edge },
+            EventDirection::Falling,
+            move |_, y: &[f64]| {
+                corner_height(&self.at(y[0]), y[0], self.shape.radius_real(edge).r, edge)
+            },
+            move |_, y: &[D]| {
+                let r_edge = self.shape.radius(D::from(edge)).r;
+                corner_height(&self.exact_at(y[0]), y[0], r_edge, edge)
+            },
+        )
+    }
+
+    /// The events that can fire in this run, in the order that breaks ties.
     fn list(
         &'a self,
         slip: Option<f64>,
         model: &'a dyn Model<D>,
         reversal: Option<f64>,
-    ) -> (Vec<usize>, Vec<Event<'a>>) {
+    ) -> Vec<SimEvent<'a, D>> {
         let domain = self.shape.domain();
         let speed = move |y: &[f64]| model.lever(D::from(y[0])).re() * y[1];
-        let mut kinds = vec![EV_NONCONVEX];
-        let mut list = vec![Event::new(EventDirection::Falling, move |_, y| {
-            self.at(y[0]).kappa
-        })];
+        let exact_speed = move |y: &[D]| model.lever(y[0]) * y[1];
+        // Falling through zero of s·(output speed): the slip ends or reverses.
+        let stops_moving = move |kind: EventKind, s: f64| {
+            Event::new(
+                kind,
+                EventDirection::Falling,
+                move |_, y: &[f64]| s * speed(y),
+                move |_, y: &[D]| exact_speed(y) * s,
+            )
+        };
+        let mut list = vec![Event::new(
+            EventKind::NonConvex,
+            EventDirection::Falling,
+            move |_, y: &[f64]| self.at(y[0]).kappa,
+            move |_, y: &[D]| self.exact_at(y[0]).kappa,
+        )];
         if let Some(s) = slip {
-            kinds.push(EV_SLIP_END);
-            list.push(Event::new(EventDirection::Falling, move |_, y| {
-                s * speed(y)
-            }));
+            list.push(stops_moving(EventKind::SlipEnd, s));
         }
         if !domain.closed {
-            kinds.extend([EV_CORNER_TO, EV_CORNER_FROM, EV_RANGE_FROM, EV_RANGE_TO]);
-            list.push(Event::new(EventDirection::Falling, move |_, y| {
-                self.corner_height(y[0], domain.to)
-            }));
-            list.push(Event::new(EventDirection::Falling, move |_, y| {
-                self.corner_height(y[0], domain.from)
-            }));
-            list.push(Event::new(EventDirection::Falling, move |_, y| {
-                y[0] - domain.from
-            }));
-            list.push(Event::new(EventDirection::Falling, move |_, y| {
-                domain.to - y[0]
-            }));
+            list.push(self.corner(domain.to));
+            list.push(self.corner(domain.from));
+            list.push(Event::new(
+                EventKind::RangeEnd,
+                EventDirection::Falling,
+                move |_, y: &[f64]| y[0] - domain.from,
+                move |_, y: &[D]| y[0] - domain.from,
+            ));
+            list.push(Event::new(
+                EventKind::RangeEnd,
+                EventDirection::Falling,
+                move |_, y: &[f64]| domain.to - y[0],
+                move |_, y: &[D]| -y[0] + domain.to,
+            ));
         }
         if let Some(s) = reversal {
-            kinds.push(EV_REVERSAL);
-            list.push(Event::new(EventDirection::Falling, move |_, y| {
-                s * speed(y)
-            }));
+            list.push(stops_moving(EventKind::Reversal, s));
         }
-        (kinds, list)
+        list
     }
 }
 
@@ -312,7 +348,35 @@ pub fn simulate<D: Scalar>(
     )
 }
 
-/// Simulate, sampling at the given increasing times (s).
+/// One run: the model, the shape, friction, the settings and the output
+/// times, and the state carried from one stick–slip phase to the next.
+struct Phases<'r, D> {
+    model: &'r dyn Model<D>,
+    events: Events<'r, D>,
+    friction: Option<Friction>,
+    stick_slip: bool,
+    settings: &'r RunSettings,
+    outputs: &'r [f64],
+    /// The output speed's sign to watch for a reversal, once moving.
+    reversal: Option<f64>,
+    /// The derivative parts of the time the next phase starts at (the
+    /// event or break-away that ended the last one): zero on real runs.
+    shift: D,
+}
+
+/// How the next phase starts.
+enum Start<D> {
+    /// Slipping with this sign of friction (None: the treatment's own).
+    Moving(Option<f64>),
+    /// Static friction held until the loads broke it free; look again.
+    BrokeFree(D),
+    /// Static friction holds for the rest of the run.
+    Stuck(StopReason),
+}
+
+/// Simulate, sampling at the given increasing times (s): a loop over
+/// stick–slip phases (one phase without stick–slip friction), each an
+/// integration to the first event.
 pub fn simulate_at<D: Scalar>(
     model: &dyn Model<D>,
     shape: &dyn Shape<D>,
@@ -321,8 +385,16 @@ pub fn simulate_at<D: Scalar>(
     settings: &RunSettings,
     outputs: &[f64],
 ) -> Run<D> {
-    let events = Events { shape };
-    let stick_slip = friction.is_some_and(|f| f.is_active() && f.treatment == Treatment::StickSlip);
+    let mut phases = Phases {
+        model,
+        events: Events { shape },
+        friction,
+        stick_slip: friction.is_some_and(|f| f.is_active() && f.treatment == Treatment::StickSlip),
+        settings,
+        outputs,
+        reversal: None,
+        shift: D::zero(),
+    };
     let mut run = Run {
         samples: Vec::new(),
         end: Sample {
@@ -336,64 +408,82 @@ pub fn simulate_at<D: Scalar>(
         phases: 0,
         rest_time: None,
     };
-    let mut reversal: Option<f64> = None;
     loop {
-        let (t, y) = (run.end.t, run.end.y.clone());
-        let speed = model.lever(y[0]).re() * y[1].re();
-        if settings.stop_on_reversal && reversal.is_none() && speed.abs() > REST_SPEED {
-            reversal = Some(speed.signum());
+        let direction = match phases.start(&mut run) {
+            Start::Moving(direction) => direction,
+            Start::BrokeFree(shift) => {
+                phases.shift = shift;
+                continue;
+            }
+            Start::Stuck(stuck) => {
+                run.stop = stuck;
+                hold(&mut run, outputs, settings.duration);
+                return run;
+            }
+        };
+        if let Some(stop) = phases.integrate(&mut run, direction) {
+            run.stop = stop;
+            return run;
         }
-        let direction = if stick_slip {
-            match start_direction(
-                model,
-                friction.expect("stick-slip has friction"),
-                t,
-                &y,
-                speed,
-            ) {
-                Ok(d) => Some(d),
-                Err(stuck) => {
-                    if !settings.loads_vary
-                        || !wait_while_stuck(
-                            model,
-                            friction.expect("checked"),
-                            &mut run,
-                            outputs,
-                            settings.duration,
-                        )
-                    {
-                        run.stop = stuck;
-                        hold(&mut run, outputs, settings.duration);
-                        return run;
-                    }
-                    continue;
+    }
+}
+
+impl<D: Scalar> Phases<'_, D> {
+    /// How the next phase starts from the run's end state: the sign friction
+    /// takes, or stuck (waiting for time-varying loads to break it free).
+    fn start(&mut self, run: &mut Run<D>) -> Start<D> {
+        let y = &run.end.y;
+        let speed = self.model.lever(y[0]).re() * y[1].re();
+        if self.settings.stop_on_reversal && self.reversal.is_none() && speed.abs() > REST_SPEED {
+            self.reversal = Some(speed.signum());
+        }
+        let Some(friction) = self.friction.filter(|_| self.stick_slip) else {
+            return Start::Moving(None);
+        };
+        match start_direction(self.model, friction, run.end.t, y, speed) {
+            Ok(d) => Start::Moving(Some(d)),
+            Err(stuck) if !self.settings.loads_vary => Start::Stuck(stuck),
+            Err(stuck) => {
+                let (outputs, duration) = (self.outputs, self.settings.duration);
+                match wait_while_stuck(self.model, friction, run, outputs, duration) {
+                    Some(shift) => Start::BrokeFree(shift),
+                    None => Start::Stuck(stuck),
                 }
             }
-        } else {
-            None
-        };
-        let mut y = y;
-        if stick_slip && speed.abs() <= REST_SPEED {
+        }
+    }
+
+    /// Integrate one phase from the run's end state to its first event,
+    /// appending its samples; the run's stop, or None when a stick–slip
+    /// phase ended and the next one follows.
+    fn integrate(&mut self, run: &mut Run<D>, direction: Option<f64>) -> Option<StopReason> {
+        let (t, mut y) = (run.end.t, run.end.y.clone());
+        let speed = self.model.lever(y[0]).re() * y[1].re();
+        if self.stick_slip && speed.abs() <= REST_SPEED {
             y[1] = D::zero();
         }
         let system = Dynamics {
-            model,
-            friction,
+            model: self.model,
+            friction: self.friction,
             direction,
             energy: y.len() >= STATE,
         };
-        let (kinds, list) = events.list(if stick_slip { direction } else { None }, model, reversal);
+        start_at_shifted_time(&system, t, &mut y, self.shift);
+        let slip = if self.stick_slip { direction } else { None };
+        let list = self.events.list(slip, self.model, self.reversal);
+        let settings = self.settings;
         let out = integrate(
             &system,
             settings.method,
             t,
             y,
             settings.duration,
-            outputs,
+            self.outputs,
             &list,
         );
         run.steps += out.steps;
         run.phases += 1;
+        self.shift = out.t_shift;
         for (ts, ys) in out.samples {
             if run.samples.last().is_none_or(|s| ts > s.t + 1e-12) {
                 run.samples.push(Sample {
@@ -411,28 +501,33 @@ pub fn simulate_at<D: Scalar>(
             stuck: false,
         };
         let theta = run.end.y[0].re();
-        let stop = match out.stop {
-            Stop::Event(i) => Stop::Event(kinds[i]),
-            other => other,
-        };
-        run.stop = match stop {
+        Some(match out.stop {
             Stop::End => StopReason::Duration,
-            Stop::Event(EV_SLIP_END) if run.phases < MAX_PHASES => continue,
-            Stop::Event(EV_SLIP_END) => StopReason::Chatter,
-            Stop::Event(EV_NONCONVEX) => StopReason::NonConvex { theta },
-            Stop::Event(EV_CORNER_TO) => StopReason::EdgeCorner {
-                edge_angle: shape.domain().to,
-            },
-            Stop::Event(EV_CORNER_FROM) => StopReason::EdgeCorner {
-                edge_angle: shape.domain().from,
-            },
-            Stop::Event(EV_RANGE_FROM) | Stop::Event(EV_RANGE_TO) => StopReason::RangeEnd { theta },
-            Stop::Event(EV_REVERSAL) => StopReason::Reversal,
-            Stop::Event(_) => StopReason::Duration,
+            Stop::Event(EventKind::SlipEnd) if run.phases < MAX_PHASES => return None,
+            Stop::Event(EventKind::SlipEnd) => StopReason::Chatter,
+            Stop::Event(EventKind::NonConvex) => StopReason::NonConvex { theta },
+            Stop::Event(EventKind::Corner { edge }) => StopReason::EdgeCorner { edge_angle: edge },
+            Stop::Event(EventKind::RangeEnd) => StopReason::RangeEnd { theta },
+            Stop::Event(EventKind::Reversal) => StopReason::Reversal,
             Stop::NonFinite(t) => StopReason::NonFinite { t },
             Stop::StepTooSmall(t) => StopReason::StepTooSmall { t },
-        };
-        return run;
+        })
+    }
+}
+
+/// Start a phase at the real time t whose true start t + `shift` moves with
+/// the parameters (`shift` has no real part): the phase's solution at t is
+/// y − f(t, y)·shift to first order, so the jump of the state's
+/// sensitivities at a switch, (f⁻ − f⁺)·dt*/dp, follows from the old
+/// phase's state at t* (which carries f⁻·dt*/dp) and the new phase's f⁺.
+fn start_at_shifted_time<D: Scalar>(system: &Dynamics<'_, D>, t: f64, y: &mut [D], shift: D) {
+    if D::NDERIV == 0 {
+        return;
+    }
+    let mut f = vec![D::zero(); y.len()];
+    system.rhs(D::from(t), y, &mut f);
+    for (yi, fi) in y.iter_mut().zip(&f) {
+        *yi -= *fi * shift;
     }
 }
 
@@ -449,6 +544,7 @@ fn start_direction<D: Scalar>(
         return Ok(speed.signum());
     }
     let (drive, limit) = stiction(model, friction, t, y[0]);
+    let (drive, limit) = (drive.re(), limit.re());
     if drive.abs() > limit {
         Ok(drive.signum())
     } else {
@@ -460,30 +556,29 @@ fn start_direction<D: Scalar>(
 }
 
 /// Drive at rest and the static-friction limit N(μ_s|dx/dq| + e).
-fn stiction<D: Scalar>(model: &dyn Model<D>, friction: Friction, t: f64, theta: D) -> (f64, f64) {
+fn stiction<D: Scalar>(model: &dyn Model<D>, friction: Friction, t: f64, theta: D) -> (D, D) {
     let (drive, _) = model.drive_and_mass(D::from(t), theta, D::zero());
-    let limit = friction.static_limit(
-        model.normal_force(D::from(t), theta).re(),
-        model.lever(theta).re(),
-    );
-    (drive.re(), limit)
+    let limit = friction.static_limit(model.normal_force(D::from(t), theta), model.lever(theta));
+    (drive, limit)
 }
 
 /// Hold the state while stuck under time-varying loads, until the drive
-/// beats static friction (true) or the run ends (false).
+/// beats static friction (the derivative parts of that time, see
+/// [`break_away_shift`]) or the run ends (None).
 fn wait_while_stuck<D: Scalar>(
     model: &dyn Model<D>,
     friction: Friction,
     run: &mut Run<D>,
     outputs: &[f64],
     duration: f64,
-) -> bool {
+) -> Option<D> {
     let dt = 1e-3;
     let theta = run.end.y[0];
-    let breaks = |t: f64| {
+    let exact_breaks = |t: f64| {
         let (d, l) = stiction(model, friction, t, theta);
         d.abs() - l
     };
+    let breaks = |t: f64| exact_breaks(t).re();
     let mut t = run.end.t;
     while t < duration {
         let t1 = (t + dt).min(duration);
@@ -500,11 +595,29 @@ fn wait_while_stuck<D: Scalar>(
             push_held(run, outputs, b);
             run.end.t = b;
             run.end.y[1] = D::zero();
-            return true;
+            return Some(break_away_shift(&exact_breaks, b));
         }
         t = t1;
     }
-    false
+    None
+}
+
+/// The derivative parts of the break-away time b, where |drive| − limit
+/// crosses zero: one Newton step on duals at the located root, −(∂B/∂p)/(dB/dt),
+/// the slope by a fourth-order central difference on real parts.
+fn break_away_shift<D: Scalar>(breaks: &dyn Fn(f64) -> D, b: f64) -> D {
+    if D::NDERIV == 0 {
+        return D::zero();
+    }
+    let value = breaks(b);
+    let eta = 1e-6;
+    let g = |t: f64| breaks(t).re();
+    let slope =
+        (g(b - 2.0 * eta) - 8.0 * g(b - eta) + 8.0 * g(b + eta) - g(b + 2.0 * eta)) / (12.0 * eta);
+    if !(slope.is_finite() && slope != 0.0) {
+        return D::zero();
+    }
+    -(value - D::from(value.re())) / slope
 }
 
 /// Fill outputs up to `until` with the current (resting) state.
