@@ -41,7 +41,9 @@ fn main() {
                 .collect()
         });
         let seconds = clock.elapsed().as_secs_f64();
-        assert!(results.iter().all(|r| r.status == "designed"));
+        assert!(results
+            .iter()
+            .all(|r| r.status == kinshape::batch::RowStatus::Designed));
         let rate = all.len() as f64 / seconds;
         println!(
             "cohort: {} rows on {threads} thread(s): {seconds:.2} s, {rate:.2} rows/s",

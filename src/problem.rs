@@ -233,7 +233,8 @@ impl Problem {
         let within = |e: Error| e.within(origin, "");
         check_run(&spec).map_err(within)?;
         check_start(&shape, &spec.start).map_err(within)?;
-        check_loads(&setup, &shape, &spec).map_err(within)?;
+        check_loads(&setup, &shape, spec.start.theta, spec.duration)
+            .map_err(|e| e.within(origin, "setup"))?;
         if spec.model == ModelKind::Paper && setup.body_angle.is_some() {
             return Err(Error::input(
                 origin,
@@ -304,6 +305,7 @@ impl Problem {
     /// load; `None` when the loads are finite and the failure is numerical.
     pub fn load_fault_near(&self, theta: f64, t: f64) -> Option<Error> {
         for (field, load) in loads(&self.setup) {
+            let field = format!("setup.{field}");
             for k in -200..=200 {
                 let at = (t + 1e-5 * k as f64).clamp(0.0, self.duration);
                 let f: f64 = load.eval(theta, at);
@@ -319,20 +321,27 @@ impl Problem {
     }
 }
 
-/// The setup's loads with their field paths: Fv, and Fh when given.
+/// The setup's loads with their field names: Fv, and Fh when given.
 fn loads(setup: &Setup) -> impl Iterator<Item = (&'static str, &crate::load::Load)> {
-    std::iter::once(("setup.fv", &setup.fv)).chain(setup.fh.as_ref().map(|f| ("setup.fh", f)))
+    std::iter::once(("fv", &setup.fv)).chain(setup.fh.as_ref().map(|f| ("fh", f)))
+}
+
+impl Problem {
+    /// Check another setup's loads (a design scenario's) as the problem's
+    /// own were checked; errors name `fv` or `fh`.
+    pub fn check_setup_loads(&self, setup: &Setup) -> Result<()> {
+        check_loads(setup, &self.shape, self.theta0, self.duration)
+    }
 }
 
 /// Loads must be finite over the whole run: at the start angle for every
-/// time, and over the shape's range at the start and the end.
-fn check_loads(setup: &Setup, shape: &AnyShape, spec: &ProblemSpec) -> Result<()> {
+/// time, and over the shape's range at the start and the end. Errors name
+/// `fv` or `fh`.
+fn check_loads(setup: &Setup, shape: &AnyShape, theta0: f64, duration: f64) -> Result<()> {
     let domain = Shape::<f64>::domain(shape);
     for (field, load) in loads(setup) {
-        let times = (0..=2000).map(|k| (spec.start.theta, spec.duration * k as f64 / 2000.0));
-        let angles = domain
-            .grid(512)
-            .flat_map(|a| [(a, 0.0), (a, spec.duration)]);
+        let times = (0..=2000).map(|k| (theta0, duration * k as f64 / 2000.0));
+        let angles = domain.grid(512).flat_map(|a| [(a, 0.0), (a, duration)]);
         for (theta, t) in times.chain(angles) {
             let f: f64 = load.eval(theta, t);
             if !(f.is_finite() && f.abs() <= MAX_FORCE) {

@@ -54,15 +54,27 @@ fn batch(manifest: &Path, out: &Path, extra: &[&str]) -> Output {
     kinshape(&refs)
 }
 
+/// cohort.csv's rows as column → cell maps (the library's own CSV splitter).
+fn rows_of(dir: &Path) -> Vec<std::collections::HashMap<String, String>> {
+    let text = std::fs::read_to_string(dir.join("cohort.csv")).unwrap();
+    let mut lines = text.lines();
+    let header = kinshape::report::cohort::split_csv(lines.next().unwrap());
+    lines
+        .map(|l| {
+            header
+                .iter()
+                .cloned()
+                .zip(kinshape::report::cohort::split_csv(l))
+                .collect()
+        })
+        .collect()
+}
+
 /// cohort.csv's rows as (name, status, rms cell), without times.
 fn table(dir: &Path) -> Vec<(String, String, String)> {
-    let text = std::fs::read_to_string(dir.join("cohort.csv")).unwrap();
-    text.lines()
-        .skip(1)
-        .map(|l| {
-            let c: Vec<&str> = l.split(',').collect();
-            (c[1].to_string(), c[2].to_string(), c[4].to_string())
-        })
+    rows_of(dir)
+        .into_iter()
+        .map(|c| (c["name"].clone(), c["status"].clone(), c["rms"].clone()))
         .collect()
 }
 
@@ -258,5 +270,109 @@ fn bad_manifests_and_templates_are_refused_naming_the_line_and_column() {
         err.contains("{{speed}}") && err.contains("unknown placeholder"),
         "{err}"
     );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A manifest of `rows` rows (ids r0, r1, …), all on one recording, then `tail` comment-free junk lines.
+fn big_manifest(cohort_manifest: &Path, rows: usize, tail: usize) -> PathBuf {
+    let recording = "recordings/p001-left.csv";
+    let mut text = String::from("id,side,recording\n");
+    for i in 0..rows {
+        text.push_str(&format!("r{i},left,{recording}\n"));
+    }
+    for _ in 0..tail {
+        text.push_str("x,y,z\n");
+    }
+    let path = cohort_manifest.with_file_name(format!("big-{rows}.csv"));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn a_manifest_at_the_row_cap_is_validated_and_one_over_it_refused_unread() {
+    let dir = scratch("cap");
+    let cap = kinshape::batch::MAX_ROWS;
+    let small = cohort(&dir, 1);
+    let at_cap = kinshape::batch::read_manifest(&big_manifest(&small, cap, 0)).unwrap();
+    assert_eq!(at_cap.rows.len(), cap);
+    // One row over, followed by a million more lines: refused at the first line past the cap.
+    let over = big_manifest(&small, cap + 1, 1_000_000);
+    let err = kinshape::batch::read_manifest(&over)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains(&format!("line {}", cap + 2)) && err.contains("more than"),
+        "{err}"
+    );
+    // Duplicates are found by folder name, ignoring case, naming both lines.
+    let m = dir.join("cohort/dup.csv");
+    std::fs::write(
+        &m,
+        "id,side,recording\nP1,left,recordings/p001-left.csv\np1,LEFT,recordings/p001-left.csv\n",
+    )
+    .unwrap();
+    let err = kinshape::batch::read_manifest(&m).unwrap_err().to_string();
+    assert!(
+        err.contains("line 3 column id") && err.contains("line 2"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A walk of `steps` half-sine stances (0.6 s, peak 800 N, one every 1 s) at 1 kHz.
+fn long_walk(steps: usize) -> String {
+    let mut text = String::from("t,fv\n");
+    let total = steps as f64 + 1.0;
+    for i in 0..=(total * 1000.0) as usize {
+        let t = i as f64 / 1000.0;
+        let phase = t - 0.5 - (t - 0.5).floor();
+        let on = t >= 0.5 && t < 0.5 + steps as f64 && phase <= 0.6;
+        let f = if on {
+            800.0 * (std::f64::consts::PI * phase / 0.6).sin()
+        } else {
+            0.0
+        };
+        text.push_str(&format!("{t:.3},{f:.3}\n"));
+    }
+    text
+}
+
+#[test]
+fn a_long_recording_is_read_once_and_designs_over_at_most_the_stance_cap() {
+    let dir = scratch("long");
+    let manifest = cohort(&dir, 1);
+    let walk = long_walk(400);
+    assert!(walk.len() > 5_000_000, "{} bytes", walk.len());
+    std::fs::write(dir.join("cohort/recordings/p001-left.csv"), walk).unwrap();
+    let m = kinshape::batch::read_manifest(&manifest).unwrap();
+    let template = std::fs::read_to_string(root().join("problems/gems_cohort.json")).unwrap();
+    let settings = kinshape::gait::StanceSettings::default();
+    let jobs = kinshape::batch::jobs(&m.rows[0], &m, &template, &settings, false).unwrap();
+    assert_eq!(jobs.len(), 1);
+    let cap = kinshape::batch::MAX_STANCES;
+    assert_eq!(jobs[0].stances.len(), cap);
+    assert!(
+        jobs[0]
+            .described
+            .contains(&format!("beyond the first {cap} stances")),
+        "{}",
+        jobs[0].described
+    );
+    // Its problem builds with one load case per kept stance, each holding
+    // only its own samples (about 0.6 s at 1 kHz, not the 401 s recording).
+    let spec: kinshape::problem::ProblemSpec =
+        kinshape::io::parse_json(&jobs[0].problem_json, "row").unwrap();
+    let (problem, design) =
+        kinshape::problem::Problem::with_design(spec, &root().join("problems"), "row").unwrap();
+    let prepared = kinshape::design::prepare(&problem, design, "row").unwrap();
+    assert_eq!(prepared.design.scenarios.len(), cap);
+    for s in &prepared.design.scenarios {
+        let kinshape::load::Load::Series { t, .. } = &s.setup.fv else {
+            panic!("a series load")
+        };
+        assert!(t.len() < 1000, "{} samples", t.len());
+    }
+    let per_step = kinshape::batch::jobs(&m.rows[0], &m, &template, &settings, true).unwrap();
+    assert_eq!(per_step.len(), cap);
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -9,12 +9,12 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
 use crate::batch::{
-    check_template, index_html, jobs, parse_shard, read_manifest, read_table, run_job, table_csv,
-    RowResult,
+    check_template, jobs, parse_shard, read_manifest, run_job, RowResult, RowStatus, MARKER,
 };
 use crate::error::{Error, Result};
 use crate::gait::StanceSettings;
 use crate::output::Output;
+use crate::report::cohort::{index_html, table_csv};
 
 const AFTER: &str =
     "A manifest is a CSV with a header: id, side and recording (a CSV of t s and fv N, a whole
@@ -83,9 +83,6 @@ pub struct BatchArgs {
     #[arg(long, value_name = "S", default_value_t = 1.5)]
     max_stance: f64,
 }
-
-/// A marker that a folder is a batch's, so a rerun may resume into it.
-const MARKER: &str = ".kinshape-batch";
 
 pub(crate) fn run(args: BatchArgs) -> Result<()> {
     if args.inputs.first().is_some_and(|p| p == Path::new("merge")) {
@@ -173,12 +170,15 @@ pub(crate) fn run(args: BatchArgs) -> Result<()> {
                 r.line,
                 r.name,
                 r.status,
-                if r.status == "failed" {
+                if r.status == RowStatus::Failed {
                     r.error.clone()
                 } else {
                     format!(
-                        "RMS {:.3} mm, {} iterations, {:.2} s",
-                        r.rms_mm, r.iterations, r.seconds
+                        "RMS {:.3} {}, {} iterations, {:.2} s",
+                        r.rms.unwrap_or(f64::NAN),
+                        r.rms_unit,
+                        r.iterations.unwrap_or(0),
+                        r.seconds
                     )
                 }
             );
@@ -203,12 +203,21 @@ pub(crate) fn run(args: BatchArgs) -> Result<()> {
         ),
     );
     out.publish()?;
-    let failed = results.iter().filter(|r| r.status == "failed").count();
+    let failed = results
+        .iter()
+        .filter(|r| r.status == RowStatus::Failed)
+        .count();
     println!(
         "{} rows: {} designed, {} unchanged, {} failed; wrote {}/cohort.csv and index.html",
         results.len(),
-        results.iter().filter(|r| r.status == "designed").count(),
-        results.iter().filter(|r| r.status == "unchanged").count(),
+        results
+            .iter()
+            .filter(|r| r.status == RowStatus::Designed)
+            .count(),
+        results
+            .iter()
+            .filter(|r| r.status == RowStatus::Unchanged)
+            .count(),
         failed,
         args.output.display()
     );
@@ -266,7 +275,7 @@ fn merge(dirs: &[PathBuf], out: &Path) -> Result<()> {
     }
     let mut all: Vec<(RowResult, PathBuf)> = Vec::new();
     for dir in dirs {
-        for r in read_table(&dir.join("cohort.csv"))? {
+        for r in crate::batch::read_table(&dir.join("cohort.csv"))? {
             all.push((r, dir.clone()));
         }
     }

@@ -1,10 +1,13 @@
 //! Turning a problem file's `design` section into a [`DesignProblem`].
 
+use std::collections::HashMap;
+use std::path::PathBuf;
 use std::sync::Arc;
 
 use super::problem::{DesignProblem, Scenario, Target, TargetKind};
 use crate::error::{field_error, Error, Result};
 use crate::expr::Expr;
+use crate::load::{read_two_columns, Load, LoadSpec};
 use crate::model::LoadCase;
 use crate::numeric::spline::{SampledBasis, SplineBasis};
 use crate::plate::PlateQuadrature;
@@ -299,6 +302,10 @@ fn check_solver(spec: &DesignSpec) -> Result<()> {
     Ok(())
 }
 
+/// The load cases: each validated like the setup's loads (finite, within
+/// the force cap over the run), errors naming `[k].fv`. A CSV that several
+/// cases name (a batch's one recording, one case per stance) is read and
+/// parsed once, and each case keeps only the samples of its own run.
 fn scenarios(problem: &Problem, spec: &DesignSpec) -> Result<Vec<Scenario>> {
     if spec.scenarios.is_empty() {
         return Ok(vec![Scenario {
@@ -307,6 +314,7 @@ fn scenarios(problem: &Problem, spec: &DesignSpec) -> Result<Vec<Scenario>> {
             setup: problem.setup.clone(),
         }]);
     }
+    let mut files = SeriesFiles::default();
     spec.scenarios
         .iter()
         .enumerate()
@@ -317,10 +325,11 @@ fn scenarios(problem: &Problem, spec: &DesignSpec) -> Result<Vec<Scenario>> {
                     "expected a weight > 0",
                 ));
             }
-            let load = |spec: &Option<crate::load::LoadSpec>, field: &str| {
+            let mut load = |spec: &Option<LoadSpec>, field: &str| {
                 spec.as_ref()
                     .map(|l| {
-                        l.build(&problem.base)
+                        files
+                            .build(l, problem)
                             .map_err(|e| e.within("", &format!("[{i}].{field}")))
                     })
                     .transpose()
@@ -330,10 +339,9 @@ fn scenarios(problem: &Problem, spec: &DesignSpec) -> Result<Vec<Scenario>> {
                 fh: load(&s.fh, "fh")?,
                 axle_mass: s.axle_mass,
             };
-            let built = problem
-                .setup
-                .with_load_case(&case)
-                .map_err(|e| e.within("", &format!("[{i}]")))?;
+            let within = |e: Error| e.within("", &format!("[{i}]"));
+            let built = problem.setup.with_load_case(&case).map_err(within)?;
+            problem.check_setup_loads(&built).map_err(within)?;
             Ok(Scenario {
                 name: s.name.clone(),
                 weight: s.weight,
@@ -341,6 +349,65 @@ fn scenarios(problem: &Problem, spec: &DesignSpec) -> Result<Vec<Scenario>> {
             })
         })
         .collect()
+}
+
+/// A CSV load file and the columns read from it: (path, time column, force column).
+type SeriesKey = (PathBuf, String, String);
+/// A file's time and force columns, shared by the scenarios that name it.
+type Columns = Arc<(Vec<f64>, Vec<f64>)>;
+
+/// CSV load files read for the scenarios, each once: the two columns by file and column names.
+#[derive(Default)]
+struct SeriesFiles {
+    read: HashMap<SeriesKey, Columns>,
+}
+
+impl SeriesFiles {
+    /// A scenario's load; a CSV series trimmed to the run ([`trimmed`]).
+    fn build(&mut self, spec: &LoadSpec, problem: &Problem) -> Result<Load> {
+        let LoadSpec::Csv(c) = spec else {
+            return spec.build(&problem.base);
+        };
+        let path = problem.base.join(&c.csv);
+        let key = (path.clone(), c.time_column.clone(), c.force_column.clone());
+        let columns = match self.read.get(&key) {
+            Some(columns) => columns.clone(),
+            None => {
+                let read = read_two_columns(&path, &c.time_column, &c.force_column)
+                    .map_err(|e| e.within(&path.display().to_string(), ""))?;
+                let columns = Arc::new(read);
+                self.read.insert(key, columns.clone());
+                columns
+            }
+        };
+        if !c.scale.is_finite() {
+            return Err(field_error("scale", "expected a finite number"));
+        }
+        if !c.time_offset.is_finite() {
+            return Err(field_error("time_offset", "expected a finite time in s"));
+        }
+        let (t, f) = trimmed(&columns.0, &columns.1, c.time_offset, problem.duration);
+        Ok(Load::Series {
+            t: t.iter().map(|v| v - c.time_offset).collect(),
+            f: f.iter().map(|v| v * c.scale).collect(),
+        })
+    }
+}
+
+/// The samples of file times `t` that a run of `duration` s starting at the
+/// file's `offset` can meet: those in [offset − m, offset + duration + m]
+/// (m = 5 % of the duration) and the one either side, so the series
+/// interpolates to the same values as the whole file over the run (a load
+/// series is held at its end values beyond them).
+fn trimmed<'a>(t: &'a [f64], f: &'a [f64], offset: f64, duration: f64) -> (&'a [f64], &'a [f64]) {
+    let margin = 0.05 * duration;
+    let lo = t
+        .partition_point(|v| *v < offset - margin)
+        .saturating_sub(1);
+    let hi = (t.partition_point(|v| *v <= offset + duration + margin) + 1)
+        .clamp(2.min(t.len()), t.len());
+    let lo = lo.min(hi.saturating_sub(2));
+    (&t[lo..hi], &f[lo..hi])
 }
 
 fn times_of(spec: &TargetSpec) -> Result<Vec<f64>> {

@@ -1,0 +1,183 @@
+//! A row's jobs: its recording read and segmented once, its template filled.
+
+use std::path::{Path, PathBuf};
+
+use super::manifest::{Manifest, ManifestRow};
+use super::template::{fill, json_escape};
+use crate::error::{Error, Result};
+use crate::gait::{stances, Dropped, Segmentation, Stance, StanceSettings};
+
+/// Most stances one row designs over (or, with `per_step`, designs one
+/// wheel each for): the first ones in time are kept, the rest dropped with
+/// this reason in the table, as too short or too long ones are. Each stance
+/// is a load case simulated at every solver iteration, so the cap bounds a
+/// row's time and memory whatever the recording's length.
+pub const MAX_STANCES: usize = 32;
+
+/// One design job: a row (or one of its steps) with its filled problem.
+#[derive(Debug, Clone)]
+pub struct Job {
+    /// Output folder name: `<id>-<side>` or `<id>-<side>-step<k>`.
+    pub name: String,
+    /// The manifest row it comes from.
+    pub row: ManifestRow,
+    /// The template filled with the row's values, as JSON.
+    pub problem_json: String,
+    /// FNV-1a of the inputs: the filled problem and the recording's bytes.
+    pub hash: String,
+    /// The stances it designs over, in time order (for error messages).
+    pub stances: Vec<Stance>,
+    /// Stances kept and dropped, as a line for the table.
+    pub described: String,
+}
+
+/// FNV-1a, 64 bits: a hash that is the same on every machine and version.
+pub(crate) fn fnv1a(parts: &[&[u8]]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for part in parts {
+        for b in part.iter().chain(&[0xff]) {
+            h ^= u64::from(*b);
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    format!("{h:016x}")
+}
+
+/// The recording of a row, resolved against the manifest.
+pub fn recording_of(row: &ManifestRow, manifest: &Manifest) -> PathBuf {
+    manifest.base().join(row.get("recording").unwrap_or(""))
+}
+
+/// The stances of the recording (read and parsed once), at most
+/// [`MAX_STANCES`] kept; with its bytes for the hash.
+fn segment(
+    recording: &Path,
+    settings: &StanceSettings,
+    in_row: &dyn Fn(Error) -> Error,
+) -> Result<(Vec<u8>, Segmentation)> {
+    let text = crate::io::read_text(recording).map_err(in_row)?;
+    let origin = recording.display().to_string();
+    let (t, fv) =
+        crate::load::parse_two_columns(&text, &origin, "t", "fv", false).map_err(in_row)?;
+    let mut seg = stances(&t, &fv, settings);
+    if seg.kept.len() > MAX_STANCES {
+        for s in seg.kept.drain(MAX_STANCES..) {
+            seg.dropped.push(Dropped {
+                start_s: s.start_s,
+                end_s: s.end_s,
+                reason: format!("beyond the first {MAX_STANCES} stances a row designs over"),
+            });
+        }
+        seg.dropped.sort_by(|a, b| a.start_s.total_cmp(&b.start_s));
+    }
+    Ok((text.into_bytes(), seg))
+}
+
+/// The table's words for a segmentation: how many kept, and each dropped one with why.
+fn describe(seg: &Segmentation) -> String {
+    let mut text = format!("{} kept", seg.kept.len());
+    if !seg.dropped.is_empty() {
+        let shown: Vec<String> = seg
+            .dropped
+            .iter()
+            .take(8)
+            .map(|d| format!("{:.2}–{:.2} s: {}", d.start_s, d.end_s, d.reason))
+            .collect();
+        let more = seg.dropped.len().saturating_sub(shown.len());
+        text += &format!(
+            ", {} dropped ({}{})",
+            seg.dropped.len(),
+            shown.join("; "),
+            if more > 0 {
+                format!("; {more} more")
+            } else {
+                String::new()
+            }
+        );
+    }
+    text
+}
+
+/// The jobs of one row: the template filled with its cells and stances.
+pub fn jobs(
+    row: &ManifestRow,
+    manifest: &Manifest,
+    template: &str,
+    settings: &StanceSettings,
+    per_step: bool,
+) -> Result<Vec<Job>> {
+    let origin = manifest.path.display().to_string();
+    let recording = recording_of(row, manifest);
+    let at = format!("line {} column recording", row.line);
+    // A recording that cannot be read names the manifest's line and column.
+    let in_row = |e: Error| Error::input(&origin, &at, e.to_string());
+    let (bytes, seg) = segment(&recording, settings, &in_row)?;
+    if seg.kept.is_empty() {
+        return Err(Error::input(
+            &origin,
+            &at,
+            format!(
+                "no stance phase found in {} (Fv rising through {} N and falling through {} N, {}–{} s long; {} dropped)",
+                recording.display(),
+                settings.on_n,
+                settings.off_n,
+                settings.min_s,
+                settings.max_s,
+                seg.dropped.len()
+            ),
+        ));
+    }
+    let absolute = std::fs::canonicalize(&recording).unwrap_or(recording.clone());
+    let described = describe(&seg);
+    let groups: Vec<(String, Vec<Stance>)> = if per_step {
+        seg.kept
+            .iter()
+            .enumerate()
+            .map(|(k, s)| (format!("{}-step{}", row.key(), k + 1), vec![*s]))
+            .collect()
+    } else {
+        vec![(row.key(), seg.kept.clone())]
+    };
+    let jobs = groups.into_iter().map(|(name, kept)| {
+        let text = fill(template, &|name| derived(name, &kept, &absolute, row));
+        Job {
+            name,
+            row: row.clone(),
+            hash: fnv1a(&[text.as_bytes(), &bytes]),
+            problem_json: text,
+            stances: kept,
+            described: described.clone(),
+        }
+    });
+    Ok(jobs.collect())
+}
+
+/// The value of placeholder `name` for a job over `kept` (JSON text): a
+/// derived one, else the row's cell.
+fn derived(name: &str, kept: &[Stance], recording: &Path, row: &ManifestRow) -> Option<String> {
+    let shortest = kept
+        .iter()
+        .map(Stance::duration)
+        .fold(f64::INFINITY, f64::min);
+    Some(match name {
+        "scenarios" => {
+            let cases: Vec<serde_json::Value> = kept
+                .iter()
+                .map(|s| {
+                    serde_json::json!({
+                        "name": format!("step at {:.2}–{:.2} s", s.start_s, s.end_s),
+                        "fv": {"csv": recording.display().to_string(), "force_column": "fv", "time_offset": s.start_s},
+                        "weight": 1.0,
+                    })
+                })
+                .collect();
+            serde_json::Value::Array(cases).to_string()
+        }
+        "stance_count" => kept.len().to_string(),
+        "first_stance_s" => format!("{}", kept[0].start_s),
+        "stance_s" => format!("{shortest}"),
+        "target_end_s" => format!("{}", ((shortest - 0.02) / 0.02).floor() * 0.02),
+        "recording" => json_escape(&recording.display().to_string()),
+        _ => json_escape(row.get(name)?),
+    })
+}

@@ -1,0 +1,183 @@
+//! One job designed into its folder, or skipped when its inputs are unchanged.
+
+use std::path::{Path, PathBuf};
+
+use super::job::Job;
+use crate::error::{Error, Result};
+use crate::output::Output;
+use crate::report::cohort::{RowResult, RowStatus};
+
+/// A small drawing of the wheel (an SVG polygon in a 120 px square).
+fn thumbnail(shape: &crate::shape::AnyShape) -> String {
+    use crate::shape::Shape;
+    use std::fmt::Write as _;
+    let domain = Shape::<f64>::domain(shape);
+    let pts: Vec<(f64, f64)> = domain
+        .grid(181)
+        .map(|t| {
+            let r = Shape::<f64>::radius(shape, t).r;
+            (r * t.cos(), r * t.sin())
+        })
+        .chain((!domain.closed).then_some((0.0, 0.0)))
+        .collect();
+    let scale = pts
+        .iter()
+        .map(|(x, y)| x.abs().max(y.abs()))
+        .fold(1e-9, f64::max);
+    let mut path = String::new();
+    for (i, (x, y)) in pts.iter().enumerate() {
+        let _ = write!(
+            path,
+            "{}{:.1},{:.1} ",
+            if i == 0 { "M" } else { "L" },
+            60.0 + 55.0 * x / scale,
+            60.0 - 55.0 * y / scale
+        );
+    }
+    format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"120\" height=\"120\" viewBox=\"0 0 120 120\"><path d=\"{path}Z\" fill=\"#f4d9a8\" stroke=\"#000\"/><circle cx=\"60\" cy=\"60\" r=\"2\" fill=\"#00f\"/></svg>\n"
+    )
+}
+
+/// The stored result of a previous run of `job` in `folder`, if its inputs
+/// are unchanged: `inputs.hash` matches and every file `row.json` lists is there.
+fn unchanged(job: &Job, folder: &Path) -> Option<RowResult> {
+    let previous = std::fs::read_to_string(folder.join("inputs.hash")).ok()?;
+    if previous.trim() != job.hash {
+        return None;
+    }
+    let text = std::fs::read_to_string(folder.join("row.json")).ok()?;
+    let mut r: RowResult = serde_json::from_str(&text).ok()?;
+    r.status = RowStatus::Unchanged;
+    r.line = job.row.line;
+    Some(r)
+}
+
+/// Design one job into `dir/<name>/` (skipped when its inputs are unchanged
+/// and not `force`). Never fails: a failure is its result's status.
+pub fn run_job(job: &Job, base: &Path, dir: &Path, force: bool) -> RowResult {
+    let folder = dir.join(&job.name);
+    let clock = std::time::Instant::now();
+    if !force {
+        if let Some(r) = unchanged(job, &folder) {
+            return r;
+        }
+    }
+    design_job(job, base, &folder, clock).unwrap_or_else(|e| {
+        RowResult::failed(
+            job.row.line,
+            job.name.clone(),
+            job.described.clone(),
+            in_stance(e, job).to_string(),
+            clock.elapsed().as_secs_f64(),
+        )
+    })
+}
+
+/// An error in `design.scenarios[k]` also says which stance of the recording that is.
+fn in_stance(e: Error, job: &Job) -> Error {
+    let Error::Input(mut input) = e else { return e };
+    let k = input
+        .field
+        .strip_prefix("design.scenarios[")
+        .and_then(|rest| rest.split_once(']'))
+        .and_then(|(k, _)| k.parse::<usize>().ok());
+    if let Some(s) = k.and_then(|k| job.stances.get(k)) {
+        input.message = format!(
+            "{} (manifest line {}, the stance at {:.2}–{:.2} s of the recording)",
+            input.message, job.row.line, s.start_s, s.end_s
+        );
+    }
+    Error::Input(input)
+}
+
+fn design_job(
+    job: &Job,
+    base: &Path,
+    folder: &Path,
+    clock: std::time::Instant,
+) -> Result<RowResult> {
+    let origin = format!("{} (line {})", job.name, job.row.line);
+    let spec: crate::problem::ProblemSpec = crate::io::parse_json(&job.problem_json, &origin)?;
+    let (problem, design) = crate::problem::Problem::with_design(spec, base, &origin)?;
+    let prepared = crate::design::prepare(&problem, design, &origin)?;
+    let outcome = crate::design::solve_prepared(&prepared, crate::optim::Silent)?;
+    let mut output = Output::folder(folder, true)?;
+    crate::design::report::write_design(&mut output, &prepared.design, &outcome)?;
+    let settings = crate::export::ExportSettings {
+        axle_diameter: 8.0,
+        kerf: 0.0,
+        tolerance: 0.02,
+        thickness: 10.0,
+        label: format!("{} wheel", job.name),
+    };
+    let paths = crate::export::ExportPaths {
+        dxf: Some(PathBuf::from("wheel.dxf")),
+        svg: Some(PathBuf::from("wheel.svg")),
+        ..Default::default()
+    };
+    let (mut files, _) = crate::export::export_files(&outcome.shape, &settings, &paths)?;
+    for name in ["wheel.dxf", "wheel.svg"] {
+        if let Some(bytes) = files.take(name) {
+            output.add(name, bytes);
+        }
+    }
+    output.add("thumb.svg", thumbnail(&outcome.shape));
+    let s = &outcome.summary;
+    let (r_min_mm, r_max_mm) = radii(&outcome.shape);
+    let mass_kg = crate::plate::properties::<f64>(
+        &outcome.shape,
+        &prepared.design.problem.plate,
+        &crate::plate::PlateQuadrature::default(),
+    )
+    .mass;
+    let (rms, rms_unit) = in_table_unit(s.rms_error, &s.rms_unit);
+    let result = RowResult {
+        line: job.row.line,
+        name: job.name.clone(),
+        status: RowStatus::Designed,
+        converged: s.converged,
+        rms: Some(rms),
+        rms_unit: rms_unit.to_string(),
+        iterations: Some(s.iterations),
+        seconds: clock.elapsed().as_secs_f64(),
+        mass_kg: Some(mass_kg),
+        r_min_mm: Some(r_min_mm),
+        r_max_mm: Some(r_max_mm),
+        constraints: if s.constraints_ok {
+            "all met".into()
+        } else {
+            let violated: Vec<&str> = s
+                .constraints
+                .iter()
+                .filter(|c| !c.ok)
+                .map(|c| c.name.as_str())
+                .collect();
+            format!("violated: {}", violated.join(" "))
+        },
+        stances: job.described.clone(),
+        error: String::new(),
+    };
+    output.add("row.json", crate::io::to_json_pretty(&result)?);
+    output.add("inputs.hash", job.hash.clone());
+    output.publish()?;
+    Ok(result)
+}
+
+/// An RMS error in the table's unit for the target's SI unit: mm (and
+/// mm/s, mm/s²) for travel, the SI unit otherwise (rad stays rad).
+fn in_table_unit(rms: f64, unit: &str) -> (f64, &str) {
+    match unit {
+        "m" => (1000.0 * rms, "mm"),
+        "m/s" => (1000.0 * rms, "mm/s"),
+        "m/s²" => (1000.0 * rms, "mm/s²"),
+        other => (rms, other),
+    }
+}
+
+/// Smallest and largest R of a shape, mm.
+fn radii(shape: &crate::shape::AnyShape) -> (f64, f64) {
+    crate::report::write::radius_mm(shape)
+        .into_iter()
+        .fold((f64::INFINITY, 0.0), |(a, b), (_, r)| (a.min(r), b.max(r)))
+}
