@@ -376,3 +376,164 @@ fn a_long_recording_is_read_once_and_designs_over_at_most_the_stance_cap() {
     assert_eq!(per_step.len(), cap);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Run a batch with `template` text (written to dir/t.json) on `manifest`.
+fn batch_with(dir: &Path, manifest: &Path, template: &str, out: &Path) -> Output {
+    let t = dir.join("t.json");
+    std::fs::write(&t, template).unwrap();
+    kinshape(&["batch", &s(manifest), "--template", &s(&t), "-o", &s(out)])
+}
+
+#[test]
+fn a_bad_template_is_refused_once_before_any_row_naming_the_template() {
+    let dir = scratch("template");
+    let manifest = cohort(&dir, 1);
+    let good = std::fs::read_to_string(root().join("problems/gems_cohort.json")).unwrap();
+    let cases: Vec<(&str, String, &str)> = vec![
+        ("not JSON", good.replacen('{', "", 1), "t.json"),
+        (
+            "unknown field",
+            good.replacen("\"model\"", "\"modle\": 1, \"model\"", 1),
+            "modle",
+        ),
+        (
+            "spaced placeholder",
+            good.replace("{{stance_s}}", "{{ stance_s }}"),
+            "{{ stance_s }}",
+        ),
+        (
+            "unclosed placeholder",
+            good.replace("{{stance_s}}", "{{stance_s"),
+            "never closed",
+        ),
+    ];
+    for (name, text, needle) in cases {
+        let out = dir.join(format!("o-{}", name.replace(' ', "-")));
+        let r = batch_with(&dir, &manifest, &text, &out);
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{name}: {err}");
+        assert!(
+            err.contains("t.json") && err.contains(needle) && err.trim().lines().count() == 1,
+            "{name}: {err}"
+        );
+        assert!(!out.exists(), "{name}: nothing run or written");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn ids_and_columns_that_would_collide_or_overflow_are_refused() {
+    let dir = scratch("ids");
+    let manifest = cohort(&dir, 1);
+    let good = std::fs::read_to_string(&manifest).unwrap();
+    let long = "p".repeat(200);
+    let cases: Vec<(&str, String, &str)> = vec![
+        (
+            "hidden name",
+            good.replacen("p001,left", ".kinshape,batch", 1),
+            "line 2 column id",
+        ),
+        (
+            "over-long folder name",
+            good.replacen("p001", &long, 1),
+            "bytes",
+        ),
+        (
+            "per-step suffix",
+            good.replacen("p001,left", "p001,left-step1", 1),
+            "per-step",
+        ),
+        (
+            "duplicate column",
+            good.replacen("ramp_s", "speed_m_s", 1),
+            "appears twice",
+        ),
+        (
+            "shadowing column",
+            good.replacen("ramp_s", "stance_s", 1),
+            "shadows",
+        ),
+    ];
+    for (name, text, needle) in cases {
+        let m = dir.join("cohort/bad.csv");
+        std::fs::write(&m, text).unwrap();
+        let out = dir.join(format!("o-{}", name.replace(' ', "-")));
+        let r = batch(&m, &out, &[]);
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{name}: {err}");
+        assert!(err.contains(needle), "{name}: {err}");
+        assert!(!out.exists(), "{name}: nothing written");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn every_load_a_design_meets_is_validated_with_its_field_path() {
+    let dir = scratch("loads");
+    // A design's scenario: a load over the force cap in the second case.
+    let mut p: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(root().join("problems/gems_wheel.json")).unwrap(),
+    )
+    .unwrap();
+    p["design"]["scenarios"][1]["fv"] = serde_json::json!("1e9 + 0*t");
+    let file = root()
+        .join("problems")
+        .join(format!("bad-scenario-{}.json", std::process::id()));
+    std::fs::write(&file, p.to_string()).unwrap();
+    let out = dir.join("o");
+    let r = kinshape(&["design", &s(&file), "-o", &s(&out)]);
+    let _ = std::fs::remove_file(&file);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("design.scenarios[1].fv") && err.contains("1e7"),
+        "{err}"
+    );
+    // A batch: a spike in the second stance fails the row, naming the case and the stance.
+    let manifest = cohort(&dir, 1);
+    let rec = dir.join("cohort/recordings/p001-left.csv");
+    let text = std::fs::read_to_string(&rec).unwrap();
+    let m = kinshape::batch::read_manifest(&manifest).unwrap();
+    let template = std::fs::read_to_string(root().join("problems/gems_cohort.json")).unwrap();
+    let jobs = kinshape::batch::jobs(
+        &m.rows[0],
+        &m,
+        &template,
+        &kinshape::gait::StanceSettings::default(),
+        false,
+    )
+    .unwrap();
+    let second = jobs[0].stances[1];
+    let mid = 0.5 * (second.start_s + second.end_s);
+    let spiked: String = text
+        .lines()
+        .map(|l| match l.split_once(',') {
+            Some((t, _)) if t.parse::<f64>().is_ok_and(|t| (t - mid).abs() < 0.006) => {
+                format!("{t},1e9")
+            }
+            _ => l.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    std::fs::write(&rec, spiked).unwrap();
+    let one = dir.join("cohort/one.csv");
+    let all = std::fs::read_to_string(&manifest).unwrap();
+    std::fs::write(&one, all.lines().take(2).collect::<Vec<_>>().join("\n")).unwrap();
+    let out = dir.join("b");
+    let r = batch(&one, &out, &[]);
+    assert_eq!(
+        r.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    let row = &rows_of(&out)[0];
+    assert!(
+        row["error"].contains("design.scenarios[1].fv")
+            && row["error"].contains("manifest line 2")
+            && row["error"].contains(&format!("{:.2}", second.start_s)),
+        "{}",
+        row["error"]
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

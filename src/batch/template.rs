@@ -17,36 +17,86 @@ pub const DERIVED: [&str; 5] = [
 /// The `{{name}}` placeholders of a template, in order of first use.
 pub fn placeholders(template: &str) -> Vec<String> {
     let mut out: Vec<String> = Vec::new();
-    let mut rest = template;
-    while let Some(i) = rest.find("{{") {
-        let after = &rest[i + 2..];
-        let Some(j) = after.find("}}") else { break };
-        let name = after[..j].trim().to_string();
-        if !out.contains(&name) {
-            out.push(name);
+    for (_, name) in spans(template) {
+        if !out.iter().any(|n| n == name) {
+            out.push(name.to_string());
         }
-        rest = &after[j + 2..];
     }
     out
 }
 
-/// Check that every placeholder of `template` is a manifest column or one
-/// the batch derives.
+/// Every `{{…}}` of a template: its byte offset and the text inside.
+fn spans(template: &str) -> impl Iterator<Item = (usize, &str)> {
+    let mut at = 0;
+    std::iter::from_fn(move || {
+        let i = at + template[at..].find("{{")?;
+        let j = template[i + 2..].find("}}").map(|j| i + 2 + j);
+        let inner_end = j.unwrap_or(template.len());
+        at = j.map_or(template.len(), |j| j + 2);
+        Some((i, &template[i + 2..inner_end]))
+    })
+}
+
+/// 1-based line of byte `offset`.
+fn line_of(text: &str, offset: usize) -> usize {
+    text[..offset].matches('\n').count() + 1
+}
+
+/// Check a template once, before any row runs: every placeholder spelled
+/// `{{name}}` exactly (no spaces, closed) and known (a manifest column or
+/// one the batch derives), and the template with every placeholder filled
+/// (the first row's cells, sample stances) a problem file by the schema.
+/// Errors name the template, its line and the placeholder or field.
 pub fn check_template(template: &str, origin: &str, manifest: &Manifest) -> Result<()> {
-    for name in placeholders(template) {
-        let known = manifest.columns.contains(&name) || DERIVED.contains(&name.as_str());
-        if !known {
+    let known = |name: &str| {
+        manifest.columns.iter().any(|c| c == name) || DERIVED.contains(&name) || name == "recording"
+    };
+    for (offset, inner) in spans(template) {
+        let line = line_of(template, offset);
+        if !template[offset + 2..].contains("}}") || inner.contains("{{") || inner.contains('\n') {
             return Err(Error::input(
                 origin,
-                format!("{{{{{name}}}}}"),
+                format!("line {line}"),
+                "a placeholder {{ that is never closed with }} on its line",
+            ));
+        }
+        let at = format!("line {line}: {{{{{inner}}}}}");
+        if inner.trim() != inner || inner.is_empty() || !super::manifest::plain_name(inner) {
+            return Err(Error::input(
+                origin,
+                at,
                 format!(
-                    "unknown placeholder; expected a manifest column ({}) or one of {}",
+                    "expected a placeholder spelled {{{{name}}}} exactly (no spaces), such as {{{{{}}}}}",
+                    inner.trim()
+                ),
+            ));
+        }
+        if !known(inner) {
+            return Err(Error::input(
+                origin,
+                at,
+                format!(
+                    "unknown placeholder; expected a manifest column ({}) or one of recording, {}",
                     manifest.columns.join(", "),
                     DERIVED.join(", ")
                 ),
             ));
         }
     }
+    let first = manifest.rows.first();
+    let sample = fill(template, &|name| {
+        Some(match name {
+            "scenarios" => "[]".to_string(),
+            "stance_count" => "1".into(),
+            "first_stance_s" => "0".into(),
+            "stance_s" => "0.6".into(),
+            "target_end_s" => "0.58".into(),
+            "recording" => "recording.csv".into(),
+            column => json_escape(first.and_then(|r| r.get(column)).unwrap_or("0")),
+        })
+    });
+    let origin = format!("{origin} (filled with the manifest's first row)");
+    crate::io::parse_json::<crate::problem::ProblemSpec>(&sample, &origin)?;
     Ok(())
 }
 

@@ -80,7 +80,7 @@ pub fn build_design(
         }
         .map_err(|e| at(e, "knots"))?,
     );
-    let scenarios = scenarios(problem, spec).map_err(|e| e.within(origin, "design.scenarios"))?;
+    let scenarios = scenarios(problem, spec).map_err(|e| e.within(origin, "design"))?;
     let mut targets = Vec::new();
     for (i, t) in spec.targets.iter().enumerate() {
         targets.push(target(problem, t, from, to).map_err(|e| at(e, &format!("targets[{i}]")))?);
@@ -321,7 +321,7 @@ fn scenarios(problem: &Problem, spec: &DesignSpec) -> Result<Vec<Scenario>> {
         .map(|(i, s)| {
             if !(s.weight.is_finite() && s.weight > 0.0) {
                 return Err(field_error(
-                    format!("[{i}].weight"),
+                    format!("scenarios[{i}].weight"),
                     "expected a weight > 0",
                 ));
             }
@@ -330,7 +330,7 @@ fn scenarios(problem: &Problem, spec: &DesignSpec) -> Result<Vec<Scenario>> {
                     .map(|l| {
                         files
                             .build(l, problem)
-                            .map_err(|e| e.within("", &format!("[{i}].{field}")))
+                            .map_err(|e| e.within("", &format!("scenarios[{i}].{field}")))
                     })
                     .transpose()
             };
@@ -339,7 +339,7 @@ fn scenarios(problem: &Problem, spec: &DesignSpec) -> Result<Vec<Scenario>> {
                 fh: load(&s.fh, "fh")?,
                 axle_mass: s.axle_mass,
             };
-            let within = |e: Error| e.within("", &format!("[{i}]"));
+            let within = |e: Error| e.within("", &format!("scenarios[{i}]"));
             let built = problem.setup.with_load_case(&case).map_err(within)?;
             problem.check_setup_loads(&built).map_err(within)?;
             Ok(Scenario {
