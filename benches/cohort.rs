@@ -21,12 +21,12 @@ fn main() {
     let manifest = read_manifest(&work.join("cohort/manifest.csv")).unwrap();
     let template = std::fs::read_to_string(root.join("problems/gems_cohort.json")).unwrap();
     let settings = StanceSettings::default();
+    let base = root.join("problems");
     let all: Vec<_> = manifest
         .rows
         .iter()
-        .flat_map(|r| jobs(r, &manifest, &template, &settings, false).unwrap())
+        .flat_map(|r| jobs(r, &manifest, &template, &base, &settings, false).unwrap())
         .collect();
-    let base = root.join("problems");
     let mut rates = Vec::new();
     for threads in [1, 2] {
         let pool = rayon::ThreadPoolBuilder::new()

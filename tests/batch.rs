@@ -224,11 +224,6 @@ fn bad_manifests_and_templates_are_refused_naming_the_line_and_column() {
             "line 4 column id",
         ),
         (
-            "missing recording",
-            good.replace("p001-left.csv", "nobody.csv"),
-            "line 2 column recording",
-        ),
-        (
             "unsafe id",
             good.replacen("p001", "../x", 1),
             "line 2 column id",
@@ -347,7 +342,15 @@ fn a_long_recording_is_read_once_and_designs_over_at_most_the_stance_cap() {
     let m = kinshape::batch::read_manifest(&manifest).unwrap();
     let template = std::fs::read_to_string(root().join("problems/gems_cohort.json")).unwrap();
     let settings = kinshape::gait::StanceSettings::default();
-    let jobs = kinshape::batch::jobs(&m.rows[0], &m, &template, &settings, false).unwrap();
+    let jobs = kinshape::batch::jobs(
+        &m.rows[0],
+        &m,
+        &template,
+        &root().join("problems"),
+        &settings,
+        false,
+    )
+    .unwrap();
     assert_eq!(jobs.len(), 1);
     let cap = kinshape::batch::MAX_STANCES;
     assert_eq!(jobs[0].stances.len(), cap);
@@ -372,7 +375,15 @@ fn a_long_recording_is_read_once_and_designs_over_at_most_the_stance_cap() {
         };
         assert!(t.len() < 1000, "{} samples", t.len());
     }
-    let per_step = kinshape::batch::jobs(&m.rows[0], &m, &template, &settings, true).unwrap();
+    let per_step = kinshape::batch::jobs(
+        &m.rows[0],
+        &m,
+        &template,
+        &root().join("problems"),
+        &settings,
+        true,
+    )
+    .unwrap();
     assert_eq!(per_step.len(), cap);
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -499,6 +510,7 @@ fn every_load_a_design_meets_is_validated_with_its_field_path() {
         &m.rows[0],
         &m,
         &template,
+        &root().join("problems"),
         &kinshape::gait::StanceSettings::default(),
         false,
     )
@@ -535,5 +547,139 @@ fn every_load_a_design_meets_is_validated_with_its_field_path() {
         "{}",
         row["error"]
     );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn merge_checks_what_it_reads_and_writes_cells_no_spreadsheet_evaluates() {
+    let dir = scratch("merge");
+    let manifest = cohort(&dir, 1);
+    // An id a spreadsheet would read as a formula, and one missing recording (a row failure).
+    let text = std::fs::read_to_string(&manifest).unwrap();
+    let text = text.replacen("p001,left", "-1,left", 1).replacen(
+        "recordings/p001-right.csv",
+        "recordings/nobody.csv",
+        1,
+    );
+    std::fs::write(&manifest, text).unwrap();
+    let (s0, s1) = (dir.join("s0"), dir.join("s1"));
+    let r = batch(&manifest, &s0, &["--shard", "0/2"]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let r = batch(&manifest, &s1, &["--shard", "1/2"]);
+    assert_eq!(
+        r.status.code(),
+        Some(3),
+        "a missing recording fails its row only"
+    );
+    let row = &rows_of(&s1)[0];
+    assert!(
+        row["status"] == "failed" && row["error"].contains("line 3 column recording"),
+        "{row:?}"
+    );
+    assert_eq!(row["rms"], "", "a failed row's numbers are empty");
+    let csv = std::fs::read_to_string(s0.join("cohort.csv")).unwrap();
+    assert!(
+        csv.lines().nth(1).unwrap().starts_with("2,'-1-left,"),
+        "{csv}"
+    );
+    let merge = |out: &Path| kinshape(&["batch", "merge", &s(&s0), &s(&s1), "-o", &s(out)]);
+    let good = dir.join("merged");
+    let r = merge(&good);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let index = std::fs::read_to_string(good.join("index.html")).unwrap();
+    assert!(
+        index.contains("href=\"../s0/-1-left/report.html\""),
+        "{index}"
+    );
+    assert!(
+        !index.contains("href=\"/") && !index.contains("src=\"/"),
+        "links are relative, not absolute: {index}"
+    );
+    // A crafted shard: a link scheme, a traversal, a formula in an error cell.
+    let table = s1.join("cohort.csv");
+    let original = std::fs::read_to_string(&table).unwrap();
+    for (name, bad) in [
+        ("javascript", "javascript:alert(1)"),
+        ("traversal", "../../../x"),
+    ] {
+        std::fs::write(&table, original.replacen("p001-right", bad, 1)).unwrap();
+        let r = merge(&dir.join(format!("m-{name}")));
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{name}: {err}");
+        assert!(err.contains("column name"), "{name}: {err}");
+    }
+    let cells: Vec<String> = kinshape::report::cohort::split_csv(original.lines().nth(1).unwrap());
+    let error_at = cells.len() - 1;
+    let mut crafted = cells.clone();
+    crafted[error_at] = "=HYPERLINK(\"http://x\")".into();
+    let line: Vec<String> = crafted
+        .iter()
+        .map(|c| kinshape::report::cohort::text_cell(c))
+        .collect();
+    let raw = line.join(",").replacen("'=", "=", 1);
+    std::fs::write(
+        &table,
+        format!("{}\n{raw}\n", original.lines().next().unwrap()),
+    )
+    .unwrap();
+    let formula = dir.join("m-formula");
+    assert!(merge(&formula).status.success());
+    let merged = std::fs::read_to_string(formula.join("cohort.csv")).unwrap();
+    assert!(
+        merged.contains("'=HYPERLINK") && !merged.contains(",=HYPERLINK"),
+        "{merged}"
+    );
+    // A shard of another manifest.
+    std::fs::write(&table, &original).unwrap();
+    let other = dir.join("cohort/other.csv");
+    std::fs::write(&other, std::fs::read_to_string(&manifest).unwrap() + "\n").unwrap();
+    let s2 = dir.join("s2");
+    batch(&other, &s2, &["--shard", "1/2"]);
+    let r = kinshape(&[
+        "batch",
+        "merge",
+        &s(&s0),
+        &s(&s2),
+        "-o",
+        &s(&dir.join("m-other")),
+    ]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(err.contains("another manifest"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn resume_checks_the_disk_and_a_held_folder_is_refused() {
+    let dir = scratch("disk");
+    let manifest = cohort(&dir, 1);
+    let out = dir.join("out");
+    assert!(batch(&manifest, &out, &[]).status.success());
+    // A row whose folder lost a file is designed again; the other is unchanged.
+    std::fs::remove_file(out.join("p001-left/shape.json")).unwrap();
+    assert!(batch(&manifest, &out, &[]).status.success());
+    let statuses: Vec<String> = table(&out).into_iter().map(|r| r.1).collect();
+    assert_eq!(statuses, ["designed", "unchanged"]);
+    assert!(out.join("p001-left/shape.json").is_file());
+    // Another batch holds the folder: refused before anything runs.
+    let lock = kinshape::batch::BatchLock::take(&out).unwrap();
+    let r = batch(&manifest, &out, &["--force"]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(err.contains("another kinshape batch"), "{err}");
+    drop(lock);
+    // A file the filled template names is hashed by content.
+    let m = kinshape::batch::read_manifest(&manifest).unwrap();
+    let template = r#"{"shape": {"file": "start.json"}, "name": "{{id}}", "x": {{scenarios}}}"#;
+    std::fs::write(dir.join("start.json"), "one").unwrap();
+    let settings = kinshape::gait::StanceSettings::default();
+    let hash = || {
+        kinshape::batch::jobs(&m.rows[0], &m, template, &dir, &settings, false).unwrap()[0]
+            .hash
+            .clone()
+    };
+    let before = hash();
+    std::fs::write(dir.join("start.json"), "two").unwrap();
+    assert_ne!(hash(), before);
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -23,7 +23,8 @@ pub struct Job {
     pub row: ManifestRow,
     /// The template filled with the row's values, as JSON.
     pub problem_json: String,
-    /// FNV-1a of the inputs: the filled problem and the recording's bytes.
+    /// FNV-1a of the inputs: the filled problem, the recording's bytes and
+    /// every other file the problem names ([`input_files`]), by content.
     pub hash: String,
     /// The stances it designs over, in time order (for error messages).
     pub stances: Vec<Stance>,
@@ -99,10 +100,13 @@ fn describe(seg: &Segmentation) -> String {
 }
 
 /// The jobs of one row: the template filled with its cells and stances.
+///
+/// `base` is the folder the template's paths are relative to.
 pub fn jobs(
     row: &ManifestRow,
     manifest: &Manifest,
     template: &str,
+    base: &Path,
     settings: &StanceSettings,
     per_step: bool,
 ) -> Result<Vec<Job>> {
@@ -140,16 +144,72 @@ pub fn jobs(
     };
     let jobs = groups.into_iter().map(|(name, kept)| {
         let text = fill(template, &|name| derived(name, &kept, &absolute, row));
+        let mut others: Vec<Vec<u8>> = Vec::new();
+        for file in input_files(&text, base, &absolute) {
+            others.push(file.display().to_string().into_bytes());
+            others.push(file_bytes(&file));
+        }
+        let mut refs: Vec<&[u8]> = vec![text.as_bytes(), &bytes];
+        refs.extend(others.iter().map(Vec::as_slice));
         Job {
             name,
             row: row.clone(),
-            hash: fnv1a(&[text.as_bytes(), &bytes]),
+            hash: fnv1a(&refs),
             problem_json: text,
             stances: kept,
             described: described.clone(),
         }
     });
     Ok(jobs.collect())
+}
+
+/// A regular file's bytes for a hash (at most the input cap); empty for
+/// anything else or a file that cannot be read: the design then fails on it.
+fn file_bytes(path: &Path) -> Vec<u8> {
+    let regular =
+        std::fs::metadata(path).is_ok_and(|m| m.is_file() && m.len() <= crate::io::MAX_INPUT_BYTES);
+    if regular {
+        std::fs::read(path).unwrap_or_default()
+    } else {
+        Vec::new()
+    }
+}
+
+/// Largest number of files a filled problem may name for its hash.
+const MAX_INPUT_FILES: usize = 64;
+
+/// The files a filled problem names (every `"file"` and `"csv"` string, as
+/// a shape file or a load or target CSV, resolved against `base`), other
+/// than the recording, each once, sorted; at most [`MAX_INPUT_FILES`].
+pub fn input_files(problem_json: &str, base: &Path, recording: &Path) -> Vec<PathBuf> {
+    fn walk(v: &serde_json::Value, out: &mut Vec<String>) {
+        match v {
+            serde_json::Value::Object(map) => {
+                for (k, v) in map {
+                    match (k.as_str(), v) {
+                        ("file" | "csv", serde_json::Value::String(s)) => out.push(s.clone()),
+                        _ => walk(v, out),
+                    }
+                }
+            }
+            serde_json::Value::Array(items) => items.iter().for_each(|v| walk(v, out)),
+            _ => {}
+        }
+    }
+    let Ok(value) = serde_json::from_str::<serde_json::Value>(problem_json) else {
+        return Vec::new();
+    };
+    let mut names = Vec::new();
+    walk(&value, &mut names);
+    let mut files: Vec<PathBuf> = names
+        .iter()
+        .map(|n| base.join(n))
+        .filter(|p| p != recording)
+        .collect();
+    files.sort();
+    files.dedup();
+    files.truncate(MAX_INPUT_FILES);
+    files
 }
 
 /// The value of placeholder `name` for a job over `kept` (JSON text): a

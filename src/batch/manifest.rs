@@ -189,7 +189,8 @@ fn read_header(header: &str, origin: &str) -> Result<Vec<String>> {
 /// Read and check a manifest: the required columns, no duplicate or
 /// shadowing column, ids and sides that make safe folder names
 /// ([`super::names::check_row_name`]), no (id, side) twice (compared as
-/// folder names, case-insensitively), every recording a readable file.
+/// folder names, case-insensitively), a recording named on every row
+/// (one that is missing or unreadable fails its row only, when it runs).
 /// Errors name the manifest, the line and the column.
 pub fn read_manifest(path: &Path) -> Result<Manifest> {
     let origin = path.display().to_string();
@@ -198,7 +199,6 @@ pub fn read_manifest(path: &Path) -> Result<Manifest> {
         .next()
         .ok_or_else(|| Error::input(&origin, "", "expected a header row and at least one row"))?;
     let columns = Arc::new(read_header(&header, &origin)?);
-    let base = path.parent().unwrap_or(Path::new("."));
     let mut rows: Vec<ManifestRow> = Vec::with_capacity(lines.len());
     let mut keys: HashMap<String, usize> = HashMap::with_capacity(lines.len());
     for (line, text) in lines {
@@ -229,12 +229,11 @@ pub fn read_manifest(path: &Path) -> Result<Manifest> {
                 format!("{key} appears twice (also on line {first}; folder names are compared ignoring case)"),
             ));
         }
-        let recording = base.join(row.get("recording").unwrap_or(""));
-        if !recording.is_file() {
+        if row.get("recording").is_none_or(|r| r.is_empty()) {
             return Err(Error::input(
                 &origin,
                 at("recording"),
-                format!("{} is not a file", recording.display()),
+                "expected the recording's path",
             ));
         }
         rows.push(row);

@@ -31,14 +31,20 @@
 //! their reason); each stance's load case holds only the samples of its own
 //! run. Rows run in chunks, so memory holds one chunk's problems.
 
+mod cohort;
 mod job;
+mod lock;
 mod manifest;
+mod merge;
 mod names;
 mod row;
 mod template;
 
-pub use job::{jobs, recording_of, Job, MAX_STANCES};
+pub use cohort::{run_cohort, BatchInfo, CohortInputs, CohortRun, CohortSettings, INFO};
+pub use job::{input_files, jobs, recording_of, Job, MAX_STANCES};
+pub use lock::BatchLock;
 pub use manifest::{read_manifest, Manifest, ManifestRow, MAX_ROWS, REQUIRED};
+pub use merge::{merge, relative, Merged};
 pub use names::{check_row_name, MAX_NAME_BYTES, RESERVED};
 pub use row::run_job;
 pub use template::{check_template, placeholders, DERIVED};

@@ -2,9 +2,10 @@
 //! once by one rule for a manifest and for the tables a merge reads back.
 
 /// Names the batch itself writes in its folder: a row may not take them.
-pub const RESERVED: [&str; 5] = [
+pub const RESERVED: [&str; 6] = [
     super::MARKER,
     super::LOCK,
+    super::INFO,
     "cohort.csv",
     "index.html",
     "cohort.svg",

@@ -2,6 +2,8 @@
 
 use std::path::{Path, PathBuf};
 
+use serde::{Deserialize, Serialize};
+
 use super::job::Job;
 use crate::error::{Error, Result};
 use crate::output::Output;
@@ -39,15 +41,36 @@ fn thumbnail(shape: &crate::shape::AnyShape) -> String {
     )
 }
 
+/// A row's record in its folder (`row.json`): its table line and the files it wrote.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct StoredRow {
+    #[serde(flatten)]
+    result: RowResult,
+    /// Every file the row wrote into its folder.
+    #[serde(default)]
+    files: Vec<String>,
+}
+
 /// The stored result of a previous run of `job` in `folder`, if its inputs
-/// are unchanged: `inputs.hash` matches and every file `row.json` lists is there.
+/// are unchanged (`inputs.hash` matches) and every file its `row.json`
+/// lists is still there as a regular file.
 fn unchanged(job: &Job, folder: &Path) -> Option<RowResult> {
     let previous = std::fs::read_to_string(folder.join("inputs.hash")).ok()?;
     if previous.trim() != job.hash {
         return None;
     }
     let text = std::fs::read_to_string(folder.join("row.json")).ok()?;
-    let mut r: RowResult = serde_json::from_str(&text).ok()?;
+    let stored: StoredRow = serde_json::from_str(&text).ok()?;
+    let complete = !stored.files.is_empty()
+        && stored.files.iter().all(|f| {
+            f.split('/')
+                .all(|part| super::names::check_part(part).is_ok())
+                && std::fs::symlink_metadata(folder.join(f)).is_ok_and(|m| m.is_file())
+        });
+    if !complete {
+        return None;
+    }
+    let mut r = stored.result;
     r.status = RowStatus::Unchanged;
     r.line = job.row.line;
     Some(r)
@@ -158,8 +181,14 @@ fn design_job(
         stances: job.described.clone(),
         error: String::new(),
     };
-    output.add("row.json", crate::io::to_json_pretty(&result)?);
     output.add("inputs.hash", job.hash.clone());
+    let mut files: Vec<String> = output.names().map(|p| p.display().to_string()).collect();
+    files.push("row.json".into());
+    let stored = StoredRow {
+        result: result.clone(),
+        files,
+    };
+    output.add("row.json", crate::io::to_json_pretty(&stored)?);
     output.publish()?;
     Ok(result)
 }

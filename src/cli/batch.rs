@@ -6,15 +6,12 @@ use std::path::{Path, PathBuf};
 
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use rayon::prelude::*;
 
 use crate::batch::{
-    check_template, jobs, parse_shard, read_manifest, run_job, RowResult, RowStatus, MARKER,
+    merge, parse_shard, run_cohort, CohortInputs, CohortSettings, RowResult, RowStatus,
 };
 use crate::error::{Error, Result};
 use crate::gait::StanceSettings;
-use crate::output::Output;
-use crate::report::cohort::{index_html, table_csv};
 
 const AFTER: &str =
     "A manifest is a CSV with a header: id, side and recording (a CSV of t s and fv N, a whole
@@ -86,7 +83,14 @@ pub struct BatchArgs {
 
 pub(crate) fn run(args: BatchArgs) -> Result<()> {
     if args.inputs.first().is_some_and(|p| p == Path::new("merge")) {
-        return merge(&args.inputs[1..], &args.output);
+        let merged = merge(&args.inputs[1..], &args.output)?;
+        println!(
+            "merged {} rows from {} folders into {}/cohort.csv and index.html",
+            merged.rows,
+            merged.folders,
+            args.output.display()
+        );
+        return Ok(());
     }
     let [manifest_path] = args.inputs.as_slice() else {
         return Err(Error::input(
@@ -102,35 +106,27 @@ pub(crate) fn run(args: BatchArgs) -> Result<()> {
             "expected the problem template PROBLEM.json",
         )
     })?;
-    let settings = StanceSettings {
+    let stances = StanceSettings {
         on_n: args.stance_on,
         off_n: args.stance_off,
         min_s: args.min_stance,
         max_s: args.max_stance,
     };
-    settings
+    stances
         .validate()
         .map_err(|e| e.within("--stance-on/--stance-off/--min-stance/--max-stance", ""))?;
-    let manifest = read_manifest(manifest_path)?;
-    let template = crate::io::read_text(template_path)?;
-    check_template(&template, &template_path.display().to_string(), &manifest)?;
-    let (k, n) = match &args.shard {
+    let inputs = CohortInputs::read(manifest_path, template_path)?;
+    let shard = match &args.shard {
         Some(s) => parse_shard(s).map_err(|e| super::with_flags(e, &["shard"]))?,
         None => (0, 1),
     };
-    prepare_folder(&args.output)?;
-    let base = template_path
-        .parent()
-        .unwrap_or(Path::new("."))
-        .to_path_buf();
-    let rows: Vec<_> = manifest
-        .rows
-        .iter()
-        .enumerate()
-        .filter(|(i, _)| i % n == k)
-        .map(|(_, r)| r)
-        .collect();
-    let bar = ProgressBar::new(rows.len() as u64);
+    let settings = CohortSettings {
+        stances,
+        per_step: args.per_step,
+        force: args.force,
+        shard,
+    };
+    let bar = ProgressBar::new(0);
     let terminal = std::io::stderr().is_terminal();
     if terminal {
         bar.set_style(
@@ -142,82 +138,23 @@ pub(crate) fn run(args: BatchArgs) -> Result<()> {
     } else {
         bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }
-    // Rows are streamed in chunks: only one chunk's problems are held.
-    let chunk = 4 * rayon::current_num_threads().max(1);
-    let mut results: Vec<RowResult> = Vec::with_capacity(rows.len());
-    for part in rows.chunks(chunk) {
-        let done: Vec<Vec<RowResult>> = part
-            .par_iter()
-            .map(
-                |row| match jobs(row, &manifest, &template, &settings, args.per_step) {
-                    Ok(list) => list
-                        .iter()
-                        .map(|job| run_job(job, &base, &args.output, args.force))
-                        .collect(),
-                    Err(e) => vec![RowResult::failed(
-                        row.line,
-                        row.key(),
-                        String::new(),
-                        e.to_string(),
-                        0.0,
-                    )],
-                },
-            )
-            .collect();
-        for r in done.into_iter().flatten() {
-            let line = format!(
-                "line {:>4}  {:<24} {:<9} {}",
-                r.line,
-                r.name,
-                r.status,
-                if r.status == RowStatus::Failed {
-                    r.error.clone()
-                } else {
-                    format!(
-                        "RMS {:.3} {}, {} iterations, {:.2} s",
-                        r.rms.unwrap_or(f64::NAN),
-                        r.rms_unit,
-                        r.iterations.unwrap_or(0),
-                        r.seconds
-                    )
-                }
-            );
-            if terminal {
-                bar.println(line);
-            } else {
-                eprintln!("{line}");
-            }
-            results.push(r);
+    let run = run_cohort(&inputs, &args.output, &settings, &mut |r, done, total| {
+        let line = row_line(r);
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+        if terminal {
+            bar.println(line);
+        } else {
+            eprintln!("{line}");
         }
-        bar.inc(part.len() as u64);
-    }
+    })?;
     bar.finish_and_clear();
-    let mut out = Output::files();
-    out.add(args.output.join("cohort.csv"), table_csv(&results));
-    out.add(
-        args.output.join("index.html"),
-        index_html(
-            &format!("kinshape batch: {}", manifest_path.display()),
-            &results,
-            &|r| r.name.clone(),
-        ),
-    );
-    out.publish()?;
-    let failed = results
-        .iter()
-        .filter(|r| r.status == RowStatus::Failed)
-        .count();
+    let failed = run.count(RowStatus::Failed);
     println!(
         "{} rows: {} designed, {} unchanged, {} failed; wrote {}/cohort.csv and index.html",
-        results.len(),
-        results
-            .iter()
-            .filter(|r| r.status == RowStatus::Designed)
-            .count(),
-        results
-            .iter()
-            .filter(|r| r.status == RowStatus::Unchanged)
-            .count(),
+        run.results.len(),
+        run.count(RowStatus::Designed),
+        run.count(RowStatus::Unchanged),
         failed,
         args.output.display()
     );
@@ -227,92 +164,20 @@ pub(crate) fn run(args: BatchArgs) -> Result<()> {
     Ok(())
 }
 
-/// A batch folder may be resumed; any other folder that holds files is refused.
-fn prepare_folder(dir: &Path) -> Result<()> {
-    if dir.exists() && crate::output::is_busy(dir)? && !dir.join(MARKER).exists() {
-        return Err(Error::input(
-            dir.display().to_string(),
-            "",
-            "output folder holds files that are not a kinshape batch's; choose another with -o",
-        ));
-    }
-    let mut out = Output::files();
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir.display(), &e))?;
-    out.add(
-        dir.join(MARKER),
-        "a kinshape batch folder: reruns resume into it\n",
-    );
-    out.publish()
-}
-
-/// `to` relative to the folder `from` (both made absolute).
-fn relative(from: &Path, to: &Path) -> PathBuf {
-    let abs = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
-    let (from, to) = (abs(from), abs(to));
-    let common = from
-        .components()
-        .zip(to.components())
-        .take_while(|(a, b)| a == b)
-        .count();
-    let mut out = PathBuf::new();
-    for _ in from.components().skip(common) {
-        out.push("..");
-    }
-    for c in to.components().skip(common) {
-        out.push(c);
-    }
-    out
-}
-
-/// Join the cohort tables of several batch folders into `out`.
-fn merge(dirs: &[PathBuf], out: &Path) -> Result<()> {
-    if dirs.is_empty() {
-        return Err(Error::input(
-            "kinshape batch merge",
-            "",
-            "expected the batch folders to join",
-        ));
-    }
-    let mut all: Vec<(RowResult, PathBuf)> = Vec::new();
-    for dir in dirs {
-        for r in crate::batch::read_table(&dir.join("cohort.csv"))? {
-            all.push((r, dir.clone()));
-        }
-    }
-    all.sort_by(|a, b| a.0.line.cmp(&b.0.line).then(a.0.name.cmp(&b.0.name)));
-    if let Some(w) = all.windows(2).find(|w| w[0].0.name == w[1].0.name) {
-        return Err(Error::input(
-            w[1].1.join("cohort.csv").display().to_string(),
-            w[1].0.name.clone(),
-            format!("also in {}: shards must not overlap", w[0].1.display()),
-        ));
-    }
-    let mut output = Output::folder(out, true)?;
-    let results: Vec<RowResult> = all.iter().map(|(r, _)| r.clone()).collect();
-    output.add("cohort.csv", table_csv(&results));
-    let links: Vec<(String, String)> = all
-        .iter()
-        .map(|(r, d)| {
-            (
-                r.name.clone(),
-                relative(out, &d.join(&r.name)).display().to_string(),
-            )
-        })
-        .collect();
-    let page = index_html("kinshape batch (merged)", &results, &|r| {
-        links
-            .iter()
-            .find(|(n, _)| *n == r.name)
-            .map(|(_, l)| l.clone())
-            .unwrap_or_default()
-    });
-    output.add("index.html", page);
-    output.publish()?;
-    println!(
-        "merged {} rows from {} folders into {}/cohort.csv and index.html",
-        results.len(),
-        dirs.len(),
-        out.display()
-    );
-    Ok(())
+/// One row's line on the terminal.
+fn row_line(r: &RowResult) -> String {
+    let detail = match (r.status, r.rms, r.iterations) {
+        (RowStatus::Failed, _, _) => r.error.clone(),
+        (_, Some(rms), Some(iterations)) => format!(
+            "RMS {rms:.3} {}, {iterations} iterations, {:.2} s",
+            r.rms_unit, r.seconds
+        ),
+        _ => String::new(),
+    };
+    format!(
+        "line {:>4}  {:<24} {:<9} {detail}",
+        r.line,
+        r.name,
+        r.status.as_str()
+    )
 }
