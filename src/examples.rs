@@ -182,7 +182,8 @@ pub fn walk_csv(person: &Person, side: &str, steps: usize, noise: &mut Noise) ->
 
 /// Add a cohort of `n` people to `output`: `recordings/<id>-<side>.csv`
 /// (four steps each) and `manifest.csv` (id, side, body_mass_kg, recording,
-/// speed_m_s, ramp_s; the paretic side asks for 80 % of the speed).
+/// speed_m_s, ramp_s, paretic: yes on a hemiparetic person's paretic side,
+/// which asks for 80 % of the speed).
 pub fn write_cohort(output: &mut Output, n: usize) -> Result<Vec<String>> {
     if !(1..=MAX_COHORT).contains(&n) {
         return Err(crate::error::field_error(
@@ -191,20 +192,23 @@ pub fn write_cohort(output: &mut Output, n: usize) -> Result<Vec<String>> {
         ));
     }
     let mut noise = Noise::new(20161208 + n as u64);
-    let mut manifest = String::from("id,side,body_mass_kg,recording,speed_m_s,ramp_s\n");
+    let mut manifest = String::from("id,side,body_mass_kg,recording,speed_m_s,ramp_s,paretic\n");
     for person in cohort(n, 1729) {
         for side in ["left", "right"] {
             let file = format!("recordings/{}-{side}.csv", person.id);
             output.add(&file, walk_csv(&person, side, 4, &mut noise));
-            let speed = if person.paretic == Some(side) {
+            let paretic = person.paretic == Some(side);
+            let speed = if paretic {
                 0.8 * person.speed_m_s
             } else {
                 person.speed_m_s
             };
             let _ = writeln!(
                 manifest,
-                "{},{side},{},{file},{speed:.3},0.08",
-                person.id, person.body_mass_kg
+                "{},{side},{},{file},{speed:.3},0.08,{}",
+                person.id,
+                person.body_mass_kg,
+                if paretic { "yes" } else { "no" }
             );
         }
     }

@@ -108,7 +108,31 @@ fn a_cohort_is_designed_resumed_and_a_changed_row_redone() {
     }
     let index = std::fs::read_to_string(out.join("index.html")).unwrap();
     assert_eq!(index.matches("thumb.svg").count(), 4);
-    // Unchanged inputs: nothing is redone.
+    // The cohort view: a sortable table with body mass, side and speed;
+    // each person's left and right overlaid with their asymmetry; the plot.
+    for needle in [
+        "class=\"sortable\"",
+        "<script>",
+        "body mass (kg)",
+        "speed (m/s)",
+        "paretic",
+    ] {
+        assert!(index.contains(needle), "{needle}");
+    }
+    assert_eq!(index.matches("asymmetry ").count(), 2, "two people");
+    assert!(index.contains("id=\"cohort-plot\""));
+    let plot = std::fs::read_to_string(out.join("cohort.svg")).unwrap();
+    assert_eq!(plot.matches("class=\"left\"").count(), 2);
+    assert_eq!(plot.matches("class=\"right\"").count(), 2);
+    let first = rows_of(&out);
+    for r in &first {
+        assert_eq!(r["rms_unit"], "mm");
+        assert!(
+            r["designed_at"].ends_with('Z') && r["body_mass_kg"].parse::<f64>().is_ok(),
+            "{r:?}"
+        );
+    }
+    // Unchanged inputs: nothing is redone, and when each was designed is kept.
     let again = batch(&manifest, &out, &[]);
     assert!(again.status.success());
     assert!(
@@ -116,6 +140,12 @@ fn a_cohort_is_designed_resumed_and_a_changed_row_redone() {
         "{:?}",
         table(&out)
     );
+    let kept: Vec<String> = rows_of(&out)
+        .iter()
+        .map(|r| r["designed_at"].clone())
+        .collect();
+    let made: Vec<String> = first.iter().map(|r| r["designed_at"].clone()).collect();
+    assert_eq!(kept, made);
     // One recording changes: only its row is designed again; --force redoes all.
     let rec = dir.join("cohort/recordings/p001-left.csv");
     let text = std::fs::read_to_string(&rec).unwrap();
@@ -609,7 +639,8 @@ fn merge_checks_what_it_reads_and_writes_cells_no_spreadsheet_evaluates() {
         assert!(err.contains("column name"), "{name}: {err}");
     }
     let cells: Vec<String> = kinshape::report::cohort::split_csv(original.lines().nth(1).unwrap());
-    let error_at = cells.len() - 1;
+    let header = kinshape::report::cohort::split_csv(original.lines().next().unwrap());
+    let error_at = header.iter().position(|c| c == "error").unwrap();
     let mut crafted = cells.clone();
     crafted[error_at] = "=HYPERLINK(\"http://x\")".into();
     let line: Vec<String> = crafted

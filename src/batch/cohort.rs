@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::job::{fnv1a, jobs};
+use super::job::{fnv1a, jobs, person_of};
 use super::lock::BatchLock;
 use super::manifest::{read_manifest, Manifest};
 use super::template::check_template;
@@ -14,7 +14,7 @@ use super::{run_job, RowResult, RowStatus, MARKER};
 use crate::error::{Error, Result};
 use crate::gait::StanceSettings;
 use crate::output::Output;
-use crate::report::cohort::{index_html, table_csv};
+use crate::report::cohort::{cohort_svg, index_html, table_csv, Outline};
 
 /// How a cohort runs.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -119,6 +119,30 @@ impl CohortRun {
     }
 }
 
+/// Each person's wheels (rows of one id, not per-step, with a shape.json
+/// in `folder_of(row)`), in manifest order: the cohort view's left against right.
+pub fn pairs(
+    results: &[RowResult],
+    folder_of: &dyn Fn(&RowResult) -> PathBuf,
+) -> Vec<(String, Vec<Outline>)> {
+    let mut out: Vec<(String, Vec<Outline>)> = Vec::new();
+    for r in results {
+        if r.status == RowStatus::Failed || super::names::step_of(&r.name).is_some() {
+            continue;
+        }
+        let Ok((shape, _)) = crate::shape::read_shape_file(&folder_of(r).join("shape.json")) else {
+            continue;
+        };
+        let outline = Outline::new(&shape, &r.person.side, r.person.paretic);
+        match out.iter_mut().find(|(id, _)| *id == r.person.id) {
+            Some((_, list)) => list.push(outline),
+            None => out.push((r.person.id.clone(), vec![outline])),
+        }
+    }
+    out.retain(|(_, list)| list.len() >= 2);
+    out
+}
+
 /// A batch folder may be resumed; any other folder that holds files is refused.
 fn prepare_folder(dir: &Path) -> Result<()> {
     if dir.exists() && crate::output::is_busy(dir)? && !dir.join(MARKER).exists() {
@@ -182,13 +206,10 @@ pub fn run_cohort(
                         .iter()
                         .map(|job| run_job(job, inputs.base(), dir, settings.force))
                         .collect(),
-                    Err(e) => vec![RowResult::failed(
-                        row.line,
-                        row.key(),
-                        String::new(),
-                        e.to_string(),
-                        0.0,
-                    )],
+                    Err(e) => vec![RowResult {
+                        person: person_of(row),
+                        ..RowResult::failed(row.line, row.key(), String::new(), e.to_string(), 0.0)
+                    }],
                 }
             })
             .collect();
@@ -201,10 +222,12 @@ pub fn run_cohort(
     let mut out = Output::files();
     out.add(dir.join("cohort.csv"), table_csv(&results));
     let title = format!("kinshape batch: {}", inputs.manifest.path.display());
-    out.add(
-        dir.join("index.html"),
-        index_html(&title, &results, &|r| r.name.clone()),
-    );
+    let pairs = pairs(&results, &|r| dir.join(&r.name));
+    let page = index_html(&title, &results, &|r| r.name.clone(), &pairs);
+    out.add(dir.join("index.html"), page);
+    if let Some(svg) = cohort_svg(&results) {
+        out.add(dir.join("cohort.svg"), svg);
+    }
     out.add(
         dir.join(INFO),
         crate::io::to_json_pretty(&BatchInfo::new(inputs, settings))?,

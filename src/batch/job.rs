@@ -6,6 +6,7 @@ use super::manifest::{Manifest, ManifestRow};
 use super::template::{fill, json_escape};
 use crate::error::{Error, Result};
 use crate::gait::{stances, Dropped, Segmentation, Stance, StanceSettings};
+use crate::report::cohort::Person;
 
 /// Most stances one row designs over (or, with `per_step`, designs one
 /// wheel each for): the first ones in time are kept, the rest dropped with
@@ -30,6 +31,27 @@ pub struct Job {
     pub stances: Vec<Stance>,
     /// Stances kept and dropped, as a line for the table.
     pub described: String,
+    /// Who it is for.
+    pub person: Person,
+}
+
+/// The person a row is for: its id and side, and the optional columns
+/// `body_mass_kg`, `speed_m_s` (numbers) and `paretic` (yes/no).
+pub fn person_of(row: &ManifestRow) -> Person {
+    let number = |c: &str| {
+        row.get(c)
+            .and_then(|v| v.parse::<f64>().ok())
+            .filter(|v| v.is_finite())
+    };
+    Person {
+        id: row.get("id").unwrap_or("").to_string(),
+        side: row.get("side").unwrap_or("").to_string(),
+        body_mass_kg: number("body_mass_kg"),
+        speed_m_s: number("speed_m_s"),
+        paretic: row
+            .get("paretic")
+            .is_some_and(|v| matches!(v.to_ascii_lowercase().as_str(), "yes" | "true" | "1")),
+    }
 }
 
 /// FNV-1a, 64 bits: a hash that is the same on every machine and version.
@@ -158,6 +180,7 @@ pub fn jobs(
             problem_json: text,
             stances: kept,
             described: described.clone(),
+            person: person_of(row),
         }
     });
     Ok(jobs.collect())

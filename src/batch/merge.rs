@@ -130,12 +130,23 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Merged> {
         .iter()
         .map(|(r, d)| (r.name.clone(), relative(out, &d.join(&r.name))))
         .collect();
+    let folders: HashMap<String, PathBuf> = all
+        .iter()
+        .map(|(r, d)| (r.name.clone(), d.join(&r.name)))
+        .collect();
     let results: Vec<RowResult> = all.into_iter().map(|(r, _)| r).collect();
+    let pairs = super::cohort::pairs(&results, &|r| folders[&r.name].clone());
     let mut output = Output::folder(out, true)?;
     output.add("cohort.csv", table_csv(&results));
-    let page = index_html("kinshape batch (merged)", &results, &|r| {
-        links.get(&r.name).cloned().unwrap_or_default()
-    });
+    let page = index_html(
+        "kinshape batch (merged)",
+        &results,
+        &|r| links.get(&r.name).cloned().unwrap_or_default(),
+        &pairs,
+    );
+    if let Some(svg) = crate::report::cohort::cohort_svg(&results) {
+        output.add("cohort.svg", svg);
+    }
     output.add("index.html", page);
     let merged = BatchInfo {
         shard: String::new(),

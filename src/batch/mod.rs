@@ -40,8 +40,8 @@ mod names;
 mod row;
 mod template;
 
-pub use cohort::{run_cohort, BatchInfo, CohortInputs, CohortRun, CohortSettings, INFO};
-pub use job::{input_files, jobs, recording_of, Job, MAX_STANCES};
+pub use cohort::{pairs, run_cohort, BatchInfo, CohortInputs, CohortRun, CohortSettings, INFO};
+pub use job::{input_files, jobs, person_of, recording_of, Job, MAX_STANCES};
 pub use lock::BatchLock;
 pub use manifest::{read_manifest, Manifest, ManifestRow, MAX_ROWS, REQUIRED};
 pub use merge::{merge, relative, Merged};
@@ -117,10 +117,12 @@ mod tests {
         };
         let cells = split_csv(&r.csv_line());
         assert_eq!(cells.len(), TABLE_COLUMNS.len());
+        let at = |c: &str| &cells[TABLE_COLUMNS.iter().position(|k| *k == c).unwrap()];
         // Text a spreadsheet would evaluate is neutralised, numbers of a failed row empty.
-        assert_eq!(cells[1], "'-1-left");
-        assert!(cells[13].starts_with("'="), "{}", cells[13]);
-        assert_eq!(cells[4], "");
+        assert_eq!(at("name"), "'-1-left");
+        assert!(at("error").starts_with("'="), "{}", at("error"));
+        assert_eq!(at("rms"), "");
+        assert_eq!(at("mass_kg"), "");
         let back = parse_table(&table_csv(std::slice::from_ref(&r)), "t.csv").unwrap();
         assert_eq!(back, vec![r]);
         assert_eq!(parse_shard("2/3").unwrap(), (2, 3));

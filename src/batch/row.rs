@@ -7,39 +7,7 @@ use serde::{Deserialize, Serialize};
 use super::job::Job;
 use crate::error::{Error, Result};
 use crate::output::Output;
-use crate::report::cohort::{RowResult, RowStatus};
-
-/// A small drawing of the wheel (an SVG polygon in a 120 px square).
-fn thumbnail(shape: &crate::shape::AnyShape) -> String {
-    use crate::shape::Shape;
-    use std::fmt::Write as _;
-    let domain = Shape::<f64>::domain(shape);
-    let pts: Vec<(f64, f64)> = domain
-        .grid(181)
-        .map(|t| {
-            let r = Shape::<f64>::radius(shape, t).r;
-            (r * t.cos(), r * t.sin())
-        })
-        .chain((!domain.closed).then_some((0.0, 0.0)))
-        .collect();
-    let scale = pts
-        .iter()
-        .map(|(x, y)| x.abs().max(y.abs()))
-        .fold(1e-9, f64::max);
-    let mut path = String::new();
-    for (i, (x, y)) in pts.iter().enumerate() {
-        let _ = write!(
-            path,
-            "{}{:.1},{:.1} ",
-            if i == 0 { "M" } else { "L" },
-            60.0 + 55.0 * x / scale,
-            60.0 - 55.0 * y / scale
-        );
-    }
-    format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"120\" height=\"120\" viewBox=\"0 0 120 120\"><path d=\"{path}Z\" fill=\"#f4d9a8\" stroke=\"#000\"/><circle cx=\"60\" cy=\"60\" r=\"2\" fill=\"#00f\"/></svg>\n"
-    )
-}
+use crate::report::cohort::{thumbnail, Outline, RowResult, RowStatus};
 
 /// A row's record in its folder (`row.json`): its table line and the files it wrote.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -86,8 +54,9 @@ pub fn run_job(job: &Job, base: &Path, dir: &Path, force: bool) -> RowResult {
             return r;
         }
     }
-    design_job(job, base, &folder, clock).unwrap_or_else(|e| {
-        RowResult::failed(
+    design_job(job, base, &folder, clock).unwrap_or_else(|e| RowResult {
+        person: job.person.clone(),
+        ..RowResult::failed(
             job.row.line,
             job.name.clone(),
             job.described.clone(),
@@ -145,7 +114,8 @@ fn design_job(
             output.add(name, bytes);
         }
     }
-    output.add("thumb.svg", thumbnail(&outcome.shape));
+    let outline = Outline::new(&outcome.shape, &job.person.side, job.person.paretic);
+    output.add("thumb.svg", thumbnail(&outline));
     let s = &outcome.summary;
     let (r_min_mm, r_max_mm) = radii(&outcome.shape);
     let mass_kg = crate::plate::properties::<f64>(
@@ -180,6 +150,8 @@ fn design_job(
         },
         stances: job.described.clone(),
         error: String::new(),
+        person: job.person.clone(),
+        designed_at: crate::report::cohort::utc_now(),
     };
     output.add("inputs.hash", job.hash.clone());
     let mut files: Vec<String> = output.names().map(|p| p.display().to_string()).collect();

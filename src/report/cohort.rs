@@ -49,6 +49,23 @@ impl std::fmt::Display for RowStatus {
     }
 }
 
+/// Who a row is for, from the manifest: `id` and `side`, and the optional
+/// columns `body_mass_kg`, `speed_m_s` and `paretic` (yes on a hemiparetic
+/// person's paretic side) that the cohort view shows.
+#[derive(Debug, Clone, Default, Serialize, Deserialize, PartialEq)]
+pub struct Person {
+    /// The person's id.
+    pub id: String,
+    /// The side: left or right.
+    pub side: String,
+    /// Body mass, kg.
+    pub body_mass_kg: Option<f64>,
+    /// Walking speed asked for, m/s.
+    pub speed_m_s: Option<f64>,
+    /// Whether this is the paretic side of a hemiparetic person.
+    pub paretic: bool,
+}
+
 /// One line of cohort.csv.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct RowResult {
@@ -81,12 +98,24 @@ pub struct RowResult {
     pub stances: String,
     /// The error of a failed row, else empty.
     pub error: String,
+    /// Who the row is for.
+    #[serde(flatten)]
+    pub person: Person,
+    /// When its design was made (UTC, ISO 8601; kept by a rerun that
+    /// finds it unchanged), empty when failed.
+    #[serde(default)]
+    pub designed_at: String,
 }
 
 /// The columns of cohort.csv, in order.
-pub const TABLE_COLUMNS: [&str; 14] = [
+pub const TABLE_COLUMNS: [&str; 20] = [
     "line",
     "name",
+    "id",
+    "side",
+    "body_mass_kg",
+    "speed_m_s",
+    "paretic",
     "status",
     "converged",
     "rms",
@@ -99,6 +128,7 @@ pub const TABLE_COLUMNS: [&str; 14] = [
     "constraints",
     "stances",
     "error",
+    "designed_at",
 ];
 
 impl RowResult {
@@ -119,16 +149,24 @@ impl RowResult {
             constraints: String::new(),
             stances,
             error,
+            person: Person::default(),
+            designed_at: String::new(),
         }
     }
 
     /// Its cohort.csv cells, in [`TABLE_COLUMNS`] order.
-    fn cells(&self) -> [String; 14] {
+    fn cells(&self) -> [String; 20] {
         let num =
             |v: Option<f64>, digits: usize| v.map_or(String::new(), |v| format!("{v:.digits$}"));
+        let p = &self.person;
         [
             self.line.to_string(),
             text_cell(&self.name),
+            text_cell(&p.id),
+            text_cell(&p.side),
+            p.body_mass_kg.map_or(String::new(), |v| v.to_string()),
+            p.speed_m_s.map_or(String::new(), |v| v.to_string()),
+            if p.paretic { "yes" } else { "no" }.to_string(),
             self.status.to_string(),
             self.converged.to_string(),
             num(self.rms, 4),
@@ -141,6 +179,7 @@ impl RowResult {
             text_cell(&self.constraints),
             text_cell(&self.stances),
             text_cell(&self.error),
+            text_cell(&self.designed_at),
         ]
     }
 
@@ -304,6 +343,14 @@ impl Cells<'_> {
             constraints: self.text("constraints"),
             stances: self.text("stances"),
             error: self.text("error"),
+            person: Person {
+                id: self.text("id"),
+                side: self.text("side"),
+                body_mass_kg: self.number("body_mass_kg")?,
+                speed_m_s: self.number("speed_m_s")?,
+                paretic: self.text("paretic") == "yes",
+            },
+            designed_at: self.text("designed_at"),
         })
     }
 }
@@ -340,54 +387,333 @@ pub fn relative_href(folder: &str) -> String {
     out
 }
 
-/// index.html: one table row per result, with its drawing and report link.
-/// `link` maps a result to the folder (relative to the page, `/`-separated)
-/// holding it.
+/// A wheel's outline for the cohort view: its points (mm, axle at the
+/// origin) and R (mm) at the angles of its range.
+#[derive(Debug, Clone)]
+pub struct Outline {
+    /// The side: left or right.
+    pub side: String,
+    /// Whether it is a paretic side.
+    pub paretic: bool,
+    /// (x, y) around the outline, mm.
+    pub points_mm: Vec<(f64, f64)>,
+    /// The shape's range of θ, rad.
+    pub range: (f64, f64),
+    /// The shape, for R at any angle of its range.
+    pub shape: crate::shape::AnyShape,
+}
+
+impl Outline {
+    /// A shape's outline: 181 points over its range (an open shape closed through the axle).
+    pub fn new(shape: &crate::shape::AnyShape, side: &str, paretic: bool) -> Outline {
+        use crate::shape::Shape;
+        let domain = Shape::<f64>::domain(shape);
+        let points_mm = domain
+            .grid(181)
+            .map(|t| {
+                let r = 1000.0 * Shape::<f64>::radius(shape, t).r;
+                (r * t.cos(), r * t.sin())
+            })
+            .chain((!domain.closed).then_some((0.0, 0.0)))
+            .collect();
+        Outline {
+            side: side.to_string(),
+            paretic,
+            points_mm,
+            range: (domain.from, domain.to),
+            shape: shape.clone(),
+        }
+    }
+}
+
+/// Left against right: RMS of R_a(θ) − R_b(θ) over the angles both wheels
+/// cover (361 angles), mm; none when their ranges do not overlap.
+pub fn asymmetry_mm(a: &Outline, b: &Outline) -> Option<f64> {
+    use crate::shape::Shape;
+    let (from, to) = (a.range.0.max(b.range.0), a.range.1.min(b.range.1));
+    if to.partial_cmp(&from) != Some(std::cmp::Ordering::Greater) {
+        return None;
+    }
+    let n = 361;
+    let sum: f64 = (0..n)
+        .map(|i| {
+            let t = from + (to - from) * i as f64 / (n - 1) as f64;
+            let d = Shape::<f64>::radius(&a.shape, t).r - Shape::<f64>::radius(&b.shape, t).r;
+            d * d
+        })
+        .sum();
+    Some(1000.0 * (sum / n as f64).sqrt())
+}
+
+/// An SVG path through points mapped by `map`.
+fn path_of(points: &[(f64, f64)], map: &dyn Fn(f64, f64) -> (f64, f64)) -> String {
+    use std::fmt::Write as _;
+    let mut d = String::new();
+    for (i, (x, y)) in points.iter().enumerate() {
+        let (u, v) = map(*x, *y);
+        let _ = write!(d, "{}{u:.1},{v:.1} ", if i == 0 { "M" } else { "L" });
+    }
+    d.push('Z');
+    d
+}
+
+/// A small drawing of one wheel (an SVG polygon in a 120 px square).
+pub fn thumbnail(outline: &Outline) -> String {
+    format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"120\" height=\"120\" viewBox=\"0 0 120 120\"><path d=\"{}\" fill=\"#f4d9a8\" stroke=\"#000\"/><circle cx=\"60\" cy=\"60\" r=\"2\" fill=\"#00f\"/></svg>\n",
+        overlay_paths(std::slice::from_ref(outline), 60.0, 55.0)[0].1
+    )
+}
+
+/// Each outline's path, all on one scale, centred at (c, c) with the
+/// largest radius `half` px.
+fn overlay_paths(outlines: &[Outline], c: f64, half: f64) -> Vec<(&Outline, String)> {
+    let scale = outlines
+        .iter()
+        .flat_map(|o| o.points_mm.iter())
+        .map(|(x, y)| x.abs().max(y.abs()))
+        .fold(1e-9, f64::max);
+    outlines
+        .iter()
+        .map(|o| {
+            (
+                o,
+                path_of(&o.points_mm, &|x, y| {
+                    (c + half * x / scale, c - half * y / scale)
+                }),
+            )
+        })
+        .collect()
+}
+
+/// One person's wheels overlaid (left blue, right orange, a paretic side
+/// dashed), with the asymmetry figure.
+fn pair_svg(outlines: &[Outline]) -> String {
+    let colour = |side: &str| if side == "left" { "#1f77b4" } else { "#ff7f0e" };
+    let mut svg = String::from("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"160\" height=\"160\" viewBox=\"0 0 160 160\">");
+    for (o, d) in overlay_paths(outlines, 80.0, 74.0) {
+        svg.push_str(&format!(
+            "<path d=\"{d}\" fill=\"none\" stroke=\"{}\" stroke-width=\"1.5\"{}><title>{}{}</title></path>",
+            colour(&o.side),
+            if o.paretic { " stroke-dasharray=\"4 2\"" } else { "" },
+            escape_html(&o.side),
+            if o.paretic { " (paretic)" } else { "" }
+        ));
+    }
+    svg.push_str("<circle cx=\"80\" cy=\"80\" r=\"2\" fill=\"#000\"/></svg>");
+    svg
+}
+
+/// The cohort plot: each wheel's R range (R max − R min, mm) against the
+/// person's body mass; left ○, right □, a paretic side filled red.
+pub fn cohort_svg(results: &[RowResult]) -> Option<String> {
+    let points: Vec<(f64, f64, &RowResult)> = results
+        .iter()
+        .filter_map(|r| {
+            let m = r.person.body_mass_kg?;
+            Some((m, r.r_max_mm? - r.r_min_mm?, r))
+        })
+        .collect();
+    if points.is_empty() {
+        return None;
+    }
+    let range = |v: &dyn Fn(&(f64, f64, &RowResult)) -> f64| {
+        let (lo, hi) = points
+            .iter()
+            .map(v)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                (a.min(x), b.max(x))
+            });
+        let pad = ((hi - lo) * 0.08).max(1e-6 + 0.05 * hi.abs());
+        (lo - pad, hi + pad)
+    };
+    let (x0, x1) = range(&|p| p.0);
+    let (y0, y1) = range(&|p| p.1);
+    let (w, h, l, b) = (560.0, 320.0, 60.0, 40.0);
+    let px = |x: f64| l + (w - l - 10.0) * (x - x0) / (x1 - x0);
+    let py = |y: f64| h - b - (h - b - 10.0) * (y - y0) / (y1 - y0);
+    let mut svg = format!("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\" font-family=\"sans-serif\" font-size=\"12\"><rect x=\"{l}\" y=\"10\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#999\"/>", w - l - 10.0, h - b - 10.0);
+    for k in 0..=4 {
+        let (x, y) = (
+            x0 + (x1 - x0) * k as f64 / 4.0,
+            y0 + (y1 - y0) * k as f64 / 4.0,
+        );
+        svg.push_str(&format!(
+            "<text x=\"{:.1}\" y=\"{}\" text-anchor=\"middle\">{x:.0}</text><text x=\"{}\" y=\"{:.1}\" text-anchor=\"end\">{y:.1}</text>",
+            px(x), h - b + 16.0, l - 4.0, py(y) + 4.0
+        ));
+    }
+    svg.push_str(&format!("<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">body mass (kg)</text><text transform=\"translate(14 {}) rotate(-90)\" text-anchor=\"middle\">R max − R min (mm)</text>", (l + w) / 2.0, h - 6.0, (h - b) / 2.0));
+    for (m, r, row) in &points {
+        let (x, y) = (px(*m), py(*r));
+        let fill = if row.person.paretic {
+            "#d62728"
+        } else {
+            "none"
+        };
+        let title = format!(
+            "<title>{} ({} kg, {:.1} mm)</title>",
+            escape_html(&row.name),
+            m,
+            r
+        );
+        if row.person.side == "right" {
+            svg.push_str(&format!("<rect class=\"right\" x=\"{:.1}\" y=\"{:.1}\" width=\"8\" height=\"8\" fill=\"{fill}\" stroke=\"#000\">{title}</rect>", x - 4.0, y - 4.0));
+        } else {
+            svg.push_str(&format!("<circle class=\"left\" cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"4.5\" fill=\"{fill}\" stroke=\"#000\">{title}</circle>"));
+        }
+    }
+    svg.push_str(&format!(
+        "<text x=\"{}\" y=\"26\">○ left  □ right  filled red: paretic side</text></svg>\n",
+        l + 8.0
+    ));
+    Some(svg)
+}
+
+/// The script that sorts a table by the column whose header is clicked
+/// (numbers as numbers, by each cell's data-v when it has one).
+const SORT_SCRIPT: &str = "document.querySelectorAll('table.sortable th').forEach((th,i)=>th.addEventListener('click',()=>{const b=th.closest('table').tBodies[0];const asc=th.dataset.dir!=='asc';th.dataset.dir=asc?'asc':'desc';const v=r=>{const c=r.cells[i];const s=c.dataset.v!==undefined?c.dataset.v:c.textContent;const n=parseFloat(s);return isNaN(n)?s:n;};[...b.rows].sort((p,q)=>{const x=v(p),y=v(q);const d=(typeof x==='number'&&typeof y==='number')?x-y:String(x).localeCompare(String(y));return asc?d:-d;}).forEach(r=>b.appendChild(r));}));";
+
+/// The page's table header cells.
+const INDEX_COLUMNS: [&str; 17] = [
+    "row",
+    "wheel",
+    "name",
+    "id",
+    "side",
+    "body mass (kg)",
+    "speed (m/s)",
+    "paretic",
+    "status",
+    "RMS",
+    "iterations",
+    "mass (kg)",
+    "R min (mm)",
+    "R max (mm)",
+    "constraints",
+    "designed at",
+    "stances or error",
+];
+
+/// One table row of index.html.
+fn index_row(r: &RowResult, folder: &str) -> String {
+    let esc = escape_html;
+    let num = |v: Option<f64>, d: usize| match v {
+        Some(v) => format!("<td data-v=\"{v}\">{v:.d$}</td>"),
+        None => "<td data-v=\"\"></td>".to_string(),
+    };
+    let failed = r.status == RowStatus::Failed;
+    let f = esc(&relative_href(folder));
+    let n = esc(&r.name);
+    let wheel = if failed {
+        "<td></td>".to_string()
+    } else {
+        format!("<td><a href=\"{f}/report.html\"><img src=\"{f}/thumb.svg\" width=\"80\" height=\"80\" alt=\"{n}\"></a></td>")
+    };
+    let name = if failed {
+        format!("<td>{n}</td>")
+    } else {
+        format!("<td><a href=\"{f}/report.html\">{n}</a></td>")
+    };
+    let p = &r.person;
+    format!(
+        "<tr{}><td>{}</td>{wheel}{name}<td>{}</td><td>{}</td>{}{}<td>{}</td><td>{}</td>{}<td data-v=\"{}\">{}</td>{}{}{}<td>{}</td><td>{}</td><td>{}</td></tr>\n",
+        if failed { " class=\"failed\"" } else { "" },
+        r.line,
+        esc(&p.id),
+        esc(&p.side),
+        num(p.body_mass_kg, 1),
+        num(p.speed_m_s, 3),
+        if p.paretic { "yes" } else { "" },
+        r.status,
+        match r.rms {
+            Some(v) => format!("<td data-v=\"{v}\">{v:.3} {}</td>", esc(&r.rms_unit)),
+            None => "<td data-v=\"\"></td>".into(),
+        },
+        r.iterations.map_or(String::new(), |i| i.to_string()),
+        r.iterations.map_or(String::new(), |i| i.to_string()),
+        num(r.mass_kg, 3),
+        num(r.r_min_mm, 1),
+        num(r.r_max_mm, 1),
+        esc(&r.constraints),
+        esc(&r.designed_at),
+        esc(if failed { &r.error } else { &r.stances }),
+    )
+}
+
+/// index.html: a sortable table with one row per result (its drawing, the
+/// person's body mass, side and speed, and the design's numbers), then each
+/// person's left and right wheels overlaid with their asymmetry, then the
+/// cohort plot. `link` maps a result to the folder (relative to the page,
+/// `/`-separated) holding it; `pairs` are each person's outlines.
 pub fn index_html(
     title: &str,
     results: &[RowResult],
     link: &dyn Fn(&RowResult) -> String,
+    pairs: &[(String, Vec<Outline>)],
 ) -> String {
-    use std::fmt::Write as _;
     let esc = escape_html;
     let count = |s: RowStatus| results.iter().filter(|r| r.status == s).count();
     let mut html = format!(
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{0}</title>\n<style>body{{font-family:sans-serif;margin:1em}}table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:2px 8px;text-align:left;vertical-align:middle}}.failed{{background:#fdd}}</style></head><body>\n<h1>{0}</h1>\n<p>{1} rows: {2} designed, {3} unchanged, {4} failed.</p>\n<table><tr><th>row</th><th>wheel</th><th>name</th><th>status</th><th>RMS</th><th>iterations</th><th>mass (kg)</th><th>R (mm)</th><th>constraints</th><th>stances</th></tr>\n",
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{0}</title>\n<style>body{{font-family:sans-serif;margin:1em}}table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:2px 8px;text-align:left;vertical-align:middle}}th{{cursor:pointer;background:#eee}}.failed{{background:#fdd}}.pairs{{display:flex;flex-wrap:wrap;gap:12px}}figure{{margin:0;text-align:center}}</style></head><body>\n<h1>{0}</h1>\n<p>{1} rows: {2} designed, {3} unchanged, {4} failed. Click a column's header to sort by it.</p>\n<table class=\"sortable\" id=\"rows\"><thead><tr>{5}</tr></thead><tbody>\n",
         esc(title),
         results.len(),
         count(RowStatus::Designed),
         count(RowStatus::Unchanged),
         count(RowStatus::Failed),
+        INDEX_COLUMNS.iter().map(|c| format!("<th>{}</th>", esc(c))).collect::<String>(),
     );
-    let num = |v: Option<f64>, d: usize| v.map_or(String::new(), |v| format!("{v:.d$}"));
     for r in results {
-        if r.status == RowStatus::Failed {
-            let _ = writeln!(
-                html,
-                "<tr class=\"failed\"><td>{}</td><td></td><td>{}</td><td>failed</td><td colspan=\"6\">{}</td></tr>",
-                r.line,
-                esc(&r.name),
-                esc(&r.error)
-            );
-            continue;
-        }
-        let f = esc(&relative_href(&link(r)));
-        let _ = writeln!(
-            html,
-            "<tr><td>{}</td><td><a href=\"{f}/report.html\"><img src=\"{f}/thumb.svg\" width=\"80\" height=\"80\" alt=\"{n}\"></a></td><td><a href=\"{f}/report.html\">{n}</a></td><td>{}</td><td>{} {}</td><td>{}</td><td>{}</td><td>{}–{}</td><td>{}</td><td>{}</td></tr>",
-            r.line,
-            r.status,
-            num(r.rms, 3),
-            esc(&r.rms_unit),
-            r.iterations.map_or(String::new(), |i| i.to_string()),
-            num(r.mass_kg, 3),
-            num(r.r_min_mm, 1),
-            num(r.r_max_mm, 1),
-            esc(&r.constraints),
-            esc(&r.stances),
-            n = esc(&r.name)
-        );
+        html.push_str(&index_row(r, &link(r)));
     }
-    html.push_str("</table>\n</body></html>\n");
+    html.push_str("</tbody></table>\n");
+    if !pairs.is_empty() {
+        html.push_str("<h2>Left against right</h2>\n<p>Each person's wheels on one scale (left blue, right orange, a paretic side dashed); the figure is the RMS difference of R over the angles both cover.</p>\n<div class=\"pairs\" id=\"pairs\">\n");
+        for (id, outlines) in pairs {
+            let figure = match outlines.as_slice() {
+                [a, b] => asymmetry_mm(a, b).map_or("ranges do not overlap".to_string(), |d| {
+                    format!("asymmetry {d:.2} mm RMS")
+                }),
+                _ => String::new(),
+            };
+            html.push_str(&format!(
+                "<figure>{}<figcaption>{}: {}</figcaption></figure>\n",
+                pair_svg(outlines),
+                esc(id),
+                esc(&figure)
+            ));
+        }
+        html.push_str("</div>\n");
+    }
+    if let Some(svg) = cohort_svg(results) {
+        html.push_str("<h2>The cohort</h2>\n<figure id=\"cohort-plot\">");
+        html.push_str(&svg);
+        html.push_str("<figcaption>R range of each wheel against body mass (also cohort.svg)</figcaption></figure>\n");
+    }
+    html.push_str(&format!("<script>{SORT_SCRIPT}</script>\n</body></html>\n"));
     html
+}
+
+/// The current time, UTC, as ISO 8601 to the second (`2026-12-17T14:03:30Z`).
+pub fn utc_now() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let (days, rest) = ((secs / 86_400) as i64, secs % 86_400);
+    // Days since 1970-01-01 to a civil date (H. Hinnant's algorithm).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!(
+        "{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}Z",
+        rest / 3600,
+        rest % 3600 / 60,
+        rest % 60
+    )
 }
