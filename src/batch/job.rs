@@ -199,7 +199,7 @@ fn file_bytes(path: &Path) -> Vec<u8> {
 }
 
 /// Largest number of files a filled problem may name for its hash.
-const MAX_INPUT_FILES: usize = 64;
+pub const MAX_INPUT_FILES: usize = 64;
 
 /// The files a filled problem names (every `"file"` and `"csv"` string, as
 /// a shape file or a load or target CSV, resolved against `base`), other

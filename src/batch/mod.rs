@@ -41,7 +41,7 @@ mod row;
 mod template;
 
 pub use cohort::{pairs, run_cohort, BatchInfo, CohortInputs, CohortRun, CohortSettings, INFO};
-pub use job::{input_files, jobs, person_of, recording_of, Job, MAX_STANCES};
+pub use job::{input_files, jobs, person_of, recording_of, Job, MAX_INPUT_FILES, MAX_STANCES};
 pub use lock::BatchLock;
 pub use manifest::{read_manifest, Manifest, ManifestRow, MAX_ROWS, REQUIRED};
 pub use merge::{merge, relative, Merged};
@@ -60,7 +60,7 @@ pub const MARKER: &str = ".kinshape-batch";
 pub const LOCK: &str = ".kinshape-batch.lock";
 
 /// Read a cohort.csv written by a batch: every row's name checked by the
-/// manifest's rule ([`names::check_table_name`]), every cell by its column.
+/// manifest's rule (an id and side, maybe with `-step<k>`), every cell by its column.
 pub fn read_table(path: &std::path::Path) -> Result<Vec<RowResult>> {
     let origin = path.display().to_string();
     let text = crate::io::read_text(path)?;

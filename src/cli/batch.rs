@@ -16,28 +16,41 @@ use crate::gait::StanceSettings;
 const AFTER: &str =
     "A manifest is a CSV with a header: id, side and recording (a CSV of t s and fv N, a whole
 walk on a force plate, relative to the manifest) are required; every column is a placeholder
-{{column}} in the template. The batch finds each recording's stance phases (Fv rising through
---stance-on N, falling through --stance-off N, --min-stance to --max-stance s long, wholly inside
-the recording; the table says which were dropped and why) and fills, besides the columns:
+{{column}} in the template (optional body_mass_kg, speed_m_s and paretic (yes/no) are also shown
+in index.html). Ids and sides are letters, digits, _ - . (not starting with .); at most 100000
+rows; no column twice or named like a derived placeholder. The batch finds each recording's
+stance phases (Fv rising through --stance-on N, falling through --stance-off N, --min-stance to
+--max-stance s long, wholly inside the recording, at most the first 32 per row; the table says
+which were dropped and why) and fills, besides the columns:
   {{recording}}       the recording's path
   {{scenarios}}       one load case per kept stance (the recording from the stance's start)
   {{stance_count}}    how many stances were kept
   {{first_stance_s}}  the first kept stance's start, s
   {{stance_s}}        the shortest kept stance, s (use it as the duration)
   {{target_end_s}}    stance_s − 0.02 s on a 0.02 s grid (the last target time)
+Placeholders are spelled {{name}} exactly; the template is checked once, before any row runs
+(every placeholder known, and filled with the first row a problem file by the schema).
 With --per-step each stance is designed on its own (DIR/<id>-<side>-step<k>/).
 
 Each row writes DIR/<id>-<side>/: shape.json, summary.json, report.html, trajectory.csv,
-wheel.dxf, wheel.svg (1:1 stencil), thumb.svg, row.json and inputs.hash; a failing row writes
-nothing and its error goes in the table. DIR/cohort.csv has one line per row (status, RMS mm,
-iterations, time, mass, R range, constraints, stances) and DIR/index.html a table with a drawing
-of every wheel linking its report. A rerun skips rows whose inputs (the filled problem and the
-recording's bytes) are unchanged; --force redoes them. Rows run in parallel (rayon; set
-RAYON_NUM_THREADS to choose how many). Exit code: 0 when every row succeeded, 3 when some
-failed (their errors are in the table), 2 for a bad manifest or template (nothing run).
+wheel.dxf, wheel.svg (1:1 stencil), thumb.svg, row.json and inputs.hash; a failing row (a
+missing or unreadable recording, no stance found, a bad load, a failed design) writes nothing
+and its error goes in the table. DIR/cohort.csv has one line per row (who: id, side, body
+mass, speed, paretic; status, RMS in the target's unit, iterations, time, mass, R range,
+constraints, stances, when designed; a failed row's numbers are empty; text a spreadsheet would
+evaluate starts with '), DIR/index.html a table sortable by any column with a drawing of every
+wheel linking its report, each person's left and right wheels overlaid with their asymmetry,
+and the cohort plot (also DIR/cohort.svg: R range against body mass), and DIR/batch.json the
+manifest's and template's hashes. A rerun skips a row only when its inputs (the filled problem,
+the recording and every file the problem names, by content) are unchanged and every file it
+wrote is still there; --force redoes them. One batch at a time runs into a folder (it holds
+DIR/.kinshape-batch.lock). Rows run in parallel (rayon; set RAYON_NUM_THREADS to choose how
+many). Exit code: 0 when every row succeeded, 3 when some failed (their errors are in the
+table), 2 for a bad manifest or template (nothing run).
 
 On a cluster: --shard K/N runs every N-th row from the K-th; give each shard its own -o, then
-`kinshape batch merge DIR... -o OUT` joins their tables and pages (see the README's sbatch script).
+`kinshape batch merge DIR... -o OUT` joins their tables and pages (shards of one manifest,
+template and stance settings only; see the README's sbatch script).
 
 Examples:
   kinshape example-data --cohort 40 -o cohort
