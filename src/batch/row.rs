@@ -121,7 +121,8 @@ fn design_job(
     let mass_kg = crate::plate::properties::<f64>(
         &outcome.shape,
         &prepared.design.problem.plate,
-        &crate::plate::PlateQuadrature::default(),
+        // The design's own quadrature: the same mass as its max_mass constraint.
+        &prepared.design.quadrature,
     )
     .mass;
     let (rms, rms_unit) = in_table_unit(s.rms_error, &s.rms_unit);
