@@ -699,6 +699,11 @@ pub fn utc_now() -> String {
     let secs = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_secs());
+    iso_utc(secs)
+}
+
+/// Seconds since 1970-01-01T00:00:00Z as ISO 8601 UTC.
+fn iso_utc(secs: u64) -> String {
     let (days, rest) = ((secs / 86_400) as i64, secs % 86_400);
     // Days since 1970-01-01 to a civil date (H. Hinnant's algorithm).
     let z = days + 719_468;
@@ -716,4 +721,51 @@ pub fn utc_now() -> String {
         rest % 3600 / 60,
         rest % 60
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn circle(r: &str) -> crate::shape::AnyShape {
+        let spec: crate::shape::ShapeSpec = serde_json::from_str(&format!(
+            r#"{{"formula": "{r}", "from": 0, "to": 6.283185307179586}}"#
+        ))
+        .unwrap();
+        crate::shape::build_shape(&spec, std::path::Path::new(".")).unwrap()
+    }
+
+    #[test]
+    fn asymmetry_is_the_rms_radius_difference_over_the_common_range() {
+        let (a, b) = (circle("0.05"), circle("0.05 + 0.01*sin(theta)"));
+        let left = Outline::new(&a, "left", false);
+        assert!(asymmetry_mm(&left, &left).unwrap().abs() < 1e-12);
+        // RMS of 10 sin θ over a full turn (361 angles, both ends): 10/√2 mm.
+        let d = asymmetry_mm(&left, &Outline::new(&b, "right", true)).unwrap();
+        assert!((d - 10.0 / 2f64.sqrt()).abs() < 0.03, "{d}");
+    }
+
+    #[test]
+    fn links_stay_relative_and_escaped() {
+        assert_eq!(relative_href("../s1/p-1"), "../s1/p-1");
+        assert_eq!(
+            relative_href("javascript:alert(1)"),
+            "javascript%3Aalert%281%29"
+        );
+        assert_eq!(relative_href("/etc"), ".//etc");
+        assert_eq!(escape_html("<a href='x'>"), "&lt;a href=&#39;x&#39;&gt;");
+    }
+
+    #[test]
+    fn the_civil_date_is_iso_8601() {
+        assert_eq!(iso_utc(0), "1970-01-01T00:00:00Z");
+        assert_eq!(iso_utc(951_825_600), "2000-02-29T12:00:00Z");
+        assert_eq!(iso_utc(1_798_761_599), "2026-12-31T23:59:59Z");
+        let now = utc_now();
+        assert_eq!(now.len(), 20, "{now}");
+        assert!(
+            now.starts_with("20") && now.ends_with('Z') && &now[10..11] == "T",
+            "{now}"
+        );
+    }
 }
