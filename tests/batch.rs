@@ -714,3 +714,33 @@ fn resume_checks_the_disk_and_a_held_folder_is_refused() {
     assert_ne!(hash(), before);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_row_folder_that_is_a_link_is_never_followed() {
+    let dir = scratch("link");
+    let manifest = cohort(&dir, 1);
+    let out = dir.join("out");
+    let user = dir.join("user");
+    std::fs::create_dir_all(&user).unwrap();
+    std::fs::write(user.join("thesis.txt"), "mine").unwrap();
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join(".kinshape-batch"), "").unwrap();
+    std::os::unix::fs::symlink(&user, out.join("p001-left")).unwrap();
+    let r = batch(&manifest, &out, &["--force"]);
+    assert_eq!(
+        r.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    let rows = rows_of(&out);
+    assert!(rows[0]["error"].contains("symbolic link"), "{:?}", rows[0]);
+    assert_eq!(rows[1]["status"], "designed");
+    let left: Vec<_> = std::fs::read_dir(&user).unwrap().collect();
+    assert_eq!(left.len(), 1, "the user's folder is untouched");
+    assert_eq!(
+        std::fs::read_to_string(user.join("thesis.txt")).unwrap(),
+        "mine"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -49,6 +49,24 @@ fn unchanged(job: &Job, folder: &Path) -> Option<RowResult> {
 pub fn run_job(job: &Job, base: &Path, dir: &Path, force: bool) -> RowResult {
     let folder = dir.join(&job.name);
     let clock = std::time::Instant::now();
+    if std::fs::symlink_metadata(&folder).is_ok_and(|m| !m.is_dir()) {
+        // A link (or a file) where the row's folder belongs is never followed or replaced.
+        let e = Error::input(
+            folder.display().to_string(),
+            "",
+            "is not a folder (a symbolic link or a file): the row's outputs are not written through it; remove it",
+        );
+        return RowResult {
+            person: job.person.clone(),
+            ..RowResult::failed(
+                job.row.line,
+                job.name.clone(),
+                job.described.clone(),
+                e.to_string(),
+                0.0,
+            )
+        };
+    }
     if !force {
         if let Some(r) = unchanged(job, &folder) {
             return r;
