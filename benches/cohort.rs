@@ -21,12 +21,12 @@ fn main() {
     let manifest = read_manifest(&work.join("cohort/manifest.csv")).unwrap();
     let template = std::fs::read_to_string(root.join("problems/gems_cohort.json")).unwrap();
     let settings = StanceSettings::default();
+    let base = root.join("problems");
     let all: Vec<_> = manifest
         .rows
         .iter()
-        .flat_map(|r| jobs(r, &manifest, &template, &settings, false).unwrap())
+        .flat_map(|r| jobs(r, &manifest, &template, &base, &settings, false).unwrap())
         .collect();
-    let base = root.join("problems");
     let mut rates = Vec::new();
     for threads in [1, 2] {
         let pool = rayon::ThreadPoolBuilder::new()
@@ -41,7 +41,9 @@ fn main() {
                 .collect()
         });
         let seconds = clock.elapsed().as_secs_f64();
-        assert!(results.iter().all(|r| r.status == "designed"));
+        assert!(results
+            .iter()
+            .all(|r| r.status == kinshape::batch::RowStatus::Designed));
         let rate = all.len() as f64 / seconds;
         println!(
             "cohort: {} rows on {threads} thread(s): {seconds:.2} s, {rate:.2} rows/s",
