@@ -517,11 +517,8 @@ pub fn run_job(job: &Job, base: &Path, dir: &Path, force: bool) -> RowResult {
         let mut output = Output::folder(&folder, true)?;
         crate::design::report::write_design(&mut output, &prepared.design, &outcome)?;
         let settings = crate::export::ExportSettings {
-            axle_diameter: 8.0,
-            kerf: 0.0,
-            tolerance: 0.02,
-            thickness: 10.0,
             label: format!("{} wheel", job.name),
+            ..Default::default()
         };
         let paths = crate::export::ExportPaths {
             dxf: Some(PathBuf::from("wheel.dxf")),

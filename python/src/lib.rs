@@ -184,6 +184,7 @@ impl PyShape {
                 tolerance,
                 thickness,
                 label,
+                ..ExportSettings::default()
             };
             let paths = ExportPaths { dxf, svg, stl, csv };
             let (output, cut) =

@@ -1,51 +1,87 @@
 //! `kinshape export`: DXF, SVG, STL and CSV for making a shape.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use clap::Args;
 
 use crate::error::{Error, Result};
-use crate::export::{export_files, ExportPaths, ExportSettings};
+use crate::export::{
+    export_files, Cut, ExportPaths, ExportSettings, Travel, DEFAULT_AXLE_MM, DEFAULT_THICKNESS_MM,
+    DEFAULT_TOLERANCE_MM, MIN_WALL_MM,
+};
 use crate::shape::read_shape_file;
 
 const AFTER: &str =
     "All lengths in mm. The outline is the polar curve sampled so that no chord strays more
-than --tolerance from it, closed by the radial edge of a shape that does not close over a turn.
---kerf moves the outline out and the axle hole in by half the kerf, so the part comes out at
-its true size.
+than --tolerance from it, closed by the radial edge(s) of a shape that does not close over a
+turn. --kerf moves the outline out and the axle hole in by half the kerf, so the part comes out
+at its true size; every radius printed on the drawings is the cutter's path (kerf applied).
 
-DXF: R2000, $INSUNITS = 4 (mm); layer CUT holds the closed LWPOLYLINE outline and the axle
-CIRCLE; layer MARK the centre cross and the label. SVG: a 1:1 stencil (width, height and
-viewBox in mm) with a 50 mm scale bar: print it at 100 %. STL: the plate extruded to
---thickness with the axle hole, watertight. CSV: x_mm,y_mm of the outline.
+Hub: a sector (a range of less than a turn, like a crutch tip) has two radial edges that meet
+at the axle, where the hole would cut through the outline. It gets a hub: a boss of radius
+--hub-radius round the hole, joined to the outline (the radial edges stop at the hub, its arc
+runs round the rest of the turn), inside the smallest rolling radius so the rolling edge is
+unchanged. The default radius is the axle's diameter (a boss twice the axle's size) and at
+least the hole's radius + 1 mm. The part's wall round the hole, radial edges included, must be
+at least 1 mm, or export refuses and says what the wall would be.
+
+Travel: an arrow along the rim (MARK layer, blue on the SVG) points the way the part travels
+when the rim beside it is on the ground, whichever face is up: by default the way the contact
+angle rises (from the range's start to its end); --travel falling for a shape that rolls back.
+
+DXF: R2000, $INSUNITS = 4 (mm), $MEASUREMENT = 1 (metric); layer CUT holds the closed
+LWPOLYLINE outline (hub included) and the axle CIRCLE; layer MARK the centre cross, the travel
+arrow and the label. SVG: a 1:1 stencil (width, height and viewBox in mm) with a 50 mm scale
+bar: print it at 100 %. STL: binary, the plate extruded to its thickness with the axle hole
+through it, watertight. CSV: x_mm,y_mm of the cutter's outline.
+
+Existing files are not replaced without --force; every file is written, or none.
 
 Examples:
   kinshape export out/design/shape.json --dxf wheel.dxf --svg wheel.svg --axle-diameter 8 --kerf 0.2
+  kinshape export out/design/shape.json --stl wheel.stl --problem problem.json
+  kinshape export tip.json --dxf tip.dxf --svg tip.svg --stl tip.stl --hub-radius 10
   kinshape export shape.json --stl wheel.stl --thickness 10 --label 'GEMS wheel, 10 mm Delrin'";
+
+/// The direction of travel, as a flag value.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum TravelFlag {
+    /// The contact angle rises (from the range's start to its end)
+    Rising,
+    /// The contact angle falls
+    Falling,
+}
 
 /// Write files for cutting or printing a shape.
 #[derive(Debug, Args)]
-#[command(after_long_help = AFTER, after_help = "See --help for units, layers and examples.")]
+#[command(after_long_help = AFTER, after_help = "See --help for the hub, units, layers and examples.")]
 pub struct ExportArgs {
-    /// Shape file (shape.json)
+    /// Shape file (shape.json, as `shape` or `design` writes it)
     shape: PathBuf,
+    /// DXF for a laser cutter or CAD: R2000, mm; layers CUT (outline, hole) and MARK (centre, travel arrow, label)
     #[arg(long, value_name = "FILE")]
     dxf: Option<PathBuf>,
+    /// SVG stencil at 1:1 (width, height and viewBox in mm): print at 100 %
     #[arg(long, value_name = "FILE")]
     svg: Option<PathBuf>,
+    /// STL plate for 3D printing (binary, mm), the plate's thickness thick, with the axle hole
     #[arg(long, value_name = "FILE")]
     stl: Option<PathBuf>,
+    /// CSV of the cutter's outline: x_mm,y_mm
     #[arg(long, value_name = "FILE")]
     csv: Option<PathBuf>,
     /// Axle hole diameter, mm (0 for none)
     #[arg(
         long,
         value_name = "MM",
-        default_value_t = 8.0,
+        default_value_t = DEFAULT_AXLE_MM,
         allow_negative_numbers = true
     )]
     axle_diameter: f64,
-    /// Cutting kerf, mm (laser ≈ 0.1–0.3, jigsaw ≈ 1.5)
+    /// Radius of the hub round the axle hole of a sector (radial edges meeting at the axle), mm; 0 for none [default: the axle's diameter, at least hole radius + 1 mm]
+    #[arg(long, value_name = "MM", allow_negative_numbers = true)]
+    hub_radius: Option<f64>,
+    /// Cutting kerf, mm (laser ≈ 0.1–0.3, jigsaw ≈ 1.5): outline out, hole in by half
     #[arg(
         long,
         value_name = "MM",
@@ -57,21 +93,73 @@ pub struct ExportArgs {
     #[arg(
         long,
         value_name = "MM",
-        default_value_t = 0.02,
+        default_value_t = DEFAULT_TOLERANCE_MM,
         allow_negative_numbers = true
     )]
     tolerance: f64,
-    /// Plate thickness for the STL, mm
-    #[arg(
-        long,
-        value_name = "MM",
-        default_value_t = 10.0,
-        allow_negative_numbers = true
-    )]
-    thickness: f64,
+    /// STL plate thickness, mm [default: the --problem plate's thickness, else 10]
+    #[arg(long, value_name = "MM", allow_negative_numbers = true)]
+    thickness: Option<f64>,
+    /// Problem file whose plate (thickness, m) gives the STL's thickness
+    #[arg(long, value_name = "FILE")]
+    problem: Option<PathBuf>,
+    /// Which way the part rolls, for the travel arrow
+    #[arg(long, value_enum, default_value = "rising")]
+    travel: TravelFlag,
     /// Text on the drawing (default: the shape's name)
     #[arg(long)]
     label: Option<String>,
+    /// Replace files that exist
+    #[arg(long)]
+    force: bool,
+}
+
+/// The STL thickness, mm: the flag's, else the problem plate's, else the
+/// default; and where it came from, for the summary line.
+fn thickness(args: &ExportArgs) -> Result<(f64, String)> {
+    if let Some(t) = args.thickness {
+        return Ok((t, "--thickness".into()));
+    }
+    let Some(path) = &args.problem else {
+        return Ok((DEFAULT_THICKNESS_MM, "the default".into()));
+    };
+    let origin = path.display().to_string();
+    let spec: crate::problem::ProblemSpec = crate::io::read_json(path)?;
+    match spec.plate.build().map_err(|e| e.within(&origin, "plate"))? {
+        crate::plate::Plate::Uniform { thickness, .. } => {
+            let mm = thickness * 1000.0;
+            if mm > crate::export::MAX_THICKNESS_MM {
+                return Err(Error::input(
+                    &origin,
+                    "plate.thickness",
+                    format!(
+                        "a {mm} mm plate is thicker than an STL may be ({} mm); give --thickness",
+                        crate::export::MAX_THICKNESS_MM
+                    ),
+                ));
+            }
+            Ok((mm, format!("{origin}'s plate")))
+        }
+        crate::plate::Plate::Given { .. } => Ok((
+            DEFAULT_THICKNESS_MM,
+            format!("the default ({origin}'s plate gives mass and inertia, not a thickness)"),
+        )),
+    }
+}
+
+/// Refuse, before any work, to replace a file without `--force`.
+fn refuse_existing(paths: &ExportPaths, force: bool) -> Result<()> {
+    let all = [&paths.dxf, &paths.svg, &paths.stl, &paths.csv];
+    for path in all.into_iter().flatten() {
+        if !force && Path::new(path).exists() {
+            return Err(Error::input(
+                path.display().to_string(),
+                "",
+                "exists; pass --force to replace it, or choose another name (nothing was written)",
+            ));
+        }
+    }
+    Ok(())
 }
 
 pub(crate) fn run(args: ExportArgs) -> Result<()> {
@@ -88,7 +176,9 @@ pub(crate) fn run(args: ExportArgs) -> Result<()> {
             "expected at least one of --dxf, --svg, --stl, --csv",
         ));
     }
+    refuse_existing(&paths, args.force)?;
     let (shape, file) = read_shape_file(&args.shape)?;
+    let (thickness, thickness_from) = thickness(&args)?;
     let label = args
         .label
         .clone()
@@ -96,9 +186,14 @@ pub(crate) fn run(args: ExportArgs) -> Result<()> {
         .unwrap_or_else(|| args.shape.display().to_string());
     let settings = ExportSettings {
         axle_diameter: args.axle_diameter,
+        hub_radius: args.hub_radius,
         kerf: args.kerf,
         tolerance: args.tolerance,
-        thickness: args.thickness,
+        thickness,
+        travel: match args.travel {
+            TravelFlag::Rising => Travel::Rising,
+            TravelFlag::Falling => Travel::Falling,
+        },
         label,
     };
     let (output, cut) = export_files(&shape, &settings, &paths).map_err(|e| match e {
@@ -107,7 +202,7 @@ pub(crate) fn run(args: ExportArgs) -> Result<()> {
             i.origin = args.shape.display().to_string();
             Error::Input(i)
         }
-        Error::Input(mut i) => {
+        Error::Input(mut i) if i.origin.is_empty() => {
             i.origin = super::flag(&std::mem::take(&mut i.field));
             Error::Input(i)
         }
@@ -118,12 +213,38 @@ pub(crate) fn run(args: ExportArgs) -> Result<()> {
     for path in written {
         println!("wrote {path}");
     }
-    println!(
-        "outline: {} vertices, chord deviation ≤ {} mm, R min {:.2} mm, axle hole Ø {:.2} mm",
-        cut.cut_points.len(),
-        args.tolerance,
-        cut.min_radius,
-        2.0 * cut.hole_radius
-    );
+    print_summary(&cut, &settings);
+    if paths.stl.is_some() {
+        println!("STL plate {thickness} mm thick (from {thickness_from})");
+    }
     Ok(())
+}
+
+/// What was cut, in the cutter's numbers (kerf applied) and the part's wall.
+fn print_summary(cut: &Cut, s: &ExportSettings) {
+    let [lo, hi] = cut.path_radii;
+    println!(
+        "outline: {} vertices, chord deviation ≤ {} mm; cutter path (kerf {} mm) R {lo:.2}–{hi:.2} mm",
+        cut.cut_points.len(),
+        s.tolerance,
+        s.kerf
+    );
+    if cut.hole_radius > 0.0 {
+        println!(
+            "axle hole: cut Ø {:.2} mm for a Ø {} mm axle; part's wall round it ≥ {:.2} mm (at least {MIN_WALL_MM} mm)",
+            2.0 * cut.hole_radius,
+            s.axle_diameter,
+            cut.wall
+        );
+    } else {
+        println!("axle hole: none");
+    }
+    if cut.hub_radius > 0.0 {
+        println!(
+            "hub: radius {:.2} mm (cut at {:.2} mm), adds {:.1} mm² outside the sector",
+            cut.hub_radius,
+            cut.hub_radius + 0.5 * cut.kerf,
+            cut.hub_area
+        );
+    }
 }

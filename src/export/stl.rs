@@ -1,67 +1,96 @@
 //! A watertight binary STL of the plate extruded to a thickness, with the
-//! axle hole. The polar outline is star-shaped about the axle, so the face
-//! between outline and hole is triangulated by zipping the two rings
-//! together in angle order.
+//! axle hole (if any) as a closed inner boundary. The cut outline (a sector
+//! with its hub included) is star-shaped about the axle, so the face between
+//! outline and hole is triangulated by zipping the two rings together in
+//! angle order; with no hole, by a fan from the axle.
 
-use super::outline::Closure;
 use super::Cut;
+use crate::error::{field_error, Error, Result};
 
-/// Points on the hole ring.
+/// Fewest points on the hole ring (more when the chord tolerance needs them).
 const HOLE_POINTS: usize = 256;
+/// Points nearer the axle than this are the apex of a sector, mm.
+const APEX: f64 = 1e-9;
 
 type Tri = [[f64; 3]; 3];
+type Ring = Vec<([f64; 2], f64)>;
 
-/// Face triangles (2D, counter-clockwise) between the outline and the hole ring.
-fn face(cut: &Cut) -> Vec<[[f64; 2]; 3]> {
-    let outer = &cut.cut_points;
-    let r = cut.hole_radius;
-    let angles: Vec<f64> = cut.outline.angles.iter().flatten().copied().collect();
-    let (start, end) = (angles[0], angles[angles.len() - 1]);
-    let mut tris = Vec::new();
-    match cut.outline.closure {
-        Closure::Sector => {
-            // The curve's points and a hole arc over the same angles, zipped open.
-            let curve: Vec<([f64; 2], f64)> = outer
-                .iter()
-                .zip(&cut.outline.angles)
-                .filter_map(|(p, a)| a.map(|a| (*p, a)))
-                .collect();
-            let k = HOLE_POINTS.max(8);
-            let arc: Vec<([f64; 2], f64)> = (0..=k)
-                .map(|j| {
-                    let a = start + (end - start) * j as f64 / k as f64;
-                    ([r * a.cos(), r * a.sin()], a)
-                })
-                .collect();
-            zip(&curve, &arc, false, &mut tris);
-        }
-        _ => {
-            // Unwrapped angles from the start; a step's last point sits a full turn on.
-            let mut curve: Vec<([f64; 2], f64)> = Vec::new();
-            for (p, a) in outer.iter().zip(&cut.outline.angles) {
-                curve.push((*p, a.unwrap_or(start)));
-            }
-            let k = HOLE_POINTS;
-            let ring: Vec<([f64; 2], f64)> = (0..k)
-                .map(|j| {
-                    let a = start + std::f64::consts::TAU * (j as f64 + 0.5) / k as f64;
-                    ([r * a.cos(), r * a.sin()], a)
-                })
-                .collect();
-            zip(&curve, &ring, true, &mut tris);
-        }
-    }
-    tris
+/// Points on the hole ring of radius `r` mm whose chords stray at most
+/// `tolerance` inside the circle.
+pub fn hole_points(r: f64, tolerance: f64) -> usize {
+    let step = 2.0 * (1.0 - (tolerance / r).min(1.0)).acos();
+    HOLE_POINTS.max((std::f64::consts::TAU / step).ceil() as usize)
 }
 
-/// Zip an outer and an inner chain, both in increasing angle; `cyclic`
-/// closes both (the next of the last is the first, a turn on).
-fn zip(
-    outer: &[([f64; 2], f64)],
-    inner: &[([f64; 2], f64)],
-    cyclic: bool,
-    tris: &mut Vec<[[f64; 2]; 3]>,
-) {
+/// The outline's points with their polar angles unwrapped from the first,
+/// apex points left out; an error where the angle runs back (the outline is
+/// not star-shaped about the axle, and a plate cannot be zipped round it).
+fn ring(points: &[[f64; 2]]) -> Result<Ring> {
+    let mut out: Ring = Vec::with_capacity(points.len());
+    for p in points.iter().filter(|p| p[0].hypot(p[1]) > APEX) {
+        let raw = p[1].atan2(p[0]);
+        let angle = match out.last() {
+            None => raw,
+            Some(&(_, prev)) => {
+                let mut d = raw - prev.rem_euclid(std::f64::consts::TAU);
+                d = (d + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+                    - std::f64::consts::PI;
+                if d < -1e-9 {
+                    return Err(turns_back(*p));
+                }
+                prev + d.max(0.0)
+            }
+        };
+        out.push((*p, angle));
+    }
+    match (out.first(), out.last()) {
+        (Some(first), Some(last)) if last.1 <= first.1 + std::f64::consts::TAU + 1e-9 => Ok(out),
+        (_, Some(last)) => Err(turns_back(last.0)),
+        _ => Err(field_error("", "the outline has no points off the axle")),
+    }
+}
+
+fn turns_back(p: [f64; 2]) -> Error {
+    field_error(
+        "kerf",
+        format!(
+            "the cut outline turns back about the axle near ({:.3}, {:.3}) mm, so no plate can be made from it; a smaller kerf may help",
+            p[0], p[1]
+        ),
+    )
+}
+
+/// Face triangles (2D, counter-clockwise) between the outline and the hole ring.
+fn face(cut: &Cut) -> Result<Vec<[[f64; 2]; 3]>> {
+    let outer = ring(&cut.cut_points)?;
+    let mut tris = Vec::new();
+    if cut.hole_radius <= 0.0 {
+        // A fan from the axle, skipping the sector's apex.
+        let pts = &cut.cut_points;
+        for i in 0..pts.len() {
+            let (a, b) = (pts[i], pts[(i + 1) % pts.len()]);
+            if a[0].hypot(a[1]) > APEX && b[0].hypot(b[1]) > APEX {
+                tris.push([[0.0, 0.0], a, b]);
+            }
+        }
+        return Ok(tris);
+    }
+    let start = outer[0].1;
+    let r = cut.hole_radius;
+    let k = hole_points(r, cut.outline.tolerance_mm);
+    let inner: Ring = (0..k)
+        .map(|j| {
+            let a = start + std::f64::consts::TAU * (j as f64 + 0.5) / k as f64;
+            ([r * a.cos(), r * a.sin()], a)
+        })
+        .collect();
+    zip(&outer, &inner, &mut tris);
+    Ok(tris)
+}
+
+/// Zip an outer and an inner ring, both in increasing angle over one turn
+/// (the next of the last is the first, a turn on).
+fn zip(outer: &[([f64; 2], f64)], inner: &[([f64; 2], f64)], tris: &mut Vec<[[f64; 2]; 3]>) {
     let turn = std::f64::consts::TAU;
     let (m, k) = (outer.len(), inner.len());
     let at = |chain: &[([f64; 2], f64)], i: usize| -> ([f64; 2], f64) {
@@ -69,11 +98,9 @@ fn zip(
         let (p, a) = chain[i % n];
         (p, a + turn * (i / n) as f64)
     };
-    let (steps_o, steps_i) = if cyclic { (m, k) } else { (m - 1, k - 1) };
     let (mut i, mut j) = (0, 0);
-    while i < steps_o || j < steps_i {
-        let advance_outer =
-            j >= steps_i || (i < steps_o && at(outer, i + 1).1 <= at(inner, j + 1).1);
+    while i < m || j < k {
+        let advance_outer = j >= k || (i < m && at(outer, i + 1).1 <= at(inner, j + 1).1);
         if advance_outer {
             tris.push([at(outer, i).0, at(outer, i + 1).0, at(inner, j).0]);
             i += 1;
@@ -102,8 +129,8 @@ fn boundary(tris: &[[[f64; 2]; 3]]) -> Vec<([f64; 2], [f64; 2])> {
 }
 
 /// The solid's triangles (mm).
-pub fn solid(cut: &Cut, thickness: f64) -> Vec<Tri> {
-    let face = face(cut);
+pub fn solid(cut: &Cut, thickness: f64) -> Result<Vec<Tri>> {
+    let face = face(cut)?;
     let lift = |p: [f64; 2], z: f64| [p[0], p[1], z];
     let mut out = Vec::with_capacity(face.len() * 4);
     for t in &face {
@@ -119,7 +146,7 @@ pub fn solid(cut: &Cut, thickness: f64) -> Vec<Tri> {
         out.push([lift(a, 0.0), lift(b, 0.0), lift(b, thickness)]);
         out.push([lift(a, 0.0), lift(b, thickness), lift(a, thickness)]);
     }
-    out
+    Ok(out)
 }
 
 /// Binary STL bytes.

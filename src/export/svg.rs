@@ -27,7 +27,14 @@ pub fn stencil(cut: &Cut, label: &str, notes: &[String]) -> String {
         }
     }
     let text_rows = 2 + notes.len();
-    let width = (hi[0] - lo[0] + 2.0 * MARGIN).max(170.0);
+    // Wide enough for the longest note (sans-serif at 3 mm: about 1.7 mm a character).
+    let text_width = notes
+        .iter()
+        .map(|n| 1.7 * n.chars().count() as f64)
+        .fold(0.0, f64::max);
+    let width = (hi[0] - lo[0] + 2.0 * MARGIN)
+        .max(170.0)
+        .max(text_width + 2.0 * MARGIN);
     let height = hi[1] - lo[1] + 2.0 * MARGIN + 12.0 + 5.0 * text_rows as f64;
     // SVG's y runs down: map (x, y) mm to (x − x_min + margin, y_max − y + margin).
     let map = |p: [f64; 2]| (p[0] - lo[0] + MARGIN, hi[1] - p[1] + MARGIN);
@@ -64,6 +71,25 @@ pub fn stencil(cut: &Cut, label: &str, notes: &[String]) -> String {
         cx + arm,
         cy - arm,
         cy + arm
+    );
+    let mut arrow = String::new();
+    for (i, p) in cut.arrow.shaft.iter().enumerate() {
+        let (x, y) = map(*p);
+        let _ = write!(arrow, "{}{x:.4},{y:.4} ", if i == 0 { "M" } else { "L" });
+    }
+    for (i, p) in cut.arrow.head.iter().enumerate() {
+        let (x, y) = map(*p);
+        let _ = write!(arrow, "{}{x:.4},{y:.4} ", if i == 0 { "M" } else { "L" });
+    }
+    let _ = writeln!(
+        svg,
+        r##"<path id="travel" d="{}" fill="none" stroke="#00f" stroke-width="0.35"><title>direction of travel</title></path>"##,
+        arrow.trim_end()
+    );
+    let (tx, ty) = map(cut.arrow.shaft[cut.arrow.shaft.len() / 2]);
+    let _ = writeln!(
+        svg,
+        r##"<text x="{tx:.3}" y="{ty:.3}" fill="#00f" font-family="sans-serif" font-size="2.5" text-anchor="middle" dy="-1">travel</text>"##
     );
     let bar_y = hi[1] - lo[1] + 2.0 * MARGIN;
     let _ = writeln!(
