@@ -430,7 +430,10 @@ fn crutch_tip(dir: &Path) {
     ));
 }
 
-fn dxf_cut(path: &Path) -> (Vec<[f64; 2]>, Vec<([f64; 2], f64)>, dxf::Drawing) {
+/// A circle: centre and radius, mm.
+type Circle = ([f64; 2], f64);
+
+fn dxf_cut(path: &Path) -> (Vec<[f64; 2]>, Vec<Circle>, dxf::Drawing) {
     let drawing = dxf::Drawing::load_file(path).unwrap();
     let mut outline = Vec::new();
     let mut circles = Vec::new();
@@ -464,7 +467,7 @@ fn svg_points(d: &str) -> Vec<[f64; 2]> {
 }
 
 /// The SVG's outline and hole circle (page coordinates, mm).
-fn svg_cut(text: &str) -> (Vec<[f64; 2]>, Option<([f64; 2], f64)>) {
+fn svg_cut(text: &str) -> (Vec<[f64; 2]>, Option<Circle>) {
     let doc = roxmltree::Document::parse(text).unwrap();
     let by_id = |id: &str| doc.descendants().find(|n| n.attribute("id") == Some(id));
     let outline = svg_points(by_id("outline").unwrap().attribute("d").unwrap());
