@@ -109,6 +109,9 @@ pub struct ProblemSpec {
     /// Inverse design: see [`crate::spec::DesignSpec`].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub design: Option<crate::spec::DesignSpec>,
+    /// Settings for `kinshape export --problem` (axle, hub, kerf…, mm).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub export: Option<crate::export::ExportSpec>,
 }
 
 fn default_model() -> ModelKind {
@@ -226,6 +229,9 @@ impl Problem {
     pub fn from_spec(spec: ProblemSpec, base: &Path, origin: &str) -> Result<Problem> {
         let shape = load_shape(&spec.shape, base, origin, "shape")?;
         let plate = spec.plate.build().map_err(|e| e.within(origin, "plate"))?;
+        if let Some(export) = &spec.export {
+            export.check().map_err(|e| e.within(origin, "export"))?;
+        }
         let setup = spec
             .setup
             .build(base)

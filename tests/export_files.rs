@@ -947,6 +947,111 @@ fn the_stl_is_as_thick_as_the_problems_plate() {
 }
 
 #[test]
+fn a_problems_export_section_sets_the_defaults_and_flags_win() {
+    let dir = scratch("section");
+    crutch_tip(&dir);
+    let mut problem: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad_inputs/zero_density.json"),
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    problem["plate"] = serde_json::json!({"density": 1410, "thickness": 0.012});
+    problem["export"] = serde_json::json!({"hub_radius": 10, "kerf": 0.2, "thickness": 5});
+    std::fs::write(dir.join("p.json"), problem.to_string()).unwrap();
+    let out = ok(kinshape_in(
+        &dir,
+        &[
+            "export",
+            "c.json",
+            "--stl",
+            "c.stl",
+            "--dxf",
+            "c.dxf",
+            "--problem",
+            "p.json",
+        ],
+    ));
+    assert!(
+        out.contains("hub: radius 10.00 mm (cut at 10.10 mm)"),
+        "{out}"
+    );
+    assert!(
+        out.contains("5 mm thick (from p.json's export section)"),
+        "{out}"
+    );
+    assert!((stl_height(&dir.join("c.stl")) - 5.0).abs() < 1e-5);
+    let (_, circles, _) = dxf_cut(&dir.join("c.dxf"));
+    assert!(
+        (circles[0].1 - 3.9).abs() < 1e-9,
+        "kerf 0.2 from the section"
+    );
+    let out = ok(kinshape_in(
+        &dir,
+        &[
+            "export",
+            "c.json",
+            "--stl",
+            "c.stl",
+            "--problem",
+            "p.json",
+            "--hub-radius",
+            "6",
+            "--kerf",
+            "0",
+            "--thickness",
+            "7",
+            "--force",
+        ],
+    ));
+    assert!(
+        out.contains("hub: radius 6.00 mm (cut at 6.00 mm)"),
+        "{out}"
+    );
+    assert!((stl_height(&dir.join("c.stl")) - 7.0).abs() < 1e-5);
+    // A bad section is refused naming the file and the field, by export and by simulate.
+    problem["export"] = serde_json::json!({"kerf": -1});
+    std::fs::write(dir.join("bad.json"), problem.to_string()).unwrap();
+    let err = refused(kinshape_in(
+        &dir,
+        &[
+            "export",
+            "c.json",
+            "--svg",
+            "x.svg",
+            "--problem",
+            "bad.json",
+        ],
+    ));
+    assert!(
+        err.contains("bad.json") && err.contains("export.kerf"),
+        "{err}"
+    );
+    problem["plate"] = serde_json::json!({"density": 633, "thickness": 0.0159});
+    std::fs::write(dir.join("bad.json"), problem.to_string()).unwrap();
+    let err = kinshape::problem::read_problem(&dir.join("bad.json"))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("export.kerf"), "{err}");
+    problem["export"] = serde_json::json!({"hub": 3});
+    std::fs::write(dir.join("bad.json"), problem.to_string()).unwrap();
+    let err = refused(kinshape_in(
+        &dir,
+        &[
+            "export",
+            "c.json",
+            "--svg",
+            "x.svg",
+            "--problem",
+            "bad.json",
+        ],
+    ));
+    assert!(err.contains("bad.json") && err.contains("hub"), "{err}");
+    assert!(!dir.join("x.svg").exists());
+}
+
+#[test]
 fn export_refuses_to_replace_files_without_force() {
     let dir = scratch("force");
     std::fs::write(

@@ -5,14 +5,10 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 
 use crate::error::{Error, Result};
-use crate::export::{
-    export_files, Cut, ExportPaths, ExportSettings, Travel, DEFAULT_AXLE_MM, DEFAULT_THICKNESS_MM,
-    DEFAULT_TOLERANCE_MM, MIN_WALL_MM,
-};
+use crate::export::{export_files, Cut, ExportPaths, ExportSettings, Travel, MIN_WALL_MM};
 use crate::shape::read_shape_file;
 
-const AFTER: &str =
-    "All lengths in mm. The outline is the polar curve sampled so that no chord strays more
+const AFTER: &str = r#"All lengths in mm. The outline is the polar curve sampled so that no chord strays more
 than --tolerance from it, closed by the radial edge(s) of a shape that does not close over a
 turn. --kerf moves the outline out and the axle hole in by half the kerf, so the part comes out
 at its true size; every radius printed on the drawings is the cutter's path (kerf applied).
@@ -35,13 +31,18 @@ arrow and the label. SVG: a 1:1 stencil (width, height and viewBox in mm) with a
 bar: print it at 100 %. STL: binary, the plate extruded to its thickness with the axle hole
 through it, watertight. CSV: x_mm,y_mm of the cutter's outline.
 
+--problem FILE: the STL is as thick as the problem's plate, and the problem's optional
+`export` section gives defaults for the flags (mm): {"export": {"axle_diameter": 8,
+"hub_radius": 10, "kerf": 0.2, "tolerance": 0.02, "thickness": 10, "travel": "rising"}}.
+Flags given on the command line win.
+
 Existing files are not replaced without --force; every file is written, or none.
 
 Examples:
   kinshape export out/design/shape.json --dxf wheel.dxf --svg wheel.svg --axle-diameter 8 --kerf 0.2
   kinshape export out/design/shape.json --stl wheel.stl --problem problem.json
   kinshape export tip.json --dxf tip.dxf --svg tip.svg --stl tip.stl --hub-radius 10
-  kinshape export shape.json --stl wheel.stl --thickness 10 --label 'GEMS wheel, 10 mm Delrin'";
+  kinshape export shape.json --stl wheel.stl --thickness 10 --label 'GEMS wheel, 10 mm Delrin'"#;
 
 /// The direction of travel, as a flag value.
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -64,48 +65,33 @@ pub struct ExportArgs {
     /// SVG stencil at 1:1 (width, height and viewBox in mm): print at 100 %
     #[arg(long, value_name = "FILE")]
     svg: Option<PathBuf>,
-    /// STL plate for 3D printing (binary, mm), the plate's thickness thick, with the axle hole
+    /// STL plate for 3D printing (binary, mm), --thickness mm thick, with the axle hole through it
     #[arg(long, value_name = "FILE")]
     stl: Option<PathBuf>,
     /// CSV of the cutter's outline: x_mm,y_mm
     #[arg(long, value_name = "FILE")]
     csv: Option<PathBuf>,
-    /// Axle hole diameter, mm (0 for none)
-    #[arg(
-        long,
-        value_name = "MM",
-        default_value_t = DEFAULT_AXLE_MM,
-        allow_negative_numbers = true
-    )]
-    axle_diameter: f64,
+    /// Axle hole diameter, mm (0 for none) [default: 8]
+    #[arg(long, value_name = "MM", allow_negative_numbers = true)]
+    axle_diameter: Option<f64>,
     /// Radius of the hub round the axle hole of a sector (radial edges meeting at the axle), mm; 0 for none [default: the axle's diameter, at least hole radius + 1 mm]
     #[arg(long, value_name = "MM", allow_negative_numbers = true)]
     hub_radius: Option<f64>,
-    /// Cutting kerf, mm (laser ≈ 0.1–0.3, jigsaw ≈ 1.5): outline out, hole in by half
-    #[arg(
-        long,
-        value_name = "MM",
-        default_value_t = 0.0,
-        allow_negative_numbers = true
-    )]
-    kerf: f64,
-    /// Largest chord deviation from the true curve, mm
-    #[arg(
-        long,
-        value_name = "MM",
-        default_value_t = DEFAULT_TOLERANCE_MM,
-        allow_negative_numbers = true
-    )]
-    tolerance: f64,
-    /// STL plate thickness, mm [default: the --problem plate's thickness, else 10]
+    /// Cutting kerf, mm (laser ≈ 0.1–0.3, jigsaw ≈ 1.5): outline out, hole in by half [default: 0]
+    #[arg(long, value_name = "MM", allow_negative_numbers = true)]
+    kerf: Option<f64>,
+    /// Largest chord deviation from the true curve, mm [default: 0.02]
+    #[arg(long, value_name = "MM", allow_negative_numbers = true)]
+    tolerance: Option<f64>,
+    /// STL plate thickness, mm [default: the --problem's export section's or plate's, else 10]
     #[arg(long, value_name = "MM", allow_negative_numbers = true)]
     thickness: Option<f64>,
-    /// Problem file whose plate (thickness, m) gives the STL's thickness
+    /// Problem file: its plate's thickness (m) sets the STL's, its `export` section (mm) the defaults of these flags
     #[arg(long, value_name = "FILE")]
     problem: Option<PathBuf>,
-    /// Which way the part rolls, for the travel arrow
-    #[arg(long, value_enum, default_value = "rising")]
-    travel: TravelFlag,
+    /// Which way the part rolls, for the travel arrow [default: rising]
+    #[arg(long, value_enum)]
+    travel: Option<TravelFlag>,
     /// Text on the drawing (default: the shape's name)
     #[arg(long)]
     label: Option<String>,
@@ -114,37 +100,63 @@ pub struct ExportArgs {
     force: bool,
 }
 
-/// The STL thickness, mm: the flag's, else the problem plate's, else the
-/// default; and where it came from, for the summary line.
-fn thickness(args: &ExportArgs) -> Result<(f64, String)> {
-    if let Some(t) = args.thickness {
-        return Ok((t, "--thickness".into()));
-    }
-    let Some(path) = &args.problem else {
-        return Ok((DEFAULT_THICKNESS_MM, "the default".into()));
+/// The settings: the flags', else the problem's `export` section's, else
+/// (thickness) its plate's, else the defaults; and where the thickness came
+/// from, for the summary line.
+fn settings(args: &ExportArgs, label: String) -> Result<(ExportSettings, String)> {
+    let mut s = ExportSettings {
+        label,
+        ..ExportSettings::default()
     };
-    let origin = path.display().to_string();
-    let spec: crate::problem::ProblemSpec = crate::io::read_json(path)?;
-    match spec.plate.build().map_err(|e| e.within(&origin, "plate"))? {
-        crate::plate::Plate::Uniform { thickness, .. } => {
-            let mm = thickness * 1000.0;
-            if mm > crate::export::MAX_THICKNESS_MM {
-                return Err(Error::input(
-                    &origin,
-                    "plate.thickness",
-                    format!(
-                        "a {mm} mm plate is thicker than an STL may be ({} mm); give --thickness",
-                        crate::export::MAX_THICKNESS_MM
-                    ),
-                ));
+    let mut thickness_from = "the default".to_string();
+    if let Some(path) = &args.problem {
+        let origin = path.display().to_string();
+        let spec: crate::problem::ProblemSpec = crate::io::read_json(path)?;
+        match spec.plate.build().map_err(|e| e.within(&origin, "plate"))? {
+            crate::plate::Plate::Uniform { thickness, .. } => {
+                s.thickness = thickness * 1000.0;
+                thickness_from = format!("{origin}'s plate");
             }
-            Ok((mm, format!("{origin}'s plate")))
+            crate::plate::Plate::Given { .. } => {
+                thickness_from = format!(
+                    "the default: {origin}'s plate gives mass and inertia, not a thickness"
+                );
+            }
         }
-        crate::plate::Plate::Given { .. } => Ok((
-            DEFAULT_THICKNESS_MM,
-            format!("the default ({origin}'s plate gives mass and inertia, not a thickness)"),
-        )),
+        if let Some(export) = &spec.export {
+            export.check().map_err(|e| e.within(&origin, "export"))?;
+            if export.thickness.is_some() {
+                thickness_from = format!("{origin}'s export section");
+            }
+            s = export.apply(s);
+        }
+        if s.thickness > crate::export::MAX_THICKNESS_MM {
+            return Err(Error::input(
+                &origin,
+                "plate.thickness",
+                format!(
+                    "a {} mm plate is thicker than an STL may be ({} mm); give --thickness",
+                    s.thickness,
+                    crate::export::MAX_THICKNESS_MM
+                ),
+            ));
+        }
     }
+    if let Some(t) = args.thickness {
+        s.thickness = t;
+        thickness_from = "--thickness".into();
+    }
+    s.axle_diameter = args.axle_diameter.unwrap_or(s.axle_diameter);
+    s.hub_radius = args.hub_radius.or(s.hub_radius);
+    s.kerf = args.kerf.unwrap_or(s.kerf);
+    s.tolerance = args.tolerance.unwrap_or(s.tolerance);
+    if let Some(t) = args.travel {
+        s.travel = match t {
+            TravelFlag::Rising => Travel::Rising,
+            TravelFlag::Falling => Travel::Falling,
+        };
+    }
+    Ok((s, thickness_from))
 }
 
 /// Refuse, before any work, to replace a file without `--force`.
@@ -178,24 +190,12 @@ pub(crate) fn run(args: ExportArgs) -> Result<()> {
     }
     refuse_existing(&paths, args.force)?;
     let (shape, file) = read_shape_file(&args.shape)?;
-    let (thickness, thickness_from) = thickness(&args)?;
     let label = args
         .label
         .clone()
         .or(file.name)
         .unwrap_or_else(|| args.shape.display().to_string());
-    let settings = ExportSettings {
-        axle_diameter: args.axle_diameter,
-        hub_radius: args.hub_radius,
-        kerf: args.kerf,
-        tolerance: args.tolerance,
-        thickness,
-        travel: match args.travel {
-            TravelFlag::Rising => Travel::Rising,
-            TravelFlag::Falling => Travel::Falling,
-        },
-        label,
-    };
+    let (settings, thickness_from) = settings(&args, label)?;
     let (output, cut) = export_files(&shape, &settings, &paths).map_err(|e| match e {
         // Flags name themselves; anything else is about the shape file.
         Error::Input(mut i) if i.field.is_empty() => {
@@ -215,7 +215,10 @@ pub(crate) fn run(args: ExportArgs) -> Result<()> {
     }
     print_summary(&cut, &settings);
     if paths.stl.is_some() {
-        println!("STL plate {thickness} mm thick (from {thickness_from})");
+        println!(
+            "STL plate {} mm thick (from {thickness_from})",
+            settings.thickness
+        );
     }
     Ok(())
 }

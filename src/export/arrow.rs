@@ -8,7 +8,8 @@
 use crate::shape::{AnyShape, Shape};
 
 /// Which way the part rolls.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Travel {
     /// The contact angle rises, from the range's start to its end: for a
     /// shape designed from θ_i to θ_f (the default).

@@ -5,6 +5,7 @@ pub mod arrow;
 pub mod dxf;
 pub mod hub;
 pub mod outline;
+pub mod spec;
 pub mod stl;
 pub mod svg;
 
@@ -12,6 +13,7 @@ use crate::error::{field_error, Result};
 use crate::shape::AnyShape;
 pub use arrow::{Arrow, Travel};
 use outline::{min_radius_mm, offset, outline, Outline};
+pub use spec::ExportSpec;
 
 /// Widest kerf accepted, mm.
 pub const MAX_KERF_MM: f64 = 10.0;
@@ -105,7 +107,7 @@ pub struct Cut {
     pub arrow: Arrow,
 }
 
-fn check_range(value: f64, name: &str, max: f64) -> Result<()> {
+pub(crate) fn check_range(value: f64, name: &str, max: f64) -> Result<()> {
     if value.is_finite() && (0.0..=max).contains(&value) {
         Ok(())
     } else {
