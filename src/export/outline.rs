@@ -32,7 +32,7 @@ pub enum Closure {
 pub struct Outline {
     /// Vertices in mm, counter-clockwise, not repeating the first.
     pub points: Vec<[f64; 2]>,
-    /// Contact angle of each vertex on the curve (None for the axle apex of a sector).
+    /// Contact angle of each vertex on the curve (None off it: a sector's apex or its hub).
     pub angles: Vec<Option<f64>>,
     /// How the outline closes (a full turn or a sector's radial edges).
     pub closure: Closure,
