@@ -261,6 +261,7 @@ impl PyShape {
                 tolerance,
                 thickness,
                 label,
+                ..ExportSettings::default()
             };
             for path in [&dxf, &svg, &stl, &csv].into_iter().flatten() {
                 refuse_special(path)?;

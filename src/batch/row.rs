@@ -115,11 +115,8 @@ fn design_job(
     let mut output = Output::folder(folder, true)?;
     crate::design::report::write_design(&mut output, &prepared.design, &outcome)?;
     let settings = crate::export::ExportSettings {
-        axle_diameter: 8.0,
-        kerf: 0.0,
-        tolerance: 0.02,
-        thickness: 10.0,
         label: format!("{} wheel", job.name),
+        ..Default::default()
     };
     let paths = crate::export::ExportPaths {
         dxf: Some(PathBuf::from("wheel.dxf")),
