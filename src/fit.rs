@@ -493,9 +493,7 @@ pub fn fit(fp: &FitProblem, max_iterations: usize) -> Result<FitReport> {
         .geodesic_acceleration(false)
         .stagnation((3, 1e-10))
         .build()
-        .map_err(|e| {
-            Error::input("", "iterations", format!("expected {}", e.expected))
-        })?;
+        .map_err(|e| Error::input("", "iterations", format!("expected {}", e.expected)))?;
     let result = optim::solve(fp, &q0, &settings, optim::Silent);
     if result.residuals.iter().any(|r| !r.is_finite()) {
         return Err(Error::Numerical(

@@ -18,7 +18,10 @@ fn every_small_recovery_problem_is_recovered() {
             case.name, s.iterations, r.rms_truth, r.threshold, s.stop
         );
         if !r.recovered() {
-            failed.push(format!("{}: {:.3e} > {:.1e} ({})", case.name, r.rms_truth, r.threshold, s.stop_reason));
+            failed.push(format!(
+                "{}: {:.3e} > {:.1e} ({})",
+                case.name, r.rms_truth, r.threshold, s.stop_reason
+            ));
         }
     }
     assert!(failed.is_empty(), "not recovered:\n{}", failed.join("\n"));

@@ -218,7 +218,10 @@ fn solve_staged(
     };
     let first = optim::solve(&stage, p0, &first_settings, Offset(&mut observer, 0));
     let second_settings = Settings {
-        max_iterations: settings.max_iterations.saturating_sub(first.iterations).max(1),
+        max_iterations: settings
+            .max_iterations
+            .saturating_sub(first.iterations)
+            .max(1),
         ..*settings
     };
     // The posed problem goes on from the integrated stage's answer, unless

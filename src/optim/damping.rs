@@ -85,7 +85,10 @@ mod tests {
         d.reject();
         assert!((d.lambda - 16.0 / 30.0).abs() < 1e-15, "ν reset to 2");
         d.accept(0.0);
-        assert!((d.lambda - 32.0 / 30.0).abs() < 1e-15, "a poor step doubles λ");
+        assert!(
+            (d.lambda - 32.0 / 30.0).abs() < 1e-15,
+            "a poor step doubles λ"
+        );
     }
 
     #[test]

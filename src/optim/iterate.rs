@@ -44,7 +44,12 @@ impl Iterate {
         self.multipliers
             .iter()
             .filter(|(i, z)| {
-                *z > 1e-9 && self.constraints.ineq.get(*i).is_some_and(|g| g.abs() < 1e-6)
+                *z > 1e-9
+                    && self
+                        .constraints
+                        .ineq
+                        .get(*i)
+                        .is_some_and(|g| g.abs() < 1e-6)
             })
             .map(|(i, _)| *i)
             .collect()

@@ -19,9 +19,9 @@ mod solver;
 mod stationarity;
 mod status;
 mod step;
-mod trial;
 #[cfg(test)]
 mod test_problems;
+mod trial;
 
 pub use constraints::{Constraints, Group};
 pub use settings::{Settings, SettingsBuilder, SettingsError};

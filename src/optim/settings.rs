@@ -13,10 +13,6 @@ pub struct Settings {
     /// Stationarity: stop when the scaled gradient of the Lagrangian,
     /// ‖Jᵀr − Gᵀz‖∞ / (max_j ‖J_j‖ · ‖r‖), is below this (MINPACK's gtol).
     pub gradient_tolerance: f64,
-    /// Stationarity from the model: stop when the step at light damping is
-    /// predicted to lower ½‖r‖² by less than this fraction, with the scaled
-    /// gradient below √`gradient_tolerance`.
-    pub reduction_tolerance: f64,
     /// Stop when an accepted step is this small relative to ‖p‖ (MINPACK's xtol).
     pub step_tolerance: f64,
     /// Stop when the actual and predicted relative decrease of ½‖r‖² are
@@ -48,7 +44,6 @@ impl Default for Settings {
             max_iterations: 60,
             rms_tolerance: 0.0,
             gradient_tolerance: 1e-6,
-            reduction_tolerance: 1e-4,
             step_tolerance: 1e-12,
             objective_tolerance: 1e-14,
             max_step: 1.25,
@@ -90,7 +85,7 @@ impl Settings {
     pub fn validate(&self) -> Result<(), SettingsError> {
         let positive = |v: f64| v.is_finite() && v > 0.0;
         let non_negative = |v: f64| v.is_finite() && v >= 0.0;
-        let checks: [(bool, &'static str, &'static str); 12] = [
+        let checks: [(bool, &'static str, &'static str); 11] = [
             (self.max_iterations >= 1, "max_iterations", "at least 1"),
             (
                 non_negative(self.rms_tolerance),
@@ -100,11 +95,6 @@ impl Settings {
             (
                 non_negative(self.gradient_tolerance),
                 "gradient_tolerance",
-                "a finite number ≥ 0",
-            ),
-            (
-                non_negative(self.reduction_tolerance),
-                "reduction_tolerance",
                 "a finite number ≥ 0",
             ),
             (
@@ -177,7 +167,6 @@ setters!(
     max_iterations: usize,
     rms_tolerance: f64,
     gradient_tolerance: f64,
-    reduction_tolerance: f64,
     step_tolerance: f64,
     objective_tolerance: f64,
     max_step: f64,

@@ -96,8 +96,6 @@ pub(super) struct Model {
     gradient: DVector<f64>,
     /// The step at the damping the model was made with, or why the QP failed.
     pub first: Result<Direction, String>,
-    /// The relative decrease of ½‖r‖² the model predicts for that step.
-    pub predicted_reduction: f64,
 }
 
 /// What the last iteration's step came to.
@@ -259,12 +257,6 @@ impl Solver<'_> {
         let gradient = &jt * DVector::from_column_slice(&at.r);
         state.damping.rescale(&gauss_newton);
         let first = self.direction(state, &gauss_newton, &gradient);
-        let predicted_reduction = first.as_ref().map_or(f64::INFINITY, |dir| {
-            let d = DVector::from_column_slice(&dir.v);
-            let model_r = DVector::from_column_slice(&at.r) + &at.jacobian * &d;
-            let predicted = 0.5 * model_r.norm_squared() + 0.5 * d.dot(&(&state.curvature * &d));
-            (at.objective - predicted) / at.objective.max(1e-300)
-        });
         if let Ok(dir) = &first {
             let (measure, fitted) = stationarity(&state.current, &gradient);
             state.current.stationarity = measure;
@@ -286,7 +278,6 @@ impl Solver<'_> {
             gauss_newton,
             gradient,
             first,
-            predicted_reduction,
         });
     }
 
@@ -316,16 +307,6 @@ impl Solver<'_> {
             };
             let feasible = self.feasible(&at.constraints);
             if feasible && at.stationarity <= self.settings.gradient_tolerance {
-                return Some(StopReason::Stationary);
-            }
-            // The model says the objective is flat: its step at light damping
-            // would lower ½‖r‖² by a negligible fraction, and the scaled
-            // gradient agrees (both first-order: the predicted decrease of a
-            // Gauss–Newton step is ½gᵀH⁻¹g). Ill-conditioned problems reach
-            // this well before the gradient alone falls to its tolerance.
-            let flat = model.predicted_reduction <= self.settings.reduction_tolerance
-                && at.stationarity <= self.settings.gradient_tolerance.sqrt();
-            if feasible && dir.damping <= SMALL_STEP_DAMPING && flat {
                 return Some(StopReason::Stationary);
             }
             // A step below the parameters' resolution: a fixed point
@@ -405,7 +386,12 @@ impl Solver<'_> {
         let used_damping = state.damping.lambda;
         state.damping.accept(trial.ratio);
         let constraints = self.constraints(&trial.p);
-        let s: Vec<f64> = trial.p.iter().zip(&state.current.p).map(|(a, b)| a - b).collect();
+        let s: Vec<f64> = trial
+            .p
+            .iter()
+            .zip(&state.current.p)
+            .map(|(a, b)| a - b)
+            .collect();
         if self.feasible(&state.current.constraints) && self.feasible(&constraints) {
             // Multipliers of an elastic (infeasible) QP price the slack, not
             // the curvature: learn only between feasible points.

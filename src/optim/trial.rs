@@ -129,7 +129,11 @@ impl Solver<'_> {
     /// residual evaluation; `None` if the probe is not finite.
     fn acceleration(&mut self, state: &State, dir: &Direction) -> Option<(Vec<f64>, DVector<f64>)> {
         let at = &state.current;
-        let probe: Vec<f64> = at.p.iter().zip(&dir.v).map(|(p, v)| p + PROBE * v).collect();
+        let probe: Vec<f64> =
+            at.p.iter()
+                .zip(&dir.v)
+                .map(|(p, v)| p + PROBE * v)
+                .collect();
         let r_probe = self.residuals(&probe);
         if r_probe.iter().any(|x| !x.is_finite()) {
             return None;
@@ -193,7 +197,13 @@ impl Solver<'_> {
             }
         }
         for i in 0..c.eq.len() {
-            let lin = c.eq[i] + c.eq_jac.row(i).iter().zip(d).map(|(g, x)| g * x).sum::<f64>();
+            let lin = c.eq[i]
+                + c.eq_jac
+                    .row(i)
+                    .iter()
+                    .zip(d)
+                    .map(|(g, x)| g * x)
+                    .sum::<f64>();
             rows.push((c.eq_jac.row(i).iter().copied().collect(), lin - at.eq[i]));
         }
         if rows.is_empty() {

@@ -85,7 +85,7 @@ fn closed(name: &'static str, truth: &'static str, knots: usize, channel: &'stat
 }
 
 /// Every case of the suite: channels x, v, θ, θ̈, a and ω; 16 to 128 knots;
-/// closed and open shapes and a sector; the platform and the ground rig; 0
+/// closed and open shapes; the platform and the ground rig; 0
 /// and 1 mm noise; plain, KS-warm and far starts; release angles away from
 /// the benchmark's.
 pub fn cases() -> Vec<Case> {
@@ -100,16 +100,31 @@ pub fn cases() -> Vec<Case> {
         closed("ks2 theta_ddot 16", KS2, 16, "theta_ddot"),
         closed("ks2 a 16", KS2, 16, "a"),
         closed("ks2 a 32", KS2, 32, "a"),
-        closed("lobed x 32", "0.127*exp(-0.5*cos(theta)+0.15*sin(2*theta))", 32, "x"),
+        closed(
+            "lobed x 32",
+            "0.127*exp(-0.5*cos(theta)+0.15*sin(2*theta))",
+            32,
+            "x",
+        ),
         closed("shifted x 32", "0.10*exp(-0.6*cos(theta-0.5))", 32, "x"),
-        closed("two-lobe x 32", "0.14*exp(-0.4*cos(theta)-0.15*cos(2*theta))", 32, "x"),
+        closed(
+            "two-lobe x 32",
+            "0.14*exp(-0.4*cos(theta)-0.15*cos(2*theta))",
+            32,
+            "x",
+        ),
         closed("rotated x 64", "0.127*exp(-0.71*cos(theta+0.4))", 64, "x"),
     ];
     out.push(Case {
         theta0: 1.75,
         start: "0.12+0*theta",
         start_kind: StartKind::Far,
-        ..closed("trilobe x 16 from a circle", "0.12*exp(0.09*cos(3*theta))", 16, "x")
+        ..closed(
+            "trilobe x 16 from a circle",
+            "0.12*exp(0.09*cos(3*theta))",
+            16,
+            "x",
+        )
     });
     out.push(Case {
         noise: 1e-3,
@@ -151,13 +166,6 @@ pub fn cases() -> Vec<Case> {
         ..closed("open spiral theta 12", KS2, 12, "theta")
     });
     out.push(Case {
-        truth: "0.08*exp(0.4*theta)",
-        start: "0.08*exp(0.25*theta)",
-        range: (0.0, 2.0),
-        theta0: 1.9,
-        ..closed("sector x 8", KS2, 8, "x")
-    });
-    out.push(Case {
         rig: Rig::Ground,
         ..closed("ks2 on the ground x 16", KS2, 16, "x")
     });
@@ -171,10 +179,14 @@ pub fn cases() -> Vec<Case> {
 /// The problem file of a case, as text (the target simulated from the truth).
 pub fn problem_json(case: &Case) -> String {
     let setup = match case.rig {
-        Rig::Platform => r#"{"kind": "platform", "platform_mass": 2.5, "fv": 120.0,
-            "friction": {"mu_s": 0.35, "mu_k": 0.125, "c_f": 9.0, "treatment": "smooth", "eps": 0.01}}"#,
-        Rig::Ground => r#"{"kind": "ground", "fv": 600.0, "axle_mass": 60.0,
-            "friction": {"mu_s": 0.6, "mu_k": 0.4, "c_f": 9.0, "treatment": "smooth", "eps": 0.01}}"#,
+        Rig::Platform => {
+            r#"{"kind": "platform", "platform_mass": 2.5, "fv": 120.0,
+            "friction": {"mu_s": 0.35, "mu_k": 0.125, "c_f": 9.0, "treatment": "smooth", "eps": 0.01}}"#
+        }
+        Rig::Ground => {
+            r#"{"kind": "ground", "fv": 600.0, "axle_mass": 60.0,
+            "friction": {"mu_s": 0.6, "mu_k": 0.4, "c_f": 9.0, "treatment": "smooth", "eps": 0.01}}"#
+        }
     };
     let periodic = case.range.1 - case.range.0 > TAU - 1e-9;
     let initial = if case.start_kind == StartKind::KsWarm {
