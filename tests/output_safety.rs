@@ -241,11 +241,14 @@ fn writers(target: &Path) -> Vec<(&'static str, Command)> {
         ),
         (
             "export --dxf",
+            // --force: export refuses an existing file without it; a link or a
+            // special file is refused even with it.
             kinshape(&[
                 "export",
                 "results/ks_equation/board_front.json",
                 "--dxf",
                 &t,
+                "--force",
             ]),
         ),
     ]
