@@ -515,7 +515,7 @@ pub fn run_job(job: &Job, base: &Path, dir: &Path, force: bool) -> RowResult {
         let prepared = crate::design::prepare(&problem, design, &origin)?;
         let outcome = crate::design::solve_prepared(&prepared, crate::optim::Silent)?;
         let mut output = Output::folder(&folder, true)?;
-        crate::design::report::write_design(&mut output, &prepared.design, &outcome)?;
+        crate::design::report::write_design(&mut output, &prepared, &outcome)?;
         let settings = crate::export::ExportSettings {
             axle_diameter: 8.0,
             kerf: 0.0,

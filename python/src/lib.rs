@@ -359,7 +359,7 @@ fn design<'py>(
         let outcome = solve_prepared(&prepared, ObserverRef(observer_ref))?;
         let design = &prepared.design;
         let mut files = Output::files();
-        let run = kinshape::design::report::write_design(&mut files, design, &outcome)?;
+        let run = kinshape::design::report::write_design(&mut files, &prepared, &outcome)?;
         let html = files.take("report.html").unwrap_or_default();
         Ok((
             kinshape::io::to_json_pretty(&outcome.summary)?,

@@ -102,7 +102,7 @@ pub(crate) fn run(args: DesignArgs) -> Result<()> {
         }
     })?;
     bar.finish_and_clear();
-    write_design(&mut output, design, &outcome)?;
+    write_design(&mut output, &prepared, &outcome)?;
     output.publish()?;
     let s = &outcome.summary;
     if args.json {

@@ -1,25 +1,25 @@
-//! Writing a design run: shape.json, trajectory.csv, summary.json and plots
-//! of target against achieved.
+//! Writing a design run: shape.json, trajectory.csv, summary.json and the
+//! report: a maker's summary first, then every load case's achieved motion
+//! against its target, the error in the target's unit, the designed shape
+//! against the start the solver began from, with the solver's detail folded
+//! below.
 
-use super::{describe_error, DesignOutcome, DesignProblem, TargetKind};
+use super::{describe_error, DesignOutcome, DesignProblem, Prepared, Scenario, TargetKind};
 use crate::error::Result;
 use crate::io::to_json_pretty;
 use crate::output::Output;
 use crate::report::plots::{line_plot, line_plot_with_bands, Series};
-use crate::report::write::trajectory_csv;
+use crate::report::write::{caption_of, trajectory_csv, Figure};
 use crate::report::write::{radius_mm, swept_bands, SWEPT_LABEL};
-use crate::shape::shape_file_json;
+use crate::shape::{shape_file_json, Shape};
 use crate::spec::design::Channel;
 
 /// A channel, its target points and its achieved points.
 pub type SeriesPlot = (Channel, Vec<(f64, f64)>, Vec<(f64, f64)>);
 
-/// Target and achieved values of each series target for the first scenario.
-pub fn target_series(design: &DesignProblem, outcome: &DesignOutcome) -> Vec<SeriesPlot> {
-    let Some(first) = design.scenarios.first() else {
-        return Vec::new();
-    };
-    let r = design.residuals_for(first, &outcome.p);
+/// Target and achieved values (SI) of each series target under one load case.
+pub fn scenario_series(design: &DesignProblem, scenario: &Scenario, p: &[f64]) -> Vec<SeriesPlot> {
+    let r = design.residuals_for(scenario, p);
     let mut at = 0;
     let mut out = Vec::new();
     for target in &design.targets {
@@ -34,10 +34,8 @@ pub fn target_series(design: &DesignProblem, outcome: &DesignOutcome) -> Vec<Ser
                     .zip(values)
                     .enumerate()
                     .map(|(k, (t, v))| {
-                        (
-                            *t,
-                            v + r.get(at + k).copied().unwrap_or(0.0) / target.weight,
-                        )
+                        let residual = r.get(at + k).copied().unwrap_or(f64::NAN);
+                        (*t, v + residual / target.weight)
                     })
                     .collect();
                 out.push((
@@ -52,6 +50,286 @@ pub fn target_series(design: &DesignProblem, outcome: &DesignOutcome) -> Vec<Ser
         }
     }
     out
+}
+
+/// One series target: its channel, its points and, per load case (name),
+/// the designed shape's points (SI).
+pub struct TargetCurves {
+    /// The channel compared.
+    pub channel: Channel,
+    /// (t, target value).
+    pub target: Vec<(f64, f64)>,
+    /// (load case, (t, achieved value)) for every load case.
+    pub achieved: Vec<(String, Vec<(f64, f64)>)>,
+}
+
+/// Every series target with the achieved curve of every load case (one
+/// simulation per load case).
+pub fn target_curves(design: &DesignProblem, p: &[f64]) -> Vec<TargetCurves> {
+    let mut out: Vec<TargetCurves> = Vec::new();
+    for scenario in &design.scenarios {
+        for (i, (channel, target, achieved)) in
+            scenario_series(design, scenario, p).into_iter().enumerate()
+        {
+            if out.len() <= i {
+                out.push(TargetCurves {
+                    channel,
+                    target,
+                    achieved: Vec::new(),
+                });
+            }
+            out[i].achieved.push((scenario.name.clone(), achieved));
+        }
+    }
+    out
+}
+
+/// How a channel is shown: the factor from its SI unit, the unit shown, the
+/// quantity in words and its symbol.
+fn shown(channel: Channel) -> (f64, &'static str, &'static str, &'static str) {
+    match channel {
+        Channel::X => (1000.0, "mm", "travel", "x"),
+        Channel::V => (1000.0, "mm/s", "velocity", "v"),
+        Channel::A => (1000.0, "mm/s²", "acceleration", "a"),
+        Channel::Theta => (1000.0, "mrad", "contact angle", "θ"),
+        Channel::Phi => (1000.0, "mrad", "turn", "φ"),
+        Channel::Omega => (1.0, "rad/s", "contact angle rate", "dθ/dt"),
+        Channel::ThetaDdot => (1.0, "rad/s²", "contact angle acceleration", "d²θ/dt²"),
+    }
+}
+
+fn scaled(points: &[(f64, f64)], k: f64) -> Vec<(f64, f64)> {
+    points.iter().map(|(t, v)| (*t, v * k)).collect()
+}
+
+/// The label of a load case's curve: its name when there are several.
+fn case_label(name: &str, cases: usize) -> String {
+    if cases > 1 {
+        format!("achieved, {name}")
+    } else {
+        "achieved".into()
+    }
+}
+
+/// A target against every load case's achieved curve, and the achieved
+/// minus the target in the target's unit (mm for x).
+fn target_figures(i: usize, c: &TargetCurves, outcome: &DesignOutcome) -> Result<[Figure; 2]> {
+    let (k, unit, quantity, symbol) = shown(c.channel);
+    let n = c.achieved.len();
+    let names: Vec<&str> = c.achieved.iter().map(|(name, _)| name.as_str()).collect();
+    let labels: Vec<String> = names.iter().map(|name| case_label(name, n)).collect();
+    let mut series = vec![Series {
+        label: "target",
+        points: scaled(&c.target, k),
+        dashed: false,
+    }];
+    series.extend(
+        c.achieved
+            .iter()
+            .zip(&labels)
+            .map(|((_, points), label)| Series {
+                label,
+                points: scaled(points, k),
+                dashed: true,
+            }),
+    );
+    let y_label = format!("{symbol} ({unit})");
+    let plot = line_plot(
+        &format!("{symbol}(t): target and achieved"),
+        "t (s)",
+        &y_label,
+        &series,
+    )?;
+    let cases = if n > 1 {
+        format!("under each of the {n} load cases ({})", names.join(", "))
+    } else {
+        "under the load".into()
+    };
+    let caption = format!(
+        "Target {quantity} {symbol} against time (solid) and the designed shape's {symbol} {cases} (dashed)."
+    );
+    let ends = (
+        c.target.first().map_or(0.0, |p| p.0),
+        c.target.last().map_or(0.0, |p| p.0),
+    );
+    let mut errors = vec![Series {
+        label: "target (zero error)",
+        points: vec![(ends.0, 0.0), (ends.1, 0.0)],
+        dashed: false,
+    }];
+    errors.extend(c.achieved.iter().zip(&labels).map(|((_, points), label)| {
+        Series {
+            label,
+            points: points
+                .iter()
+                .zip(&c.target)
+                .map(|((t, a), (_, v))| (*t, (a - v) * k))
+                .collect(),
+            dashed: true,
+        }
+    }));
+    let residual = line_plot(
+        &format!("{symbol}: achieved − target"),
+        "t (s)",
+        &format!("{symbol} error ({unit})"),
+        &errors,
+    )?;
+    let s = &outcome.summary;
+    let residual_caption = format!(
+        "The designed shape's {quantity} minus the target, in {unit}, {cases}; RMS over every target and load case {} (tolerance {}).",
+        describe_error(s.rms_error, &s.rms_unit),
+        describe_error(s.rms_tolerance, &s.rms_unit)
+    );
+    let name = c.channel.name();
+    Ok([
+        Figure::new(format!("target_{i}_{name}.svg"), caption, plot),
+        Figure::new(format!("error_{i}_{name}.svg"), residual_caption, residual),
+    ])
+}
+
+/// The smallest and largest R of a shape on its domain, mm.
+fn radius_range_mm(shape: &dyn Shape<f64>) -> (f64, f64) {
+    radius_mm(shape)
+        .iter()
+        .map(|p| p.1)
+        .filter(|r| r.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), r| {
+            (a.min(r), b.max(r))
+        })
+}
+
+/// What a maker needs first: the shape's size, the plate's mass, the fit to
+/// the target in its unit and whether the constraints hold.
+fn making_table(
+    design: &DesignProblem,
+    outcome: &DesignOutcome,
+    plate_mass_kg: f64,
+) -> Vec<(String, String)> {
+    let s = &outcome.summary;
+    let domain = Shape::<f64>::domain(&outcome.shape);
+    let (lo, hi) = radius_range_mm(&outcome.shape);
+    let mut t = vec![(
+        "radius R".to_string(),
+        format!(
+            "{lo:.1} to {hi:.1} mm over θ = {:.2} to {:.2} rad ({}; {} knots)",
+            domain.from,
+            domain.to,
+            if domain.closed { "closed" } else { "open" },
+            s.knots
+        ),
+    )];
+    let plate = match design.problem.plate {
+        crate::plate::Plate::Uniform { density, thickness } => format!(
+            "{plate_mass_kg:.3} kg ({:.1} mm thick at {density:.0} kg/m³)",
+            thickness * 1000.0
+        ),
+        crate::plate::Plate::Given { .. } => format!("{plate_mass_kg:.3} kg (as given)"),
+    };
+    t.push(("plate mass".into(), plate));
+    t.push((
+        "fit to the target".into(),
+        format!(
+            "RMS error {} (tolerance {}): {}",
+            describe_error(s.rms_error, &s.rms_unit),
+            describe_error(s.rms_tolerance, &s.rms_unit),
+            if s.rms_error <= s.rms_tolerance {
+                "met"
+            } else {
+                "NOT met"
+            }
+        ),
+    ));
+    if s.scenarios.len() > 1 {
+        let cases: Vec<String> = s
+            .scenarios
+            .iter()
+            .map(|c| format!("{} {}", c.name, describe_error(c.rms_error, &s.rms_unit)))
+            .collect();
+        t.push(("RMS error per load case".into(), cases.join(", ")));
+    }
+    let broken: Vec<String> = s
+        .constraints
+        .iter()
+        .filter(|c| !c.ok)
+        .map(|c| c.describe())
+        .collect();
+    let constraints = if s.constraints.is_empty() {
+        "none set".to_string()
+    } else if broken.is_empty() {
+        format!("all {} met", s.constraints.len())
+    } else {
+        format!("VIOLATED: {}", broken.join("; "))
+    };
+    t.push(("constraints".into(), constraints));
+    if let Some(a) = s.release_angle {
+        t.push(("release at".into(), format!("θ = {a:.3} rad")));
+    }
+    t.push((
+        "to cut it".into(),
+        "shape.json in this folder: kinshape export shape.json --dxf wheel.dxf (or --svg, --stl)"
+            .into(),
+    ));
+    t
+}
+
+/// The legend label of the start the solver began from.
+fn start_label(prepared: &Prepared, outcome: &DesignOutcome) -> String {
+    let starts = &outcome.summary.starts;
+    match starts.iter().position(|s| s.kept) {
+        Some(k) if k > 0 => format!(
+            "start: {} (the result kept began from its perturbation {})",
+            prepared.start.label, starts[k].label
+        ),
+        _ => format!("start: {}", prepared.start.label),
+    }
+}
+
+/// R(θ) of the designed shape, the start the solver began from and the
+/// problem's shape as written, with every load case's swept arc shaded.
+fn radius_figure(prepared: &Prepared, outcome: &DesignOutcome) -> Result<Figure> {
+    let design = &prepared.design;
+    let arcs: Vec<(f64, f64)> = outcome
+        .summary
+        .determined
+        .swept
+        .iter()
+        .map(|w| (w.from, w.to))
+        .collect();
+    let bands = swept_bands(&outcome.shape, &arcs);
+    let start = design.shape(&prepared.start.p);
+    let label = start_label(prepared, outcome);
+    let svg = line_plot_with_bands(
+        "R(θ): designed, its start and the problem's shape",
+        "θ (rad)",
+        "R (mm)",
+        &[
+            Series {
+                label: "designed",
+                points: radius_mm(&outcome.shape),
+                dashed: false,
+            },
+            Series {
+                label: &label,
+                points: radius_mm(&start),
+                dashed: true,
+            },
+            Series {
+                label: "problem's shape as written",
+                points: radius_mm(&design.problem.shape),
+                dashed: true,
+            },
+        ],
+        &bands,
+        SWEPT_LABEL,
+    )?;
+    Ok(Figure::new(
+        "radius.svg",
+        format!(
+            "The radius R against the angle θ: the designed outline (solid), the {} the solver began from and the problem's own shape (dashed); shaded, the arcs the contact swept under the load cases (the part the targets shaped).",
+            label.trim_start_matches("start: ")
+        ),
+        svg,
+    ))
 }
 
 /// The design summary as (quantity, value with unit) rows.
@@ -188,39 +466,24 @@ pub fn designed_problem(
 /// Add every output of a design run to `output`; returns the designed
 /// shape's run (simulated once here, for trajectory.csv and the report),
 /// x counted as the targets count it: positive the way the shape rolls as
-/// θ decreases (`Frame::ThetaDecreasing`), whichever way it goes.
+/// θ decreases (`Frame::ThetaDecreasing`), whichever way it goes. The
+/// report simulates each load case once more for its achieved curves.
 pub fn write_design(
     output: &mut Output,
-    design: &DesignProblem,
+    prepared: &Prepared,
     outcome: &DesignOutcome,
 ) -> Result<crate::trajectory::SimOutput> {
+    let design = &prepared.design;
     let summary = to_json_pretty(&outcome.summary)?;
     let designed = designed_problem(design, outcome);
     let trajectory =
         crate::trajectory::run(&designed, None, crate::trajectory::Frame::ThetaDecreasing)?
             .output()?;
-    let mut plots = Vec::new();
-    for (i, (channel, target, achieved)) in target_series(design, outcome).into_iter().enumerate() {
-        let svg = line_plot(
-            &format!("{}: target against achieved", design.problem.name),
-            "t (s)",
-            channel.axis_label(),
-            &[
-                Series {
-                    label: "target",
-                    points: target,
-                    dashed: false,
-                },
-                Series {
-                    label: "achieved",
-                    points: achieved,
-                    dashed: true,
-                },
-            ],
-        )?;
-        plots.push((format!("target_{i}_{}.svg", channel.name()), svg));
+    let mut figures = Vec::new();
+    for (i, curves) in target_curves(design, &outcome.p).iter().enumerate() {
+        figures.extend(target_figures(i, curves, outcome)?);
     }
-    // Every load case's swept arc, so the shaded part is what the targets shaped.
+    figures.push(radius_figure(prepared, outcome)?);
     let arcs: Vec<(f64, f64)> = outcome
         .summary
         .determined
@@ -229,35 +492,17 @@ pub fn write_design(
         .map(|w| (w.from, w.to))
         .collect();
     let bands = swept_bands(&outcome.shape, &arcs);
-    plots.push((
-        "radius.svg".into(),
-        line_plot_with_bands(
-            "R(θ): designed against start",
-            "θ (rad)",
-            "R (mm)",
-            &[
-                Series {
-                    label: "designed",
-                    points: radius_mm(&outcome.shape),
-                    dashed: false,
-                },
-                Series {
-                    label: "problem's shape",
-                    points: radius_mm(&design.problem.shape),
-                    dashed: true,
-                },
-            ],
-            &bands,
-            SWEPT_LABEL,
-        )?,
-    ));
     let load = crate::report::write::ReactionLoad::of(
         &design.problem.setup.fv,
         design.release(&outcome.p),
         design.duration,
     );
-    plots.push((
-        "force.svg".into(),
+    figures.push(Figure::new(
+        "force.svg",
+        format!(
+            "{} Shaded: the arcs the contact swept under the load cases.",
+            caption_of("force.svg")
+        ),
         crate::report::write::reaction_plot(&[("designed", &outcome.shape)], &load, &bands)?,
     ));
     let mut table = design_table(&outcome.summary);
@@ -266,13 +511,16 @@ pub fn write_design(
             .into_iter()
             .map(|(k, v)| (format!("designed shape: {k}"), v)),
     );
-    let mut figures: Vec<(String, String)> = plots
+    let mut captions: Vec<(String, String)> = figures
         .iter()
-        .map(|(n, svg)| (n.trim_end_matches(".svg").to_string(), svg.clone()))
+        .map(|f| (f.caption.clone(), f.svg.clone()))
         .collect();
     for (n, svg) in crate::report::write::plots(&trajectory)? {
-        figures.push((
-            format!("designed shape: {}", n.trim_end_matches(".svg")),
+        captions.push((
+            format!(
+                "The designed shape's run under the problem's own load (the animation's run): {}",
+                caption_of(n)
+            ),
             svg,
         ));
     }
@@ -280,8 +528,10 @@ pub fn write_design(
         &design.problem.name,
         &trajectory,
         &outcome.shape,
+        Some(&designed.setup.fv),
+        making_table(design, outcome, trajectory.summary.plate_mass_kg),
         table,
-        figures,
+        captions,
     );
     output.add("report.html", html);
     output.add(
@@ -295,8 +545,8 @@ pub fn write_design(
     output.add("trajectory.csv", trajectory_csv(&trajectory.rows));
     output.add("simulation.json", to_json_pretty(&trajectory.summary)?);
     output.add("summary.json", summary);
-    for (name, svg) in plots {
-        output.add(name, svg);
+    for f in figures {
+        output.add(f.file, f.svg);
     }
     Ok(trajectory)
 }

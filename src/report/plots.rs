@@ -1,6 +1,7 @@
 //! SVG line plots (plotters' SVG backend: no font libraries needed).
 
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::error::{Error, Result};
 use crate::shape::Domain;
@@ -43,7 +44,7 @@ pub struct Band {
     pub to: f64,
 }
 
-/// Font sizes in px of the 720 px wide plot: readable at the report's width
+/// Font sizes in px of the plot, drawn at 1:1 in the report's column: readable
 /// on a laptop screen and when printed (tick labels ≈ 9 pt on A4).
 const CAPTION_PX: u32 = 22;
 const AXIS_LABEL_PX: u32 = 18;
@@ -94,8 +95,82 @@ pub fn line_plot(title: &str, x_label: &str, y_label: &str, series: &[Series]) -
     line_plot_with_bands(title, x_label, y_label, series, &[], "")
 }
 
+/// The plot's size in px: as wide as the report's column, so it is drawn
+/// at 1:1 there (the page scales it down on a narrow screen).
+pub const PLOT_WIDTH: u32 = 1060;
+const PLOT_HEIGHT: u32 = 440;
+/// One legend line's height and the swatch's length, px.
+const LEGEND_LINE_PX: u32 = 26;
+const SWATCH_PX: i32 = 32;
+
+/// What a legend entry shows beside its label.
+#[derive(Clone, Copy)]
+enum Swatch {
+    Line { colour: RGBColor, dashed: bool },
+    Band,
+}
+
+/// Legend entries laid out left to right below the chart, wrapping at the
+/// plot's width: (label, swatch, x, line). Widths are estimated from the
+/// label's length (0.6 em a character), which the SVG's sans-serif stays under.
+fn legend_layout<'a>(entries: &[(&'a str, Swatch)]) -> Vec<(&'a str, Swatch, i32, u32)> {
+    let (mut x, mut line) = (12i32, 0u32);
+    let mut out = Vec::new();
+    for (label, swatch) in entries {
+        let width =
+            SWATCH_PX + 8 + (label.chars().count() as f64 * LEGEND_PX as f64 * 0.6) as i32 + 24;
+        if x > 12 && x + width > PLOT_WIDTH as i32 {
+            x = 12;
+            line += 1;
+        }
+        out.push((*label, *swatch, x, line));
+        x += width;
+    }
+    out
+}
+
+/// Draw the legend `layout` on `area` (below the chart, outside the data).
+fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    layout: &[(&str, Swatch, i32, u32)],
+    shade: RGBAColor,
+) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let font = ("sans-serif", LEGEND_PX)
+        .into_font()
+        .into_text_style(area)
+        .pos(Pos::new(HPos::Left, VPos::Center));
+    for (label, swatch, x, line) in layout {
+        let y = (*line * LEGEND_LINE_PX + LEGEND_LINE_PX / 2) as i32;
+        match swatch {
+            Swatch::Band => area.draw(&Rectangle::new(
+                [(*x, y - 8), (x + SWATCH_PX, y + 8)],
+                shade.filled(),
+            ))?,
+            Swatch::Line { colour, dashed } => {
+                let pieces: Vec<(i32, i32)> = if *dashed {
+                    vec![(0, 8), (12, 20), (24, SWATCH_PX)]
+                } else {
+                    vec![(0, SWATCH_PX)]
+                };
+                for (a, b) in pieces {
+                    area.draw(&PathElement::new(
+                        vec![(x + a, y), (x + b, y)],
+                        colour.stroke_width(2),
+                    ))?;
+                }
+            }
+        }
+        area.draw(&Text::new(
+            label.to_string(),
+            (x + SWATCH_PX + 8, y),
+            font.clone(),
+        ))?;
+    }
+    Ok(())
+}
+
 /// [`line_plot`] with x ranges shaded behind the curves, named in the legend
-/// by `band_label`.
+/// by `band_label`. The legend sits below the axes, so it covers no data.
 pub fn line_plot_with_bands(
     title: &str,
     x_label: &str,
@@ -104,14 +179,36 @@ pub fn line_plot_with_bands(
     bands: &[Band],
     band_label: &str,
 ) -> Result<String> {
+    let shade = RGBColor(255, 200, 120).mix(0.35);
+    let mut entries: Vec<(&str, Swatch)> = series
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let colour = COLOURS[i % COLOURS.len()];
+            (
+                s.label,
+                Swatch::Line {
+                    colour,
+                    dashed: s.dashed,
+                },
+            )
+        })
+        .collect();
+    if !bands.is_empty() && !band_label.is_empty() {
+        entries.push((band_label, Swatch::Band));
+    }
+    let layout = legend_layout(&entries);
+    let legend_lines = layout.last().map_or(0, |e| e.3 + 1);
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (720, 420)).into_drawing_area();
+        let size = (PLOT_WIDTH, PLOT_HEIGHT + legend_lines * LEGEND_LINE_PX + 8);
+        let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
         let fail = |e: &dyn std::fmt::Display| Error::Numerical(format!("plot '{title}': {e}"));
         root.fill(&WHITE).map_err(|e| fail(&e))?;
+        let (plot_area, legend_area) = root.split_vertically(PLOT_HEIGHT);
         let xs = bounds(series.iter().flat_map(|s| s.points.iter().map(|p| &p.0)));
         let ys = bounds(series.iter().flat_map(|s| s.points.iter().map(|p| &p.1)));
-        let mut chart = ChartBuilder::on(&root)
+        let mut chart = ChartBuilder::on(&plot_area)
             .caption(title, ("sans-serif", CAPTION_PX))
             .margin(12)
             .x_label_area_size(48)
@@ -127,47 +224,28 @@ pub fn line_plot_with_bands(
             .light_line_style(RGBColor(235, 235, 235))
             .draw()
             .map_err(|e| fail(&e))?;
-        let shade = RGBColor(255, 200, 120).mix(0.35);
-        for (i, b) in bands.iter().enumerate() {
+        for b in bands {
             let (from, to) = (b.from.max(xs.0), b.to.min(xs.1));
-            if to <= from {
-                continue;
-            }
-            let drawn = chart
-                .draw_series(std::iter::once(Rectangle::new(
-                    [(from, ys.0), (to, ys.1)],
-                    shade.filled(),
-                )))
-                .map_err(|e| fail(&e))?;
-            if i == 0 && !band_label.is_empty() {
-                drawn.label(band_label).legend(move |(x, y)| {
-                    Rectangle::new([(x, y - 6), (x + 18, y + 6)], shade.filled())
-                });
+            if to > from {
+                chart
+                    .draw_series(std::iter::once(Rectangle::new(
+                        [(from, ys.0), (to, ys.1)],
+                        shade.filled(),
+                    )))
+                    .map_err(|e| fail(&e))?;
             }
         }
         for (i, s) in series.iter().enumerate() {
             let colour = COLOURS[i % COLOURS.len()];
             let points = thin(&s.points).into_iter();
-            let drawn = if s.dashed {
+            if s.dashed {
                 chart.draw_series(DashedLineSeries::new(points, 6, 4, colour.stroke_width(2)))
             } else {
                 chart.draw_series(LineSeries::new(points, colour.stroke_width(2)))
-            };
-            drawn
-                .map_err(|e| fail(&e))?
-                .label(s.label)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2))
-                });
-        }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font(("sans-serif", LEGEND_PX))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
+            }
             .map_err(|e| fail(&e))?;
+        }
+        draw_legend(&legend_area, &layout, shade).map_err(|e| fail(&e))?;
         root.present().map_err(|e| fail(&e))?;
     }
     Ok(svg)
@@ -238,5 +316,49 @@ mod tests {
         assert!(thinned.windows(2).all(|w| w[0].0 < w[1].0), "in order");
         let short = vec![(0.0, 1.0), (1.0, f64::NAN), (2.0, 3.0)];
         assert_eq!(thin(&short), vec![(0.0, 1.0), (2.0, 3.0)]);
+    }
+
+    /// The y of the `<text>` element holding `label` in an SVG document.
+    fn text_y(svg: &str, label: &str) -> f64 {
+        let end = svg.find(&format!(">{label}<")).expect("label drawn");
+        let open = svg[..end].rfind("<text").expect("in a text element");
+        let tag = &svg[open..end];
+        let y = tag.find(" y=\"").expect("y attribute") + 4;
+        tag[y..y + tag[y..].find('"').expect("closed")]
+            .parse()
+            .expect("a number")
+    }
+
+    #[test]
+    fn the_legend_sits_below_the_axes_and_wraps_within_the_width() {
+        let labels: Vec<String> = (0..9)
+            .map(|i| format!("achieved under load case number {i}"))
+            .collect();
+        let series: Vec<Series> = labels
+            .iter()
+            .map(|l| Series {
+                label: l,
+                points: vec![(0.0, 0.0), (1.0, 1.0)],
+                dashed: true,
+            })
+            .collect();
+        let svg = line_plot("t", "x", "y", &series).expect("plot");
+        for l in &labels {
+            assert!(text_y(&svg, l) > PLOT_HEIGHT as f64, "{l} below the axes");
+        }
+        let layout = legend_layout(
+            &labels
+                .iter()
+                .map(|l| (l.as_str(), Swatch::Band))
+                .collect::<Vec<_>>(),
+        );
+        assert!(
+            layout.last().expect("entries").3 >= 2,
+            "nine long labels take several lines"
+        );
+        assert!(
+            layout.iter().all(|e| e.2 + 300 < PLOT_WIDTH as i32),
+            "each starts inside the width"
+        );
     }
 }

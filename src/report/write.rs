@@ -28,6 +28,41 @@ pub fn trajectory_csv(rows: &[Row]) -> String {
     out
 }
 
+/// A plot: its file name, the caption the report gives it, and the SVG.
+pub struct Figure {
+    /// The file it is written to (`x.svg`).
+    pub file: String,
+    /// What it shows, in words, for the report.
+    pub caption: String,
+    /// The SVG document.
+    pub svg: String,
+}
+
+impl Figure {
+    /// A figure from its parts.
+    pub fn new(file: impl Into<String>, caption: impl Into<String>, svg: String) -> Self {
+        Figure {
+            file: file.into(),
+            caption: caption.into(),
+            svg,
+        }
+    }
+}
+
+/// What the report says a run's plot shows, by its file name (empty for
+/// a name it does not know).
+pub fn caption_of(file: &str) -> &'static str {
+    match file {
+        "x.svg" => "Travel x of the axle against time.",
+        "v.svg" => "Velocity v of the axle against time.",
+        "a.svg" => "Acceleration a of the axle against time.",
+        "theta.svg" => "Contact angle θ (where on the outline the shape touches) against time.",
+        "radius.svg" => "The outline's radius R against the angle θ, with the part of the outline the contact swept shaded.",
+        "force.svg" => "The static horizontal reaction Fr the outline gives under the vertical load, against θ.",
+        _ => "",
+    }
+}
+
 /// The plots of x, v, a and θ against t, as (file name, SVG).
 pub fn plots(out: &SimOutput) -> Result<Vec<(&'static str, String)>> {
     let channel = |f: fn(&Row) -> f64| out.rows.iter().map(|r| (r.t, f(r))).collect::<Vec<_>>();
@@ -55,12 +90,14 @@ pub fn plots(out: &SimOutput) -> Result<Vec<(&'static str, String)>> {
 /// The load the static-reaction plot is drawn under: the constant load, or
 /// the peak of a load that changes over the run (at t = 0 a stance load is
 /// zero, and a plot under it would be a flat line).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct ReactionLoad {
     /// Fv (N).
     pub fv: f64,
     /// How it was chosen, for the plot's title.
     pub label: String,
+    /// The load itself, for the animation's load arrow.
+    pub load: Load,
 }
 
 impl ReactionLoad {
@@ -70,6 +107,7 @@ impl ReactionLoad {
             return ReactionLoad {
                 fv: c,
                 label: format!("under Fv = {c:.1} N"),
+                load: load.clone(),
             };
         }
         let n = 1000;
@@ -89,6 +127,7 @@ impl ReactionLoad {
         ReactionLoad {
             fv,
             label: format!("at the peak load Fv = {fv:.1} N (t = {t:.3} s)"),
+            load: load.clone(),
         }
     }
 }
@@ -263,11 +302,15 @@ pub fn summary_table(s: &Summary) -> Vec<(String, String)> {
     t
 }
 
-/// The report page of a run: its animation and `table` and `plots` (caption, SVG).
+/// The report page of a run: `making` (the maker's summary, first, when
+/// given), its animation under `load`, the detail `table` and `plots`
+/// (caption, SVG).
 pub fn run_page(
     title: &str,
     out: &SimOutput,
     shape: &AnyShape,
+    load: Option<&Load>,
+    making: Vec<(String, String)>,
     table: Vec<(String, String)>,
     plots: Vec<(String, String)>,
 ) -> String {
@@ -282,21 +325,38 @@ pub fn run_page(
         rows: &out.rows,
         scene,
         travel_direction: out.summary.travel_direction,
+        load,
+        making,
         table,
         plots,
     })
 }
 
-/// The report page of a simulation.
-pub fn simulation_page(out: &SimOutput, shape: &AnyShape, figures: &[(&str, String)]) -> String {
+/// The report page of a simulation under `load`.
+pub fn simulation_page(
+    out: &SimOutput,
+    shape: &AnyShape,
+    load: Option<&Load>,
+    figures: &[(&str, String)],
+) -> String {
     let plots = figures
         .iter()
-        .map(|(n, svg)| (n.trim_end_matches(".svg").to_string(), svg.clone()))
+        .map(|(n, svg)| {
+            let caption = caption_of(n);
+            let caption = if caption.is_empty() {
+                n.trim_end_matches(".svg")
+            } else {
+                caption
+            };
+            (caption.to_string(), svg.clone())
+        })
         .collect();
     run_page(
         &out.summary.name,
         out,
         shape,
+        load,
+        Vec::new(),
         summary_table(&out.summary),
         plots,
     )
@@ -312,7 +372,7 @@ pub fn write_simulation(
     let summary = to_json_pretty(&out.summary)?;
     let mut figures = plots(out)?;
     figures.extend(shape_plots(shape, load, &out.rows)?);
-    let html = simulation_page(out, shape, &figures);
+    let html = simulation_page(out, shape, Some(&load.load), &figures);
     output.add("trajectory.csv", trajectory_csv(&out.rows));
     output.add("summary.json", summary);
     for (name, svg) in figures {
