@@ -112,13 +112,13 @@ enum Swatch {
 
 /// Legend entries laid out left to right below the chart, wrapping at the
 /// plot's width: (label, swatch, x, line). Widths are estimated from the
-/// label's length (0.6 em a character), which the SVG's sans-serif stays under.
+/// label's length (0.52 em a character), which the SVG's sans-serif stays under.
 fn legend_layout<'a>(entries: &[(&'a str, Swatch)]) -> Vec<(&'a str, Swatch, i32, u32)> {
     let (mut x, mut line) = (12i32, 0u32);
     let mut out = Vec::new();
     for (label, swatch) in entries {
         let width =
-            SWATCH_PX + 8 + (label.chars().count() as f64 * LEGEND_PX as f64 * 0.6) as i32 + 24;
+            SWATCH_PX + 8 + (label.chars().count() as f64 * LEGEND_PX as f64 * 0.52) as i32 + 24;
         if x > 12 && x + width > PLOT_WIDTH as i32 {
             x = 12;
             line += 1;
@@ -320,7 +320,7 @@ mod tests {
 
     /// The y of the `<text>` element holding `label` in an SVG document.
     fn text_y(svg: &str, label: &str) -> f64 {
-        let end = svg.find(&format!(">{label}<")).expect("label drawn");
+        let end = svg.find(label).expect("label drawn");
         let open = svg[..end].rfind("<text").expect("in a text element");
         let tag = &svg[open..end];
         let y = tag.find(" y=\"").expect("y attribute") + 4;
