@@ -189,8 +189,9 @@ fn every_plot_in_a_report_draws_a_curve_that_varies_and_the_swept_arc_is_shown()
         );
         assert!(radius.contains("R (mm)"), "radius.svg in mm");
         // The summary table gives every dimensional number with its unit.
-        let table =
-            &html[html.find("<h2>Summary</h2>").unwrap()..html.find("<h2>Plots</h2>").unwrap()];
+        // (On a design's page it is the solver detail folded below the plots.)
+        let from = html.find("<table class=\"summary\">").unwrap();
+        let table = &html[from..from + html[from..].find("</table>").unwrap()];
         for unit in [" s<", " m<", " mm"] {
             assert!(
                 table.contains(unit) || unit == " mm" && folder == &sim,
