@@ -113,7 +113,7 @@ fn design_job(
     let prepared = crate::design::prepare(&problem, design, &origin)?;
     let outcome = crate::design::solve_prepared(&prepared, crate::optim::Silent)?;
     let mut output = Output::folder(folder, true)?;
-    crate::design::report::write_design(&mut output, &prepared.design, &outcome)?;
+    crate::design::report::write_design(&mut output, &prepared, &outcome)?;
     let settings = crate::export::ExportSettings {
         label: format!("{} wheel", job.name),
         ..Default::default()
