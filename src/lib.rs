@@ -45,6 +45,8 @@ pub mod report;
 pub mod reproduce;
 pub mod ride;
 pub mod scalar;
+#[cfg(feature = "serve")]
+pub mod serve;
 pub mod shape;
 pub mod signal;
 pub mod simulate;

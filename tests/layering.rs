@@ -146,10 +146,10 @@ fn the_reader_sees_imports_and_groups() {
 }
 
 /// The layers of src/, lowest first: a module may import only modules of a
-/// lower layer. Reading top-down: the command line, the batch, the
-/// applications, the report, runs and channels, the validated problem, the
-/// simulation, the models, and below them the solver, the schema and the
-/// numerical pieces.
+/// lower layer. Reading top-down: the command line, the batch and the
+/// designer's server, the applications, the report, runs and channels, the
+/// validated problem, the simulation, the models, and below them the
+/// solver, the schema and the numerical pieces.
 const LAYERS: [&[&str]; 14] = [
     &["scalar", "error", "optim", "signal"],
     &[
@@ -172,7 +172,8 @@ const LAYERS: [&[&str]; 14] = [
     &["design", "fit", "ride", "examples"],
     // The reproduction's cross-validation calibrates with `fit`.
     &["reproduce"],
-    &["batch"],
+    // The batch and the designer's server are front ends the command line starts.
+    &["batch", "serve"],
     &["cli"],
 ];
 

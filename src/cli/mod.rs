@@ -9,6 +9,7 @@ mod fit;
 mod info;
 mod reproduce;
 mod ride;
+mod serve;
 mod shape;
 mod simulate;
 
@@ -64,6 +65,7 @@ enum Command {
     ExampleData(examples::ExampleArgs),
     Ride(ride::RideArgs),
     Batch(batch::BatchArgs),
+    Serve(serve::ServeArgs),
 }
 
 /// Parse the arguments, run the command, and return the exit code.
@@ -144,6 +146,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::ExampleData(args) => examples::run(args),
         Command::Ride(args) => ride::run(args),
         Command::Batch(args) => batch::run(args),
+        Command::Serve(args) => serve::run(args),
     }
 }
 

@@ -1,0 +1,296 @@
+//! What each API call does, on bodies in and JSON or bytes out: the same
+//! validation, design pipeline and writers as the command line, with no
+//! file paths (a problem naming a CSV or a shape file is refused: uploads
+//! are bodies, downloads are responses).
+
+use std::path::Path;
+
+use serde::Deserialize;
+use serde_json::{json, Value};
+
+use crate::design::report::{designed_problem, target_series};
+use crate::design::{describe_error, prepare, solve_prepared, DesignOutcome, Prepared};
+use crate::error::{Error, Result};
+use crate::export::{export_files, ExportPaths, ExportSettings};
+use crate::optim::{Iteration, Observer};
+use crate::problem::{Problem, ProblemSpec};
+use crate::shape::{build_shape, shape_file_json, ShapeSpec};
+use crate::trajectory::{Frame, Row};
+
+/// How a problem body is named in error messages (the command line names the file).
+pub const PROBLEM_ORIGIN: &str = "problem";
+/// How an export body is named in error messages.
+pub const EXPORT_ORIGIN: &str = "export request";
+
+/// Keys that name a file of the machine in the problem schema: a load's or
+/// a target's `csv`, a shape's `file`.
+const PATH_KEYS: [&str; 2] = ["csv", "file"];
+
+/// The first field of `value` that names a file, as a field path.
+fn path_field(value: &Value, at: &str) -> Option<String> {
+    let join = |key: &str| {
+        if at.is_empty() {
+            key.to_string()
+        } else {
+            format!("{at}.{key}")
+        }
+    };
+    match value {
+        Value::Object(map) => map.iter().find_map(|(k, v)| {
+            if PATH_KEYS.contains(&k.as_str()) {
+                Some(join(k))
+            } else {
+                path_field(v, &join(k))
+            }
+        }),
+        Value::Array(items) => items
+            .iter()
+            .enumerate()
+            .find_map(|(i, v)| path_field(v, &format!("{at}[{i}]"))),
+        _ => None,
+    }
+}
+
+/// Parse `text` as `T` (field paths in errors), refusing any field that names a file.
+fn parse_body<T: serde::de::DeserializeOwned>(text: &str, origin: &str) -> Result<T> {
+    let parsed: T = crate::io::parse_json(text, origin)?;
+    let value: Value = serde_json::from_str(text)
+        .map_err(|e| Error::input(origin, "", format!("expected JSON: {e}")))?;
+    if let Some(field) = path_field(&value, "") {
+        return Err(Error::input(
+            origin,
+            field,
+            "the designer reads no file of the machine: give the values in the body \
+             (samples for a target, a constant or formula for a load, a spline for a shape)",
+        ));
+    }
+    Ok(parsed)
+}
+
+/// A problem body validated as the command line validates a problem file,
+/// with its design section as written.
+pub fn parse_problem(text: &str) -> Result<(Problem, Option<crate::spec::DesignSpec>)> {
+    let spec: ProblemSpec = parse_body(text, PROBLEM_ORIGIN)?;
+    Problem::with_design(spec, Path::new(""), PROBLEM_ORIGIN)
+}
+
+/// A problem body ready to solve: every input error is found here, before
+/// any solving (so the status can still be 400).
+pub fn prepare_design(text: &str) -> Result<Prepared> {
+    let (problem, design) = parse_problem(text)?;
+    prepare(&problem, design, PROBLEM_ORIGIN)
+}
+
+/// One solver iteration as the progress stream sends it.
+pub fn iteration_json(it: &Iteration, unit: &str) -> Value {
+    json!({
+        "iteration": it.iteration,
+        "objective": it.objective,
+        "rms": it.rms,
+        "rms_text": describe_error(it.rms, unit),
+        "violation": it.violation,
+        "accepted": it.accepted,
+        "qp": it.qp,
+    })
+}
+
+/// How a design ended.
+pub enum Designed {
+    /// The result: summary, shape, plotted series.
+    Done(Value),
+    /// The observer asked to stop (a newer edit, or the client left).
+    Cancelled,
+}
+
+/// Solve a prepared design under `observer` and build the response.
+pub fn solve_design(prepared: &Prepared, observer: impl Observer) -> Result<Designed> {
+    let outcome = solve_prepared(prepared, observer)?;
+    if outcome.result.stop == crate::optim::StopReason::Interrupted {
+        return Ok(Designed::Cancelled);
+    }
+    design_response(prepared, &outcome).map(Designed::Done)
+}
+
+/// The response of a finished design: the summary as in summary.json, the
+/// shape as in shape.json, target against achieved, and the designed run.
+fn design_response(prepared: &Prepared, outcome: &DesignOutcome) -> Result<Value> {
+    let design = &prepared.design;
+    let name = &design.problem.name;
+    let shape: Value = serde_json::from_str(&shape_file_json(
+        &outcome.shape,
+        Some(&outcome.shape_spec),
+        Some(name),
+    )?)
+    .map_err(|e| Error::Numerical(format!("shape JSON: {e}")))?;
+    let designed = designed_problem(design, outcome);
+    let run = crate::trajectory::run(&designed, None, Frame::ThetaDecreasing)?.output()?;
+    let targets: Vec<Value> = target_series(design, outcome)
+        .into_iter()
+        .map(|(channel, target, achieved)| {
+            json!({
+                "channel": channel.name(),
+                "unit": channel.unit(),
+                "label": channel.axis_label(),
+                "target": target.iter().map(|p| [p.0, p.1]).collect::<Vec<_>>(),
+                "achieved": achieved.iter().map(|p| [p.0, p.1]).collect::<Vec<_>>(),
+            })
+        })
+        .collect();
+    Ok(json!({
+        "summary": outcome.summary,
+        "shape": shape,
+        "targets": targets,
+        "trajectory": columns(&run.rows),
+        "simulation": run.summary,
+    }))
+}
+
+/// The plotted channels of a run, one array per channel.
+fn columns(rows: &[Row]) -> Value {
+    let column = |f: fn(&Row) -> f64| rows.iter().map(f).collect::<Vec<f64>>();
+    json!({
+        "t": column(|r| r.t),
+        "theta": column(|r| r.theta),
+        "x": column(|r| r.x),
+        "v": column(|r| r.v),
+        "a": column(|r| r.a),
+        "phi": column(|r| r.phi),
+        "omega": column(|r| r.omega),
+    })
+}
+
+/// `POST /api/simulate`: the problem run forward as `kinshape simulate` runs it.
+pub fn simulate(text: &str) -> Result<Value> {
+    let (problem, _) = parse_problem(text)?;
+    let run = crate::trajectory::run_problem(&problem, None)?;
+    Ok(json!({ "summary": run.summary, "trajectory": columns(&run.rows) }))
+}
+
+/// The file formats `POST /api/export` writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Format {
+    /// DXF R2000 in mm (laser cutters, CAD).
+    Dxf,
+    /// A 1:1 SVG stencil.
+    Svg,
+    /// The plate extruded, binary STL.
+    Stl,
+    /// The outline's x, y in mm.
+    Csv,
+}
+
+impl Format {
+    /// The file extension, also the name of the file in the export.
+    pub fn extension(self) -> &'static str {
+        match self {
+            Format::Dxf => "dxf",
+            Format::Svg => "svg",
+            Format::Stl => "stl",
+            Format::Csv => "csv",
+        }
+    }
+
+    /// The response's content type.
+    pub fn content_type(self) -> &'static str {
+        match self {
+            Format::Dxf => "application/dxf",
+            Format::Svg => "image/svg+xml",
+            Format::Stl => "model/stl",
+            Format::Csv => "text/csv; charset=utf-8",
+        }
+    }
+
+    fn paths(self) -> ExportPaths {
+        let name = Some(std::path::PathBuf::from(format!(
+            "part.{}",
+            self.extension()
+        )));
+        let mut paths = ExportPaths::default();
+        match self {
+            Format::Dxf => paths.dxf = name,
+            Format::Svg => paths.svg = name,
+            Format::Stl => paths.stl = name,
+            Format::Csv => paths.csv = name,
+        }
+        paths
+    }
+}
+
+/// The body of `POST /api/export`; lengths in mm, defaults as `kinshape export`'s.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExportRequest {
+    /// The shape's definition (as in a problem file or shape.json's `definition`).
+    pub shape: ShapeSpec,
+    /// Which file.
+    pub format: Format,
+    /// Axle hole diameter, mm (0 for none).
+    #[serde(default = "default_axle")]
+    pub axle_diameter: f64,
+    /// Cutting kerf, mm.
+    #[serde(default)]
+    pub kerf: f64,
+    /// Largest chord deviation, mm.
+    #[serde(default = "default_tolerance")]
+    pub tolerance: f64,
+    /// STL plate thickness, mm.
+    #[serde(default = "default_thickness")]
+    pub thickness: f64,
+    /// Text on the drawing (default "kinshape designer").
+    #[serde(default)]
+    pub label: Option<String>,
+}
+
+fn default_axle() -> f64 {
+    8.0
+}
+
+fn default_tolerance() -> f64 {
+    0.02
+}
+
+fn default_thickness() -> f64 {
+    10.0
+}
+
+/// `POST /api/export`: the file's bytes, written by the same writers as `kinshape export`.
+pub fn export(text: &str) -> Result<(Format, Vec<u8>)> {
+    let request: ExportRequest = parse_body(text, EXPORT_ORIGIN)?;
+    let shape =
+        build_shape(&request.shape, Path::new("")).map_err(|e| e.within(EXPORT_ORIGIN, "shape"))?;
+    let settings = ExportSettings {
+        axle_diameter: request.axle_diameter,
+        kerf: request.kerf,
+        tolerance: request.tolerance,
+        thickness: request.thickness,
+        label: request
+            .label
+            .clone()
+            .unwrap_or_else(|| "kinshape designer".into()),
+    };
+    let paths = request.format.paths();
+    let (mut output, _) =
+        export_files(&shape, &settings, &paths).map_err(|e| e.within(EXPORT_ORIGIN, ""))?;
+    let name = format!("part.{}", request.format.extension());
+    let bytes = output
+        .take(&name)
+        .ok_or_else(|| Error::Numerical(format!("the export made no {name}")))?;
+    Ok((request.format, bytes))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_path_anywhere_is_found_with_its_field() {
+        let v: Value = serde_json::from_str(
+            r#"{"setup": {"fv": 1}, "design": {"targets": [{"x": 1}, {"csv": {"csv": "a.csv"}}]}}"#,
+        )
+        .unwrap();
+        assert_eq!(path_field(&v, "").as_deref(), Some("design.targets[1].csv"));
+        let v: Value = serde_json::from_str(r#"{"shape": {"formula": "0.1"}}"#).unwrap();
+        assert_eq!(path_field(&v, ""), None);
+    }
+}

@@ -1,0 +1,343 @@
+//! The HTTP side: reading a request (its headers, query and capped body),
+//! routing it, and writing JSON, file and event-stream responses.
+
+use std::io::{Cursor, Read, Write};
+
+use serde_json::{json, Value};
+use tiny_http::{Header, Method, Request, Response, StatusCode};
+
+use super::api::{self, Designed};
+use super::assets;
+use super::jobs::{Refused, Ticket};
+use super::State;
+use crate::error::Error;
+use crate::optim::{Iteration, Observer};
+
+/// A finished response.
+pub type Reply = Response<Cursor<Vec<u8>>>;
+
+/// Send `response`; a client that went away is no error of the server's.
+fn send(request: Request, response: Reply) {
+    let _ = request.respond(response);
+}
+
+fn header(name: &str, value: &str) -> Header {
+    // Names and values here are ASCII written by this module.
+    Header::from_bytes(name.as_bytes(), value.as_bytes()).expect("an ASCII header")
+}
+
+/// A response with the headers every response carries: no caching, no
+/// sniffing, no referrer (the page's URL holds the token).
+fn reply(status: u16, content_type: &str, body: Vec<u8>) -> Reply {
+    Response::from_data(body)
+        .with_status_code(StatusCode(status))
+        .with_header(header("Content-Type", content_type))
+        .with_header(header("Cache-Control", "no-store"))
+        .with_header(header("X-Content-Type-Options", "nosniff"))
+        .with_header(header("Referrer-Policy", "no-referrer"))
+}
+
+/// A JSON response.
+pub fn json_reply(status: u16, value: &Value) -> Reply {
+    reply(status, "application/json", value.to_string().into_bytes())
+}
+
+/// `{"error": …}` with a status.
+fn error_reply(status: u16, message: &str) -> Reply {
+    json_reply(status, &json!({ "error": message }))
+}
+
+/// An error of the library as JSON: the CLI's one-line message, and for
+/// bad input its origin, field path and message apart (the page puts the
+/// message beside the control of that field). Bad input is 400; a
+/// computation that failed on valid input is 422.
+pub fn library_error(e: &Error) -> Reply {
+    let text = e.to_string();
+    match e {
+        Error::Input(i) => json_reply(
+            400,
+            &json!({
+                "error": text,
+                "origin": i.origin,
+                "field": i.field,
+                "message": crate::error::shorten_numbers(&i.message),
+            }),
+        ),
+        Error::Io { .. } => error_reply(400, &text),
+        Error::Numerical(_) => error_reply(422, &text),
+    }
+}
+
+fn header_value<'a>(request: &'a Request, name: &'static str) -> Option<&'a str> {
+    request
+        .headers()
+        .iter()
+        .find(|h| h.field.equiv(name))
+        .map(|h| h.value.as_str())
+}
+
+/// The value of `key` in the query string (no percent-decoding: tokens,
+/// client ids and flags are plain ASCII).
+fn query_value<'a>(url: &'a str, key: &str) -> Option<&'a str> {
+    let query = url.split_once('?')?.1;
+    query
+        .split('&')
+        .filter_map(|pair| pair.split_once('='))
+        .find(|(k, _)| *k == key)
+        .map(|(_, v)| v)
+}
+
+/// The body as text, refused with 413 past the cap (before reading it
+/// when the length is declared).
+fn read_body(request: &mut Request, cap: usize) -> Result<String, Reply> {
+    let too_large = || {
+        error_reply(
+            413,
+            &format!("expected a body of at most {cap} bytes (the designer's body cap)"),
+        )
+    };
+    if request.body_length().is_some_and(|n| n > cap) {
+        return Err(too_large());
+    }
+    let mut bytes = Vec::new();
+    request
+        .as_reader()
+        .take(cap as u64 + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| error_reply(400, &format!("could not read the body: {e}")))?;
+    if bytes.len() > cap {
+        return Err(too_large());
+    }
+    String::from_utf8(bytes).map_err(|_| error_reply(400, "expected a UTF-8 body"))
+}
+
+/// The client a design belongs to: the `X-Kinshape-Client` header (the
+/// page makes one per tab), 1–64 of A–Z a–z 0–9 - _; `anonymous` without one.
+fn client_id(request: &Request) -> Result<String, Reply> {
+    match header_value(request, "X-Kinshape-Client") {
+        None => Ok("anonymous".into()),
+        Some(id)
+            if !id.is_empty()
+                && id.len() <= 64
+                && id
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') =>
+        {
+            Ok(id.to_string())
+        }
+        Some(_) => Err(error_reply(
+            400,
+            "X-Kinshape-Client: expected 1 to 64 of A-Z a-z 0-9 - _",
+        )),
+    }
+}
+
+/// Answer one request.
+pub fn handle(request: Request, state: &State) {
+    let checked = state
+        .guard
+        .check_site(
+            header_value(&request, "Host"),
+            header_value(&request, "Origin"),
+        )
+        .and_then(|()| {
+            if request.url().starts_with("/api/") {
+                let token = header_value(&request, "X-Kinshape-Token")
+                    .or_else(|| query_value(request.url(), "token"));
+                state.guard.check_token(token)
+            } else {
+                Ok(())
+            }
+        });
+    match checked {
+        Err(denied) => send(request, error_reply(denied.status(), &denied.message())),
+        Ok(()) => route(request, state),
+    }
+}
+
+fn page(path: &str) -> Reply {
+    match assets::asset(path) {
+        Some((content_type, bytes)) => reply(200, content_type, bytes.into_owned())
+            .with_header(header(
+                "Content-Security-Policy",
+                "default-src 'self'; img-src 'self' data: blob:; frame-ancestors 'none'",
+            ))
+            .with_header(header("X-Frame-Options", "DENY")),
+        None => error_reply(404, &format!("no page {path}")),
+    }
+}
+
+fn route(mut request: Request, state: &State) {
+    let path = request.url().split('?').next().unwrap_or("").to_string();
+    let api = matches!(
+        path.as_str(),
+        "/api/design" | "/api/simulate" | "/api/export"
+    );
+    let response = match request.method() {
+        Method::Get if !api => page(&path),
+        Method::Post if api => {
+            let body = match read_body(&mut request, state.config.max_body) {
+                Ok(body) => body,
+                Err(reply) => return send(request, reply),
+            };
+            match path.as_str() {
+                "/api/design" => return design(request, state, &body),
+                "/api/simulate" => simulate(state, &body),
+                _ => export(&body),
+            }
+        }
+        _ if api => error_reply(405, "expected POST"),
+        _ => error_reply(404, &format!("no endpoint {path}")),
+    };
+    send(request, response)
+}
+
+fn refused(why: Refused) -> Reply {
+    match why {
+        Refused::Superseded => error_reply(409, "superseded by a newer design from this client"),
+        Refused::Busy => error_reply(
+            503,
+            "every solve slot stayed busy: try again when a design has finished",
+        ),
+    }
+}
+
+fn simulate(state: &State, body: &str) -> Reply {
+    // Simulations share the solve slots, but cancel nothing.
+    let _slot = match state.jobs.slot(state.config.solve_wait) {
+        Ok(slot) => slot,
+        Err(why) => return refused(why),
+    };
+    match api::simulate(body) {
+        Ok(v) => json_reply(200, &v),
+        Err(e) => library_error(&e),
+    }
+}
+
+fn export(body: &str) -> Reply {
+    match api::export(body) {
+        Ok((format, bytes)) => reply(200, format.content_type(), bytes).with_header(header(
+            "Content-Disposition",
+            &format!("attachment; filename=\"kinshape.{}\"", format.extension()),
+        )),
+        Err(e) => library_error(&e),
+    }
+}
+
+/// `POST /api/design`: validate (400 before any solving), wait for this
+/// client's older design to stop and for a slot, then solve; with
+/// `Accept: text/event-stream` (or `?stream=1`) the iterations stream as
+/// server-sent events and the result is the last event.
+fn design(request: Request, state: &State, body: &str) {
+    let client = match client_id(&request) {
+        Ok(c) => c,
+        Err(reply) => return send(request, reply),
+    };
+    let prepared = match api::prepare_design(body) {
+        Ok(p) => p,
+        Err(e) => return send(request, library_error(&e)),
+    };
+    let ticket = state.jobs.ticket(&client);
+    let _running = match state.jobs.run(&ticket, state.config.solve_wait) {
+        Ok(r) => r,
+        Err(why) => return send(request, refused(why)),
+    };
+    let streamed = header_value(&request, "Accept")
+        .is_some_and(|a| a.contains("text/event-stream"))
+        || query_value(request.url(), "stream") == Some("1");
+    let unit = prepared.design.error_unit().to_string();
+    // Chunked event streams need HTTP/1.1.
+    if streamed && *request.http_version() >= tiny_http::HTTPVersion(1, 1) {
+        return stream_design(request, &prepared, &ticket, unit);
+    }
+    let observer = Progress {
+        out: None,
+        ticket: &ticket,
+        unit,
+        broken: false,
+    };
+    let response = match api::solve_design(&prepared, observer) {
+        Ok(Designed::Done(v)) => json_reply(200, &v),
+        Ok(Designed::Cancelled) => refused(Refused::Superseded),
+        Err(e) => library_error(&e),
+    };
+    send(request, response)
+}
+
+/// Receives the solver's iterations: sends each as an event (when
+/// streaming), and stops the solve when a newer design of the same client
+/// arrives or the client has gone.
+struct Progress<'a> {
+    out: Option<&'a mut dyn Write>,
+    ticket: &'a Ticket,
+    unit: String,
+    broken: bool,
+}
+
+impl Observer for Progress<'_> {
+    fn observe(&mut self, it: &Iteration) {
+        if let Some(out) = self.out.as_mut() {
+            let data = api::iteration_json(it, &self.unit);
+            if send_event(&mut **out, "iteration", &data).is_err() {
+                self.broken = true;
+            }
+        }
+    }
+
+    fn interrupted(&mut self) -> bool {
+        self.broken || self.ticket.superseded()
+    }
+}
+
+/// One server-sent event as one chunk of a chunked body.
+fn send_event(out: &mut dyn Write, event: &str, data: &Value) -> std::io::Result<()> {
+    let text = format!("event: {event}\ndata: {data}\n\n");
+    write!(out, "{:x}\r\n", text.len())?;
+    out.write_all(text.as_bytes())?;
+    out.write_all(b"\r\n")?;
+    out.flush()
+}
+
+fn stream_design(
+    request: Request,
+    prepared: &crate::design::Prepared,
+    ticket: &Ticket,
+    unit: String,
+) {
+    let mut out = request.into_writer();
+    let head = "HTTP/1.1 200 OK\r\nContent-Type: text/event-stream\r\nCache-Control: no-store\r\n\
+                X-Content-Type-Options: nosniff\r\nReferrer-Policy: no-referrer\r\n\
+                Transfer-Encoding: chunked\r\n\r\n";
+    if out.write_all(head.as_bytes()).is_err() {
+        return;
+    }
+    let start = json!({
+        "max_iterations": prepared.spec.solver.max_iterations,
+        "knots": prepared.design.knots(),
+        "rms_unit": unit,
+    });
+    if send_event(&mut *out, "start", &start).is_err() {
+        return;
+    }
+    let observer = Progress {
+        out: Some(&mut *out),
+        ticket,
+        unit,
+        broken: false,
+    };
+    let (event, data) = match api::solve_design(prepared, observer) {
+        Ok(Designed::Done(v)) => ("result", v),
+        Ok(Designed::Cancelled) => (
+            "cancelled",
+            json!({"error": "superseded by a newer design from this client"}),
+        ),
+        Err(e) => {
+            let reply = library_error(&e);
+            let status = reply.status_code().0;
+            let body: Value = serde_json::from_reader(reply.into_reader()).unwrap_or(Value::Null);
+            ("error", json!({"status": status, "body": body}))
+        }
+    };
+    let _ = send_event(&mut *out, event, &data);
+    let _ = out.write_all(b"0\r\n\r\n").and_then(|()| out.flush());
+}

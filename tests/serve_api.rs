@@ -1,0 +1,505 @@
+//! `kinshape serve` over loopback: the API's answers, its refusals (token,
+//! Host, Origin, body cap, bad input, file paths), the event stream and its
+//! cancellation, the solve cap, the exports, and the CLI reproducing a
+//! design from the problem the page downloads.
+
+use std::io::{Read, Write};
+use std::net::{SocketAddr, TcpStream};
+use std::time::Duration;
+
+use kinshape::serve::{Config, Server};
+use serde_json::Value;
+
+const RECOVER: &str = include_str!("../problems/bench_recover_ks2.json");
+
+fn server(config: impl FnOnce(&mut Config)) -> Server {
+    let mut c = Config::at("127.0.0.1:0".parse().unwrap());
+    config(&mut c);
+    Server::start(c).unwrap()
+}
+
+struct Reply {
+    status: u16,
+    headers: Vec<(String, String)>,
+    body: Vec<u8>,
+}
+
+impl Reply {
+    fn header(&self, name: &str) -> Option<&str> {
+        self.headers
+            .iter()
+            .find(|(k, _)| k.eq_ignore_ascii_case(name))
+            .map(|(_, v)| v.as_str())
+    }
+
+    fn json(&self) -> Value {
+        serde_json::from_slice(&self.body).unwrap_or_else(|e| {
+            panic!("{e}: {}", String::from_utf8_lossy(&self.body));
+        })
+    }
+}
+
+/// A request as raw HTTP/1.1 (Connection: close), its reply with a chunked body decoded.
+fn request(addr: SocketAddr, head: &str, body: &[u8]) -> Reply {
+    let mut stream = TcpStream::connect(addr).unwrap();
+    stream
+        .set_read_timeout(Some(Duration::from_secs(120)))
+        .unwrap();
+    let text = format!(
+        "{head}\r\nContent-Length: {}\r\nConnection: close\r\n\r\n",
+        body.len()
+    );
+    stream.write_all(text.as_bytes()).unwrap();
+    // The server may answer (413) before reading all of a large body.
+    let _ = stream.write_all(body);
+    let mut raw = Vec::new();
+    let _ = stream.read_to_end(&mut raw);
+    parse_reply(&raw)
+}
+
+fn parse_reply(raw: &[u8]) -> Reply {
+    let split = raw
+        .windows(4)
+        .position(|w| w == b"\r\n\r\n")
+        .expect("a reply head");
+    let head = String::from_utf8_lossy(&raw[..split]).to_string();
+    let mut lines = head.lines();
+    let status = lines
+        .next()
+        .unwrap()
+        .split(' ')
+        .nth(1)
+        .unwrap()
+        .parse()
+        .unwrap();
+    let headers: Vec<(String, String)> = lines
+        .filter_map(|l| l.split_once(':'))
+        .map(|(k, v)| (k.trim().to_string(), v.trim().to_string()))
+        .collect();
+    let mut body = raw[split + 4..].to_vec();
+    let chunked = headers
+        .iter()
+        .any(|(k, v)| k.eq_ignore_ascii_case("transfer-encoding") && v.contains("chunked"));
+    if chunked {
+        body = dechunk(&body);
+    }
+    Reply {
+        status,
+        headers,
+        body,
+    }
+}
+
+fn dechunk(mut data: &[u8]) -> Vec<u8> {
+    let mut out = Vec::new();
+    loop {
+        let Some(end) = data.windows(2).position(|w| w == b"\r\n") else {
+            return out;
+        };
+        let size =
+            usize::from_str_radix(std::str::from_utf8(&data[..end]).unwrap().trim(), 16).unwrap();
+        if size == 0 {
+            return out;
+        }
+        out.extend_from_slice(&data[end + 2..end + 2 + size]);
+        data = &data[end + 2 + size + 2..];
+    }
+}
+
+fn post(s: &Server, path: &str, extra: &str, body: &str) -> Reply {
+    let head = format!(
+        "POST {path} HTTP/1.1\r\nHost: {}\r\nX-Kinshape-Token: {}{extra}",
+        s.addr(),
+        s.token()
+    );
+    request(s.addr(), &head, body.as_bytes())
+}
+
+/// The events of a stream: (event, data).
+fn events(body: &[u8]) -> Vec<(String, Value)> {
+    String::from_utf8_lossy(body)
+        .split("\n\n")
+        .filter(|b| !b.trim().is_empty())
+        .map(|block| {
+            let mut event = String::new();
+            let mut data = Value::Null;
+            for line in block.lines() {
+                if let Some(e) = line.strip_prefix("event: ") {
+                    event = e.to_string();
+                } else if let Some(d) = line.strip_prefix("data: ") {
+                    data = serde_json::from_str(d).unwrap();
+                }
+            }
+            (event, data)
+        })
+        .collect()
+}
+
+/// recover_ks2 with the solver told to run `iterations` iterations (no RMS stop).
+fn long_recover(iterations: usize) -> String {
+    let mut v: Value = serde_json::from_str(RECOVER).unwrap();
+    v["design"]["solver"] = serde_json::json!({"rms_tolerance": 0.0, "max_iterations": iterations});
+    v.to_string()
+}
+
+#[test]
+fn the_page_and_the_shipped_problems_are_served() {
+    let s = server(|_| {});
+    let page = request(
+        s.addr(),
+        &format!("GET / HTTP/1.1\r\nHost: {}", s.addr()),
+        b"",
+    );
+    assert_eq!(page.status, 200);
+    assert!(String::from_utf8_lossy(&page.body).contains("<html"));
+    assert!(page
+        .header("Content-Security-Policy")
+        .unwrap()
+        .contains("default-src 'self'"));
+    let problems = request(
+        s.addr(),
+        &format!(
+            "GET /problems.json HTTP/1.1\r\nHost: localhost:{}",
+            s.addr().port()
+        ),
+        b"",
+    );
+    assert_eq!(problems.status, 200);
+    assert!(problems.json()["bench_recover_ks2.json"]["design"].is_object());
+    assert!(s.url().contains(&format!("token={}", s.token())));
+}
+
+#[test]
+fn requests_without_the_token_or_from_another_site_are_refused() {
+    let s = server(|_| {});
+    let (addr, port) = (s.addr(), s.addr().port());
+    let no_token = request(
+        addr,
+        &format!("POST /api/simulate HTTP/1.1\r\nHost: {addr}"),
+        RECOVER.as_bytes(),
+    );
+    assert_eq!(no_token.status, 401);
+    let wrong = request(
+        addr,
+        &format!(
+            "POST /api/simulate HTTP/1.1\r\nHost: {addr}\r\nX-Kinshape-Token: 00{}",
+            &s.token()[2..]
+        ),
+        RECOVER.as_bytes(),
+    );
+    assert_eq!(wrong.status, 401);
+    let in_query = request(
+        addr,
+        &format!(
+            "POST /api/simulate?token={} HTTP/1.1\r\nHost: {addr}",
+            s.token()
+        ),
+        RECOVER.as_bytes(),
+    );
+    assert_eq!(in_query.status, 200);
+    let foreign_origin = post(
+        &s,
+        "/api/simulate",
+        "\r\nOrigin: http://evil.example",
+        RECOVER,
+    );
+    assert_eq!(foreign_origin.status, 403);
+    assert!(foreign_origin.json()["error"]
+        .as_str()
+        .unwrap()
+        .contains("Origin"));
+    // A DNS-rebound name reaches this address with another Host.
+    let rebound = request(
+        addr,
+        &format!(
+            "POST /api/simulate HTTP/1.1\r\nHost: evil.example:{port}\r\nX-Kinshape-Token: {}",
+            s.token()
+        ),
+        RECOVER.as_bytes(),
+    );
+    assert_eq!(rebound.status, 403);
+    let rebound_page = request(
+        addr,
+        &format!("GET / HTTP/1.1\r\nHost: evil.example:{port}"),
+        b"",
+    );
+    assert_eq!(rebound_page.status, 403);
+    let own_origin = post(
+        &s,
+        "/api/simulate",
+        &format!("\r\nOrigin: http://localhost:{port}"),
+        RECOVER,
+    );
+    assert_eq!(own_origin.status, 200);
+}
+
+#[test]
+fn bodies_over_the_cap_get_413() {
+    let s = server(|c| c.max_body = 4096);
+    let big = format!("{{\"name\": \"{}\"}}", "x".repeat(5000));
+    let r = post(&s, "/api/design", "", &big);
+    assert_eq!(r.status, 413);
+    assert!(r.json()["error"].as_str().unwrap().contains("4096 bytes"));
+    // Under the cap the same endpoint reads the body (and finds it incomplete).
+    let r = post(&s, "/api/design", "", "{\"name\": \"x\"}");
+    assert_eq!(r.status, 400);
+    // The documented default.
+    assert_eq!(kinshape::serve::MAX_BODY_BYTES, 2 * 1024 * 1024);
+}
+
+#[test]
+fn bad_input_gets_400_with_the_field_path() {
+    let s = server(|_| {});
+    let r = post(&s, "/api/design", "", "{\"name\": ");
+    assert_eq!(r.status, 400);
+    let crossed = RECOVER.replace("\"r_min\": 0.02", "\"r_min\": 0.5");
+    let r = post(&s, "/api/design", "", &crossed);
+    assert_eq!(r.status, 400);
+    let v = r.json();
+    assert_eq!(v["field"], "design.constraints.r_min");
+    assert_eq!(v["origin"], "problem");
+    assert!(
+        v["message"].as_str().unwrap().contains("r_min < r_max"),
+        "{v}"
+    );
+    let typo = RECOVER.replace("\"fv\": 120.0", "\"fv\": \"oops(\"");
+    let r = post(&s, "/api/simulate", "", &typo);
+    assert_eq!(r.status, 400);
+    assert!(
+        r.json()["field"].as_str().unwrap().starts_with("setup.fv"),
+        "{}",
+        r.json()
+    );
+    let r = post(&s, "/api/design", "\r\nX-Kinshape-Client: a b", RECOVER);
+    assert_eq!(r.status, 400);
+}
+
+#[test]
+fn no_call_reads_a_path_of_the_machine() {
+    let s = server(|_| {});
+    let shipped = include_str!("../problems/gems_wheel.json");
+    let r = post(&s, "/api/design", "", shipped);
+    assert_eq!(r.status, 400);
+    assert!(r.json()["field"].as_str().unwrap().ends_with(".csv"));
+    let file_shape = RECOVER.replace(
+        "\"shape\": {\"formula\": \"0.127*exp(-0.30*cos(theta))\", \"from\": 0.0, \"to\": 6.283185307179586}",
+        "\"shape\": {\"file\": \"/etc/passwd\"}",
+    );
+    assert_ne!(file_shape, RECOVER);
+    let r = post(&s, "/api/simulate", "", &file_shape);
+    assert_eq!(r.status, 400);
+    assert_eq!(r.json()["field"], "shape.file");
+    let r = post(
+        &s,
+        "/api/export",
+        "",
+        r#"{"shape": {"file": "/etc/passwd"}, "format": "dxf"}"#,
+    );
+    assert_eq!(r.status, 400);
+    assert_eq!(r.json()["field"], "shape.file");
+}
+
+#[test]
+fn a_design_returns_what_the_library_designs() {
+    let s = server(|_| {});
+    let r = post(&s, "/api/design", "", RECOVER);
+    assert_eq!(r.status, 200);
+    let v = r.json();
+    let prepared = kinshape::serve::api::prepare_design(RECOVER).unwrap();
+    let direct = kinshape::design::solve_prepared(&prepared, kinshape::optim::Silent).unwrap();
+    let r_served: Vec<f64> =
+        serde_json::from_value(v["shape"]["definition"]["spline"]["r"].clone()).unwrap();
+    let r_direct = direct.shape_spec.spline.unwrap().r;
+    assert_eq!(r_served, r_direct);
+    assert_eq!(v["shape"]["format"], "kinshape-shape");
+    assert_eq!(v["summary"]["iterations"], direct.summary.iterations);
+    assert!(
+        v["summary"]["rms_error"].as_f64().unwrap() < 5e-4,
+        "{}",
+        v["summary"]
+    );
+    // Target against achieved at every target time; the designed run plotted.
+    let target = &v["targets"][0];
+    assert_eq!(target["channel"], "x");
+    let (t, a) = (
+        target["target"].as_array().unwrap(),
+        target["achieved"].as_array().unwrap(),
+    );
+    assert_eq!(t.len(), 96);
+    assert_eq!(a.len(), t.len());
+    let rows = v["trajectory"]["t"].as_array().unwrap().len();
+    assert!(rows > 90, "{rows} rows");
+    assert_eq!(v["trajectory"]["phi"].as_array().unwrap().len(), rows);
+    for c in v["summary"]["constraints"].as_array().unwrap() {
+        assert!(c["unit"].is_string() && c["value"].is_number(), "{c}");
+    }
+}
+
+#[test]
+fn the_stream_sends_every_iteration_then_the_result() {
+    let s = server(|_| {});
+    let r = post(&s, "/api/design", "\r\nAccept: text/event-stream", RECOVER);
+    assert_eq!(r.status, 200);
+    assert_eq!(r.header("Content-Type"), Some("text/event-stream"));
+    let ev = events(&r.body);
+    assert_eq!(ev[0].0, "start");
+    assert_eq!(ev[0].1["rms_unit"], "m");
+    let (last, result) = ev.last().unwrap();
+    assert_eq!(last, "result");
+    let iterations: Vec<&Value> = ev
+        .iter()
+        .filter(|e| e.0 == "iteration")
+        .map(|e| &e.1)
+        .collect();
+    assert_eq!(
+        iterations.len() as u64,
+        result["summary"]["iterations"].as_u64().unwrap()
+    );
+    for (k, it) in iterations.iter().enumerate() {
+        assert_eq!(it["iteration"], k + 1);
+        assert!(it["rms_text"].as_str().unwrap().ends_with("mm"));
+    }
+}
+
+/// Read one event stream's reply until its end, from a raw socket.
+fn stream_in_thread(
+    addr: SocketAddr,
+    token: String,
+    client: &str,
+    body: String,
+) -> std::thread::JoinHandle<Vec<(String, Value)>> {
+    let client = client.to_string();
+    std::thread::spawn(move || {
+        let head = format!(
+            "POST /api/design HTTP/1.1\r\nHost: {addr}\r\nX-Kinshape-Token: {token}\r\nX-Kinshape-Client: {client}\r\nAccept: text/event-stream"
+        );
+        events(&request(addr, &head, body.as_bytes()).body)
+    })
+}
+
+#[test]
+fn a_newer_design_from_the_same_client_cancels_the_running_one() {
+    let s = server(|_| {});
+    let first = stream_in_thread(s.addr(), s.token().into(), "tab1", long_recover(400));
+    std::thread::sleep(Duration::from_millis(400));
+    let second = post(&s, "/api/design", "\r\nX-Kinshape-Client: tab1", RECOVER);
+    assert_eq!(second.status, 200);
+    let ev = first.join().unwrap();
+    let (last, data) = ev.last().unwrap();
+    assert_eq!(last, "cancelled", "{data}");
+    assert!(ev.iter().filter(|e| e.0 == "iteration").count() < 400);
+}
+
+#[test]
+fn the_global_cap_refuses_a_solve_that_waits_too_long() {
+    let s = server(|c| {
+        c.max_solves = 1;
+        c.solve_wait = Duration::from_millis(200);
+    });
+    let first = stream_in_thread(s.addr(), s.token().into(), "tab1", long_recover(300));
+    std::thread::sleep(Duration::from_millis(400));
+    let other = post(&s, "/api/design", "\r\nX-Kinshape-Client: tab2", RECOVER);
+    assert_eq!(other.status, 503);
+    let sim = post(&s, "/api/simulate", "", RECOVER);
+    assert_eq!(sim.status, 503);
+    // Cancel the first (a newer edit of tab1, which then runs).
+    let newer = post(
+        &s,
+        "/api/design",
+        "\r\nX-Kinshape-Client: tab1",
+        &long_recover(1),
+    );
+    assert_eq!(newer.status, 200);
+    assert_eq!(first.join().unwrap().last().unwrap().0, "cancelled");
+}
+
+#[test]
+fn simulate_runs_the_problem_forward() {
+    let s = server(|_| {});
+    let r = post(&s, "/api/simulate", "", RECOVER);
+    assert_eq!(r.status, 200);
+    let v = r.json();
+    let t = v["trajectory"]["t"].as_array().unwrap();
+    assert!((t.last().unwrap().as_f64().unwrap() - 0.8).abs() < 1e-9);
+    assert!(v["summary"]["x_end"].as_f64().unwrap().abs() > 0.01);
+}
+
+#[test]
+fn exports_are_the_export_writers_bytes() {
+    let s = server(|_| {});
+    let v = post(&s, "/api/design", "", RECOVER).json();
+    let shape = v["shape"]["definition"].clone();
+    let export = |format: &str, extra: &str| {
+        let body = format!("{{\"shape\": {shape}, \"format\": \"{format}\"{extra}}}");
+        post(&s, "/api/export", "", &body)
+    };
+    let dxf = export("dxf", "");
+    assert_eq!(dxf.status, 200);
+    assert!(dxf
+        .header("Content-Disposition")
+        .unwrap()
+        .contains("kinshape.dxf"));
+    let drawing = dxf::Drawing::load(&mut std::io::Cursor::new(&dxf.body)).unwrap();
+    assert!(drawing.entities().count() >= 2);
+    let svg = export("svg", "");
+    assert_eq!(svg.status, 200);
+    roxmltree::Document::parse(std::str::from_utf8(&svg.body).unwrap()).unwrap();
+    let stl = export("stl", ", \"thickness\": 12");
+    assert_eq!(stl.status, 200);
+    let triangles = u32::from_le_bytes(stl.body[80..84].try_into().unwrap()) as usize;
+    assert_eq!(stl.body.len(), 84 + 50 * triangles);
+    let bad = export("dxf", ", \"kerf\": -1");
+    assert_eq!(bad.status, 400);
+    assert_eq!(bad.json()["field"], "kerf");
+    let unknown = export("pdf", "");
+    assert_eq!(unknown.status, 400);
+    assert_eq!(unknown.json()["field"], "format");
+}
+
+#[test]
+fn the_downloaded_problem_reproduces_the_page_shape_with_the_cli() {
+    let s = server(|_| {});
+    let first = post(&s, "/api/design", "", RECOVER).json();
+    // The page's next edit: the last solution as the start, a dragged target point.
+    let mut problem: Value = serde_json::from_str(RECOVER).unwrap();
+    problem["shape"] = first["shape"]["definition"].clone();
+    problem["design"]["initial"] = "shape".into();
+    let target = &first["targets"][0]["target"];
+    let mut value: Vec<f64> = target
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p[1].as_f64().unwrap())
+        .collect();
+    let t: Vec<f64> = target
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p[0].as_f64().unwrap())
+        .collect();
+    value[40] += 0.01;
+    problem["design"]["targets"] =
+        serde_json::json!([{"channel": "x", "samples": {"t": t, "value": value}}]);
+    let body = problem.to_string();
+    let page = post(&s, "/api/design", "", &body).json();
+    assert!(page["summary"]["rms_error"].is_number(), "{page}");
+    let dir = std::env::temp_dir().join(format!("kinshape-serve-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("problem.json"), &body).unwrap();
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_kinshape"))
+        .args(["design", "problem.json", "-o", "out", "--json"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    let cli: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("out/shape.json")).unwrap())
+            .unwrap();
+    assert_eq!(cli["definition"], page["shape"]["definition"]);
+    assert_eq!(cli["samples"], page["shape"]["samples"]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
