@@ -1,0 +1,585 @@
+// The designer page: pick a problem, edit it, watch it re-design.
+// Every edit sends the whole problem (problem file schema) to POST
+// /api/design, warm-started from the last solution (the shape is the last
+// solution's spline, "initial": "shape"), so the problem JSON downloaded is
+// exactly what produced the shape shown.
+
+import { el, clear, frame, line, path, handles } from "/plots.js";
+
+const TOKEN = new URLSearchParams(location.search).get("token") || "";
+const CLIENT = Array.from(crypto.getRandomValues(new Uint8Array(12)), (b) => b.toString(16).padStart(2, "0")).join("");
+const $ = (id) => document.getElementById(id);
+
+const BLANK = {
+  name: "blank closed wheel",
+  shape: { formula: "0.05", from: 0, to: 2 * Math.PI },
+  plate: { density: 1410.0, thickness: 0.01 },
+  setup: { kind: "ground", fv: 300.0, friction: { mu_s: 0.3, mu_k: 0.2, c_f: 5.0, treatment: "smooth", eps: 0.01 } },
+  model: "exact",
+  start: { theta: 4.7, omega: 0.0 },
+  duration: 0.5,
+  output_rate: 100,
+  integrator: { method: "rk4", dt: 0.001 },
+  design: {
+    knots: 12, periodic: true, initial: "shape",
+    targets: [{ channel: "x", formula: "0.4*t^2", times: { from: 0.02, to: 0.5, step: 0.02 } }],
+    constraints: { r_min: 0.02, r_max: 0.1, convex: true, samples: 256 },
+    solver: { rms_tolerance: 0.0005, max_iterations: 40 },
+  },
+};
+
+// Loads the page cannot send (the API reads no file): what replaces them.
+const PRESET_NOTES = {
+  "board_back_design.json": "The board wheel's Wii-board recording (a CSV file) is replaced by the paper's design load, a constant 800 N; drop the CSV on the load control to use the recording.",
+};
+
+const state = {
+  problems: {},
+  problem: null,      // the problem being edited
+  result: null,       // the last design's response
+  sentBody: null,     // the body that produced `result`
+  before: null,       // the outline before the last design
+  inflight: null,     // { controller, body, editTime }
+  pending: null,      // an edit waiting for the in-flight design (while dragging)
+  renders: 0,
+  latencies: [],      // edit → redrawn shape, ms (drops only)
+  solveTimes: [],     // server-side solve time, ms, beside them
+};
+window.kinshape = state;
+
+function headers(extra = {}) {
+  return { "Content-Type": "application/json", "X-Kinshape-Token": TOKEN, "X-Kinshape-Client": CLIENT, ...extra };
+}
+
+// ---- controls ------------------------------------------------------------
+
+const num = (v) => (v === "" || v === null ? null : Number(v));
+const mm = (m) => (m === undefined || m === null ? "" : +(m * 1000).toPrecision(6));
+
+function seriesTarget(t) {
+  return t.samples || t.formula || t.simulate || t.csv;
+}
+
+function firstSeries(problem) {
+  return problem.design.targets.findIndex(seriesTarget);
+}
+
+function fillControls(p) {
+  const c = p.design.constraints || {};
+  $("rig-kind").textContent = p.setup.kind;
+  $("model-kind").textContent = p.model || "exact";
+  $("fv").value = typeof p.setup.fv === "object" ? JSON.stringify(p.setup.fv) : p.setup.fv;
+  $("thickness").value = p.plate.thickness ? mm(p.plate.thickness) : "";
+  $("thickness").disabled = !p.plate.thickness;
+  $("theta0").value = p.start.theta;
+  $("duration").value = p.duration;
+  $("r_min").value = mm(c.r_min);
+  $("r_max").value = mm(c.r_max);
+  $("convex").checked = c.convex !== false;
+  $("tool").value = mm(c.min_curvature_radius);
+  $("max_mass").value = c.max_mass ?? "";
+  $("knots").value = p.design.knots;
+  $("max_iterations").value = (p.design.solver || {}).max_iterations ?? 60;
+  const k = firstSeries(p);
+  $("channel").value = k >= 0 ? p.design.targets[k].channel || "x" : "x";
+  $("target-formula").value = k >= 0 && p.design.targets[k].formula ? p.design.targets[k].formula : "";
+}
+
+function optional(obj, key, value) {
+  if (value === null || Number.isNaN(value)) delete obj[key];
+  else obj[key] = value;
+}
+
+function readControls() {
+  const p = state.problem;
+  const fv = $("fv").value.trim();
+  if (fv.startsWith("{")) {
+    try { p.setup.fv = JSON.parse(fv); } catch { p.setup.fv = fv; }
+  } else {
+    p.setup.fv = fv !== "" && Number.isFinite(Number(fv)) ? Number(fv) : fv;
+  }
+  if (p.plate.thickness) p.plate.thickness = num($("thickness").value) / 1000;
+  p.start.theta = num($("theta0").value);
+  p.duration = num($("duration").value);
+  const c = (p.design.constraints ||= {});
+  const m = (id) => (num($(id).value) === null ? null : num($(id).value) / 1000);
+  optional(c, "r_min", m("r_min"));
+  optional(c, "r_max", m("r_max"));
+  c.convex = $("convex").checked;
+  optional(c, "min_curvature_radius", m("tool"));
+  optional(c, "max_mass", num($("max_mass").value));
+  p.design.knots = num($("knots").value);
+  (p.design.solver ||= {}).max_iterations = num($("max_iterations").value);
+}
+
+// ---- errors --------------------------------------------------------------
+
+function clearErrors() {
+  $("error").textContent = "";
+  for (const o of document.querySelectorAll(".field-error")) o.textContent = "";
+  for (const c of document.querySelectorAll(".ctl.bad")) c.classList.remove("bad");
+}
+
+// The control whose field is the longest prefix of `field`.
+function controlFor(field) {
+  let best = null;
+  for (const c of document.querySelectorAll("[data-field]")) {
+    const f = c.dataset.field;
+    const prefix = field === f || field.startsWith(f + ".") || field.startsWith(f + "[");
+    if (prefix && (!best || f.length > best.dataset.field.length)) best = c;
+  }
+  return best;
+}
+
+function showError(body, status) {
+  const text = body && body.error ? body.error : `HTTP ${status}`;
+  const control = body && body.field ? controlFor(body.field) : null;
+  if (control) {
+    control.classList.add("bad");
+    const out = control.matches("output") ? control : control.querySelector(".field-error");
+    out.textContent = text;
+  } else {
+    $("error").textContent = text;
+  }
+  $("status").textContent = status === 400 ? "fix the input to re-design" : `refused (HTTP ${status})`;
+}
+
+// ---- designing -------------------------------------------------------------
+
+// The body of the next design: the problem as edited, started from the last solution.
+function warmBody() {
+  const p = structuredClone(state.problem);
+  if (state.result) {
+    p.shape = state.result.shape.definition;
+    p.design.initial = "shape";
+    const release = state.result.summary.release_angle;
+    if (release !== undefined) p.start.theta = release;
+  }
+  return JSON.stringify(p, null, 1);
+}
+
+function edit({ fromDrop = false, coalesce = false } = {}) {
+  const body = warmBody();
+  const editTime = performance.now();
+  if (coalesce && state.inflight) {
+    state.pending = { body, editTime, fromDrop };
+    return;
+  }
+  design(body, editTime, fromDrop);
+}
+
+async function design(body, editTime, fromDrop) {
+  if (state.inflight) state.inflight.controller.abort();
+  state.pending = null;
+  const req = { controller: new AbortController(), body, editTime, fromDrop };
+  state.inflight = req;
+  clearErrors();
+  $("status").textContent = "designing…";
+  try {
+    const r = await fetch("/api/design", {
+      method: "POST", body, signal: req.controller.signal,
+      headers: headers({ Accept: "text/event-stream" }),
+    });
+    if (!r.ok) {
+      showError(await r.json().catch(() => null), r.status);
+      return;
+    }
+    await readEvents(r, req);
+  } catch (e) {
+    if (e.name !== "AbortError") $("error").textContent = `the server did not answer: ${e.message}`;
+  } finally {
+    if (state.inflight === req) {
+      state.inflight = null;
+      if (state.pending) design(state.pending.body, state.pending.editTime, state.pending.fromDrop);
+    }
+  }
+}
+
+async function readEvents(response, req) {
+  const reader = response.body.getReader();
+  const decoder = new TextDecoder();
+  let buffer = "";
+  let max = 0;
+  for (;;) {
+    const { value, done } = await reader.read();
+    if (done) break;
+    buffer += decoder.decode(value, { stream: true });
+    let cut;
+    while ((cut = buffer.indexOf("\n\n")) >= 0) {
+      const block = buffer.slice(0, cut);
+      buffer = buffer.slice(cut + 2);
+      const event = (block.match(/^event: (.*)$/m) || [])[1];
+      const data = JSON.parse((block.match(/^data: (.*)$/m) || [])[1] || "null");
+      if (event === "start") max = data.max_iterations;
+      else if (event === "iteration") {
+        $("status").textContent = `iteration ${data.iteration}/${max}`;
+        $("rms").textContent = data.rms_text;
+      } else if (event === "result") finished(data, req);
+      else if (event === "error") showError(data.body, data.status);
+      else if (event === "cancelled") $("status").textContent = "superseded by a newer edit";
+    }
+  }
+}
+
+function finished(result, req) {
+  if (state.inflight !== req) return;
+  state.before = state.result ? state.result.shape : null;
+  state.result = result;
+  state.sentBody = req.body;
+  adoptTargets(result);
+  render(result);
+  if (req.fromDrop) {
+    state.latencies.push(performance.now() - req.editTime);
+    state.solveTimes.push(result.summary.wall_s * 1000);
+  }
+}
+
+// After a design, the series targets become samples (what a drag edits).
+function adoptTargets(result) {
+  const targets = state.problem.design.targets;
+  let k = 0;
+  targets.forEach((t, i) => {
+    if (!seriesTarget(t) || k >= result.targets.length) return;
+    const s = result.targets[k++];
+    targets[i] = { channel: s.channel, ...(t.weight !== undefined ? { weight: t.weight } : {}),
+      samples: { t: s.target.map((p) => p[0]), value: s.target.map((p) => p[1]) } };
+  });
+}
+
+// ---- drawing ---------------------------------------------------------------
+
+function render(result) {
+  const s = result.summary;
+  $("status").textContent = `${s.stop} after ${s.iterations} iterations, ${(s.wall_s * 1000).toFixed(0)} ms`;
+  $("rms").textContent = describeRms(s.rms_error, s.rms_unit);
+  $("summary-line").textContent = s.stop_reason;
+  for (const b of ["dl-dxf", "dl-svg", "dl-stl", "dl-problem"]) $(b).disabled = false;
+  drawTarget(result);
+  drawResidual(result);
+  drawOutline(result);
+  drawConstraints(s);
+  startRolling(result);
+  state.renders += 1;
+  $("outline").dataset.renders = state.renders;
+}
+
+function describeRms(v, unit) {
+  if (unit === "m") return `${(v * 1000).toFixed(3)} mm`;
+  if (unit === "m/s") return `${(v * 1000).toFixed(2)} mm/s`;
+  if (unit === "m/s²") return `${(v * 1000).toFixed(2)} mm/s²`;
+  if (unit === "rad") return `${(v * 1000).toFixed(2)} mrad`;
+  return `${v.toExponential(3)} ${unit}`;
+}
+
+// Control points: about nine evenly spaced samples of the edited target.
+function controlIndices(n) {
+  const k = Math.min(9, n);
+  return Array.from({ length: k }, (_, i) => Math.round((i * (n - 1)) / Math.max(1, k - 1)));
+}
+
+// Move control point `c` of `samples` to `value`, the neighbouring samples
+// following linearly up to the next control points.
+function dragged(values, controls, c, value) {
+  const out = values.slice();
+  const at = controls[c];
+  const delta = value - values[at];
+  const lo = c > 0 ? controls[c - 1] : at;
+  const hi = c < controls.length - 1 ? controls[c + 1] : at;
+  for (let i = lo; i <= hi; i++) {
+    const w = i === at ? 1 : i < at ? (i - lo) / (at - lo) : (hi - i) / (hi - at);
+    out[i] += delta * w;
+  }
+  return out;
+}
+
+function drawTarget(result) {
+  const svg = $("target-plot");
+  const k = firstSeries(state.problem);
+  const series = result.targets[0];
+  if (k < 0 || !series) { clear(svg); return; }
+  const target = state.problem.design.targets[k].samples;
+  $("target-label").textContent = series.label;
+  const pts = (values) => target.t.map((t, i) => [t, values[i]]);
+  const all = target.value.concat(series.achieved.map((p) => p[1]));
+  const f = frame(svg, target.t, all, "t (s)", series.label);
+  line(svg, series.achieved, f, "achieved");
+  const targetLine = line(svg, pts(target.value), f, "target");
+  const controls = controlIndices(target.t.length);
+  let moved = null;
+  handles(svg, controls.map((i) => [target.t[i], target.value[i]]), f,
+    (c, v) => {
+      moved = dragged(target.value, controls, c, v);
+      targetLine.setAttribute("d", path(pts(moved), f));
+      state.problem.design.targets[k].samples = { t: target.t, value: moved };
+      edit({ coalesce: true });
+    },
+    (c, v) => {
+      state.problem.design.targets[k].samples = { t: target.t, value: dragged(target.value, controls, c, v) };
+      edit({ fromDrop: true });
+    });
+}
+
+function drawResidual(result) {
+  const svg = $("residual-plot");
+  const series = result.targets[0];
+  if (!series) { clear(svg); return; }
+  const r = series.achieved.map((p, i) => [p[0], p[1] - series.target[i][1]]);
+  const f = frame(svg, r.map((p) => p[0]), r.map((p) => p[1]).concat([0]), "t (s)", `residual (${series.unit})`);
+  line(svg, r, f, "residual");
+}
+
+function polar(samples) {
+  return samples.map(([t, r]) => [r * 1000 * Math.cos(t), r * 1000 * Math.sin(t)]);
+}
+
+function drawOutline(result) {
+  const svg = $("outline");
+  clear(svg);
+  const now = polar(result.shape.samples);
+  const before = state.before ? polar(state.before.samples) : null;
+  const rmax = Math.max(...now.concat(before || []).map(([x, y]) => Math.hypot(x, y)));
+  const s = 180 / rmax;
+  const d = (pts, close) => pts.map(([x, y], i) => `${i ? "L" : "M"}${(200 + s * x).toFixed(2)},${(200 - s * y).toFixed(2)}`).join("") + (close ? "Z" : "");
+  const closed = result.shape.closed;
+  const edge = (pts) => (closed ? pts : [[0, 0], ...pts]);
+  if (before) el("path", { class: "outline-before", d: d(edge(before), true) }, svg);
+  el("path", { class: "outline-now", id: "outline-now", d: d(edge(now), true) }, svg);
+  const tau = 2 * Math.PI;
+  for (const w of result.summary.determined.swept) {
+    const [lo, hi] = [Math.min(w.from, w.to), Math.max(w.from, w.to)];
+    const inArc = (t) => {
+      if (!closed) return t >= lo && t <= hi;
+      const u = ((t - lo) % tau + tau) % tau;
+      return hi - lo >= tau || u <= hi - lo;
+    };
+    const pts = result.shape.samples.filter(([t]) => inArc(t));
+    if (pts.length > 1) el("path", { class: "swept", d: d(polar(pts), false) }, svg);
+  }
+  el("circle", { class: "axle", cx: 200, cy: 200, r: 3 }, svg);
+  const bar = [10, 20, 50, 100, 200].find((b) => b * s > 60) || 200;
+  el("line", { class: "scalebar", x1: 20, x2: 20 + bar * s, y1: 385, y2: 385 }, svg);
+  el("text", { x: 20, y: 378 }, svg).textContent = `${bar} mm`;
+  $("scale-note").textContent = `(R ${Math.min(...now.map(([x, y]) => Math.hypot(x, y))).toFixed(1)}–${Math.max(...now.map(([x, y]) => Math.hypot(x, y))).toFixed(1)} mm)`;
+}
+
+function drawConstraints(s) {
+  const body = $("constraints").querySelector("tbody");
+  body.textContent = "";
+  for (const c of s.constraints) {
+    const unit = c.unit === "1" ? "" : ` ${c.unit}`;
+    const upper = c.name === "r_max" || c.name === "max_mass";
+    const margin = upper ? c.limit - c.value : c.value - c.limit;
+    const row = body.insertRow();
+    const cells = [
+      `${c.quantity}${c.at_theta !== undefined ? ` (θ = ${c.at_theta.toFixed(2)} rad)` : ""}`,
+      `${fmt(c.value)}${unit}`, `${fmt(c.limit)}${unit}`, `${fmt(margin)}${unit}`,
+      c.ok ? (c.binding ? "met, binding" : "met") : "VIOLATED",
+    ];
+    cells.forEach((text, i) => {
+      const td = row.insertCell();
+      td.textContent = text;
+      if (i === 4) td.className = c.ok ? "ok" : "bad";
+    });
+  }
+}
+
+function fmt(v) {
+  return Number.isFinite(v) ? (+v.toPrecision(4)).toString() : String(v);
+}
+
+// ---- rolling -----------------------------------------------------------------
+
+let rollTimer = null;
+
+function interp(xs, ys, x) {
+  if (x <= xs[0]) return ys[0];
+  if (x >= xs[xs.length - 1]) return ys[ys.length - 1];
+  let lo = 0, hi = xs.length - 1;
+  while (hi - lo > 1) { const m = (lo + hi) >> 1; if (xs[m] <= x) lo = m; else hi = m; }
+  const w = (x - xs[lo]) / (xs[hi] - xs[lo]);
+  return ys[lo] + w * (ys[hi] - ys[lo]);
+}
+
+// The shape turned so that the contact at θ is its lowest point (the
+// outward normal there points down: rotation −π/2 − θ + ψ, tan ψ = R'/R),
+// its axle at the travel x.
+function startRolling(result) {
+  if (rollTimer) cancelAnimationFrame(rollTimer);
+  const svg = $("roll");
+  clear(svg);
+  const samples = result.shape.samples;
+  const th = samples.map((p) => p[0]);
+  const psi = samples.map((p, i) => {
+    const a = samples[Math.max(0, i - 1)], b = samples[Math.min(samples.length - 1, i + 1)];
+    return Math.atan2((b[1] - a[1]) / (b[0] - a[0]), p[1]);
+  });
+  const tr = result.trajectory;
+  if (!tr.t.length) return;
+  const rmax = Math.max(...samples.map((p) => p[1])) * 1000;
+  const travel = Math.max(...tr.x) - Math.min(...tr.x);
+  const s = Math.min(260 / (2 * rmax), 520 / (travel * 1000 + 2 * rmax));
+  const x0 = 280 + (s * 1000 * (Math.max(...tr.x) + Math.min(...tr.x))) / 2;
+  const groundY = 285;
+  el("line", { class: "ground", x1: 0, x2: 560, y1: groundY, y2: groundY }, svg);
+  const body = el("path", { class: "outline-now" }, svg);
+  const axle = el("circle", { class: "axle", r: 3 }, svg);
+  const pts = polar(samples.filter((_, i) => i % 4 === 0));
+  const closed = result.shape.closed;
+  const period = tr.t[tr.t.length - 1] + 0.6;
+  const t0 = performance.now();
+  const tick = () => {
+    const t = Math.min(((performance.now() - t0) / 1000) % period, tr.t[tr.t.length - 1]);
+    let theta = interp(tr.t, tr.theta, t);
+    if (closed) theta = ((theta - th[0]) % (2 * Math.PI) + 2 * Math.PI) % (2 * Math.PI) + th[0];
+    const rot = -Math.PI / 2 - theta + interp(th, psi, theta);
+    const [c, sn] = [Math.cos(rot), Math.sin(rot)];
+    const turned = (closed ? pts : [[0, 0], ...pts]).map(([x, y]) => [x * c - y * sn, x * sn + y * c]);
+    const low = Math.min(...turned.map((p) => p[1]));
+    const ax = x0 - s * 1000 * interp(tr.t, tr.x, t);
+    const ay = groundY + s * low;
+    body.setAttribute("d", turned.map(([x, y], i) => `${i ? "L" : "M"}${(ax + s * x).toFixed(1)},${(ay - s * y).toFixed(1)}`).join("") + "Z");
+    axle.setAttribute("cx", ax);
+    axle.setAttribute("cy", ay);
+    $("roll-time").textContent = `t = ${t.toFixed(2)} s`;
+    rollTimer = requestAnimationFrame(tick);
+  };
+  tick();
+}
+
+// ---- inputs: presets, controls, CSV drops, downloads --------------------------
+
+function preset(name) {
+  const p = structuredClone(name === "blank" ? BLANK : state.problems[name]);
+  if (name === "board_back_design.json") p.setup.fv = 800.0;
+  $("note").textContent = PRESET_NOTES[name] || "";
+  state.problem = p;
+  state.result = null;
+  state.before = null;
+  fillControls(p);
+  clearErrors();
+  edit({});
+}
+
+function onControl() {
+  readControls();
+  edit({ fromDrop: true });
+}
+
+function switchChannel() {
+  const k = firstSeries(state.problem);
+  if (k < 0 || !state.result) return;
+  const channel = $("channel").value;
+  const tr = state.result.trajectory;
+  const t = state.problem.design.targets[k].samples.t;
+  const value = t.map((ti) => interp(tr.t, tr[channel], ti));
+  state.problem.design.targets[k] = { channel, samples: { t, value } };
+  edit({ fromDrop: true });
+}
+
+function applyFormula() {
+  const k = firstSeries(state.problem);
+  const formula = $("target-formula").value.trim();
+  if (k < 0 || !formula) return;
+  const old = state.problem.design.targets[k];
+  const t = old.samples ? old.samples.t : null;
+  const times = t ? { from: t[0], to: t[t.length - 1], step: (t[t.length - 1] - t[0]) / Math.max(1, t.length - 1) } : old.times;
+  state.problem.design.targets[k] = { channel: $("channel").value, formula, times };
+  edit({ fromDrop: true });
+}
+
+// Two columns of a CSV with a header row: the first (or `t`) and `column` (or the second).
+function csvColumns(text, column) {
+  const rows = text.trim().split(/\r?\n/).map((l) => l.split(",").map((c) => c.trim()));
+  const head = rows.shift();
+  const ti = Math.max(0, head.indexOf("t"));
+  let vi = column ? head.indexOf(column) : -1;
+  if (vi < 0) vi = ti === 0 ? 1 : 0;
+  const t = [], v = [];
+  rows.forEach((r, i) => {
+    const [a, b] = [Number(r[ti]), Number(r[vi])];
+    if (!Number.isFinite(a) || !Number.isFinite(b)) throw new Error(`line ${i + 2}: expected numbers in columns ${head[ti]} and ${head[vi]}`);
+    t.push(a); v.push(b);
+  });
+  return { t, v, name: head[vi] };
+}
+
+// A recording as a formula: linear interpolation between its points, held
+// at the ends (the same as a CSV load), at most 64 points (resampled).
+function recordingFormula(t, v) {
+  let [ts, vs] = [t, v];
+  if (t.length > 64) {
+    ts = Array.from({ length: 64 }, (_, i) => t[0] + (i * (t[t.length - 1] - t[0])) / 63);
+    vs = ts.map((x) => interp(t, v, x));
+  }
+  const terms = [vs[0].toPrecision(6)];
+  for (let i = 0; i + 1 < ts.length; i++) {
+    const slope = (vs[i + 1] - vs[i]) / (ts[i + 1] - ts[i]);
+    if (slope !== 0) terms.push(`${slope.toPrecision(6)}*(min(max(t,${ts[i]}),${ts[i + 1]})-${ts[i]})`);
+  }
+  return { formula: terms.join("+").replace(/\+-/g, "-"), resampled: t.length > 64 };
+}
+
+function droppable(target, onText) {
+  target.addEventListener("dragover", (e) => { e.preventDefault(); target.classList.add("dropping"); });
+  target.addEventListener("dragleave", () => target.classList.remove("dropping"));
+  target.addEventListener("drop", async (e) => {
+    e.preventDefault();
+    target.classList.remove("dropping");
+    const file = e.dataTransfer.files[0];
+    if (!file) return;
+    try { onText(await file.text(), file.name); } catch (err) { $("error").textContent = `${file.name}: ${err.message}`; }
+  });
+}
+
+async function download(format) {
+  if (!state.result) return;
+  if (format === "problem") {
+    save(new Blob([state.sentBody], { type: "application/json" }), "problem.json");
+    return;
+  }
+  const thickness = state.problem.plate.thickness ? state.problem.plate.thickness * 1000 : 10;
+  const body = JSON.stringify({ shape: state.result.shape.definition, format, thickness, label: state.problem.name || "kinshape designer" });
+  const r = await fetch("/api/export", { method: "POST", body, headers: headers() });
+  if (!r.ok) { showError(await r.json().catch(() => null), r.status); return; }
+  save(await r.blob(), `kinshape.${format}`);
+}
+
+function save(blob, name) {
+  const a = document.createElement("a");
+  a.href = URL.createObjectURL(blob);
+  a.download = name;
+  document.body.appendChild(a);
+  a.click();
+  setTimeout(() => { URL.revokeObjectURL(a.href); a.remove(); }, 1000);
+}
+
+async function main() {
+  if (!TOKEN) {
+    $("error").textContent = "open the URL kinshape serve printed: it carries this launch's token";
+  }
+  state.problems = await (await fetch("/problems.json")).json();
+  $("preset").addEventListener("change", (e) => preset(e.target.value));
+  for (const id of ["fv", "thickness", "theta0", "duration", "r_min", "r_max", "convex", "tool", "max_mass", "knots", "max_iterations"]) {
+    $(id).addEventListener("change", onControl);
+  }
+  $("channel").addEventListener("change", switchChannel);
+  $("apply-formula").addEventListener("click", applyFormula);
+  for (const f of ["dxf", "svg", "stl", "problem"]) $(`dl-${f}`).addEventListener("click", () => download(f));
+  droppable($("target-plot"), (text) => {
+    const k = firstSeries(state.problem);
+    const { t, v } = csvColumns(text);
+    if (t.length > 5000) throw new Error(`expected at most 5000 rows, got ${t.length}`);
+    state.problem.design.targets[k >= 0 ? k : 0] = { channel: $("channel").value, samples: { t, value: v } };
+    edit({ fromDrop: true });
+  });
+  droppable($("fv").closest("label"), (text, name) => {
+    const { t, v, name: column } = csvColumns(text, "fv");
+    const { formula, resampled } = recordingFormula(t, v);
+    $("fv").value = formula;
+    $("note").textContent = `load: column ${column} of ${name} as a formula interpolating ${resampled ? "64 evenly resampled" : "all"} of its ${t.length} points`;
+    onControl();
+  });
+  preset($("preset").value);
+}
+
+main();
