@@ -10,26 +10,18 @@ const TOKEN = new URLSearchParams(location.search).get("token") || "";
 const CLIENT = Array.from(crypto.getRandomValues(new Uint8Array(12)), (b) => b.toString(16).padStart(2, "0")).join("");
 const $ = (id) => document.getElementById(id);
 
-const BLANK = {
-  name: "blank closed wheel",
-  shape: { formula: "0.05", from: 0, to: 2 * Math.PI },
-  plate: { density: 1410.0, thickness: 0.01 },
-  setup: { kind: "ground", fv: 300.0, friction: { mu_s: 0.3, mu_k: 0.2, c_f: 5.0, treatment: "smooth", eps: 0.01 } },
-  model: "exact",
-  start: { theta: 4.7, omega: 0.0 },
-  duration: 0.5,
-  output_rate: 100,
-  integrator: { method: "rk4", dt: 0.001 },
-  design: {
-    knots: 12, periodic: true, initial: "shape",
-    targets: [{ channel: "x", formula: "0.4*t^2", times: { from: 0.02, to: 0.5, step: 0.02 } }],
-    constraints: { r_min: 0.02, r_max: 0.1, convex: true, samples: 256 },
-    solver: { rms_tolerance: 0.0005, max_iterations: 40 },
-  },
-};
+// A blank start: a slightly eccentric closed wheel on recover_ks2's platform
+// rig (a circle has no torque to roll with), and a plain target, x = 0.4 t².
+function blank(problems) {
+  const p = structuredClone(problems["bench_recover_ks2.json"]);
+  p.name = "blank closed wheel";
+  p.design.targets = [{ channel: "x", formula: "0.4*t^2", times: { from: 0.02, to: 0.8, step: 0.02 } }];
+  return p;
+}
 
 // Loads the page cannot send (the API reads no file): what replaces them.
 const PRESET_NOTES = {
+  blank: "A blank start: recover_ks2's platform rig and start shape with the target x = 0.4 t²; edit the load, the constraints, the target.",
   "board_back_design.json": "The board wheel's Wii-board recording (a CSV file) is replaced by the paper's design load, a constant 800 N; drop the CSV on the load control to use the recording.",
 };
 
@@ -41,6 +33,7 @@ const state = {
   before: null,       // the outline before the last design
   inflight: null,     // { controller, body, editTime }
   pending: null,      // an edit waiting for the in-flight design (while dragging)
+  dragging: false,    // a target point is held
   renders: 0,
   latencies: [],      // edit → redrawn shape, ms (drops only)
   solveTimes: [],     // server-side solve time, ms, beside them
@@ -254,7 +247,8 @@ function render(result) {
   $("rms").textContent = describeRms(s.rms_error, s.rms_unit);
   $("summary-line").textContent = s.stop_reason;
   for (const b of ["dl-dxf", "dl-svg", "dl-stl", "dl-problem"]) $(b).disabled = false;
-  drawTarget(result);
+  // A drag in progress keeps its plot (redrawing it would drop the point held).
+  if (!state.dragging) drawTarget(result);
   drawResidual(result);
   drawOutline(result);
   drawConstraints(s);
@@ -305,15 +299,16 @@ function drawTarget(result) {
   line(svg, series.achieved, f, "achieved");
   const targetLine = line(svg, pts(target.value), f, "target");
   const controls = controlIndices(target.t.length);
-  let moved = null;
   handles(svg, controls.map((i) => [target.t[i], target.value[i]]), f,
     (c, v) => {
-      moved = dragged(target.value, controls, c, v);
+      state.dragging = true;
+      const moved = dragged(target.value, controls, c, v);
       targetLine.setAttribute("d", path(pts(moved), f));
       state.problem.design.targets[k].samples = { t: target.t, value: moved };
       edit({ coalesce: true });
     },
     (c, v) => {
+      state.dragging = false;
       state.problem.design.targets[k].samples = { t: target.t, value: dragged(target.value, controls, c, v) };
       edit({ fromDrop: true });
     });
@@ -449,7 +444,7 @@ function startRolling(result) {
 // ---- inputs: presets, controls, CSV drops, downloads --------------------------
 
 function preset(name) {
-  const p = structuredClone(name === "blank" ? BLANK : state.problems[name]);
+  const p = name === "blank" ? blank(state.problems) : structuredClone(state.problems[name]);
   if (name === "board_back_design.json") p.setup.fv = 800.0;
   $("note").textContent = PRESET_NOTES[name] || "";
   state.problem = p;

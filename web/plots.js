@@ -19,7 +19,8 @@ function ticks(lo, hi) {
   const step0 = Math.pow(10, Math.floor(Math.log10(span / 5)));
   const step = [1, 2, 5, 10].map((m) => m * step0).find((s) => span / s <= 6);
   const out = [];
-  for (let v = Math.ceil(lo / step) * step; v <= hi + 1e-12 * span; v += step) out.push(+v.toPrecision(12));
+  const decimals = Math.max(0, -Math.floor(Math.log10(step)));
+  for (let k = Math.ceil(lo / step); k * step <= hi + 1e-12 * span; k++) out.push(+(k * step).toFixed(decimals));
   return out;
 }
 
