@@ -272,6 +272,10 @@ fn bad_input_gets_400_with_the_field_path() {
     );
     let r = post(&s, "/api/design", "\r\nX-Kinshape-Client: a b", RECOVER);
     assert_eq!(r.status, 400);
+    let endless = long_recover(kinshape::serve::api::MAX_ITERATIONS + 1);
+    let r = post(&s, "/api/design", "", &endless);
+    assert_eq!(r.status, 400);
+    assert_eq!(r.json()["field"], "design.solver.max_iterations");
 }
 
 #[test]

@@ -49,7 +49,12 @@ pub(crate) fn run(args: ServeArgs) -> Result<()> {
         }
         config.max_solves = n;
     }
-    if !ip.is_loopback() {
+    if ip.is_unspecified() {
+        eprintln!(
+            "warning: listening on every address of this machine; it answers only requests \
+             naming it 127.0.0.1, localhost or [::1] (bind one address to be reached by it)"
+        );
+    } else if !ip.is_loopback() {
         eprintln!(
             "warning: listening on {ip}, not only this machine: anyone who can reach it and \
              has the URL's token can run designs here (the traffic is not encrypted)"

@@ -74,11 +74,25 @@ pub fn parse_problem(text: &str) -> Result<(Problem, Option<crate::spec::DesignS
     Problem::with_design(spec, Path::new(""), PROBLEM_ORIGIN)
 }
 
+/// Most solver iterations a design through the API may ask for: a solve
+/// holds one of the few slots, so its time is capped here (the command line
+/// takes any count).
+pub const MAX_ITERATIONS: usize = 1000;
+
 /// A problem body ready to solve: every input error is found here, before
 /// any solving (so the status can still be 400).
 pub fn prepare_design(text: &str) -> Result<Prepared> {
     let (problem, design) = parse_problem(text)?;
-    prepare(&problem, design, PROBLEM_ORIGIN)
+    let prepared = prepare(&problem, design, PROBLEM_ORIGIN)?;
+    let asked = prepared.spec.solver.max_iterations;
+    if asked > MAX_ITERATIONS {
+        return Err(Error::input(
+            PROBLEM_ORIGIN,
+            "design.solver.max_iterations",
+            format!("expected at most {MAX_ITERATIONS} iterations in the designer, got {asked}"),
+        ));
+    }
+    Ok(prepared)
 }
 
 /// One solver iteration as the progress stream sends it.

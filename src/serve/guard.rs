@@ -76,11 +76,6 @@ impl Guard {
         Guard { hosts, token }
     }
 
-    /// Also answer to `host` (`name:port`), e.g. a LAN address the server was bound to through 0.0.0.0.
-    pub fn allow_host(&mut self, host: String) {
-        self.hosts.push(host);
-    }
-
     /// The token.
     pub fn token(&self) -> &str {
         &self.token

@@ -23,7 +23,6 @@ pub struct Jobs {
     clients: Mutex<HashMap<String, Arc<Client>>>,
     slots: Mutex<usize>,
     freed: Condvar,
-    cap: usize,
 }
 
 /// Why a solve did not get to run.
@@ -70,18 +69,11 @@ impl Drop for Slot<'_> {
 impl Jobs {
     /// At most `cap` (≥ 1) solves at once.
     pub fn new(cap: usize) -> Jobs {
-        let cap = cap.max(1);
         Jobs {
             clients: Mutex::new(HashMap::new()),
-            slots: Mutex::new(cap),
+            slots: Mutex::new(cap.max(1)),
             freed: Condvar::new(),
-            cap,
         }
-    }
-
-    /// The global cap.
-    pub fn cap(&self) -> usize {
-        self.cap
     }
 
     /// A new design from `client`: every older one of it is superseded.

@@ -1,0 +1,11 @@
+#!/bin/bash
+# The designer's latency: edit → redrawn shape in Chromium (headless), p50
+# and p95 over 50 scripted drags of recover_ks2's target, with the server's
+# solve time beside it. A script rather than a criterion bench: the time
+# measured is the browser's. Needs /usr/bin/chromium and npm (playwright-core
+# is installed into target/browser-test on first use).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+target="${CARGO_TARGET_DIR:-target}"
+cargo build --release --bin kinshape
+node tests/browser/designer.mjs --bin "$target/release/kinshape" --bench "${1:-50}"
