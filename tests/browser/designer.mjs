@@ -39,7 +39,7 @@ function playwright() {
     if (!fs.existsSync(path.join(dir, "package.json"))) {
       fs.writeFileSync(path.join(dir, "package.json"), '{"name": "kinshape-browser-test", "private": true}\n');
     }
-    execFileSync("npm", ["install", "--no-audit", "--no-fund", "playwright-core@1"], { cwd: dir, stdio: "inherit" });
+    execFileSync("npm", ["install", "--no-audit", "--no-fund", "playwright-core@1.66.0"], { cwd: dir, stdio: "inherit" });
     return req("playwright-core");
   }
 }
