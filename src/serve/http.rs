@@ -224,8 +224,8 @@ fn export(body: &str) -> Reply {
     }
 }
 
-/// `POST /api/design`: validate (400 before any solving), wait for this
-/// client's older design to stop and for a slot, then solve; with
+/// `POST /api/design`: wait for this client's older design to stop and for
+/// a slot, validate (400 before any solving), then solve; with
 /// `Accept: text/event-stream` (or `?stream=1`) the iterations stream as
 /// server-sent events and the result is the last event.
 fn design(request: Request, state: &State, body: &str) {
@@ -233,14 +233,16 @@ fn design(request: Request, state: &State, body: &str) {
         Ok(c) => c,
         Err(reply) => return send(request, reply),
     };
-    let prepared = match api::prepare_design(body) {
-        Ok(p) => p,
-        Err(e) => return send(request, library_error(&e)),
-    };
     let ticket = state.jobs.ticket(&client);
     let _running = match state.jobs.run(&ticket, state.config.solve_wait) {
         Ok(r) => r,
         Err(why) => return send(request, refused(why)),
+    };
+    // Validation builds the design problem (and may simulate for a warm
+    // start), so it too runs in the slot; it ends before any event is sent.
+    let prepared = match api::prepare_design(body) {
+        Ok(p) => p,
+        Err(e) => return send(request, library_error(&e)),
     };
     let streamed = header_value(&request, "Accept")
         .is_some_and(|a| a.contains("text/event-stream"))
