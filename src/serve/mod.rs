@@ -85,9 +85,9 @@ pub struct Server {
 impl Server {
     /// Bind and start answering (on a thread of its own).
     pub fn start(config: Config) -> Result<Server> {
-        let http = tiny_http::Server::http(config.addr).map_err(|e| Error::Io {
+        let http = listen(config.addr).map_err(|message| Error::Io {
             path: config.addr.to_string(),
-            message: format!("could not listen: {e}"),
+            message: format!("could not listen: {message}"),
         })?;
         let addr = http
             .server_addr()
@@ -151,6 +151,18 @@ impl Drop for Server {
             let _ = accept.join();
         }
     }
+}
+
+/// A listener whose connections send at once: tiny_http writes through a
+/// 1 KiB buffer, and with Nagle's algorithm each piece after the first of a
+/// response (or each event of a stream) would wait for the client's delayed
+/// ACK, ~40 ms. Accepted sockets inherit TCP_NODELAY from the listener.
+fn listen(addr: SocketAddr) -> std::result::Result<tiny_http::Server, String> {
+    let listener = std::net::TcpListener::bind(addr).map_err(|e| e.to_string())?;
+    socket2::SockRef::from(&listener)
+        .set_tcp_nodelay(true)
+        .map_err(|e| e.to_string())?;
+    tiny_http::Server::from_listener(listener, None).map_err(|e| e.to_string())
 }
 
 /// Hand each request to a thread of its own, at most [`MAX_HANDLERS`] at once.
