@@ -27,6 +27,7 @@ const option = (name, fallback) => {
 };
 const bin = path.resolve(option("--bin", path.join(process.env.CARGO_TARGET_DIR || path.join(root, "target"), "debug/kinshape")));
 const bench = Number(option("--bench", 0));
+const dragPx = Number(option("--drag", 12));
 const chromium_path = process.env.CHROMIUM || "/usr/bin/chromium";
 
 function playwright() {
@@ -200,12 +201,13 @@ async function latency(page, url, count) {
   await page.waitForFunction(() => window.kinshape.result && window.kinshape.result.summary.name.includes("recover_ks2"), null, { timeout: 120000 });
   await page.evaluate(() => { window.kinshape.latencies = []; window.kinshape.solveTimes = []; });
   for (let i = 0; i < count; i++) {
-    await drag(page, 1 + (i % 7), i % 2 ? 12 : -12);
+    await drag(page, 1 + (i % 7), i % 2 ? dragPx : -dragPx);
     await page.waitForFunction((k) => window.kinshape.latencies.length > k, i, { timeout: 60000 });
   }
   const { latencies, solveTimes } = await page.evaluate(() => window.kinshape);
   const f = (v) => v.toFixed(1);
-  console.log(`designer latency over ${count} drags on recover_ks2 (16 knots, 96 target samples):`);
+  const its = await page.evaluate(() => window.kinshape.result.summary.iterations);
+  console.log(`designer latency over ${count} drags of ${dragPx} px on recover_ks2 (16 knots, 96 target samples; last edit ${its} iterations):`);
   console.log(`  edit → redrawn shape  p50 ${f(quantile(latencies, 0.5))} ms  p95 ${f(quantile(latencies, 0.95))} ms  max ${f(Math.max(...latencies))} ms`);
   console.log(`  server solve          p50 ${f(quantile(solveTimes, 0.5))} ms  p95 ${f(quantile(solveTimes, 0.95))} ms`);
 }
