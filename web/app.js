@@ -300,8 +300,8 @@ function drawTarget(result) {
   const targetLine = line(svg, pts(target.value), f, "target");
   const controls = controlIndices(target.t.length);
   handles(svg, controls.map((i) => [target.t[i], target.value[i]]), f,
+    () => { state.dragging = true; },
     (c, v) => {
-      state.dragging = true;
       const moved = dragged(target.value, controls, c, v);
       targetLine.setAttribute("d", path(pts(moved), f));
       state.problem.design.targets[k].samples = { t: target.t, value: moved };

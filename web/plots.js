@@ -66,15 +66,16 @@ export function line(svg, points, f, cls) {
   return el("path", { d: path(points, f), class: cls }, svg);
 }
 
-// Points that can be dragged up and down; onMove(i, value) while dragging,
-// onDrop(i, value) on release.
-export function handles(svg, points, f, onMove, onDrop) {
+// Points that can be dragged up and down; onStart(i) when one is taken,
+// onMove(i, value) while dragging, onDrop(i, value) on release.
+export function handles(svg, points, f, onStart, onMove, onDrop) {
   points.forEach((p, i) => {
     const c = el("circle", { class: "handle", cx: f.sx(p[0]), cy: f.sy(p[1]), r: 7, "data-index": i }, svg);
     c.addEventListener("pointerdown", (ev) => {
       ev.preventDefault();
       c.setPointerCapture(ev.pointerId);
       c.classList.add("dragging");
+      onStart(i);
       const ctm = () => svg.getScreenCTM().inverse();
       const valueAt = (e) => {
         const pt = svg.createSVGPoint();
