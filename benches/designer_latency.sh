@@ -8,4 +8,4 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 target="${CARGO_TARGET_DIR:-target}"
 cargo build --release --bin kinshape
-node tests/browser/designer.mjs --bin "$target/release/kinshape" --bench "${1:-50}"
+node tests/browser/designer.mjs --bin "$target/release/kinshape" --bench "${1:-50}" "${@:2}"

@@ -202,7 +202,10 @@ async function latency(page, url, count) {
   await page.evaluate(() => { window.kinshape.latencies = []; window.kinshape.solveTimes = []; });
   for (let i = 0; i < count; i++) {
     await drag(page, 1 + (i % 7), i % 2 ? dragPx : -dragPx);
-    await page.waitForFunction((k) => window.kinshape.latencies.length > k, i, { timeout: 60000 });
+    await page.waitForFunction((k) => window.kinshape.latencies.length > k, i, { timeout: 60000 }).catch(async (e) => {
+      const seen = await page.evaluate(() => [document.getElementById("status").textContent, document.getElementById("error").textContent]);
+      throw new Error(`drag ${i}: no redraw (status '${seen[0]}', error '${seen[1]}'): ${e.message}`);
+    });
   }
   const { latencies, solveTimes } = await page.evaluate(() => window.kinshape);
   const f = (v) => v.toFixed(1);
