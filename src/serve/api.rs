@@ -282,6 +282,7 @@ pub fn export(text: &str) -> Result<(Format, Vec<u8>)> {
             .label
             .clone()
             .unwrap_or_else(|| "kinshape designer".into()),
+        ..ExportSettings::default()
     };
     let paths = request.format.paths();
     let (mut output, _) =
