@@ -254,7 +254,7 @@ fn constraints_are_reported_in_physical_units_with_their_limits() {
     let out = solve(&problem);
     let c = &out.summary.constraints;
     let r_min = c.iter().find(|c| c.name == "r_min").unwrap();
-    assert_eq!(r_min.unit, "mm");
+    assert_eq!(r_min.unit.as_str(), "mm");
     assert!((r_min.limit - 20.0).abs() < 1e-9, "r_min 0.02 m is 20 mm");
     // The raw margin is ln(R/r_min): the value in mm must agree with it.
     assert!((r_min.value / r_min.limit - r_min.worst.exp()).abs() < 1e-9);
@@ -265,6 +265,9 @@ fn constraints_are_reported_in_physical_units_with_their_limits() {
     );
     for c in c {
         assert!(c.value.is_finite() && c.limit.is_finite(), "{c:?}");
-        assert!(!c.unit.is_empty() && !c.quantity.is_empty(), "{c:?}");
+        assert!(
+            !c.unit.as_str().is_empty() && !c.quantity.is_empty(),
+            "{c:?}"
+        );
     }
 }

@@ -89,7 +89,7 @@ pub(crate) fn run(args: DesignArgs) -> Result<()> {
         if !quiet {
             let line = format!(
                 "iter {:>3}  objective {:.4e}  RMS error {}  step {:.3e}  damping {:.2e}  violation {:.2e}{}{}{}",
-                it.iteration, it.objective, describe_error(it.rms, unit), it.step, it.damping, it.violation,
+                it.iteration, it.objective, describe_error(it.rms, &unit), it.step, it.damping, it.violation,
                 if it.accelerated { "  accelerated" } else { "" },
                 if it.qp { "  QP" } else { "" },
                 if it.accepted { "" } else { "  (no step accepted)" }

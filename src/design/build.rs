@@ -2,6 +2,7 @@
 
 use std::sync::Arc;
 
+use super::kinds::ConstraintKind;
 use super::problem::{DesignProblem, Scenario, Target, TargetKind};
 use crate::error::{field_error, Error, Result};
 use crate::expr::Expr;
@@ -150,6 +151,7 @@ pub fn build_design(
         duration,
         constraint_angles: constraint_angles.clone(),
         constraints: spec.constraints.clone(),
+        constraint_kinds: ConstraintKind::inequalities(&spec.constraints),
         release_angle: spec.release_angle,
         quadrature: PlateQuadrature::new(n, points),
         dynamic,

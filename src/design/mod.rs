@@ -3,6 +3,7 @@
 
 pub mod build;
 pub mod determined;
+pub mod kinds;
 pub mod problem;
 pub mod report;
 pub mod staging;
@@ -11,6 +12,7 @@ pub mod warm_start;
 pub use crate::spec::DesignSpec;
 pub use build::build_design;
 pub use determined::Determined;
+pub use kinds::{ConstraintKind, ConstraintUnit, ErrorUnit};
 pub use problem::{DesignProblem, Scenario, Target, TargetKind};
 
 use std::time::Instant;
@@ -49,16 +51,15 @@ pub struct ConstraintReport {
     /// Its limit, in `unit`.
     pub limit: f64,
     /// The unit of `value` and `limit` (mm, kg, or 1 for a ratio).
-    pub unit: String,
+    pub unit: ConstraintUnit,
 }
 
 impl ConstraintReport {
     /// "smallest radius 35.0 mm (limit 20.0 mm) at θ = 0.00 rad".
     pub fn describe(&self) -> String {
-        let unit = if self.unit == "1" {
-            String::new()
-        } else {
-            format!(" {}", self.unit)
+        let unit = match self.unit {
+            ConstraintUnit::Ratio => String::new(),
+            u => format!(" {}", u.as_str()),
         };
         format!(
             "{} {}{unit} (limit {}{unit}){}",
@@ -111,7 +112,7 @@ pub struct DesignSummary {
     /// unit ("m", "m/s", "rad", …) when every target is one channel at weight
     /// 1; otherwise "weighted" (each residual is its channel's SI unit times
     /// its target's weight).
-    pub rms_unit: String,
+    pub rms_unit: ErrorUnit,
     /// ½‖r‖² at the problem's own shape.
     pub objective_initial: f64,
     /// ½‖r‖² at the warm start from the KS equation, if one was made.
@@ -218,7 +219,10 @@ fn solve_staged(
     };
     let first = optim::solve(&stage, p0, &first_settings, Offset(&mut observer, 0));
     let second_settings = Settings {
-        max_iterations: settings.max_iterations.saturating_sub(first.iterations).max(1),
+        max_iterations: settings
+            .max_iterations
+            .saturating_sub(first.iterations)
+            .max(1),
         ..*settings
     };
     // The posed problem goes on from the integrated stage's answer, unless
@@ -374,54 +378,25 @@ impl DesignProblem {
         }
     }
 
-    /// (quantity, value, limit, unit) of a constraint group at angle θ of
-    /// the designed shape: what the raw margin means physically.
-    fn physical(
-        &self,
-        name: &str,
-        shape: &LogSpline<f64>,
-        theta: Option<f64>,
-    ) -> (String, f64, f64, String) {
-        let c = &self.constraints;
+    /// A constraint's physical value at angle θ of the designed shape (in
+    /// [`ConstraintKind::unit`]): what its raw margin means. Groups over
+    /// angles always have θ; the plate mass has none.
+    fn physical(&self, kind: ConstraintKind, shape: &LogSpline<f64>, theta: Option<f64>) -> f64 {
         let at = theta.map(|t| crate::shape::Shape::<f64>::radius(shape, t));
-        let r_mm = at.map_or(f64::NAN, |r| r.r * 1e3);
-        match name {
-            "r_min" => (
-                "smallest radius".into(),
-                r_mm,
-                c.r_min.unwrap_or(0.0) * 1e3,
-                "mm".into(),
-            ),
-            "r_max" => (
-                "largest radius".into(),
-                r_mm,
-                c.r_max.unwrap_or(0.0) * 1e3,
-                "mm".into(),
-            ),
-            "convex" => (
-                "convexity (R² + 2R'² − R R'')/R²".into(),
-                at.map_or(f64::NAN, |r| {
-                    crate::geometry::convexity_numerator(&r) / (r.r * r.r)
-                }),
-                c.convexity_margin,
-                "1".into(),
-            ),
-            "min_curvature_radius" => (
-                "radius of curvature where tightest".into(),
-                at.map_or(f64::NAN, |r| {
-                    let w = r.r * r.r + r.dr * r.dr;
-                    w * w.sqrt() / crate::geometry::convexity_numerator(&r) * 1e3
-                }),
-                c.min_curvature_radius.unwrap_or(0.0) * 1e3,
-                "mm".into(),
-            ),
-            "max_mass" => (
-                "plate mass".into(),
-                crate::plate::properties::<f64>(shape, &self.problem.plate, &self.quadrature).mass,
-                c.max_mass.unwrap_or(0.0),
-                "kg".into(),
-            ),
-            _ => (name.into(), f64::NAN, f64::NAN, "1".into()),
+        match kind {
+            ConstraintKind::RMin(_)
+            | ConstraintKind::RMax(_)
+            | ConstraintKind::FixedRadius { .. } => at.map_or(f64::NAN, |r| r.r * 1e3),
+            ConstraintKind::Convex(_) => at.map_or(f64::NAN, |r| {
+                crate::geometry::convexity_numerator(&r) / (r.r * r.r)
+            }),
+            ConstraintKind::MinCurvatureRadius(_) => at.map_or(f64::NAN, |r| {
+                let w = r.r * r.r + r.dr * r.dr;
+                w * w.sqrt() / crate::geometry::convexity_numerator(&r) * 1e3
+            }),
+            ConstraintKind::MaxMass(_) => {
+                crate::plate::properties::<f64>(shape, &self.problem.plate, &self.quadrature).mass
+            }
         }
     }
 
@@ -431,8 +406,9 @@ impl DesignProblem {
         let mut out: Vec<ConstraintReport> = c
             .groups
             .iter()
-            .map(|group| {
-                let (start, len, name) = (&group.start, &group.len, &group.name);
+            .zip(&self.constraint_kinds)
+            .map(|(group, &kind)| {
+                let (start, len) = (&group.start, &group.len);
                 let (k, worst) = c.ineq[*start..start + len].iter().enumerate().fold(
                     (0, f64::MAX),
                     |acc, (k, v)| if *v < acc.1 { (k, *v) } else { acc },
@@ -443,35 +419,34 @@ impl DesignProblem {
                     .binding
                     .iter()
                     .any(|b| *b >= *start && *b < start + len);
-                let (quantity, value, limit, unit) = self.physical(name, &shape, angle);
                 ConstraintReport {
-                    name: name.clone(),
+                    name: group.name.clone(),
                     worst,
                     at_theta: angle,
                     ok: worst >= -1e-9,
                     binding,
-                    quantity,
-                    value,
-                    limit,
-                    unit,
+                    quantity: kind.quantity().into(),
+                    value: self.physical(kind, &shape, angle),
+                    limit: kind.limit(),
+                    unit: kind.unit(),
                 }
             })
             .collect();
-        for (i, h) in c.eq.iter().enumerate() {
-            let fixed = self.constraints.fixed_radii.get(i);
-            let at_theta = fixed.map(|f| f.theta);
+        let fixed = ConstraintKind::equalities(&self.constraints);
+        for (i, (h, &kind)) in c.eq.iter().zip(&fixed).enumerate() {
+            let ConstraintKind::FixedRadius { theta, .. } = kind else {
+                continue;
+            };
             out.push(ConstraintReport {
-                name: format!("fixed_radius[{i}]"),
+                name: format!("{}[{i}]", kind.name()),
                 worst: -h.abs(),
-                at_theta,
+                at_theta: Some(theta),
                 ok: h.abs() <= 1e-9,
                 binding: true,
-                quantity: "fixed radius".into(),
-                value: at_theta.map_or(f64::NAN, |t| {
-                    crate::shape::Shape::<f64>::radius(&shape, t).r * 1e3
-                }),
-                limit: fixed.map_or(f64::NAN, |f| f.r * 1e3),
-                unit: "mm".into(),
+                quantity: kind.quantity().into(),
+                value: self.physical(kind, &shape, Some(theta)),
+                limit: kind.limit(),
+                unit: kind.unit(),
             });
         }
         out
@@ -623,7 +598,7 @@ pub fn run_design(
         stop: result.stop.tag().to_string(),
         rms_error,
         rms_tolerance: settings.rms_tolerance,
-        rms_unit: design.error_unit().to_string(),
+        rms_unit: design.error_unit(),
         objective_initial: objectives.0.unwrap_or(result.objective_initial),
         objective_warm_start: objectives.1,
         objective_start: result.objective_initial,
@@ -671,9 +646,9 @@ fn describe_stop(
     constraints: &[ConstraintReport],
     rms: f64,
     tolerance: f64,
-    unit: &str,
+    unit: ErrorUnit,
 ) -> String {
-    let (rms_text, tol_text) = (describe_error(rms, unit), describe_error(tolerance, unit));
+    let (rms_text, tol_text) = (unit.describe(rms), unit.describe(tolerance));
     let binding: Vec<String> = constraints
         .iter()
         .filter(|c| c.binding)
@@ -701,13 +676,6 @@ fn describe_stop(
 
 /// An RMS target error as a person reads it: mm for travel, degrees beside
 /// radians, the SI unit otherwise; `unit` is [`DesignSummary::rms_unit`].
-pub fn describe_error(value: f64, unit: &str) -> String {
-    match unit {
-        "m" => format!("{:.3} mm", value * 1000.0),
-        "m/s" => format!("{:.2} mm/s", value * 1000.0),
-        "m/s²" => format!("{:.2} mm/s²", value * 1000.0),
-        "rad" => format!("{:.2} mrad ({:.3}°)", value * 1000.0, value.to_degrees()),
-        "rad/s" | "rad/s²" | "Fr/Fv" => format!("{value:.4e} {unit}"),
-        _ => format!("{value:.4e} (weighted: each target in its SI unit times its weight)"),
-    }
+pub fn describe_error(value: f64, unit: &ErrorUnit) -> String {
+    unit.describe(value)
 }

@@ -11,6 +11,7 @@ use nalgebra::{DMatrix, DVector};
 use num_dual::DualSVec64;
 use rayon::prelude::*;
 
+use super::kinds::{ConstraintKind, ErrorUnit};
 use crate::model::{self, ModelKind, ModelParts, Setup};
 use crate::numeric::spline::{SampledBasis, SplineBasis};
 use crate::optim::{Constraints, Group, LeastSquares, Settings};
@@ -96,6 +97,10 @@ pub struct DesignProblem {
     pub constraint_angles: Vec<f64>,
     /// The constraints as written (validated).
     pub constraints: ConstraintSpec,
+    /// The inequality groups, in the order of the solver's
+    /// [`Group`]s: what each group bounds is read from here, never from
+    /// the group's display name.
+    pub constraint_kinds: Vec<ConstraintKind>,
     /// Whether the release angle is a design variable (the last parameter).
     pub release_angle: bool,
     /// Gauss–Legendre points per knot interval for the plate's mass properties.
@@ -118,24 +123,24 @@ pub struct DesignProblem {
 impl DesignProblem {
     /// The unit the RMS target error is in: one channel's SI unit when every
     /// target is that channel at weight 1 (load cases' weights average it),
-    /// "Fr/Fv" for static force targets, otherwise "weighted".
-    pub fn error_unit(&self) -> &'static str {
+    /// Fr/Fv for static force targets, otherwise [`ErrorUnit::Weighted`].
+    pub fn error_unit(&self) -> ErrorUnit {
         let mut units = self.targets.iter().map(|t| {
             let unit = match &t.kind {
                 TargetKind::Series { channel, .. } | TargetKind::Final { channel, .. } => {
-                    channel.unit()
+                    ErrorUnit::of(*channel)
                 }
-                TargetKind::Force { .. } => "Fr/Fv",
+                TargetKind::Force { .. } => ErrorUnit::ForceRatio,
             };
             (t.weight == 1.0).then_some(unit)
         });
         let Some(Some(first)) = units.next() else {
-            return "weighted";
+            return ErrorUnit::Weighted;
         };
         if units.all(|u| u == Some(first)) {
             first
         } else {
-            "weighted"
+            ErrorUnit::Weighted
         }
     }
 
@@ -329,9 +334,9 @@ impl DesignProblem {
         let mut groups = Vec::new();
         // One block: its values and, per row, the coefficients on
         // (value, d1, d2) rows of the sampled basis.
-        let mut block = |name: &str, f: &dyn Fn(usize) -> (f64, [f64; 3])| {
+        let mut block = |kind: ConstraintKind, f: &dyn Fn(usize) -> (f64, [f64; 3])| {
             groups.push(Group {
-                name: name.to_string(),
+                name: kind.name().to_string(),
                 start: ineq.len(),
                 len: s0.len(),
             });
@@ -349,46 +354,49 @@ impl DesignProblem {
                 }
             }
         };
-        if let Some(r_min) = c.r_min {
-            block("r_min", &|i| (s0[i] - r_min.ln(), [1.0, 0.0, 0.0]));
-        }
-        if let Some(r_max) = c.r_max {
-            block("r_max", &|i| (-s0[i] + r_max.ln(), [-1.0, 0.0, 0.0]));
-        }
-        // (R² + 2R'² − R R'')/R² = 1 + S'² − S''.
-        if c.convex {
-            let margin = c.convexity_margin;
-            block("convex", &|i| {
-                (
-                    s1[i] * s1[i] + 1.0 - s2[i] - margin,
-                    [0.0, 2.0 * s1[i], -1.0],
-                )
-            });
-        }
-        if let Some(tool) = c.min_curvature_radius {
-            // ρ ≥ tool ⟺ (1 + S'²)^{3/2} − (tool/R)(1 + S'² − S'') ≥ 0.
-            block("min_curvature_radius", &|i| {
-                let w = 1.0 + s1[i] * s1[i];
-                let over_r = tool * (-s0[i]).exp();
-                let bend = w - s2[i];
-                let dw = 2.0 * s1[i];
-                (
-                    w * w.sqrt() - bend * over_r,
-                    [bend * over_r, 1.5 * w.sqrt() * dw - dw * over_r, over_r],
-                )
-            });
+        let mut max_mass = None;
+        for &kind in &self.constraint_kinds {
+            match kind {
+                ConstraintKind::RMin(r_min) => {
+                    block(kind, &|i| (s0[i] - r_min.ln(), [1.0, 0.0, 0.0]));
+                }
+                ConstraintKind::RMax(r_max) => {
+                    block(kind, &|i| (-s0[i] + r_max.ln(), [-1.0, 0.0, 0.0]));
+                }
+                // (R² + 2R'² − R R'')/R² = 1 + S'² − S''.
+                ConstraintKind::Convex(margin) => block(kind, &|i| {
+                    (
+                        s1[i] * s1[i] + 1.0 - s2[i] - margin,
+                        [0.0, 2.0 * s1[i], -1.0],
+                    )
+                }),
+                // ρ ≥ tool ⟺ (1 + S'²)^{3/2} − (tool/R)(1 + S'² − S'') ≥ 0.
+                ConstraintKind::MinCurvatureRadius(tool) => block(kind, &|i| {
+                    let w = 1.0 + s1[i] * s1[i];
+                    let over_r = tool * (-s0[i]).exp();
+                    let bend = w - s2[i];
+                    let dw = 2.0 * s1[i];
+                    (
+                        w * w.sqrt() - bend * over_r,
+                        [bend * over_r, 1.5 * w.sqrt() * dw - dw * over_r, over_r],
+                    )
+                }),
+                // The one group not over angles: it goes after the matrix.
+                ConstraintKind::MaxMass(m) => max_mass = Some((kind, m)),
+                ConstraintKind::FixedRadius { .. } => {}
+            }
         }
         let mut ineq_jac = if jacobian {
             DMatrix::from_row_slice(ineq.len(), n, &rows)
         } else {
             DMatrix::zeros(0, n)
         };
-        if let Some(max_mass) = c.max_mass {
+        if let Some((kind, max_mass)) = max_mass {
             let mass = |q: &[Dual]| {
                 vec![(-self.plate_properties(&self.shape(q)).mass + max_mass) / max_mass]
             };
             groups.push(Group {
-                name: "max_mass".to_string(),
+                name: kind.name().to_string(),
                 start: ineq.len(),
                 len: 1,
             });
