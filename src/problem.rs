@@ -150,6 +150,11 @@ pub struct Problem {
     pub base: PathBuf,
     /// The file (or argument) it came from, for messages.
     pub origin: String,
+    /// The rule for the plate's mass properties: the default's 512 panels
+    /// × 8 points for a simulation, a design's own (knots ×
+    /// `quadrature_points`) once designed, so every mass printed for one
+    /// problem is the same number.
+    pub quadrature: crate::plate::PlateQuadrature,
 }
 
 impl Problem {
@@ -163,11 +168,7 @@ impl Problem {
         Box<dyn crate::model::Model<f64> + 'a>,
         crate::plate::MassProperties<f64>,
     ) {
-        let plate = crate::plate::properties::<f64>(
-            shape,
-            &self.plate,
-            &crate::plate::PlateQuadrature::default(),
-        );
+        let plate = crate::plate::properties::<f64>(shape, &self.plate, &self.quadrature);
         let parts = crate::model::ModelParts {
             shape,
             plate,
@@ -259,6 +260,7 @@ impl Problem {
             stop_on_reversal: spec.stop_on_reversal,
             base: base.to_path_buf(),
             origin: origin.to_string(),
+            quadrature: crate::plate::PlateQuadrature::default(),
         })
     }
 }

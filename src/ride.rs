@@ -312,6 +312,7 @@ fn engage(spec: &RideSpec, wheel: &Wheel, t0: f64, v0: f64, until: f64) -> Resul
         stop_on_reversal: false,
         base: std::path::PathBuf::from("."),
         origin: format!("wheel {}", wheel.name),
+        quadrature: Default::default(),
     };
     Ok(run_problem(&problem, None)?.rows)
 }

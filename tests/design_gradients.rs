@@ -129,3 +129,36 @@ fn every_constraint_row_matches_finite_differences() {
     let r = kinshape::shape::Shape::<f64>::radius(&shape, 4.0).r;
     assert!((c.eq[1] - (r.ln() - 0.2f64.ln())).abs() < 1e-12);
 }
+
+/// One plate mass: the max_mass margin's, the design's plate properties and
+/// the designed problem's model (what trajectory and report print) are one
+/// quadrature's number; each solver group has its constraint kind.
+#[test]
+fn every_mass_of_a_design_is_one_number() {
+    let (problem, design) = read_problem_and_design(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/bench_recover_ks2.json"),
+    )
+    .unwrap();
+    let mut spec = design.unwrap();
+    let max_mass = 0.5;
+    spec.constraints.max_mass = Some(max_mass);
+    let (design, p0) = build_design(&problem, &spec, "bench").unwrap();
+    let p: Vec<f64> = p0.iter().map(|v| v + 0.05).collect();
+    let c = design.constraint_values(&p);
+    assert_eq!(c.groups.len(), design.constraint_kinds.len());
+    for (g, k) in c.groups.iter().zip(&design.constraint_kinds) {
+        assert_eq!(g.name, k.name());
+    }
+    let group = c.groups.iter().find(|g| g.name == "max_mass").unwrap();
+    let margin_mass = max_mass * (1.0 - c.ineq[group.start]);
+    let shape = design.shape(&p);
+    let mass = design.plate_properties(&shape).mass;
+    let (_, plate) = design.problem.model_for(&shape, design.problem.model);
+    assert!(
+        (margin_mass - mass).abs() < 1e-12,
+        "{margin_mass} vs {mass}"
+    );
+    assert_eq!(plate.mass, mass);
+    // Moved shape, heavier plate: the check can fail.
+    assert!(mass > 0.0 && mass.is_finite());
+}

@@ -11,9 +11,12 @@ use crate::numeric::spline::{SampledBasis, SplineBasis};
 use crate::optim::Settings;
 use crate::plate::PlateQuadrature;
 use crate::problem::Problem;
+use crate::shape::ShapeSpec;
 use crate::shape::{load_shape, Shape};
 use crate::simulate::{initial_state, simulate_at, Dynamics};
-use crate::spec::design::{Channel, DesignSpec, TargetSpec};
+use crate::spec::design::{
+    Channel, CsvTargetSpec, DesignSpec, ForceProfileSpec, SamplesSpec, TargetSpec,
+};
 
 const TAU: f64 = std::f64::consts::TAU;
 /// Most knots accepted.
@@ -42,37 +45,12 @@ pub fn build_design(
     origin: &str,
 ) -> Result<(DesignProblem, Vec<f64>)> {
     let at = |e: Error, field: &str| e.within(origin, &format!("design.{field}"));
-    let domain = Shape::<f64>::domain(&problem.shape);
-    let periodic = spec.periodic.unwrap_or(domain.closed);
-    if periodic && !domain.closed {
-        return Err(Error::input(
-            origin,
-            "design.periodic",
-            format!(
-                "a periodic (closed) design needs a closed start shape; the problem's shape is open over [{}, {}] rad: set \"periodic\": false or start from a closed shape",
-                domain.from, domain.to
-            ),
-        ));
-    }
-    let (from, to) = (
-        spec.from.unwrap_or(domain.from),
-        spec.to.unwrap_or(if periodic {
-            domain.from + TAU
-        } else {
-            domain.to
-        }),
-    );
-    check_knots(spec, periodic, from, to).map_err(|e| at(e, ""))?;
+    let range = designed_range(problem, spec, origin)?;
+    let (from, to) = (range.from, range.to);
     let n = spec.knots;
-    let knots: Vec<f64> = if periodic {
-        (0..n).map(|j| from + TAU * j as f64 / n as f64).collect()
-    } else {
-        (0..n)
-            .map(|j| from + (to - from) * j as f64 / (n - 1) as f64)
-            .collect()
-    };
+    let knots = evenly(range, n);
     let basis = Arc::new(
-        if periodic {
+        if range.periodic {
             SplineBasis::periodic(&knots, TAU)
         } else {
             SplineBasis::open(&knots)
@@ -91,6 +69,105 @@ pub fn build_design(
             "expected at least one target",
         ));
     }
+    let (times, duration) = sampled_times(&targets, problem.duration);
+    check_samples(spec, origin)?;
+    let constraint_angles = evenly(range, spec.constraints.samples);
+    check_constraints(spec, range.periodic, (from, to)).map_err(|e| at(e, "constraints"))?;
+    let settings = check_solver(spec).map_err(|e| e.within(origin, "design"))?;
+    let points = spec.quadrature_points.clamp(1, 32);
+    let dynamic = targets
+        .iter()
+        .any(|t| !matches!(t.kind, TargetKind::Force { .. }));
+    // The plate's quadrature is the problem's: every mass of the design
+    // (the max_mass margin, the report, the designed run) is by this rule.
+    let mut own = problem.clone();
+    own.quadrature = PlateQuadrature::new(n, points);
+    let fixed_angles: Vec<f64> = spec
+        .constraints
+        .fixed_radii
+        .iter()
+        .map(|f| f.theta)
+        .collect();
+    let design = DesignProblem {
+        problem: own,
+        basis: basis.clone(),
+        scenarios,
+        targets,
+        times,
+        duration,
+        sampled: Arc::new(SampledBasis::new(&basis, &constraint_angles)),
+        fixed: Arc::new(SampledBasis::new(&basis, &fixed_angles)),
+        constraint_angles,
+        constraints: spec.constraints.clone(),
+        constraint_kinds: ConstraintKind::inequalities(&spec.constraints),
+        release_angle: spec.release_angle,
+        dynamic,
+        smoothing: spec.solver.smoothing * (n * n) as f64,
+        settings,
+        starts: spec.solver.starts,
+    };
+    check_jacobian_size(&design, origin)?;
+    let mut p0: Vec<f64> = knots
+        .iter()
+        .map(|t| Shape::<f64>::radius(&problem.shape, *t).r.ln())
+        .collect();
+    if spec.release_angle {
+        p0.push(problem.theta0);
+    }
+    Ok((design, p0))
+}
+
+/// The angles a design covers: a full turn from the start shape's first
+/// angle when closed, else `from`..`to` (the shape's own by default).
+#[derive(Clone, Copy)]
+struct DesignedRange {
+    periodic: bool,
+    from: f64,
+    to: f64,
+}
+
+/// The designed range, and the knots' count checked against it.
+fn designed_range(problem: &Problem, spec: &DesignSpec, origin: &str) -> Result<DesignedRange> {
+    let domain = Shape::<f64>::domain(&problem.shape);
+    let periodic = spec.periodic.unwrap_or(domain.closed);
+    if periodic && !domain.closed {
+        return Err(Error::input(
+            origin,
+            "design.periodic",
+            format!(
+                "a periodic (closed) design needs a closed start shape; the problem's shape is open over [{}, {}] rad: set \"periodic\": false or start from a closed shape",
+                domain.from, domain.to
+            ),
+        ));
+    }
+    let from = spec.from.unwrap_or(domain.from);
+    let to = spec.to.unwrap_or(if periodic {
+        domain.from + TAU
+    } else {
+        domain.to
+    });
+    check_knots(spec, periodic, from, to).map_err(|e| e.within(origin, "design."))?;
+    Ok(DesignedRange { periodic, from, to })
+}
+
+/// `count` angles evenly over the range: a closed range's last point is a
+/// turn short of its first, an open range's is its end.
+fn evenly(range: DesignedRange, count: usize) -> Vec<f64> {
+    let DesignedRange { periodic, from, to } = range;
+    if periodic {
+        (0..count)
+            .map(|j| from + TAU * j as f64 / count as f64)
+            .collect()
+    } else {
+        (0..count)
+            .map(|j| from + (to - from) * j as f64 / (count - 1) as f64)
+            .collect()
+    }
+}
+
+/// The sorted union of the targets' times, and how long each run lasts: to
+/// the last of them, or the problem's duration when a target is at the end.
+fn sampled_times(targets: &[Target], problem_duration: f64) -> (Vec<f64>, f64) {
     let mut times: Vec<f64> = targets
         .iter()
         .flat_map(|t| match &t.kind {
@@ -105,11 +182,16 @@ pub fn build_design(
         .iter()
         .any(|t| matches!(t.kind, TargetKind::Final { at: None, .. }));
     let duration = if has_final {
-        problem.duration
+        problem_duration
     } else {
-        times.last().copied().unwrap_or(problem.duration)
+        times.last().copied().unwrap_or(problem_duration)
     };
-    let samples = spec.constraints.samples;
+    (times, duration)
+}
+
+/// The constraint angles' count, alone and against the knots.
+fn check_samples(spec: &DesignSpec, origin: &str) -> Result<()> {
+    let (samples, n) = (spec.constraints.samples, spec.knots);
     if !(2..=MAX_CONSTRAINT_SAMPLES).contains(&samples) {
         return Err(Error::input(
             origin,
@@ -127,50 +209,13 @@ pub fn build_design(
             ),
         ));
     }
-    let constraint_angles: Vec<f64> = if periodic {
-        (0..samples)
-            .map(|i| from + TAU * i as f64 / samples as f64)
-            .collect()
-    } else {
-        (0..samples)
-            .map(|i| from + (to - from) * i as f64 / (samples - 1) as f64)
-            .collect()
-    };
-    check_constraints(spec, periodic, (from, to)).map_err(|e| at(e, "constraints"))?;
-    let settings = check_solver(spec).map_err(|e| e.within(origin, "design"))?;
-    let points = spec.quadrature_points.clamp(1, 32);
-    let dynamic = targets
-        .iter()
-        .any(|t| !matches!(t.kind, TargetKind::Force { .. }));
-    let design = DesignProblem {
-        problem: problem.clone(),
-        basis: basis.clone(),
-        scenarios,
-        targets,
-        times,
-        duration,
-        constraint_angles: constraint_angles.clone(),
-        constraints: spec.constraints.clone(),
-        constraint_kinds: ConstraintKind::inequalities(&spec.constraints),
-        release_angle: spec.release_angle,
-        quadrature: PlateQuadrature::new(n, points),
-        dynamic,
-        smoothing: spec.solver.smoothing * (n * n) as f64,
-        settings,
-        starts: spec.solver.starts,
-        sampled: Arc::new(SampledBasis::new(&basis, &constraint_angles)),
-        fixed: Arc::new(SampledBasis::new(
-            &basis,
-            &spec
-                .constraints
-                .fixed_radii
-                .iter()
-                .map(|f| f.theta)
-                .collect::<Vec<_>>(),
-        )),
-    };
+    Ok(())
+}
+
+/// The residual Jacobian within [`MAX_JACOBIAN_ENTRIES`].
+fn check_jacobian_size(design: &DesignProblem, origin: &str) -> Result<()> {
     let residuals = design.residual_count() * design.scenarios.len().max(1);
-    let variables = n + usize::from(spec.release_angle);
+    let variables = design.knots() + usize::from(design.release_angle);
     if residuals.saturating_mul(variables) > MAX_JACOBIAN_ENTRIES {
         return Err(Error::input(
             origin,
@@ -181,14 +226,7 @@ pub fn build_design(
             ),
         ));
     }
-    let mut p0: Vec<f64> = knots
-        .iter()
-        .map(|t| Shape::<f64>::radius(&problem.shape, *t).r.ln())
-        .collect();
-    if spec.release_angle {
-        p0.push(problem.theta0);
-    }
-    Ok((design, p0))
+    Ok(())
 }
 
 fn check_knots(spec: &DesignSpec, periodic: bool, from: f64, to: f64) -> Result<()> {
@@ -372,113 +410,186 @@ fn times_of(spec: &TargetSpec) -> Result<Vec<f64>> {
     Ok((0..n).map(|k| t.from + t.step * k as f64).collect())
 }
 
+/// Where a target's values come from: the one source a [`TargetSpec`]
+/// gives, converted once so the rest of the build matches on it.
+#[derive(Clone, Copy)]
+enum TargetSource<'a> {
+    /// Values at times.
+    Series(SeriesSource<'a>),
+    /// A channel's value at the end of the run (or at a time).
+    Final(f64),
+    /// A static force profile.
+    ForceProfile(&'a ForceProfileSpec),
+}
+
+/// Where a series target's values come from.
+#[derive(Clone, Copy)]
+enum SeriesSource<'a> {
+    /// Values at given times.
+    Samples(&'a SamplesSpec),
+    /// Values from a CSV file.
+    Csv(&'a CsvTargetSpec),
+    /// A formula in t at the target's times.
+    Formula(&'a str),
+    /// A reference shape simulated at the target's times.
+    Simulate(&'a ShapeSpec),
+}
+
+impl<'a> TryFrom<&'a TargetSpec> for TargetSource<'a> {
+    type Error = Error;
+
+    fn try_from(spec: &'a TargetSpec) -> Result<Self> {
+        let sources = [
+            spec.samples
+                .as_ref()
+                .map(|s| TargetSource::Series(SeriesSource::Samples(s))),
+            spec.csv
+                .as_ref()
+                .map(|c| TargetSource::Series(SeriesSource::Csv(c))),
+            spec.formula
+                .as_deref()
+                .map(|f| TargetSource::Series(SeriesSource::Formula(f))),
+            spec.simulate
+                .as_ref()
+                .map(|r| TargetSource::Series(SeriesSource::Simulate(r))),
+            spec.final_value.map(TargetSource::Final),
+            spec.force_profile.as_ref().map(TargetSource::ForceProfile),
+        ];
+        let mut given = sources.into_iter().flatten();
+        match (given.next(), given.next()) {
+            (Some(source), None) => Ok(source),
+            _ => Err(field_error(
+                "",
+                "expected exactly one of samples, csv, formula, simulate, final_value, force_profile",
+            )),
+        }
+    }
+}
+
 fn target(problem: &Problem, spec: &TargetSpec, from: f64, to: f64) -> Result<Target> {
     crate::error::positive_at_most(spec.weight, "weight", "", MAX_WEIGHT)?;
-    let sources = [
-        spec.samples.is_some(),
-        spec.csv.is_some(),
-        spec.formula.is_some(),
-        spec.simulate.is_some(),
-        spec.final_value.is_some(),
-        spec.force_profile.is_some(),
-    ];
-    if sources.iter().filter(|s| **s).count() != 1 {
+    let source = TargetSource::try_from(spec)?;
+    let weight = spec.weight;
+    // A force profile is static: only the other sources need a channel.
+    let channel = || {
+        spec.channel.ok_or_else(|| {
+            field_error(
+                "channel",
+                "expected one of x, v, a, theta, omega, theta_ddot",
+            )
+        })
+    };
+    let kind = match source {
+        TargetSource::ForceProfile(f) => force_target(f, from, to)?,
+        TargetSource::Final(value) => final_target(problem, channel()?, value, spec.at)?,
+        TargetSource::Series(source) => {
+            let channel = channel()?;
+            let (times, values) = series_values(problem, spec, source, channel)?;
+            check_series(problem, &times, &values)?;
+            TargetKind::Series {
+                channel,
+                times,
+                values,
+            }
+        }
+    };
+    Ok(Target { kind, weight })
+}
+
+/// Fr/Fv at evenly spaced angles over the designed range.
+fn force_target(f: &ForceProfileSpec, from: f64, to: f64) -> Result<TargetKind> {
+    let fr = f.fr.build().map_err(|e| e.within("", "force_profile.fr"))?;
+    let fv = f.fv.build().map_err(|e| e.within("", "force_profile.fv"))?;
+    let n = f.samples;
+    if !(2..=MAX_CONSTRAINT_SAMPLES).contains(&n) {
         return Err(field_error(
-            "",
-            "expected exactly one of samples, csv, formula, simulate, final_value, force_profile",
+            "force_profile.samples",
+            format!("expected 2 to {MAX_CONSTRAINT_SAMPLES} angles, got {n}"),
         ));
     }
-    let weight = spec.weight;
-    if let Some(f) = &spec.force_profile {
-        let fr = f.fr.build().map_err(|e| e.within("", "force_profile.fr"))?;
-        let fv = f.fv.build().map_err(|e| e.within("", "force_profile.fv"))?;
-        let n = f.samples;
-        if !(2..=MAX_CONSTRAINT_SAMPLES).contains(&n) {
+    let angles: Vec<f64> = (0..n)
+        .map(|i| from + (to - from) * i as f64 / (n - 1) as f64)
+        .collect();
+    let mut ratio = Vec::with_capacity(n);
+    for a in &angles {
+        let v: f64 = fv.eval(*a);
+        if !(v.is_finite() && v != 0.0) {
             return Err(field_error(
-                "force_profile.samples",
-                format!("expected 2 to {MAX_CONSTRAINT_SAMPLES} angles, got {n}"),
+                "force_profile.fv",
+                format!("Fv must not vanish; Fv({a:.4} rad) = {v} N"),
             ));
         }
-        let angles: Vec<f64> = (0..n)
-            .map(|i| from + (to - from) * i as f64 / (n - 1) as f64)
-            .collect();
-        let mut ratio = Vec::with_capacity(n);
-        for a in &angles {
-            let v: f64 = fv.eval(*a);
-            if !(v.is_finite() && v != 0.0) {
+        ratio.push(fr.eval(*a) / v);
+    }
+    Ok(TargetKind::Force { angles, ratio })
+}
+
+/// A channel's value at the end of the run, or at `at` s within it.
+fn final_target(
+    problem: &Problem,
+    channel: Channel,
+    value: f64,
+    at: Option<f64>,
+) -> Result<TargetKind> {
+    if !(value.is_finite() && value.abs() <= MAX_TARGET_VALUE) {
+        return Err(field_error(
+            "final_value",
+            format!(
+                "expected |value| ≤ {MAX_TARGET_VALUE:e} (SI units), got {}",
+                crate::error::short_number(value)
+            ),
+        ));
+    }
+    if at.is_some_and(|a| !(a.is_finite() && a >= 0.0 && a <= problem.duration)) {
+        return Err(field_error(
+            "at",
+            format!(
+                "expected a time within the run, 0 – {} s (the problem's duration)",
+                problem.duration
+            ),
+        ));
+    }
+    Ok(TargetKind::Final { channel, at, value })
+}
+
+/// A series target's times and values, from its source.
+fn series_values(
+    problem: &Problem,
+    spec: &TargetSpec,
+    source: SeriesSource,
+    channel: Channel,
+) -> Result<(Vec<f64>, Vec<f64>)> {
+    match source {
+        SeriesSource::Samples(s) => {
+            if s.t.len() != s.value.len() || s.t.is_empty() {
                 return Err(field_error(
-                    "force_profile.fv",
-                    format!("Fv must not vanish; Fv({a:.4} rad) = {v} N"),
+                    "samples",
+                    "expected t and value of the same, non-zero length",
                 ));
             }
-            ratio.push(fr.eval(*a) / v);
+            Ok((s.t.clone(), s.value.clone()))
         }
-        return Ok(Target {
-            kind: TargetKind::Force { angles, ratio },
-            weight,
-        });
+        SeriesSource::Csv(c) => crate::load::read_two_columns(
+            &problem.base.join(&c.csv),
+            &c.time_column,
+            &c.value_column,
+        ),
+        SeriesSource::Formula(f) => {
+            let e = Expr::parse(f, &["t"]).map_err(|e| e.within("", "formula"))?;
+            let times = times_of(spec)?;
+            let values = times.iter().map(|t| e.eval1(*t)).collect();
+            Ok((times, values))
+        }
+        SeriesSource::Simulate(reference) => {
+            let times = times_of(spec)?;
+            let values = simulate_reference(problem, reference, channel, &times)?;
+            Ok((times, values))
+        }
     }
-    let channel = spec.channel.ok_or_else(|| {
-        field_error(
-            "channel",
-            "expected one of x, v, a, theta, omega, theta_ddot",
-        )
-    })?;
-    if let Some(value) = spec.final_value {
-        if !(value.is_finite() && value.abs() <= MAX_TARGET_VALUE) {
-            return Err(field_error(
-                "final_value",
-                format!(
-                    "expected |value| ≤ {MAX_TARGET_VALUE:e} (SI units), got {}",
-                    crate::error::short_number(value)
-                ),
-            ));
-        }
-        if spec
-            .at
-            .is_some_and(|a| !(a.is_finite() && a >= 0.0 && a <= problem.duration))
-        {
-            return Err(field_error(
-                "at",
-                format!(
-                    "expected a time within the run, 0 – {} s (the problem's duration)",
-                    problem.duration
-                ),
-            ));
-        }
-        return Ok(Target {
-            kind: TargetKind::Final {
-                channel,
-                at: spec.at,
-                value,
-            },
-            weight,
-        });
-    }
-    let (times, values) = if let Some(s) = &spec.samples {
-        if s.t.len() != s.value.len() || s.t.is_empty() {
-            return Err(field_error(
-                "samples",
-                "expected t and value of the same, non-zero length",
-            ));
-        }
-        (s.t.clone(), s.value.clone())
-    } else if let Some(c) = &spec.csv {
-        crate::load::read_two_columns(&problem.base.join(&c.csv), &c.time_column, &c.value_column)?
-    } else if let Some(f) = &spec.formula {
-        let e = Expr::parse(f, &["t"]).map_err(|e| e.within("", "formula"))?;
-        let times = times_of(spec)?;
-        let values = times.iter().map(|t| e.eval1(*t)).collect();
-        (times, values)
-    } else {
-        let times = times_of(spec)?;
-        let reference = spec
-            .simulate
-            .as_ref()
-            .ok_or_else(|| field_error("simulate", "expected a shape"))?;
-        let values = simulate_reference(problem, reference, channel, &times)?;
-        (times, values)
-    };
+}
+
+/// A series within the run, of bounded size, finite, at increasing times.
+fn check_series(problem: &Problem, times: &[f64], values: &[f64]) -> Result<()> {
     if times.len() > MAX_TARGET_SAMPLES {
         return Err(field_error(
             "",
@@ -517,14 +628,7 @@ fn target(problem: &Problem, spec: &TargetSpec, from: f64, to: f64) -> Result<Ta
             "expected finite values at strictly increasing times ≥ 0 s",
         ));
     }
-    Ok(Target {
-        kind: TargetKind::Series {
-            channel,
-            times,
-            values,
-        },
-        weight,
-    })
+    Ok(())
 }
 
 /// Target values from simulating a reference shape under the problem's own setup.

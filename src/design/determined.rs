@@ -47,8 +47,9 @@ const UNDETERMINED: f64 = 1e-6;
 pub fn determined(design: &DesignProblem, p: &[f64], jac: Option<&DMatrix<f64>>) -> Determined {
     let mut swept = Vec::new();
     if design.dynamic {
+        let shape = design.shape(p);
         for s in &design.scenarios {
-            let (run, _) = design.run::<f64>(&s.setup, p, design.problem.model);
+            let run = design.evaluate(&s.setup, &shape, p).run;
             let angles = run
                 .samples
                 .iter()

@@ -394,9 +394,7 @@ impl DesignProblem {
                 let w = r.r * r.r + r.dr * r.dr;
                 w * w.sqrt() / crate::geometry::convexity_numerator(&r) * 1e3
             }),
-            ConstraintKind::MaxMass(_) => {
-                crate::plate::properties::<f64>(shape, &self.problem.plate, &self.quadrature).mass
-            }
+            ConstraintKind::MaxMass(_) => self.plate_properties(shape).mass,
         }
     }
 

@@ -12,10 +12,10 @@ use num_dual::DualSVec64;
 use rayon::prelude::*;
 
 use super::kinds::{ConstraintKind, ErrorUnit};
-use crate::model::{self, ModelKind, ModelParts, Setup};
+use crate::model::{self, Model, ModelParts, Setup};
 use crate::numeric::spline::{SampledBasis, SplineBasis};
 use crate::optim::{Constraints, Group, LeastSquares, Settings};
-use crate::plate::{properties, Plate, PlateQuadrature};
+use crate::plate::{properties, MassProperties, Plate};
 use crate::problem::Problem;
 use crate::scalar::Scalar;
 use crate::shape::{LogSpline, Shape};
@@ -78,6 +78,19 @@ pub struct Target {
     pub weight: f64,
 }
 
+/// One scenario's forward evaluation at a point: the shape, the plate's
+/// mass properties, the model built from them and its run.
+pub struct Evaluation<'a, D: Scalar> {
+    /// The shape, ln R over the knots.
+    pub shape: &'a LogSpline<D>,
+    /// The plate's mass properties (by the problem's quadrature).
+    pub plate: MassProperties<D>,
+    /// The model of the scenario's setup for this shape and plate.
+    pub model: Box<dyn Model<D> + 'a>,
+    /// The run, sampled at the target times.
+    pub run: Run<D>,
+}
+
 /// The assembled design problem.
 #[derive(Clone)]
 pub struct DesignProblem {
@@ -103,8 +116,6 @@ pub struct DesignProblem {
     pub constraint_kinds: Vec<ConstraintKind>,
     /// Whether the release angle is a design variable (the last parameter).
     pub release_angle: bool,
-    /// Gauss–Legendre points per knot interval for the plate's mass properties.
-    pub quadrature: PlateQuadrature,
     /// Whether any target needs a simulation.
     pub dynamic: bool,
     /// Weight of the outline's bending in the solver's damping metric
@@ -173,41 +184,51 @@ impl DesignProblem {
         }
     }
 
-    /// Simulate a scenario with parameters p, sampled at the target times.
-    pub fn run<D: Scalar>(
+    /// One scenario's forward evaluation at parameters p for `shape`
+    /// (`self.shape(p)`): the plate's mass properties, the model and its
+    /// run sampled at the target times, each built once.
+    pub fn evaluate<'a, D: Scalar>(
         &self,
-        setup: &Setup,
+        setup: &'a Setup,
+        shape: &'a LogSpline<D>,
         p: &[D],
-        kind: ModelKind,
-    ) -> (Run<D>, LogSpline<D>) {
-        let shape = self.shape(p);
-        let run = {
-            let plate = self.plate_properties(&shape);
-            let m = model::build(
-                kind,
-                ModelParts {
-                    shape: &shape,
-                    plate,
-                    setup,
-                    options: self.problem.options,
-                },
-            );
-            let mut y0 = initial_state(m.as_ref(), self.release(p), D::from(self.problem.omega0));
-            y0.truncate(crate::simulate::MOTION_STATE);
-            simulate_at(
-                m.as_ref(),
-                &shape,
-                setup.friction,
-                y0,
-                &self.settings(),
-                &self.times,
-            )
-        };
-        (run, shape)
+    ) -> Evaluation<'a, D> {
+        let plate = self.plate_properties(shape);
+        let model = model::build(
+            self.problem.model,
+            ModelParts {
+                shape,
+                plate,
+                setup,
+                options: self.problem.options,
+            },
+        );
+        let mut y0 = initial_state(
+            model.as_ref(),
+            self.release(p),
+            D::from(self.problem.omega0),
+        );
+        y0.truncate(crate::simulate::MOTION_STATE);
+        let run = simulate_at(
+            model.as_ref(),
+            shape,
+            setup.friction,
+            y0,
+            &self.settings(),
+            &self.times,
+        );
+        Evaluation {
+            shape,
+            plate,
+            model,
+            run,
+        }
     }
 
-    fn plate_properties<D: Scalar>(&self, shape: &LogSpline<D>) -> crate::plate::MassProperties<D> {
-        properties::<D>(shape, &self.problem.plate, &self.quadrature)
+    /// The plate's mass properties for a shape, by the problem's quadrature
+    /// (the one every reported mass uses).
+    pub fn plate_properties<D: Scalar>(&self, shape: &LogSpline<D>) -> MassProperties<D> {
+        properties::<D>(shape, &self.problem.plate, &self.problem.quadrature)
     }
 
     /// Residuals of one scenario (series and final targets), unweighted by the scenario.
@@ -215,7 +236,16 @@ impl DesignProblem {
         if !self.dynamic {
             return Vec::new();
         }
-        let (run, shape) = self.run(setup, p, self.problem.model);
+        let shape = self.shape(p);
+        let evaluation = self.evaluate(setup, &shape, p);
+        self.target_residuals(setup, &evaluation)
+    }
+
+    /// The series and final targets' residuals from one evaluation.
+    fn target_residuals<D: Scalar>(&self, setup: &Setup, evaluation: &Evaluation<D>) -> Vec<D> {
+        let Evaluation {
+            shape, model, run, ..
+        } = evaluation;
         if matches!(
             run.stop,
             StopReason::NonConvex { .. }
@@ -226,18 +256,8 @@ impl DesignProblem {
             // Not a shape the model can roll: no residuals, so the solver rejects the step.
             return vec![D::from(f64::NAN); self.residual_count()];
         }
-        let plate = self.plate_properties(&shape);
-        let m = model::build(
-            self.problem.model,
-            ModelParts {
-                shape: &shape,
-                plate,
-                setup,
-                options: self.problem.options,
-            },
-        );
         let dynamics = Dynamics {
-            model: m.as_ref(),
+            model: model.as_ref(),
             friction: setup.friction,
             direction: None,
             energy: true,
@@ -260,13 +280,13 @@ impl DesignProblem {
                 } => {
                     for (t, v) in times.iter().zip(values) {
                         out.push(
-                            (channel_value(*channel, &dynamics, &shape, sample_at(*t)) - *v) * w,
+                            (channel_value(*channel, &dynamics, *shape, sample_at(*t)) - *v) * w,
                         );
                     }
                 }
                 TargetKind::Final { channel, at, value } => {
                     let s = at.map_or(&run.end, sample_at);
-                    out.push((channel_value(*channel, &dynamics, &shape, s) - *value) * w);
+                    out.push((channel_value(*channel, &dynamics, *shape, s) - *value) * w);
                 }
                 TargetKind::Force { .. } => {}
             }

@@ -25,7 +25,7 @@ pub fn warm_start(design: &DesignProblem, p0: &[f64]) -> Option<Vec<f64>> {
     })?;
     let setup = &design.scenarios.first()?.setup;
     let start = design.shape(p0);
-    let plate = crate::plate::properties::<f64>(&start, &design.problem.plate, &design.quadrature);
+    let plate = design.plate_properties(&start);
     let mass = match setup.rig {
         Rig::Platform { platform_mass, .. } => platform_mass,
         Rig::Ground => {
