@@ -11,10 +11,11 @@ use nalgebra::{DMatrix, DVector};
 use num_dual::DualSVec64;
 use rayon::prelude::*;
 
-use crate::model::{self, ModelKind, ModelParts, Setup};
+use super::kinds::{ConstraintKind, ErrorUnit};
+use crate::model::{self, Model, ModelParts, Setup};
 use crate::numeric::spline::{SampledBasis, SplineBasis};
 use crate::optim::{Constraints, Group, LeastSquares, Settings};
-use crate::plate::{properties, Plate, PlateQuadrature};
+use crate::plate::{properties, MassProperties, Plate};
 use crate::problem::Problem;
 use crate::scalar::Scalar;
 use crate::shape::{LogSpline, Shape};
@@ -77,6 +78,19 @@ pub struct Target {
     pub weight: f64,
 }
 
+/// One scenario's forward evaluation at a point: the shape, the plate's
+/// mass properties, the model built from them and its run.
+pub struct Evaluation<'a, D: Scalar> {
+    /// The shape, ln R over the knots.
+    pub shape: &'a LogSpline<D>,
+    /// The plate's mass properties (by the problem's quadrature).
+    pub plate: MassProperties<D>,
+    /// The model of the scenario's setup for this shape and plate.
+    pub model: Box<dyn Model<D> + 'a>,
+    /// The run, sampled at the target times.
+    pub run: Run<D>,
+}
+
 /// The assembled design problem.
 #[derive(Clone)]
 pub struct DesignProblem {
@@ -96,10 +110,12 @@ pub struct DesignProblem {
     pub constraint_angles: Vec<f64>,
     /// The constraints as written (validated).
     pub constraints: ConstraintSpec,
+    /// The inequality groups, in the order of the solver's
+    /// [`Group`]s: what each group bounds is read from here, never from
+    /// the group's display name.
+    pub constraint_kinds: Vec<ConstraintKind>,
     /// Whether the release angle is a design variable (the last parameter).
     pub release_angle: bool,
-    /// Gauss–Legendre points per knot interval for the plate's mass properties.
-    pub quadrature: PlateQuadrature,
     /// Whether any target needs a simulation.
     pub dynamic: bool,
     /// Weight of the outline's bending in the solver's damping metric
@@ -118,24 +134,24 @@ pub struct DesignProblem {
 impl DesignProblem {
     /// The unit the RMS target error is in: one channel's SI unit when every
     /// target is that channel at weight 1 (load cases' weights average it),
-    /// "Fr/Fv" for static force targets, otherwise "weighted".
-    pub fn error_unit(&self) -> &'static str {
+    /// Fr/Fv for static force targets, otherwise [`ErrorUnit::Weighted`].
+    pub fn error_unit(&self) -> ErrorUnit {
         let mut units = self.targets.iter().map(|t| {
             let unit = match &t.kind {
                 TargetKind::Series { channel, .. } | TargetKind::Final { channel, .. } => {
-                    channel.unit()
+                    ErrorUnit::of(*channel)
                 }
-                TargetKind::Force { .. } => "Fr/Fv",
+                TargetKind::Force { .. } => ErrorUnit::ForceRatio,
             };
             (t.weight == 1.0).then_some(unit)
         });
         let Some(Some(first)) = units.next() else {
-            return "weighted";
+            return ErrorUnit::Weighted;
         };
         if units.all(|u| u == Some(first)) {
             first
         } else {
-            "weighted"
+            ErrorUnit::Weighted
         }
     }
 
@@ -168,41 +184,51 @@ impl DesignProblem {
         }
     }
 
-    /// Simulate a scenario with parameters p, sampled at the target times.
-    pub fn run<D: Scalar>(
+    /// One scenario's forward evaluation at parameters p for `shape`
+    /// (`self.shape(p)`): the plate's mass properties, the model and its
+    /// run sampled at the target times, each built once.
+    pub fn evaluate<'a, D: Scalar>(
         &self,
-        setup: &Setup,
+        setup: &'a Setup,
+        shape: &'a LogSpline<D>,
         p: &[D],
-        kind: ModelKind,
-    ) -> (Run<D>, LogSpline<D>) {
-        let shape = self.shape(p);
-        let run = {
-            let plate = self.plate_properties(&shape);
-            let m = model::build(
-                kind,
-                ModelParts {
-                    shape: &shape,
-                    plate,
-                    setup,
-                    options: self.problem.options,
-                },
-            );
-            let mut y0 = initial_state(m.as_ref(), self.release(p), D::from(self.problem.omega0));
-            y0.truncate(crate::simulate::MOTION_STATE);
-            simulate_at(
-                m.as_ref(),
-                &shape,
-                setup.friction,
-                y0,
-                &self.settings(),
-                &self.times,
-            )
-        };
-        (run, shape)
+    ) -> Evaluation<'a, D> {
+        let plate = self.plate_properties(shape);
+        let model = model::build(
+            self.problem.model,
+            ModelParts {
+                shape,
+                plate,
+                setup,
+                options: self.problem.options,
+            },
+        );
+        let mut y0 = initial_state(
+            model.as_ref(),
+            self.release(p),
+            D::from(self.problem.omega0),
+        );
+        y0.truncate(crate::simulate::MOTION_STATE);
+        let run = simulate_at(
+            model.as_ref(),
+            shape,
+            setup.friction,
+            y0,
+            &self.settings(),
+            &self.times,
+        );
+        Evaluation {
+            shape,
+            plate,
+            model,
+            run,
+        }
     }
 
-    fn plate_properties<D: Scalar>(&self, shape: &LogSpline<D>) -> crate::plate::MassProperties<D> {
-        properties::<D>(shape, &self.problem.plate, &self.quadrature)
+    /// The plate's mass properties for a shape, by the problem's quadrature
+    /// (the one every reported mass uses).
+    pub fn plate_properties<D: Scalar>(&self, shape: &LogSpline<D>) -> MassProperties<D> {
+        properties::<D>(shape, &self.problem.plate, &self.problem.quadrature)
     }
 
     /// Residuals of one scenario (series and final targets), unweighted by the scenario.
@@ -210,7 +236,16 @@ impl DesignProblem {
         if !self.dynamic {
             return Vec::new();
         }
-        let (run, shape) = self.run(setup, p, self.problem.model);
+        let shape = self.shape(p);
+        let evaluation = self.evaluate(setup, &shape, p);
+        self.target_residuals(setup, &evaluation)
+    }
+
+    /// The series and final targets' residuals from one evaluation.
+    fn target_residuals<D: Scalar>(&self, setup: &Setup, evaluation: &Evaluation<D>) -> Vec<D> {
+        let Evaluation {
+            shape, model, run, ..
+        } = evaluation;
         if matches!(
             run.stop,
             StopReason::NonConvex { .. }
@@ -221,18 +256,8 @@ impl DesignProblem {
             // Not a shape the model can roll: no residuals, so the solver rejects the step.
             return vec![D::from(f64::NAN); self.residual_count()];
         }
-        let plate = self.plate_properties(&shape);
-        let m = model::build(
-            self.problem.model,
-            ModelParts {
-                shape: &shape,
-                plate,
-                setup,
-                options: self.problem.options,
-            },
-        );
         let dynamics = Dynamics {
-            model: m.as_ref(),
+            model: model.as_ref(),
             friction: setup.friction,
             direction: None,
             energy: true,
@@ -255,13 +280,13 @@ impl DesignProblem {
                 } => {
                     for (t, v) in times.iter().zip(values) {
                         out.push(
-                            (channel_value(*channel, &dynamics, &shape, sample_at(*t)) - *v) * w,
+                            (channel_value(*channel, &dynamics, *shape, sample_at(*t)) - *v) * w,
                         );
                     }
                 }
                 TargetKind::Final { channel, at, value } => {
                     let s = at.map_or(&run.end, sample_at);
-                    out.push((channel_value(*channel, &dynamics, &shape, s) - *value) * w);
+                    out.push((channel_value(*channel, &dynamics, *shape, s) - *value) * w);
                 }
                 TargetKind::Force { .. } => {}
             }
@@ -329,9 +354,9 @@ impl DesignProblem {
         let mut groups = Vec::new();
         // One block: its values and, per row, the coefficients on
         // (value, d1, d2) rows of the sampled basis.
-        let mut block = |name: &str, f: &dyn Fn(usize) -> (f64, [f64; 3])| {
+        let mut block = |kind: ConstraintKind, f: &dyn Fn(usize) -> (f64, [f64; 3])| {
             groups.push(Group {
-                name: name.to_string(),
+                name: kind.name().to_string(),
                 start: ineq.len(),
                 len: s0.len(),
             });
@@ -349,46 +374,49 @@ impl DesignProblem {
                 }
             }
         };
-        if let Some(r_min) = c.r_min {
-            block("r_min", &|i| (s0[i] - r_min.ln(), [1.0, 0.0, 0.0]));
-        }
-        if let Some(r_max) = c.r_max {
-            block("r_max", &|i| (-s0[i] + r_max.ln(), [-1.0, 0.0, 0.0]));
-        }
-        // (R² + 2R'² − R R'')/R² = 1 + S'² − S''.
-        if c.convex {
-            let margin = c.convexity_margin;
-            block("convex", &|i| {
-                (
-                    s1[i] * s1[i] + 1.0 - s2[i] - margin,
-                    [0.0, 2.0 * s1[i], -1.0],
-                )
-            });
-        }
-        if let Some(tool) = c.min_curvature_radius {
-            // ρ ≥ tool ⟺ (1 + S'²)^{3/2} − (tool/R)(1 + S'² − S'') ≥ 0.
-            block("min_curvature_radius", &|i| {
-                let w = 1.0 + s1[i] * s1[i];
-                let over_r = tool * (-s0[i]).exp();
-                let bend = w - s2[i];
-                let dw = 2.0 * s1[i];
-                (
-                    w * w.sqrt() - bend * over_r,
-                    [bend * over_r, 1.5 * w.sqrt() * dw - dw * over_r, over_r],
-                )
-            });
+        let mut max_mass = None;
+        for &kind in &self.constraint_kinds {
+            match kind {
+                ConstraintKind::RMin(r_min) => {
+                    block(kind, &|i| (s0[i] - r_min.ln(), [1.0, 0.0, 0.0]));
+                }
+                ConstraintKind::RMax(r_max) => {
+                    block(kind, &|i| (-s0[i] + r_max.ln(), [-1.0, 0.0, 0.0]));
+                }
+                // (R² + 2R'² − R R'')/R² = 1 + S'² − S''.
+                ConstraintKind::Convex(margin) => block(kind, &|i| {
+                    (
+                        s1[i] * s1[i] + 1.0 - s2[i] - margin,
+                        [0.0, 2.0 * s1[i], -1.0],
+                    )
+                }),
+                // ρ ≥ tool ⟺ (1 + S'²)^{3/2} − (tool/R)(1 + S'² − S'') ≥ 0.
+                ConstraintKind::MinCurvatureRadius(tool) => block(kind, &|i| {
+                    let w = 1.0 + s1[i] * s1[i];
+                    let over_r = tool * (-s0[i]).exp();
+                    let bend = w - s2[i];
+                    let dw = 2.0 * s1[i];
+                    (
+                        w * w.sqrt() - bend * over_r,
+                        [bend * over_r, 1.5 * w.sqrt() * dw - dw * over_r, over_r],
+                    )
+                }),
+                // The one group not over angles: it goes after the matrix.
+                ConstraintKind::MaxMass(m) => max_mass = Some((kind, m)),
+                ConstraintKind::FixedRadius { .. } => {}
+            }
         }
         let mut ineq_jac = if jacobian {
             DMatrix::from_row_slice(ineq.len(), n, &rows)
         } else {
             DMatrix::zeros(0, n)
         };
-        if let Some(max_mass) = c.max_mass {
+        if let Some((kind, max_mass)) = max_mass {
             let mass = |q: &[Dual]| {
                 vec![(-self.plate_properties(&self.shape(q)).mass + max_mass) / max_mass]
             };
             groups.push(Group {
-                name: "max_mass".to_string(),
+                name: kind.name().to_string(),
                 start: ineq.len(),
                 len: 1,
             });
