@@ -144,9 +144,7 @@ fn recover_ks2(c: &mut Criterion) {
         ("recover_trilobe whole solve", "bench_recover_trilobe.json"),
     ] {
         let (design, p0) = bench_problem(file);
-        group.bench_function(name, |b| {
-            b.iter(|| solve(&design, &p0).summary.rms_error)
-        });
+        group.bench_function(name, |b| b.iter(|| solve(&design, &p0).summary.rms_error));
     }
     group.finish();
 }

@@ -35,7 +35,11 @@ fn suite(_: &mut Criterion) {
             first.rms_truth,
             first.threshold,
             s.stop,
-            if first.recovered() { "" } else { "  NOT RECOVERED" }
+            if first.recovered() {
+                ""
+            } else {
+                "  NOT RECOVERED"
+            }
         );
     }
     println!("recovered {recovered} of {}", all.len());

@@ -149,7 +149,8 @@ fn jacobian_error(design: &DesignProblem, p: &[f64]) -> f64 {
 
 /// Simulated with parameters p: the stop reason and the stick–slip phases.
 fn stop_of(design: &DesignProblem, p: &[f64]) -> (StopReason, usize) {
-    let (run, _) = design.run(&design.scenarios[0].setup, p, design.problem.model);
+    let shape = design.shape(p);
+    let run = design.evaluate(&design.scenarios[0].setup, &shape, p).run;
     (run.stop, run.phases)
 }
 
@@ -222,7 +223,8 @@ fn design_jacobian_through_a_break_away_and_a_reversal() {
         "break_away",
         &problem_json(KS2, setup, 3.6, 0.7, (8, true), KS2_TARGET),
     );
-    let (run, _) = design.run(&design.scenarios[0].setup, &p0, design.problem.model);
+    let shape = design.shape(&p0);
+    let run = design.evaluate(&design.scenarios[0].setup, &shape, &p0).run;
     assert!(run.samples[1].stuck, "starts stuck");
     assert!(!run.samples.last().unwrap().stuck, "breaks free");
     assert!(run.phases >= 2, "reverses: {} phases", run.phases);

@@ -484,7 +484,7 @@ fn design<'py>(
         let spec: ProblemSpec = kinshape::io::parse_json(&problem_json, &origin)?;
         let (problem, design) = Problem::with_design(spec, Path::new(&base), &origin)?;
         let prepared = prepare(&problem, design, &origin)?;
-        observer_ref.rms_unit = display_unit(prepared.design.error_unit());
+        observer_ref.rms_unit = display_unit(prepared.design.error_unit().as_str());
         let outcome = solve_prepared(&prepared, ObserverRef(observer_ref))?;
         let design = &prepared.design;
         let mut files = Output::files();

@@ -137,10 +137,10 @@ fn design_job(
         &outcome.shape,
         &prepared.design.problem.plate,
         // The design's own quadrature: the same mass as its max_mass constraint.
-        &prepared.design.quadrature,
+        &prepared.design.problem.quadrature,
     )
     .mass;
-    let (rms, rms_unit) = in_table_unit(s.rms_error, &s.rms_unit);
+    let (rms, rms_unit) = in_table_unit(s.rms_error, s.rms_unit.as_str());
     let result = RowResult {
         line: job.row.line,
         name: job.name.clone(),

@@ -8,7 +8,7 @@ use std::path::Path;
 use serde::Deserialize;
 use serde_json::{json, Value};
 
-use crate::design::report::{designed_problem, target_series};
+use crate::design::report::{designed_problem, scenario_series};
 use crate::design::{describe_error, prepare, solve_prepared, DesignOutcome, Prepared};
 use crate::error::{Error, Result};
 use crate::export::{export_files, ExportPaths, ExportSettings};
@@ -96,12 +96,12 @@ pub fn prepare_design(text: &str) -> Result<Prepared> {
 }
 
 /// One solver iteration as the progress stream sends it.
-pub fn iteration_json(it: &Iteration, unit: &str) -> Value {
+pub fn iteration_json(it: &Iteration, unit: crate::design::ErrorUnit) -> Value {
     json!({
         "iteration": it.iteration,
         "objective": it.objective,
         "rms": it.rms,
-        "rms_text": describe_error(it.rms, unit),
+        "rms_text": describe_error(it.rms, &unit),
         "violation": it.violation,
         "accepted": it.accepted,
         "qp": it.qp,
@@ -138,7 +138,7 @@ fn design_response(prepared: &Prepared, outcome: &DesignOutcome) -> Result<Value
     .map_err(|e| Error::Numerical(format!("shape JSON: {e}")))?;
     let designed = designed_problem(design, outcome);
     let run = crate::trajectory::run(&designed, None, Frame::ThetaDecreasing)?.output()?;
-    let targets: Vec<Value> = target_series(design, outcome)
+    let targets: Vec<Value> = scenario_series(design, &design.scenarios[0], &outcome.p)
         .into_iter()
         .map(|(channel, target, achieved)| {
             json!({

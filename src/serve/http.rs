@@ -247,7 +247,7 @@ fn design(request: Request, state: &State, body: &str) {
     let streamed = header_value(&request, "Accept")
         .is_some_and(|a| a.contains("text/event-stream"))
         || query_value(request.url(), "stream") == Some("1");
-    let unit = prepared.design.error_unit().to_string();
+    let unit = prepared.design.error_unit();
     // Chunked event streams need HTTP/1.1.
     if streamed && *request.http_version() >= tiny_http::HTTPVersion(1, 1) {
         return stream_design(request, &prepared, &ticket, unit);
@@ -272,14 +272,14 @@ fn design(request: Request, state: &State, body: &str) {
 struct Progress<'a> {
     out: Option<&'a mut dyn Write>,
     ticket: &'a Ticket,
-    unit: String,
+    unit: crate::design::ErrorUnit,
     broken: bool,
 }
 
 impl Observer for Progress<'_> {
     fn observe(&mut self, it: &Iteration) {
         if let Some(out) = self.out.as_mut() {
-            let data = api::iteration_json(it, &self.unit);
+            let data = api::iteration_json(it, self.unit);
             if send_event(&mut **out, "iteration", &data).is_err() {
                 self.broken = true;
             }
@@ -304,7 +304,7 @@ fn stream_design(
     request: Request,
     prepared: &crate::design::Prepared,
     ticket: &Ticket,
-    unit: String,
+    unit: crate::design::ErrorUnit,
 ) {
     let mut out = request.into_writer();
     let head = "HTTP/1.1 200 OK\r\nContent-Type: text/event-stream\r\nCache-Control: no-store\r\n\
@@ -316,7 +316,7 @@ fn stream_design(
     let start = json!({
         "max_iterations": prepared.spec.solver.max_iterations,
         "knots": prepared.design.knots(),
-        "rms_unit": unit,
+        "rms_unit": unit.as_str(),
     });
     if send_event(&mut *out, "start", &start).is_err() {
         return;
