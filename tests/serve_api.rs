@@ -138,7 +138,14 @@ fn events(body: &[u8]) -> Vec<(String, Value)> {
 /// recover_ks2 with the solver told to run `iterations` iterations (no RMS stop).
 fn long_recover(iterations: usize) -> String {
     let mut v: Value = serde_json::from_str(RECOVER).unwrap();
-    v["design"]["solver"] = serde_json::json!({"rms_tolerance": 0.0, "max_iterations": iterations});
+    // A step cap far below the distance to the answer: every one of the
+    // iterations runs (a solve that converges would end before the test
+    // can cancel it, however fast the machine).
+    v["design"]["solver"] = serde_json::json!({
+        "rms_tolerance": 0.0,
+        "max_iterations": iterations,
+        "max_step": 1e-4,
+    });
     v.to_string()
 }
 
