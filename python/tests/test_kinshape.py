@@ -211,7 +211,8 @@ def test_export_and_report_write_files(tmp_path):
     assert "<canvas" in (tmp_path / "run.html").read_text()
     result = kinshape.design(PROBLEMS / "bench_recover_ks2.json")
     kinshape.report(result, tmp_path / "design.html")
-    assert "target against achieved" in (tmp_path / "design.html").read_text()
+    page = (tmp_path / "design.html").read_text()
+    assert "For making" in page and "x error (mm)" in page
 
 
 def test_the_readme_python_examples_run(tmp_path, monkeypatch):
