@@ -1,4 +1,4 @@
-//! The recover_ks2 benchmark (../shared/bench/recover_ks2.md): one forward
+//! The recover_ks2 benchmark (docs/benchmark_recover_ks2.md): one forward
 //! simulation, one full 16-parameter Jacobian, the whole solve, and the
 //! side-by-side ratio against the CasADi + IPOPT anchor timed in the same
 //! run (`bash ../shared/bench/anchor/run.sh`, skipped with a notice when the

@@ -1,4 +1,4 @@
-//! Contact geometry of a polar curve on flat ground (physics.md §1).
+//! Contact geometry of a polar curve on flat ground (docs/physics.md §1).
 //!
 //! All functions take R and its derivatives at the contact angle θ and are
 //! generic over the scalar.

@@ -1,5 +1,5 @@
 //! Forward simulation: a model, a friction treatment and an integrator joined
-//! into a run, with the stops a rolling shape needs (physics.md §4–5).
+//! into a run, with the stops a rolling shape needs (docs/physics.md §4–5).
 //!
 //! State: [θ, q̇, x, W_applied, W_friction] — contact angle, rotation rate,
 //! output travel, work of the applied loads, work of friction.

@@ -229,7 +229,7 @@ fn summary_says_which_arc_the_targets_shape() {
     let out = solve(&problem);
     let d = &out.summary.determined;
     // The benchmark's contact starts at θ0 = 4.9 and rolls toward larger θ
-    // past 2π (../shared/bench/recover_ks2.md: it sweeps [4.90, 6.94]).
+    // past 2π (docs/benchmark_recover_ks2.md: it sweeps [4.90, 6.94]).
     let w = &d.swept[0];
     assert!((w.from - 4.9).abs() < 0.01, "{w:?}");
     assert!(w.to > std::f64::consts::TAU && w.to < 7.0, "{w:?}");

@@ -1,4 +1,4 @@
-//! Rolling-contact kinematics shared by the models (physics.md §1, §5).
+//! Rolling-contact kinematics shared by the models (docs/physics.md §1, §5).
 
 use crate::geometry::{arc_rate, convexity};
 use crate::scalar::Scalar;

@@ -1,4 +1,4 @@
-//! The exact one-degree-of-freedom Lagrangian model (physics.md §5).
+//! The exact one-degree-of-freedom Lagrangian model (docs/physics.md §5).
 //!
 //! Coordinate: the body rotation φ = −(θ + ψ(θ)) (the tangent at the contact
 //! is horizontal), so φ̇ = −(1 + ψ')θ̇ = −κθ̇, and θ is carried as the state.

@@ -1,5 +1,5 @@
 //! Forward models of a shape under load: the paper's equations literally, and
-//! an exact one-degree-of-freedom Lagrangian model (physics.md §5).
+//! an exact one-degree-of-freedom Lagrangian model (docs/physics.md §5).
 //!
 //! Both are written as M(q) q̈ = drive(t, q, q̇) − μ(v)·N·dx/dq, with q the body
 //! rotation (positive when the shape rolls toward smaller θ and pushes the

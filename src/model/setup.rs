@@ -1,4 +1,4 @@
-//! The physical setups (physics.md §3): a shape on a platform rig or rolling
+//! The physical setups (docs/physics.md §3): a shape on a platform rig or rolling
 //! on the ground, the loads at its axle and the masses it carries.
 
 use std::path::Path;

@@ -1,4 +1,4 @@
-//! The static kinetic-shape equation (paper eq 2, corrected; physics.md §2).
+//! The static kinetic-shape equation (paper eq 2, corrected; docs/physics.md §2).
 //!
 //! Moment balance about the contact, Fv·R cos ψ = Fr·R sin ψ, gives
 //! R'/R = Fr/Fv, so R(θ) = R(θ_i) exp ∫_{θ_i}^{θ} Fr(u)/Fv(u) du. The seed

@@ -16,12 +16,12 @@ pub fn formula(src: &str, from: f64, to: f64) -> AnyShape {
     ))
 }
 
-/// The paper's KS1 (eq 26 as printed, physics.md §6).
+/// The paper's KS1 (eq 26 as printed, docs/physics.md §6).
 pub fn ks1() -> AnyShape {
     formula("2.75*0.0254*exp(0.32*theta+0.2*sin(theta))", 0.0, TAU)
 }
 
-/// KS2, the text-consistent reading (physics.md §6).
+/// KS2, the text-consistent reading (docs/physics.md §6).
 pub fn ks2() -> AnyShape {
     formula("5.0*0.0254*exp(0.71*(1-cos(theta)))", 0.0, TAU)
 }
