@@ -348,7 +348,6 @@ impl DesignProblem {
         let y = DVector::from_column_slice(&p[..k]);
         let b = &self.sampled;
         let (s0, s1, s2) = (&b.value * &y, &b.d1 * &y, &b.d2 * &y);
-        let c = &self.constraints;
         let mut ineq = Vec::new();
         let mut rows: Vec<f64> = Vec::new();
         let mut groups = Vec::new();
@@ -412,38 +411,20 @@ impl DesignProblem {
             DMatrix::zeros(0, n)
         };
         if let Some((kind, max_mass)) = max_mass {
-            let mass = |q: &[Dual]| {
-                vec![(-self.plate_properties(&self.shape(q)).mass + max_mass) / max_mass]
-            };
             groups.push(Group {
                 name: kind.name().to_string(),
                 start: ineq.len(),
                 len: 1,
             });
-            if jacobian {
-                let (value, row) = self.differentiate(p, mass);
-                ineq.push(value[0]);
+            let (value, row) = self.mass_margin(p, max_mass, jacobian);
+            ineq.push(value);
+            if let Some(row) = row {
                 let last = ineq_jac.nrows();
                 ineq_jac = ineq_jac.insert_row(last, 0.0);
                 ineq_jac.row_mut(last).copy_from(&row.row(0));
-            } else {
-                let m = self.plate_properties(&self.shape(p)).mass;
-                ineq.push((-m + max_mass) / max_mass);
             }
         }
-        let f = &self.fixed;
-        let eq = (&f.value * &y)
-            .iter()
-            .zip(&c.fixed_radii)
-            .map(|(s, fixed)| s - fixed.r.ln())
-            .collect();
-        let eq_jac = if jacobian {
-            let mut eq_jac = DMatrix::zeros(c.fixed_radii.len(), n);
-            eq_jac.columns_mut(0, k).copy_from(&f.value);
-            eq_jac
-        } else {
-            DMatrix::zeros(0, n)
-        };
+        let (eq, eq_jac) = self.fixed_radius_rows(&y, n, jacobian);
         Constraints {
             ineq,
             ineq_jac,
@@ -451,6 +432,46 @@ impl DesignProblem {
             eq_jac,
             groups,
         }
+    }
+
+    /// The plate mass margin (max − m)/max, with its Jacobian row (through
+    /// dual numbers: the mass is a quadrature of R) when asked.
+    fn mass_margin(&self, p: &[f64], max_mass: f64, jacobian: bool) -> (f64, Option<DMatrix<f64>>) {
+        if jacobian {
+            let mass = |q: &[Dual]| {
+                vec![(-self.plate_properties(&self.shape(q)).mass + max_mass) / max_mass]
+            };
+            let (value, row) = self.differentiate(p, mass);
+            (value[0], Some(row))
+        } else {
+            let m = self.plate_properties(&self.shape(p)).mass;
+            ((-m + max_mass) / max_mass, None)
+        }
+    }
+
+    /// The fixed radii as equalities ln R(θᵢ) − ln rᵢ = 0 (linear in the
+    /// knot values), with their rows when asked.
+    fn fixed_radius_rows(
+        &self,
+        y: &DVector<f64>,
+        n: usize,
+        jacobian: bool,
+    ) -> (Vec<f64>, DMatrix<f64>) {
+        let f = &self.fixed;
+        let fixed = &self.constraints.fixed_radii;
+        let eq = (&f.value * y)
+            .iter()
+            .zip(fixed)
+            .map(|(s, fixed)| s - fixed.r.ln())
+            .collect();
+        let eq_jac = if jacobian {
+            let mut eq_jac = DMatrix::zeros(fixed.len(), n);
+            eq_jac.columns_mut(0, self.knots()).copy_from(&f.value);
+            eq_jac
+        } else {
+            DMatrix::zeros(0, n)
+        };
+        (eq, eq_jac)
     }
 
     /// Seeded dual parameters for the chunk starting at `start`.
