@@ -2,6 +2,7 @@
 //! constraints (ln R spline → forward model on duals → Gauss–Newton SQP).
 
 pub mod build;
+mod continuation;
 pub mod determined;
 pub mod kinds;
 pub mod problem;
@@ -268,7 +269,10 @@ fn solve_from_starts(
     observer: impl Observer,
 ) -> (Outcome, Vec<StartReport>) {
     if count <= 1 {
-        return (solve_staged(design, p0, settings, observer), Vec::new());
+        return (
+            continuation::solve_continued(design, p0, settings, observer),
+            Vec::new(),
+        );
     }
     let points: Vec<(Vec<f64>, String)> = (0..count).map(|i| start_point(design, p0, i)).collect();
     // The observer need not be Send: the first start stays on this thread
@@ -277,10 +281,10 @@ fn solve_from_starts(
         let rest = scope.spawn(|| {
             points[1..]
                 .par_iter()
-                .map(|(p, _)| solve_staged(design, p, settings, optim::Silent))
+                .map(|(p, _)| continuation::solve_continued(design, p, settings, optim::Silent))
                 .collect::<Vec<Outcome>>()
         });
-        let first = solve_staged(design, &points[0].0, settings, observer);
+        let first = continuation::solve_continued(design, &points[0].0, settings, observer);
         (first, rest.join())
     });
     let mut outcomes = vec![first];

@@ -114,6 +114,14 @@ pub fn cases() -> Vec<Case> {
             "x",
         ),
         closed("rotated x 64", "0.127*exp(-0.71*cos(theta+0.4))", 64, "x"),
+        // Creeps at 11 mm for 60 iterations when solved at 32 knots directly
+        // (recovered at 16 and 64): the knot continuation's case.
+        closed(
+            "five-term x 32 (creeps directly)",
+            "0.115*exp(-0.559*cos(theta)-0.2*sin(theta)-0.038*cos(2*theta)-0.022*sin(2*theta)+0.029*cos(3*theta))",
+            32,
+            "x",
+        ),
     ];
     out.push(Case {
         theta0: 1.75,
