@@ -297,3 +297,107 @@ pub fn recover(case: &Case) -> Recovery {
         seconds,
     }
 }
+
+/// A case as the CasADi + IPOPT anchor (benches/anchor/recover.py) reads
+/// it: every constant of the built design, the start point and the target
+/// values (noise included) exactly as kinshape's solve gets them, the
+/// noise-free truth, and kinshape's own run at the start and its J_O there,
+/// so the anchor can check its forward model against this one. Err names
+/// what the anchor cannot solve (it takes periodic platform-rig designs with
+/// smooth friction, a constant Fv, RK4 and a uniform plate).
+pub fn anchor_json(case: &Case) -> Result<String, String> {
+    use kinshape::integrate::Method;
+    use kinshape::load::Load;
+    use kinshape::model::Rig as SetupRig;
+    use kinshape::plate::Plate;
+
+    let dir = std::env::temp_dir();
+    let spec: ProblemSpec =
+        kinshape::io::parse_json(&problem_json(case), case.name).map_err(|e| e.to_string())?;
+    let (problem, design) =
+        Problem::with_design(spec, &dir, case.name).map_err(|e| e.to_string())?;
+    let mut prepared = prepare(&problem, design, case.name).map_err(|e| e.to_string())?;
+    let clean = prepared.design.clone();
+    if case.noise > 0.0 {
+        add_noise(&mut prepared.design, case.noise);
+    }
+    let d = &prepared.design;
+    let p0 = &prepared.start.p;
+    let series = |design: &DesignProblem| match design.targets.as_slice() {
+        [t] => match &t.kind {
+            TargetKind::Series {
+                channel,
+                times,
+                values,
+            } if t.weight == 1.0 => Ok((channel.name(), times.clone(), values.clone())),
+            _ => Err("expected one series target of weight 1".to_string()),
+        },
+        _ => Err("expected one target".to_string()),
+    };
+    let (channel, times, values) = series(d)?;
+    let (_, _, truth_values) = series(&clean)?;
+    let setup = &d.problem.setup;
+    let platform_mass = match setup.rig {
+        SetupRig::Platform { platform_mass, .. } if d.basis.period().is_some() => platform_mass,
+        _ => return Err("expected a periodic design on the platform rig".into()),
+    };
+    let Load::Constant(fv) = setup.fv else {
+        return Err("expected a constant fv".into());
+    };
+    let friction = setup
+        .friction
+        .filter(|f| f.treatment == kinshape::friction::Treatment::Smooth)
+        .ok_or("expected smooth friction")?;
+    let paper = d.problem.model == kinshape::model::ModelKind::Paper
+        && d.problem.options == kinshape::model::ModelOptions::default();
+    if !paper || d.release_angle || setup.fh.is_some() || !setup.carried.is_empty() {
+        return Err("expected the paper model with its default options, a fixed release angle and no fh or carried masses".into());
+    }
+    let Method::Rk4 { dt } = d.problem.method else {
+        return Err("expected the rk4 integrator".into());
+    };
+    let Plate::Uniform { density, thickness } = d.problem.plate else {
+        return Err("expected a uniform plate".into());
+    };
+    let at_p0: Vec<f64> = clean
+        .residuals(p0)
+        .iter()
+        .zip(&truth_values)
+        .map(|(r, v)| r + v)
+        .collect();
+    let c = &d.constraints;
+    let json = serde_json::json!({
+        "name": case.name,
+        "periodic": true,
+        "knots": d.basis.knots(),
+        "theta0": d.problem.theta0,
+        "omega0": d.problem.omega0,
+        "duration": d.duration,
+        "dt": dt,
+        "channel": channel,
+        "times": times,
+        "values": values,
+        "truth_values": truth_values,
+        "truth": {"formula": case.truth, "from": case.range.0, "to": case.range.1},
+        "p0": p0,
+        "constraints": {
+            "r_min": c.r_min, "r_max": c.r_max, "convex": c.convex,
+            "convexity_margin": c.convexity_margin, "samples": c.samples,
+        },
+        "plate": {"density": density, "thickness": thickness},
+        "quadrature_points": prepared.spec.quadrature_points,
+        "rig": {
+            "fv": fv, "platform_mass": platform_mass,
+            "friction": {
+                "mu_s": friction.mu_s, "mu_k": friction.mu_k,
+                "c_f": friction.c_f, "eps": friction.eps,
+            },
+        },
+        "rms_tolerance": case.tolerance,
+        "check": {
+            "values_at_p0": at_p0,
+            "j_o_at_p0": d.plate_properties(&d.shape(p0)).inertia_axle,
+        },
+    });
+    Ok(serde_json::to_string_pretty(&json).expect("a JSON value serialises"))
+}

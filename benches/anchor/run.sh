@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Runs the CasADi + IPOPT anchor (recover.py) on recovery problems written by
+# `cargo bench --bench recovery`, in a venv of its own:
+#   bash benches/anchor/run.sh VENV_DIR OUT_JSON REPS PROBLEM.json...
+# Prints one line per problem and writes every problem's record to OUT_JSON.
+# Needs python3 with venv; installs numpy, scipy and casadi into VENV_DIR
+# (the bench passes target/anchor-venv) on first use. recover.py itself needs
+# numpy and casadi; scipy is there for the recover_ks2 anchor that shares
+# this venv (benches/design.rs).
+set -euo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
+if [ "$#" -lt 4 ]; then
+  echo "usage: bash $0 VENV_DIR OUT_JSON REPS PROBLEM.json..." >&2
+  exit 2
+fi
+venv="$1"
+out="$2"
+reps="$3"
+shift 3
+if ! "$venv/bin/python" -c "import numpy, casadi" 2>/dev/null; then
+  python3 -m venv "$venv"
+  "$venv/bin/pip" install -q numpy scipy casadi
+fi
+exec "$venv/bin/python" "$here/recover.py" --reps "$reps" --out "$out" "$@"
