@@ -75,7 +75,7 @@ fn side_by_side(name: &str, file: &str, reps: usize) -> f64 {
     let other = (s.wall_s - w.residual_s - w.jacobian_s - w.linear_s - w.constraint_s).max(0.0);
     println!(
         "{name}: {} — RMS {:.4} mm, {} iterations, {} simulations, {} Jacobians, {} QPs; median {:.1} ms over {reps} solves",
-        s.stop_reason,
+        s.stop_message,
         s.rms_error * 1e3,
         s.iterations,
         s.forward_sims,

@@ -465,8 +465,11 @@ pub struct FitReport {
     pub rms_residual: f64,
     /// Target reached or first-order stationary, with the constraints met.
     pub converged: bool,
-    /// Why the solver stopped.
-    pub stop_reason: String,
+    /// Why the solver stopped: a code (`target_reached`, `stationary`,
+    /// `small_step`, …, as in design's and simulate's `stop`).
+    pub stop: String,
+    /// Why the solver stopped, in words.
+    pub stop_message: String,
     /// Solver iterations.
     pub iterations: usize,
     /// Measured samples fitted.
@@ -542,13 +545,14 @@ pub fn fit(fp: &FitProblem, max_iterations: usize) -> Result<FitReport> {
                 .collect()
         })
         .collect();
-    let stop_reason = result.stop.to_string();
+    let (stop, stop_message) = (result.stop.tag().to_string(), result.stop.to_string());
     let converged = result.converged(settings.feasibility_tolerance);
     Ok(FitReport {
         params,
         rms_residual: residual_rms(&result.residuals),
         converged,
-        stop_reason,
+        stop,
+        stop_message,
         iterations: result.iterations,
         samples: m,
         singular_values,

@@ -100,9 +100,9 @@ pub struct Summary {
     /// in its targets' frame, +1).
     pub travel_direction: f64,
     /// Why the run ended (tag).
-    pub stop_reason: &'static str,
+    pub stop: &'static str,
     /// Why the run ended, in words.
-    pub stop_detail: String,
+    pub stop_message: String,
     /// When it ended, s.
     pub t_end: f64,
     /// When it came to rest for good (stick–slip), s.
@@ -456,8 +456,8 @@ fn summarise(
         friction: describe_friction(problem),
         integrator: describe_method(problem.method),
         travel_direction: 1.0,
-        stop_reason: run.stop.tag(),
-        stop_detail: run.stop.describe(),
+        stop: run.stop.tag(),
+        stop_message: run.stop.describe(),
         t_end: last.t,
         t_rest: run.rest_time,
         theta_end: last.theta,

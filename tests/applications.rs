@@ -67,7 +67,7 @@ fn crutch_tip_and_board_back_designs_keep_their_constraints() {
         let s = run(&["design", problem, "-o", dir.to_str().unwrap()]);
         assert_eq!(s["constraints_ok"], true, "{problem}");
         if must_converge {
-            assert_eq!(s["converged"], true, "{problem}: {}", s["stop_reason"]);
+            assert_eq!(s["converged"], true, "{problem}: {}", s["stop_message"]);
         }
         assert!(dir.join("report.html").exists() && dir.join("shape.json").exists());
     }

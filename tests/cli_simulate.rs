@@ -43,7 +43,14 @@ fn simulate_writes_trajectory_summary_and_plots() {
         String::from_utf8_lossy(&out.stderr)
     );
     let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    for key in ["stop_reason", "t_end", "theta_end", "x_end", "peak_a"] {
+    for key in [
+        "stop",
+        "stop_message",
+        "t_end",
+        "theta_end",
+        "x_end",
+        "peak_a",
+    ] {
         assert!(summary.get(key).is_some(), "summary lacks {key}");
     }
     assert!(

@@ -44,11 +44,11 @@ fn recover_ks2_converges_with_constraints_met() {
     let s = &out.summary;
     eprintln!(
         "recover_ks2: {} — RMS {:.4} mm in {} iterations",
-        s.stop_reason,
+        s.stop_message,
         s.rms_error * 1e3,
         s.iterations
     );
-    assert!(s.converged, "{}", s.stop_reason);
+    assert!(s.converged, "{}", s.stop_message);
     assert!(s.rms_error < 5e-4, "RMS {} m", s.rms_error);
     assert!(s.constraints_ok);
     for c in &s.constraints {
@@ -66,11 +66,11 @@ fn infeasible_request_stops_with_the_binding_constraint_and_a_feasible_shape() {
     let problem = loaded(spec, "inline");
     let out = solve(&problem);
     let s = &out.summary;
-    assert!(!s.converged, "{}", s.stop_reason);
+    assert!(!s.converged, "{}", s.stop_message);
     assert!(
-        s.stop_reason.contains("r_max"),
+        s.stop_message.contains("r_max"),
         "stop reason should name the binding constraint: {}",
-        s.stop_reason
+        s.stop_message
     );
     assert!(
         s.constraints_ok,
@@ -113,7 +113,7 @@ fn static_force_target_reproduces_the_ks_shape_in_one_step() {
         out.summary.converged && out.summary.iterations <= 2,
         "a linear least-squares problem: {} iterations, {}",
         out.summary.iterations,
-        out.summary.stop_reason
+        out.summary.stop_message
     );
     let pi = std::f64::consts::PI;
     for i in 0..200 {
@@ -144,12 +144,12 @@ fn round_trip(model: &str, setup: &str, theta0: f64) {
     let s = &out.summary;
     eprintln!(
         "{model} / {setup}: {} in {} iterations, RMS {:.3e} m",
-        s.stop_reason, s.iterations, s.rms_error
+        s.stop_message, s.iterations, s.rms_error
     );
     assert!(
         s.converged && s.rms_error < 2e-4,
         "{model}: {}",
-        s.stop_reason
+        s.stop_message
     );
 }
 
@@ -172,7 +172,7 @@ fn the_built_in_example_converges() {
     let spec: ProblemSpec = kinshape::io::read_json(&problems().join("gems_default.json")).unwrap();
     let problem = loaded(spec, "gems");
     let out = solve(&problem);
-    assert!(out.summary.converged, "{}", out.summary.stop_reason);
+    assert!(out.summary.converged, "{}", out.summary.stop_message);
     assert!(
         out.summary.objective_warm_start.unwrap() < out.summary.objective_initial,
         "the warm start improves on the start shape"
@@ -198,7 +198,7 @@ fn release_angle_and_load_cases_are_design_variables_and_scenarios() {
         "the release angle moved: {:?}",
         s.release_angle
     );
-    assert!(s.objective_final < s.objective_start, "{}", s.stop_reason);
+    assert!(s.objective_final < s.objective_start, "{}", s.stop_message);
     assert!(s.scenarios.iter().all(|sc| sc.rms_error.is_finite()));
 }
 

@@ -20,7 +20,7 @@ fn every_small_recovery_problem_is_recovered() {
         if !r.recovered() {
             failed.push(format!(
                 "{}: {:.3e} > {:.1e} ({})",
-                case.name, r.rms_truth, r.threshold, s.stop_reason
+                case.name, r.rms_truth, r.threshold, s.stop_message
             ));
         }
     }

@@ -146,6 +146,8 @@ fn design_job(
         name: job.name.clone(),
         status: RowStatus::Designed,
         converged: s.converged,
+        stop: s.stop.clone(),
+        stop_message: s.stop_message.clone(),
         rms: Some(rms),
         rms_unit: rms_unit.to_string(),
         iterations: Some(s.iterations),

@@ -21,8 +21,14 @@ motion of a reference shape, final values, or a static force profile Fr(θ) unde
 constraints are r_min, r_max, convexity, the cutting tool's radius, max mass and fixed radii.
 
 The forward model runs on dual numbers for an exact Jacobian; the solver is Levenberg–Marquardt
-with geodesic acceleration, and a step is a QP (clarabel) only when a constraint is within reach. x is positive in the direction the shape travels
-as θ decreases.
+with geodesic acceleration. Where a constraint is within reach of a step, the step solves a QP
+over the linearised constraints (an exact dual active-set method; clarabel's interior-point
+solver only where that fails). x is positive in the direction the shape travels as θ
+decreases.
+
+summary.json (and --json) says why the solver stopped as `stop`, a code (target_reached,
+stationary, small_step, stagnated, no_descent, max_iterations, interrupted, failed), and
+`stop_message`, the same in words: the two keys simulate, fit and batch use too.
 
 Writes DIR/shape.json (usable by info, simulate and export), DIR/trajectory.csv,
 DIR/summary.json, and plots of target against achieved.
@@ -109,7 +115,7 @@ pub(crate) fn run(args: DesignArgs) -> Result<()> {
         println!("{}", crate::io::to_json_pretty(s)?);
         return Ok(());
     }
-    println!("{}: {}", s.name, s.stop_reason);
+    println!("{}: {}", s.name, s.stop_message);
     println!(
         "  start       {} (objective at the problem's shape {:.4e}{}; started at {:.4e})",
         s.start,

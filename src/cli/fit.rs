@@ -105,7 +105,7 @@ fn fit_command(args: FitArgs) -> Result<()> {
         args.problem.display(),
         report.samples,
         args.measured.display(),
-        report.stop_reason,
+        report.stop_message,
         report.iterations,
         report.rms_residual,
         args.derive.as_deref().unwrap_or(&args.column)

@@ -76,7 +76,7 @@ pub(crate) fn run(args: ReproduceArgs) -> Result<()> {
             "{:<12} {:<22} {:<16} t_end {:>6.3} s  x_end {:>7.3} m  peak |a| {:>6.2} m/s²",
             o.variant.case,
             o.variant.slug,
-            s.stop_reason,
+            s.stop,
             s.t_end,
             s.x_end,
             s.peak_a.abs()

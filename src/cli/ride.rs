@@ -31,10 +31,13 @@ Example:
 pub struct RideArgs {
     /// Ride file (JSON)
     problem: PathBuf,
+    /// Output folder
     #[arg(short, long, value_name = "DIR", default_value = "out/ride")]
     output: PathBuf,
+    /// Print the summary as JSON
     #[arg(long)]
     json: bool,
+    /// Write into an output folder that already has files
     #[arg(long)]
     force: bool,
 }

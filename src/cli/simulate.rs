@@ -22,7 +22,9 @@ travel (ground), from 0 and positive in the direction the shape rolls as θ decr
 Models: `paper` is the paper's equations literally (θ as the rotation angle, eqs 7, 12, 16,
 19, 22, 30); `exact` is the Lagrangian model with φ̇ = −(1+ψ')θ̇, the ½M'q̇² term and the true
 centroid. The run stops at the duration, or when the contact reaches a hollow (non-convex),
-a corner of an open shape's radial edge touches down, or static friction holds.
+a corner of an open shape's radial edge touches down, or static friction holds; summary.json
+(and --json) names the stop as `stop`, a code (duration, edge_corner, non_convex, stuck, …),
+and `stop_message`, in words: the keys design, fit and batch use too.
 
 Examples:
   kinshape simulate problems/paper_ks1.json -o out/ks1
@@ -79,7 +81,7 @@ pub(crate) fn run(args: SimulateArgs) -> Result<()> {
     println!("{} ({:?} model, {} setup)", s.name, s.model, s.setup);
     println!("  friction     {}", s.friction);
     println!("  integrator   {}", s.integrator);
-    println!("  stopped      {} at t = {:.4} s", s.stop_detail, s.t_end);
+    println!("  stopped      {} at t = {:.4} s", s.stop_message, s.t_end);
     if let Some(t) = s.t_rest {
         println!("  at rest      since t = {t:.4} s");
     }

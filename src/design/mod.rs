@@ -100,10 +100,11 @@ pub struct DesignSummary {
     pub converged: bool,
     /// The RMS error is within `rms_tolerance` with the constraints met.
     pub target_met: bool,
-    /// Why the solver stopped, in words.
-    pub stop_reason: String,
-    /// Machine-readable stop reason (`target_reached`, `stationary`, …).
+    /// Why the solver stopped: a code (`target_reached`, `stationary`, …,
+    /// as in fit's and simulate's `stop`).
     pub stop: String,
+    /// Why the solver stopped, in words.
+    pub stop_message: String,
     /// RMS target error, in `rms_unit`.
     pub rms_error: f64,
     /// The RMS error at which the solver stops, in `rms_unit`.
@@ -553,7 +554,7 @@ pub fn run_design(
     let rms_error = residual_rms(&result.residuals);
     let converged = result.converged(settings.feasibility_tolerance);
     let target_met = rms_error <= settings.rms_tolerance && constraints_ok;
-    let stop_reason = describe_stop(
+    let stop_message = describe_stop(
         &result,
         &constraints,
         rms_error,
@@ -592,7 +593,7 @@ pub fn run_design(
         name: design.problem.name.clone(),
         converged,
         target_met,
-        stop_reason,
+        stop_message,
         stop: result.stop.tag().to_string(),
         rms_error,
         rms_tolerance: settings.rms_tolerance,

@@ -336,7 +336,7 @@ fn radius_figure(prepared: &Prepared, outcome: &DesignOutcome) -> Result<Figure>
 fn design_table(s: &crate::design::DesignSummary) -> Vec<(String, String)> {
     let mut t = vec![
         ("converged".to_string(), s.converged.to_string()),
-        ("stop".into(), s.stop_reason.clone()),
+        ("stop".into(), s.stop_message.clone()),
         (
             "RMS target error".into(),
             format!(

@@ -77,6 +77,13 @@ pub struct RowResult {
     pub status: RowStatus,
     /// Whether the design converged with its constraints met.
     pub converged: bool,
+    /// Why the design's solver stopped: the code of summary.json's `stop`
+    /// (empty when the row failed before a solve).
+    #[serde(default)]
+    pub stop: String,
+    /// Why it stopped, in words: summary.json's `stop_message`.
+    #[serde(default)]
+    pub stop_message: String,
     /// RMS target error, in `rms_unit` (none when failed).
     pub rms: Option<f64>,
     /// The unit of `rms`: the target's (mm for travel, mm/s for speed, rad
@@ -108,7 +115,7 @@ pub struct RowResult {
 }
 
 /// The columns of cohort.csv, in order.
-pub const TABLE_COLUMNS: [&str; 20] = [
+pub const TABLE_COLUMNS: [&str; 22] = [
     "line",
     "name",
     "id",
@@ -118,6 +125,8 @@ pub const TABLE_COLUMNS: [&str; 20] = [
     "paretic",
     "status",
     "converged",
+    "stop",
+    "stop_message",
     "rms",
     "rms_unit",
     "iterations",
@@ -139,6 +148,8 @@ impl RowResult {
             name,
             status: RowStatus::Failed,
             converged: false,
+            stop: String::new(),
+            stop_message: String::new(),
             rms: None,
             rms_unit: String::new(),
             iterations: None,
@@ -155,7 +166,7 @@ impl RowResult {
     }
 
     /// Its cohort.csv cells, in [`TABLE_COLUMNS`] order.
-    fn cells(&self) -> [String; 20] {
+    fn cells(&self) -> [String; 22] {
         let num =
             |v: Option<f64>, digits: usize| v.map_or(String::new(), |v| format!("{v:.digits$}"));
         let p = &self.person;
@@ -169,6 +180,8 @@ impl RowResult {
             if p.paretic { "yes" } else { "no" }.to_string(),
             self.status.to_string(),
             self.converged.to_string(),
+            text_cell(&self.stop),
+            text_cell(&self.stop_message),
             num(self.rms, 4),
             text_cell(&self.rms_unit),
             self.iterations.map_or(String::new(), |i| i.to_string()),
@@ -257,7 +270,10 @@ pub fn parse_table(text: &str, origin: &str) -> Result<Vec<RowResult>> {
         .enumerate()
         .map(|(i, c)| (c.trim(), i))
         .collect();
-    if let Some(missing) = TABLE_COLUMNS.iter().find(|c| !index.contains_key(*c)) {
+    if let Some(missing) = TABLE_COLUMNS
+        .iter()
+        .find(|c| !index.contains_key(*c) && !ADDED_COLUMNS.contains(c))
+    {
         return Err(Error::input(
             origin,
             format!("line 1 column {missing}"),
@@ -280,6 +296,10 @@ pub fn parse_table(text: &str, origin: &str) -> Result<Vec<RowResult>> {
     Ok(out)
 }
 
+/// Columns added after the first cohort.csv files were written: a table
+/// without them (from an older kinshape) still reads back, their cells empty.
+const ADDED_COLUMNS: [&str; 2] = ["stop", "stop_message"];
+
 /// One line's cells, read by column name.
 struct Cells<'a> {
     cells: Vec<String>,
@@ -290,8 +310,8 @@ struct Cells<'a> {
 
 impl Cells<'_> {
     fn text(&self, column: &str) -> String {
-        let i = self.index[column];
-        untext(self.cells.get(i).cloned().unwrap_or_default())
+        let cell = self.index.get(column).and_then(|&i| self.cells.get(i));
+        untext(cell.cloned().unwrap_or_default())
     }
 
     fn bad(&self, column: &str, expected: &str) -> Error {
@@ -333,6 +353,8 @@ impl Cells<'_> {
             name: self.text("name"),
             status,
             converged,
+            stop: self.text("stop"),
+            stop_message: self.text("stop_message"),
             rms: self.number("rms")?,
             rms_unit: self.text("rms_unit"),
             iterations: self.number::<u32>("iterations")?.map(|i| i as usize),

@@ -253,7 +253,7 @@ pub fn summary_table(s: &Summary) -> Vec<(String, String)> {
         ("setup".into(), s.setup.to_string()),
         ("friction".into(), s.friction.clone()),
         ("integrator".into(), s.integrator.clone()),
-        ("stop".into(), s.stop_detail.clone()),
+        ("stop".into(), s.stop_message.clone()),
         ("end time".into(), format!("{:.4} s", s.t_end)),
         ("travel at the end".into(), format!("{:.4} m", s.x_end)),
         (

@@ -212,7 +212,7 @@ fn predict(problem: &Problem, case: &Case) -> Result<Prediction> {
     Ok(Prediction {
         rms_x: rms_against(&out.rows, &case.x),
         rms_v: rms_against(&out.rows, &case.v),
-        stop_reason: out.summary.stop_reason,
+        stop_reason: out.summary.stop,
         x_end: out.summary.x_end,
         rows: out.rows,
     })

@@ -141,7 +141,7 @@ pub fn write_cross_validation(
             num(r.predicted.x_end, 3),
             r.fit.singular_values.last().copied().unwrap_or(0.0),
             corr,
-            r.fit.stop_reason,
+            r.fit.stop_message,
             r.fit.iterations
         );
     }

@@ -122,7 +122,7 @@ fn rig_table(out: &mut String, outcomes: &[&Outcome], fig: &Curves, ks1: bool) {
             "| {} (`{}`) | {} | {:.3} | {:.3} | {:.3} | {:.2} | {} | {} | {} | {} | {} | {} | {} |",
             o.variant.label,
             o.variant.slug,
-            s.stop_reason,
+            s.stop,
             s.t_rest.unwrap_or(s.t_end),
             s.x_end,
             s.x_max,
@@ -156,7 +156,7 @@ fn ks1_findings(out: &mut String, outcomes: &[&Outcome]) {
             (
                 o.output.summary.x_end,
                 o.output.summary.t_end,
-                o.output.summary.stop_reason,
+                o.output.summary.stop,
             )
         })
     };
@@ -242,7 +242,7 @@ fn board_table(out: &mut String, outcomes: &[&Outcome]) {
             "| {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {} | {:.2} | {:.2} | {:.2} | {:.3} | {:.2e} |",
             o.variant.case.trim_start_matches("board_"),
             o.variant.slug,
-            s.stop_reason,
+            s.stop,
             s.t_end,
             s.x_end,
             s.v_end,
