@@ -11,6 +11,8 @@ use serde::de::DeserializeOwned;
 
 use crate::error::{Error, InputError, Result};
 
+mod locate;
+
 /// Largest input file read, in bytes (a problem file is a few kB).
 pub const MAX_INPUT_BYTES: u64 = 256 * 1024 * 1024;
 
@@ -71,10 +73,11 @@ pub fn parse_json<T: DeserializeOwned>(text: &str, origin: &str) -> Result<T> {
         let inner = e.into_inner();
         let field = if path == "." { String::new() } else { path };
         let (field, message) = split_nested(field, strip_position(&inner.to_string()));
+        let (field, position, message) = placed(text, field, &inner, message);
         Error::Input(InputError {
             origin: origin.to_string(),
             field,
-            position: Some((inner.line(), inner.column())),
+            position: Some(position),
             message,
         })
     })?;
@@ -90,6 +93,38 @@ pub fn parse_json<T: DeserializeOwned>(text: &str, origin: &str) -> Result<T> {
         )
     })?;
     Ok(value)
+}
+
+/// The field, position and message an error is reported with. A value
+/// that does not fit (a wrong type, an unknown field) is placed at its
+/// field's key in the text, where serde may have noticed it only at the end
+/// of a buffered section; a syntax error keeps serde's exact position and
+/// names the field it follows (a missing comma: the field before it).
+fn placed(
+    text: &str,
+    field: String,
+    inner: &serde_json::Error,
+    message: String,
+) -> (String, (usize, usize), String) {
+    use serde_json::error::Category;
+    let at = (inner.line(), inner.column());
+    match inner.classify() {
+        Category::Data => {
+            let position = locate::field_position(text, &field).unwrap_or(at);
+            (field, position, message)
+        }
+        Category::Syntax | Category::Eof if field.is_empty() || field.ends_with('?') => {
+            match locate::context_at(text, at.0, at.1) {
+                Some(before) if message.starts_with("expected `,`") => {
+                    let message = format!("{message} after this field's value (a missing comma?)");
+                    (before, at, message)
+                }
+                Some(before) => (before, at, message),
+                None => (field, at, message),
+            }
+        }
+        _ => (field, at, message),
+    }
 }
 
 /// Marks an error raised by a hand-written deserializer with the field path

@@ -70,6 +70,62 @@ fn every_bad_input_in_the_corpus_gets_a_clear_one_line_error_and_no_output() {
     assert!(checked >= 50, "corpus of {checked} cases");
 }
 
+/// The shipped design problem: nested sections on many lines.
+fn multi_line_problem() -> String {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/bench_recover_ks2.json");
+    std::fs::read_to_string(path).unwrap()
+}
+
+fn input_error(text: &str) -> Option<kinshape::error::InputError> {
+    match kinshape::io::parse_json::<ProblemSpec>(text, "p.json") {
+        Err(kinshape::error::Error::Input(e)) => Some(e),
+        Err(other) => panic!("not an input error: {other}"),
+        Ok(_) => None,
+    }
+}
+
+#[test]
+fn an_unknown_field_is_reported_on_its_own_line_in_every_section() {
+    // An unknown key put into each object of the file in turn: the error is
+    // at that key's line and column, inside buffered sections (setup,
+    // friction, the design's targets) too, where serde notices it only at
+    // the section's end.
+    let text = multi_line_problem();
+    let mut checked = 0;
+    for (at, _) in text.match_indices('{') {
+        let edited = format!("{} \"zz_unknown\": 1,{}", &text[..=at], &text[at + 1..]);
+        let Some(e) = input_error(&edited) else {
+            continue; // an object that takes any key
+        };
+        let line = text[..at].matches('\n').count() + 1;
+        let column = text[..=at].rsplit('\n').next().unwrap().chars().count() + 2;
+        assert!(e.field.ends_with("zz_unknown"), "{e}");
+        assert_eq!(e.position, Some((line, column)), "{e}");
+        checked += 1;
+    }
+    assert!(checked >= 10, "{checked} objects checked");
+}
+
+#[test]
+fn a_missing_comma_names_the_field_before_it_at_the_next_key() {
+    let text = multi_line_problem();
+    let lines: Vec<&str> = text.lines().collect();
+    let mut checked = 0;
+    for (i, line) in lines.iter().enumerate().filter(|(_, l)| l.ends_with(',')) {
+        let mut edited: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
+        edited[i].pop();
+        let e = input_error(&edited.join("\n")).expect("a syntax error");
+        // The field named is the last one started on the edited line.
+        let last = e.field.rsplit('.').next().unwrap();
+        let key = last.split('[').next().unwrap();
+        assert!(line.contains(&format!("\"{key}\"")), "line {}: {e}", i + 1);
+        assert!(e.message.contains("a missing comma?"), "{e}");
+        assert_eq!(e.position.map(|p| p.0), Some(i + 2), "{e}");
+        checked += 1;
+    }
+    assert!(checked >= 10, "{checked} commas checked");
+}
+
 #[test]
 fn an_unwritable_output_folder_is_refused() {
     let dir = scratch("unwritable");
