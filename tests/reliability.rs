@@ -115,10 +115,17 @@ fn a_missing_comma_names_the_field_before_it_at_the_next_key() {
         let mut edited: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
         edited[i].pop();
         let e = input_error(&edited.join("\n")).expect("a syntax error");
-        // The field named is the last one started on the edited line.
+        // The field named is the one whose value ended at the comma: a key
+        // on the edited line, or (the line closing a section) an earlier one.
         let last = e.field.rsplit('.').next().unwrap();
-        let key = last.split('[').next().unwrap();
-        assert!(line.contains(&format!("\"{key}\"")), "line {}: {e}", i + 1);
+        let key = format!("\"{}\"", last.split('[').next().unwrap());
+        let closes = line.trim_end_matches(',').ends_with(['}', ']']);
+        let before = lines[..i].join("\n");
+        assert!(
+            line.contains(&key) || (closes && before.contains(&key)),
+            "line {}: {e}",
+            i + 1
+        );
         assert!(e.message.contains("a missing comma?"), "{e}");
         assert_eq!(e.position.map(|p| p.0), Some(i + 2), "{e}");
         checked += 1;

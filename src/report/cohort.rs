@@ -790,4 +790,34 @@ mod tests {
             "{now}"
         );
     }
+
+    #[test]
+    fn a_table_from_before_the_stop_columns_still_reads_back() {
+        let r = RowResult {
+            stop: "target_reached".into(),
+            stop_message: "target reached, RMS 0.4 mm".into(),
+            ..RowResult::failed(2, "p1-left".into(), String::new(), String::new(), 0.5)
+        };
+        let text = table_csv(std::slice::from_ref(&r));
+        let back = parse_table(&text, "cohort.csv").unwrap();
+        assert_eq!(back, vec![r.clone()]);
+        // The same table as an older kinshape wrote it: no stop columns.
+        let keep: Vec<usize> = (0..TABLE_COLUMNS.len())
+            .filter(|&i| !ADDED_COLUMNS.contains(&TABLE_COLUMNS[i]))
+            .collect();
+        let old: Vec<String> = text
+            .lines()
+            .map(|l| {
+                let cells = split_csv(l);
+                keep.iter().map(|&i| cells[i].clone()).collect::<Vec<_>>().join(",")
+            })
+            .collect();
+        let back = parse_table(&old.join("\n"), "cohort.csv").unwrap();
+        assert_eq!(back[0].stop, "");
+        assert_eq!(back[0].stop_message, "");
+        assert_eq!(back[0].name, "p1-left");
+        // Any other column missing is still refused.
+        let no_rms = text.replacen(",rms,", ",rmz,", 1);
+        assert!(parse_table(&no_rms, "cohort.csv").is_err());
+    }
 }
