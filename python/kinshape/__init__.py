@@ -26,7 +26,7 @@ Examples
 >>> wheel.r(np.array([0.0, np.pi])).round(4)            # m
 array([0.0624, 0.2583])
 >>> run = kinshape.simulate("problems/paper_ks1.json")
->>> run.summary["stop_reason"], round(float(run.x[-1]), 3)
+>>> run.summary["stop"], round(float(run.x[-1]), 3)
 ('edge_corner', 1.029)
 """
 
@@ -73,6 +73,7 @@ __all__ = [
     "MAX_ARRAY_SIZE",
     "MAX_DEPTH",
     "ITERATION_KEYS",
+    "EXPORT_DEFAULTS",
     "TAU",
     "ArrayLike",
 ]
@@ -96,6 +97,13 @@ COLUMNS: Dict[str, str] = {
     "work_friction": "J",
     "energy_balance": "J",
 }
+
+
+#: The export settings a :meth:`Shape.export` argument left as ``None`` takes
+#: (mm; ``hub_radius`` ``None``: the axle's diameter, at least the hole's
+#: radius + 1 mm; ``travel``: the arrow's direction): the command line's
+#: defaults, read from the library so the two cannot disagree.
+EXPORT_DEFAULTS: Dict[str, Any] = json.loads(_native.export_defaults())
 
 
 def load_problem(path: PathLike) -> Dict[str, Any]:
@@ -301,8 +309,10 @@ def export(shape: Shape, **settings: Any) -> int:
     shape : Shape
     **settings
         ``dxf``, ``svg``, ``stl``, ``csv`` (paths), ``kerf``,
-        ``axle_diameter``, ``tolerance``, ``thickness`` (mm), ``label``: see
-        :meth:`Shape.export`.
+        ``axle_diameter``, ``hub_radius``, ``tolerance``, ``thickness`` (mm),
+        ``travel`` (``"rising"`` or ``"falling"``), ``label``, ``force``: see
+        :meth:`Shape.export`; a setting not given takes
+        :data:`EXPORT_DEFAULTS`.
 
     Returns
     -------
@@ -323,6 +333,8 @@ def export(shape: Shape, **settings: Any) -> int:
     >>> disc = kinshape.Shape.from_formula("0.05")
     >>> kinshape.export(disc, csv=os.path.join(folder, "disc.csv"), tolerance=0.05) > 20
     True
+    >>> kinshape.EXPORT_DEFAULTS["axle_diameter"], kinshape.EXPORT_DEFAULTS["travel"]
+    (8.0, 'rising')
     """
     if not isinstance(shape, Shape):
         raise _refuse_type("export", "shape", f"expected a kinshape.Shape, got {_type_name(shape)}")

@@ -148,14 +148,13 @@ class Run:
 
     def __repr__(self) -> str:
         s = self.summary
-        return f"<kinshape.Run {s.get('name')!r}: {len(self)} samples, x_end {s.get('x_end', float('nan')):.4f} m, {s.get('stop_detail')}>"
+        return f"<kinshape.Run {s.get('name')!r}: {len(self)} samples, x_end {s.get('x_end', float('nan')):.4f} m, {s.get('stop_message')}>"
 
 
 def _stop(summary: Mapping[str, Any]) -> Tuple[str, str]:
-    """(stop code, stop message) of a design summary."""
-    code = summary.get("stop_code", summary.get("stop", ""))
-    message = summary.get("stop_message", summary.get("stop_reason", ""))
-    return str(code), str(message)
+    """(stop code, stop message) of a summary: its ``stop`` and
+    ``stop_message``, the same two keys in simulate, design, fit and batch."""
+    return str(summary.get("stop", "")), str(summary.get("stop_message", ""))
 
 
 class Design(OptimizeResult):
@@ -268,8 +267,13 @@ class FitResult(OptimizeResult):
         there is no scatter to estimate them from.
     params : dict
         ``{name: {"value", "std", "identified"}}``.
-    rms_residual, converged, stop_reason, iterations, samples, singular_values, correlation, order
-        As ``kinshape fit --json`` prints them.
+    status : str
+        The stop code (``stationary``, ``small_step``, ``max_iterations``,
+        …), the report's ``stop``.
+    rms_residual, converged, stop, stop_message, iterations, samples, singular_values, correlation, order
+        As ``kinshape fit --json`` prints them (``stop_message`` is the
+        solver's words only; ``message`` may add why there are no standard
+        errors).
     summary : dict
         That report, unchanged.
 
@@ -285,6 +289,7 @@ class FitResult(OptimizeResult):
     x: FloatArray
     std: Optional[FloatArray]
     success: bool
+    status: str
     message: str
     fun: float
     nit: int
@@ -292,7 +297,8 @@ class FitResult(OptimizeResult):
     params: Dict[str, Dict[str, Any]]
     rms_residual: float
     converged: bool
-    stop_reason: str
+    stop: str
+    stop_message: str
     iterations: int
     samples: int
     singular_values: List[float]
@@ -308,7 +314,7 @@ class FitResult(OptimizeResult):
         rms = float(report["rms_residual"])
         scale = float(np.sqrt(np.mean(measured**2))) if measured.size else 0.0
         perfect = rms <= 1e-12 * scale
-        message = str(report["stop_reason"])
+        code, message = _stop(report)
         self.uncertainty = None
         self.x = np.array([report["params"][n]["value"] for n in order], dtype=float)
         self.std = np.array([report["params"][n]["std"] for n in order], dtype=float)
@@ -325,6 +331,7 @@ class FitResult(OptimizeResult):
             for n in order:
                 self.params[n] = {**self.params[n], "std": None, "identified": None, "reason": why}
         self.success = bool(report["converged"])
+        self.status = code
         self.message = message
         self.fun = 0.5 * float(report["samples"]) * rms * rms
         self.nit = int(report["iterations"])

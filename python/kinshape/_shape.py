@@ -431,29 +431,48 @@ class Shape:
         svg: Optional[PathLike] = None,
         stl: Optional[PathLike] = None,
         csv: Optional[PathLike] = None,
-        kerf: float = 0.0,
-        axle_diameter: float = 8.0,
-        tolerance: float = 0.02,
-        thickness: float = 10.0,
+        kerf: Optional[float] = None,
+        axle_diameter: Optional[float] = None,
+        tolerance: Optional[float] = None,
+        thickness: Optional[float] = None,
         label: Optional[str] = None,
+        hub_radius: Optional[float] = None,
+        travel: Optional[str] = None,
+        force: bool = False,
     ) -> int:
-        """Files for making it, all lengths in **mm**; every file is written, or none.
+        """Files for making it, all lengths in **mm**, as ``kinshape export``
+        writes them; every file is written, or none.
+
+        A setting left as ``None`` takes the command line's default, from
+        one place (the library's ``ExportSettings::default``):
+        :data:`kinshape.EXPORT_DEFAULTS` lists them.
 
         Parameters
         ----------
         dxf, svg, stl, csv : str or os.PathLike, optional
-            DXF (R2000, mm) for a laser cutter, a 1:1 SVG stencil, an STL
-            plate, a CSV outline. Each path a different file.
-        kerf : float
-            mm: the outline moves out and the axle hole in by half.
-        axle_diameter : float
-            mm.
-        tolerance : float
-            mm: no chord strays more than this from the curve.
-        thickness : float
-            The STL plate's thickness, mm.
+            DXF (R2000, mm; layers CUT and MARK) for a laser cutter, a 1:1
+            SVG stencil, an STL plate, a CSV of the cutter's outline. Each
+            path a different file.
+        kerf : float, optional
+            mm: the outline moves out and the axle hole in by half (default 0).
+        axle_diameter : float, optional
+            mm; 0 for no hole (default 8).
+        tolerance : float, optional
+            mm: no chord strays more than this from the curve (default 0.02).
+        thickness : float, optional
+            The STL plate's thickness, mm (default 10).
         label : str, optional
-            Text on the stencil (default: the shape's name).
+            Text on the drawings (default: the shape's name).
+        hub_radius : float, optional
+            mm: the boss round the axle hole of a sector, whose radial edges
+            meet at the axle; 0 for none (default: the axle's diameter, at
+            least the hole's radius + 1 mm).
+        travel : {"rising", "falling"}, optional
+            Which way the travel arrow points: the way the contact angle
+            rises (default) or falls as the part rolls.
+        force : bool
+            Replace files that exist (without it an existing file is
+            refused and nothing is written, as on the command line).
 
         Returns
         -------
@@ -463,8 +482,9 @@ class Shape:
         Raises
         ------
         KinshapeError
-            A path that is a folder, device or FIFO, in a missing folder, or
-            given for two files; settings out of range.
+            A path that exists (without ``force``), is a folder, device or
+            FIFO, is in a missing folder, or is given for two files; settings
+            out of range; a wall under 1 mm round the axle hole.
 
         Examples
         --------
@@ -473,6 +493,13 @@ class Shape:
         >>> wheel = kinshape.Shape.from_ks(fr=140.0, fv=800.0, r0=0.077)
         >>> wheel.export(svg=os.path.join(folder, "w.svg")) > 50
         True
+        >>> tip = kinshape.Shape.from_ks(fr=0.3, fv=1.0, r0=0.05, from_=4.3, to=5.2)
+        >>> tip.export(dxf=os.path.join(folder, "tip.dxf"), hub_radius=10, travel="falling") > 20
+        True
+        >>> wheel.export(svg=os.path.join(folder, "w.svg"))
+        Traceback (most recent call last):
+        ...
+        kinshape.errors.KinshapeError: ...w.svg: exists; pass force=True to replace it, or choose another name (nothing was written)
         """
         named = {k: v for k, v in (("dxf", dxf), ("svg", svg), ("stl", stl), ("csv", csv)) if v is not None}
         paths = {k: _output_path(v, "Shape.export", k) for k, v in named.items()}
@@ -482,10 +509,21 @@ class Shape:
             if key in seen:
                 raise _refuse("Shape.export", k, f"{p} is also the {seen[key]} file; give each output its own path (nothing was written)")
             seen[key] = k
-        numbers = [_real(v, "Shape.export", k) for k, v in (("kerf", kerf), ("axle_diameter", axle_diameter), ("tolerance", tolerance), ("thickness", thickness))]
+        given = (("kerf", kerf), ("axle_diameter", axle_diameter), ("tolerance", tolerance), ("thickness", thickness), ("hub_radius", hub_radius))
+        numbers = {k: (None if v is None else _real(v, "Shape.export", k)) for k, v in given}
         if label is not None and not isinstance(label, str):
             raise _refuse_type("Shape.export", "label", f"expected text, got {_type_name(label)}")
-        n: int = self._native.export(paths.get("dxf"), paths.get("svg"), paths.get("stl"), paths.get("csv"), *numbers, label)
+        if travel is not None and not isinstance(travel, str):
+            raise _refuse_type("Shape.export", "travel", f'expected "rising" or "falling", got {_type_name(travel)}')
+        if travel is not None and travel not in ("rising", "falling"):
+            raise _refuse("Shape.export", "travel", f'expected "rising" or "falling", got {travel!r}')
+        if not isinstance(force, bool):
+            raise _refuse_type("Shape.export", "force", f"expected True or False, got {_type_name(force)}")
+        n: int = self._native.export(
+            paths.get("dxf"), paths.get("svg"), paths.get("stl"), paths.get("csv"),
+            numbers["kerf"], numbers["axle_diameter"], numbers["tolerance"], numbers["thickness"], label,
+            numbers["hub_radius"], travel, force,
+        )
         return n
 
     def __repr__(self) -> str:

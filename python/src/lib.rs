@@ -15,7 +15,7 @@ use pyo3::prelude::*;
 
 use kinshape::design::{prepare, solve_prepared};
 use kinshape::error::Error;
-use kinshape::export::{export_files, ExportPaths, ExportSettings};
+use kinshape::export::{export_files, ExportPaths, ExportSettings, Travel};
 use kinshape::fit::{fit as fit_problem, FitProblem, Measured, Parameter};
 use kinshape::optim::{Iteration, Observer};
 use kinshape::output::Output;
@@ -235,8 +235,10 @@ impl PyShape {
     }
 
     /// Write the files for making it; returns the outline's vertex count.
+    /// Settings left as None take [`ExportSettings::default`]'s values, the
+    /// command line's defaults.
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (dxf, svg, stl, csv, kerf, axle_diameter, tolerance, thickness, label))]
+    #[pyo3(signature = (dxf, svg, stl, csv, kerf, axle_diameter, tolerance, thickness, label, hub_radius=None, travel=None, force=false))]
     fn export(
         &self,
         py: Python<'_>,
@@ -244,27 +246,51 @@ impl PyShape {
         svg: Option<PathBuf>,
         stl: Option<PathBuf>,
         csv: Option<PathBuf>,
-        kerf: f64,
-        axle_diameter: f64,
-        tolerance: f64,
-        thickness: f64,
+        kerf: Option<f64>,
+        axle_diameter: Option<f64>,
+        tolerance: Option<f64>,
+        thickness: Option<f64>,
         label: Option<String>,
+        hub_radius: Option<f64>,
+        travel: Option<String>,
+        force: bool,
     ) -> PyResult<usize> {
         let shape = self.shape.clone();
         let label = label
             .or_else(|| self.name.clone())
             .unwrap_or_else(|| "kinshape".into());
         detached(py, move || {
+            let d = ExportSettings::default();
+            let travel = match travel.as_deref() {
+                None => d.travel,
+                Some("rising") => Travel::Rising,
+                Some("falling") => Travel::Falling,
+                Some(other) => {
+                    return Err(Error::input(
+                        "export",
+                        "travel",
+                        format!("expected \"rising\" or \"falling\", got {other:?}"),
+                    ))
+                }
+            };
             let settings = ExportSettings {
-                axle_diameter,
-                kerf,
-                tolerance,
-                thickness,
+                axle_diameter: axle_diameter.unwrap_or(d.axle_diameter),
+                hub_radius: hub_radius.or(d.hub_radius),
+                kerf: kerf.unwrap_or(d.kerf),
+                tolerance: tolerance.unwrap_or(d.tolerance),
+                thickness: thickness.unwrap_or(d.thickness),
+                travel,
                 label,
-                ..ExportSettings::default()
             };
             for path in [&dxf, &svg, &stl, &csv].into_iter().flatten() {
                 refuse_special(path)?;
+                if !force && std::fs::symlink_metadata(path).is_ok() {
+                    return Err(Error::input(
+                        path.display().to_string(),
+                        "",
+                        "exists; pass force=True to replace it, or choose another name (nothing was written)",
+                    ));
+                }
             }
             let paths = ExportPaths { dxf, svg, stl, csv };
             let (output, cut) =
@@ -395,6 +421,22 @@ fn refuse_special(path: &Path) -> kinshape::Result<()> {
         )),
         _ => Ok(()),
     }
+}
+
+/// The export settings every caller starts from (mm), as JSON:
+/// [`ExportSettings::default`], with the hub's default rule in words.
+#[pyfunction]
+fn export_defaults() -> String {
+    let d = ExportSettings::default();
+    serde_json::json!({
+        "axle_diameter": d.axle_diameter,
+        "hub_radius": null,
+        "kerf": d.kerf,
+        "tolerance": d.tolerance,
+        "thickness": d.thickness,
+        "travel": d.travel,
+    })
+    .to_string()
 }
 
 /// Write `bytes` to `path` through the library's output writer (whole or
@@ -582,5 +624,6 @@ fn _kinshape(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fit, m)?)?;
     m.add_function(wrap_pyfunction!(write_file, m)?)?;
     m.add_function(wrap_pyfunction!(read_json, m)?)?;
+    m.add_function(wrap_pyfunction!(export_defaults, m)?)?;
     Ok(())
 }

@@ -7,6 +7,7 @@ import csv
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 import threading
@@ -213,6 +214,40 @@ def test_export_and_report_write_files(tmp_path):
     kinshape.report(result, tmp_path / "design.html")
     page = (tmp_path / "design.html").read_text()
     assert "For making" in page and "x error (mm)" in page
+
+
+def test_export_is_the_command_lines_with_its_defaults_hub_travel_and_force(tmp_path):
+    """Settings left out take the command line's defaults (one place: the
+    library's ExportSettings::default), so the files are byte for byte the
+    command line's; the hub, the travel arrow and --force are there too."""
+    tip = kinshape.Shape.from_ks(fr=0.3, fv=1.0, r0=0.05, from_=4.3, to=5.2)
+    tip.save(tmp_path / "tip.json")
+    tip.export(dxf=tmp_path / "py.dxf", svg=tmp_path / "py.svg", label="tip")
+    subprocess.run([cli(), "export", str(tmp_path / "tip.json"), "--dxf", str(tmp_path / "cli.dxf"),
+                    "--svg", str(tmp_path / "cli.svg"), "--label", "tip"], check=True, capture_output=True)
+    # A DXF carries two random GUIDs ($FINGERPRINTGUID, $VERSIONGUID): all else is equal.
+    guid = re.compile(rb"^[0-9a-f]{8}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{12}\r?$", re.M)
+    dxf = [guid.sub(b"GUID", (tmp_path / f).read_bytes()) for f in ("py.dxf", "cli.dxf")]
+    assert dxf[0] == dxf[1] and dxf[0].count(b"\nGUID") == 2
+    assert (tmp_path / "py.svg").read_bytes() == (tmp_path / "cli.svg").read_bytes()
+    assert kinshape.EXPORT_DEFAULTS["axle_diameter"] == 8.0 and kinshape.EXPORT_DEFAULTS["hub_radius"] is None
+    # A hub radius and the travel direction reach the files as the flags do.
+    tip.export(svg=tmp_path / "py12.svg", label="tip", hub_radius=12, travel="falling")
+    subprocess.run([cli(), "export", str(tmp_path / "tip.json"), "--svg", str(tmp_path / "cli12.svg"),
+                    "--label", "tip", "--hub-radius", "12", "--travel", "falling"], check=True, capture_output=True)
+    assert (tmp_path / "py12.svg").read_bytes() == (tmp_path / "cli12.svg").read_bytes()
+    assert (tmp_path / "py12.svg").read_bytes() != (tmp_path / "py.svg").read_bytes()
+    # An existing file is refused without force, and nothing is written.
+    before = (tmp_path / "py.svg").read_bytes()
+    with pytest.raises(kinshape.KinshapeError) as e:
+        tip.export(svg=tmp_path / "py.svg", csv=tmp_path / "new.csv", kerf=0.5)
+    assert "force=True" in str(e.value) and not (tmp_path / "new.csv").exists()
+    assert (tmp_path / "py.svg").read_bytes() == before
+    tip.export(svg=tmp_path / "py.svg", kerf=0.5, force=True)
+    assert (tmp_path / "py.svg").read_bytes() != before
+    with pytest.raises(kinshape.KinshapeError) as e:
+        tip.export(svg=tmp_path / "x.svg", travel="up")
+    assert e.value.field == "travel"
 
 
 def test_the_readme_python_examples_run(tmp_path, monkeypatch):

@@ -34,6 +34,16 @@ def test_a_dataframes_columns_work_wherever_arrays_do(tmp_path):
     np.testing.assert_allclose(disc.r(list(angles)), disc.r(angles.to_numpy()))
     np.testing.assert_allclose(disc.dr(angles), 0.0, atol=1e-12)
     assert disc.psi(angles).shape == (3,)
+    np.testing.assert_allclose(disc.ddr(angles), 0.0, atol=1e-12)
+    # A filtered frame's columns (an index that does not start at 0) and a
+    # DataFrame column inside a problem dict's shape.
+    part = frame[frame["theta"] > 1.0]
+    np.testing.assert_allclose(disc.r(part["theta"]), 0.05, rtol=1e-12)
+    ks1 = kinshape.load_problem(PROBLEMS / "paper_ks1.json")
+    wheel = pd.DataFrame({"theta": np.linspace(0, 2 * np.pi, 25)})
+    wheel["r"] = 2.75 * 0.0254 * np.exp(0.32 * wheel["theta"] + 0.2 * np.sin(wheel["theta"]))
+    ks1["shape"] = {"spline": {"theta": wheel["theta"], "r": wheel["r"], "periodic": False}}
+    assert kinshape.simulate(ks1).summary["stop"] in ("edge_corner", "duration", "range_end", "stuck")
     # A KS table from two columns.
     table = pd.DataFrame({"theta": [0.0, 3.0, 6.3], "force": [140.0, 140.0, 140.0]})
     spiral = kinshape.Shape.from_ks(fr=(table["theta"], table["force"]), fv=800.0, r0=0.077, to=6.0)
@@ -108,7 +118,7 @@ def test_design_returns_an_optimize_result():
     result = kinshape.design(PROBLEMS / "bench_recover_ks2.json")
     s = result.summary
     assert result.success is True and result.success == s["converged"] == result.converged
-    assert result.message == s["stop_reason"] and result.status == s["stop"]
+    assert result.message == s["stop_message"] and result.status == s["stop"]
     assert result.nit == s["iterations"] and result.nfev == s["forward_sims"] and result.njev == s["jacobians"]
     assert result.fun == s["objective_final"]
     # x is the designed spline's knot radii, the shape's own definition.
@@ -137,7 +147,8 @@ def test_fit_returns_an_optimize_result_and_old_keys_still_work():
     assert result["params"]["mu_k"]["value"] == pytest.approx(0.125, rel=1e-3)
     assert list(result.x) == [result["params"][n]["value"] for n in result.order]
     assert result.success == result["converged"] and result.nit == result["iterations"]
-    assert result.message == result["stop_reason"] and result.uncertainty is None
+    assert result.message == result["stop_message"] and result.uncertainty is None
+    assert result.status == result["stop"] and result.status in ("stationary", "small_step", "stagnated", "max_iterations")
     assert result.fun == pytest.approx(0.5 * result.samples * result.rms_residual**2)
     assert result.std is not None and np.all(result.std >= 0)
     assert result.summary["params"]["mu_k"]["value"] == result.x[0]
@@ -151,7 +162,7 @@ def test_fit_at_a_perfect_fit_says_why_there_are_no_standard_errors():
     result = kinshape.fit(p, truth.t, truth.x, params=["mu_s", "mu_k"])
     assert result.rms_residual < 1e-12
     assert result.uncertainty is not None and "round-off" in result.uncertainty
-    assert "round-off" in result.message and result.message.startswith(result.stop_reason)
+    assert "round-off" in result.message and result.message.startswith(result.stop_message)
     assert result.std is None and result.correlation is None
     for name in ("mu_s", "mu_k"):
         est = result.params[name]

@@ -809,7 +809,10 @@ mod tests {
             .lines()
             .map(|l| {
                 let cells = split_csv(l);
-                keep.iter().map(|&i| cells[i].clone()).collect::<Vec<_>>().join(",")
+                keep.iter()
+                    .map(|&i| cells[i].clone())
+                    .collect::<Vec<_>>()
+                    .join(",")
             })
             .collect();
         let back = parse_table(&old.join("\n"), "cohort.csv").unwrap();
