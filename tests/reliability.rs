@@ -133,6 +133,57 @@ fn a_missing_comma_names_the_field_before_it_at_the_next_key() {
     assert!(checked >= 10, "{checked} commas checked");
 }
 
+fn kinshape_help(args: &[&str]) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_kinshape"))
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{args:?}");
+    String::from_utf8(out.stdout).unwrap()
+}
+
+#[test]
+fn every_flag_and_argument_of_every_command_has_help_text() {
+    let top = kinshape_help(&["--help"]);
+    let commands: Vec<&str> = top
+        .lines()
+        .skip_while(|l| !l.starts_with("Commands:"))
+        .skip(1)
+        .take_while(|l| !l.trim().is_empty())
+        .filter_map(|l| l.split_whitespace().next())
+        .filter(|c| *c != "help")
+        .collect();
+    assert!(commands.len() >= 10, "{commands:?}");
+    let mut flags = 0;
+    for command in commands {
+        let help = kinshape_help(&[command, "--help"]);
+        let lines: Vec<&str> = help.lines().collect();
+        let mut in_options = false;
+        for (i, line) in lines.iter().enumerate() {
+            if matches!(*line, "Options:" | "Arguments:") {
+                in_options = true;
+                continue;
+            }
+            if !line.starts_with(' ') && !line.is_empty() {
+                in_options = false;
+            }
+            // clap's long help: the flag at 2–6 spaces, its text below at 10.
+            let flag = line.trim_start();
+            let indent = line.len() - flag.len();
+            if !in_options || !(2..=6).contains(&indent) || !flag.starts_with(['-', '<', '[']) {
+                continue;
+            }
+            let text = lines.get(i + 1).map_or("", |l| l.trim());
+            assert!(
+                !text.is_empty() && !text.starts_with("[default") && !text.starts_with("[possible"),
+                "kinshape {command} --help: {flag} has no description"
+            );
+            flags += 1;
+        }
+    }
+    assert!(flags >= 50, "{flags} flags checked");
+}
+
 #[test]
 fn an_unwritable_output_folder_is_refused() {
     let dir = scratch("unwritable");
