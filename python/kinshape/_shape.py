@@ -253,7 +253,22 @@ class Shape:
 
     @property
     def domain(self) -> Tuple[float, float, bool]:
-        """(from, to, closed): the range in rad and whether the outline closes."""
+        """(from, to, closed): the range in rad and whether the outline closes.
+
+        Returns
+        -------
+        tuple of (float, float, bool)
+            The first and last angle (rad) and whether the shape is closed
+            (spans a turn with R, R′, R″ agreeing at its ends); an open one
+            is closed by its radial edges.
+
+        Examples
+        --------
+        >>> kinshape.Shape.from_ks(fr=0.3, fv=1.0, r0=0.05, from_=4.3, to=5.2).domain
+        (4.3, 5.2, False)
+        >>> kinshape.Shape.from_formula("0.1").domain[2]
+        True
+        """
         a, b, closed = self._native.domain()
         return a, b, closed
 

@@ -35,4 +35,14 @@ class KinshapeError(ValueError):
 class KinshapeTypeError(KinshapeError, TypeError):
     """A value of the wrong type (``None``, a complex number, a string or an
     object where numbers go): both a :class:`KinshapeError` and a
-    :class:`TypeError`, so either ``except`` catches it."""
+    :class:`TypeError`, so either ``except`` catches it.
+
+    Examples
+    --------
+    >>> import kinshape
+    >>> try:
+    ...     kinshape.Shape.from_formula("0.1").r(None)
+    ... except TypeError as e:
+    ...     print(type(e).__name__, isinstance(e, kinshape.KinshapeError), e.field)
+    KinshapeTypeError True theta
+    """

@@ -226,7 +226,9 @@ def test_public_calls_have_numpydoc_sections_and_an_example(func):
             continue
         assert re.search(rf"^\s*{section}\n\s*-{{3,}}", doc, re.M), f"{name}: no {section}"
     assert ">>>" in doc
-    for cls in (kinshape.Design, kinshape.FitResult, kinshape.OptimizeResult, kinshape.Shape, kinshape.Run):
+    assert ">>>" in (kinshape.Shape.domain.__doc__ or "")
+    for cls in (kinshape.Design, kinshape.FitResult, kinshape.OptimizeResult, kinshape.Shape, kinshape.Run,
+                kinshape.KinshapeError, kinshape.KinshapeTypeError):
         assert ">>>" in (cls.__doc__ or ""), cls
 
 
