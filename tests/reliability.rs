@@ -70,6 +70,120 @@ fn every_bad_input_in_the_corpus_gets_a_clear_one_line_error_and_no_output() {
     assert!(checked >= 50, "corpus of {checked} cases");
 }
 
+/// The shipped design problem: nested sections on many lines.
+fn multi_line_problem() -> String {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/bench_recover_ks2.json");
+    std::fs::read_to_string(path).unwrap()
+}
+
+fn input_error(text: &str) -> Option<kinshape::error::InputError> {
+    match kinshape::io::parse_json::<ProblemSpec>(text, "p.json") {
+        Err(kinshape::error::Error::Input(e)) => Some(e),
+        Err(other) => panic!("not an input error: {other}"),
+        Ok(_) => None,
+    }
+}
+
+#[test]
+fn an_unknown_field_is_reported_on_its_own_line_in_every_section() {
+    // An unknown key put into each object of the file in turn: the error is
+    // at that key's line and column, inside buffered sections (setup,
+    // friction, the design's targets) too, where serde notices it only at
+    // the section's end.
+    let text = multi_line_problem();
+    let mut checked = 0;
+    for (at, _) in text.match_indices('{') {
+        let edited = format!("{} \"zz_unknown\": 1,{}", &text[..=at], &text[at + 1..]);
+        let Some(e) = input_error(&edited) else {
+            continue; // an object that takes any key
+        };
+        let line = text[..at].matches('\n').count() + 1;
+        let column = text[..=at].rsplit('\n').next().unwrap().chars().count() + 2;
+        assert!(e.field.ends_with("zz_unknown"), "{e}");
+        assert_eq!(e.position, Some((line, column)), "{e}");
+        checked += 1;
+    }
+    assert!(checked >= 10, "{checked} objects checked");
+}
+
+#[test]
+fn a_missing_comma_names_the_field_before_it_at_the_next_key() {
+    let text = multi_line_problem();
+    let lines: Vec<&str> = text.lines().collect();
+    let mut checked = 0;
+    for (i, line) in lines.iter().enumerate().filter(|(_, l)| l.ends_with(',')) {
+        let mut edited: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
+        edited[i].pop();
+        let e = input_error(&edited.join("\n")).expect("a syntax error");
+        // The field named is the one whose value ended at the comma: a key
+        // on the edited line, or (the line closing a section) an earlier one.
+        let last = e.field.rsplit('.').next().unwrap();
+        let key = format!("\"{}\"", last.split('[').next().unwrap());
+        let closes = line.trim_end_matches(',').ends_with(['}', ']']);
+        let before = lines[..i].join("\n");
+        assert!(
+            line.contains(&key) || (closes && before.contains(&key)),
+            "line {}: {e}",
+            i + 1
+        );
+        assert!(e.message.contains("a missing comma?"), "{e}");
+        assert_eq!(e.position.map(|p| p.0), Some(i + 2), "{e}");
+        checked += 1;
+    }
+    assert!(checked >= 10, "{checked} commas checked");
+}
+
+fn kinshape_help(args: &[&str]) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_kinshape"))
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{args:?}");
+    String::from_utf8(out.stdout).unwrap()
+}
+
+#[test]
+fn every_flag_and_argument_of_every_command_has_help_text() {
+    let top = kinshape_help(&["--help"]);
+    let commands: Vec<&str> = top
+        .lines()
+        .skip_while(|l| !l.starts_with("Commands:"))
+        .skip(1)
+        .take_while(|l| !l.trim().is_empty())
+        .filter_map(|l| l.split_whitespace().next())
+        .filter(|c| *c != "help")
+        .collect();
+    assert!(commands.len() >= 10, "{commands:?}");
+    let mut flags = 0;
+    for command in commands {
+        let help = kinshape_help(&[command, "--help"]);
+        let lines: Vec<&str> = help.lines().collect();
+        let mut in_options = false;
+        for (i, line) in lines.iter().enumerate() {
+            if matches!(*line, "Options:" | "Arguments:") {
+                in_options = true;
+                continue;
+            }
+            if !line.starts_with(' ') && !line.is_empty() {
+                in_options = false;
+            }
+            // clap's long help: the flag at 2–6 spaces, its text below at 10.
+            let flag = line.trim_start();
+            let indent = line.len() - flag.len();
+            if !in_options || !(2..=6).contains(&indent) || !flag.starts_with(['-', '<', '[']) {
+                continue;
+            }
+            let text = lines.get(i + 1).map_or("", |l| l.trim());
+            assert!(
+                !text.is_empty() && !text.starts_with("[default") && !text.starts_with("[possible"),
+                "kinshape {command} --help: {flag} has no description"
+            );
+            flags += 1;
+        }
+    }
+    assert!(flags >= 50, "{flags} flags checked");
+}
+
 #[test]
 fn an_unwritable_output_folder_is_refused() {
     let dir = scratch("unwritable");
