@@ -283,6 +283,13 @@ fn bad_input_gets_400_with_the_field_path() {
     let r = post(&s, "/api/design", "", &endless);
     assert_eq!(r.status, 400);
     assert_eq!(r.json()["field"], "design.solver.max_iterations");
+    let never = RECOVER.replace(
+        "\"max_iterations\": 50",
+        "\"max_iterations\": 50, \"stagnation\": {\"steps\": 0, \"relative_decrease\": 1e-3}",
+    );
+    let r = post(&s, "/api/design", "", &never);
+    assert_eq!(r.status, 400);
+    assert_eq!(r.json()["field"], "design.solver.stagnation", "{}", r.json());
 }
 
 #[test]
@@ -370,6 +377,20 @@ fn the_stream_sends_every_iteration_then_the_result() {
         assert_eq!(it["iteration"], k + 1);
         assert!(it["rms_text"].as_str().unwrap().ends_with("mm"));
     }
+    // The first iterate's shape comes before the solve's iterations, and is
+    // the solve's own first iterate: the same RMS to the last bit.
+    assert_eq!(ev[1].0, "iterate");
+    let first = &ev[1].1;
+    assert_eq!(first["iteration"], 1);
+    assert_eq!(first["rms"], iterations[0]["rms"]);
+    assert_eq!(first["shape"]["format"], "kinshape-shape");
+    let samples = first["shape"]["samples"].as_array().unwrap();
+    assert_eq!(samples.len(), result["shape"]["samples"].as_array().unwrap().len());
+    assert_ne!(first["shape"]["samples"], result["shape"]["samples"]);
+    // Where the time went, in the result.
+    for key in ["queued_ms", "prepare_ms", "first_iterate_ms", "solve_ms", "respond_ms"] {
+        assert!(result["timing"][key].as_f64().unwrap() >= 0.0, "{key}");
+    }
 }
 
 /// Read one event stream's reply until its end, from a raw socket.
@@ -399,6 +420,21 @@ fn a_newer_design_from_the_same_client_cancels_the_running_one() {
     let (last, data) = ev.last().unwrap();
     assert_eq!(last, "cancelled", "{data}");
     assert!(ev.iter().filter(|e| e.0 == "iteration").count() < 400);
+}
+
+#[test]
+fn an_edit_the_client_counted_older_than_one_seen_is_refused() {
+    let s = server(|_| {});
+    let tab = "\r\nX-Kinshape-Client: tab3\r\nX-Kinshape-Edit:";
+    let quick = long_recover(1);
+    assert_eq!(post(&s, "/api/design", &format!("{tab} 5"), &quick).status, 200);
+    // Edit 4 reaching the server after edit 5 (another connection) is stale.
+    let stale = post(&s, "/api/design", &format!("{tab} 4"), &quick);
+    assert_eq!(stale.status, 409, "{}", stale.json());
+    assert_eq!(post(&s, "/api/design", &format!("{tab} 6"), &quick).status, 200);
+    let bad = post(&s, "/api/design", &format!("{tab} soon"), &quick);
+    assert_eq!(bad.status, 400);
+    assert!(bad.json()["error"].as_str().unwrap().contains("X-Kinshape-Edit"));
 }
 
 #[test]
@@ -491,6 +527,10 @@ fn the_downloaded_problem_reproduces_the_page_shape_with_the_cli() {
     value[40] += 0.01;
     problem["design"]["targets"] =
         serde_json::json!([{"channel": "x", "samples": {"t": t, "value": value}}]);
+    // The page's exploring settings for a re-design.
+    problem["design"]["solver"]["max_iterations"] = 10.into();
+    problem["design"]["solver"]["stagnation"] =
+        serde_json::json!({"steps": 2, "relative_decrease": 1e-3});
     let body = problem.to_string();
     let page = post(&s, "/api/design", "", &body).json();
     assert!(page["summary"]["rms_error"].is_number(), "{page}");

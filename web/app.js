@@ -35,10 +35,17 @@ const state = {
   pending: null,      // an edit waiting for the in-flight design (while dragging)
   dragging: false,    // a target point is held
   renders: 0,
-  latencies: [],      // edit → redrawn shape, ms (drops only)
+  latencies: [],      // edit → final redrawn shape, ms (drops only)
+  firstLatencies: [], // edit → first redrawn outline (the first iterate's, or the final), ms
   solveTimes: [],     // server-side solve time, ms, beside them
+  edits: [],          // per drop: the server's timing, the iterations, the page's drawing time
+  cancelled: 0,       // designs superseded by a newer edit
 };
 window.kinshape = state;
+
+// Edits counted, sent with each design: the server lets a newer edit
+// supersede an older one, whatever order their requests arrive in.
+let editCount = 0;
 
 function headers(extra = {}) {
   return { "Content-Type": "application/json", "X-Kinshape-Token": TOKEN, "X-Kinshape-Client": CLIENT, ...extra };
@@ -139,7 +146,14 @@ function showError(body, status) {
 
 // ---- designing -------------------------------------------------------------
 
-// The body of the next design: the problem as edited, started from the last solution.
+// A re-design after an edit explores: it stops once the objective has
+// stopped improving (2 steps in a row that each lower it by less than
+// 0.1 %) and after at most this many iterations. Both go into the problem
+// sent, so the downloaded problem reproduces the shape with `kinshape design`.
+const EXPLORE = { max_iterations: 10, stagnation: { steps: 2, relative_decrease: 1e-3 } };
+
+// The body of the next design: the problem as edited, started from the last
+// solution (with the exploring settings when "quick re-designs" is on).
 function warmBody() {
   const p = structuredClone(state.problem);
   if (state.result) {
@@ -147,6 +161,11 @@ function warmBody() {
     p.design.initial = "shape";
     const release = state.result.summary.release_angle;
     if (release !== undefined) p.start.theta = release;
+    if ($("explore").checked) {
+      const solver = (p.design.solver ||= {});
+      solver.max_iterations = Math.min(solver.max_iterations ?? 60, EXPLORE.max_iterations);
+      solver.stagnation = EXPLORE.stagnation;
+    }
   }
   return JSON.stringify(p, null, 1);
 }
@@ -171,7 +190,7 @@ async function design(body, editTime, fromDrop) {
   try {
     const r = await fetch("/api/design", {
       method: "POST", body, signal: req.controller.signal,
-      headers: headers({ Accept: "text/event-stream" }),
+      headers: headers({ Accept: "text/event-stream", "X-Kinshape-Edit": String(++editCount) }),
     });
     if (!r.ok) {
       showError(await r.json().catch(() => null), r.status);
@@ -207,11 +226,24 @@ async function readEvents(response, req) {
       else if (event === "iteration") {
         $("status").textContent = `iteration ${data.iteration}/${max}`;
         $("rms").textContent = data.rms_text;
-      } else if (event === "result") finished(data, req);
+      } else if (event === "iterate") iterate(data, req);
+      else if (event === "result") finished(data, req);
       else if (event === "error") showError(data.body, data.status);
-      else if (event === "cancelled") $("status").textContent = "superseded by a newer edit";
+      else if (event === "cancelled") {
+        state.cancelled += 1;
+        $("status").textContent = "superseded by a newer edit";
+      }
     }
   }
+}
+
+// The shape after the first iteration, drawn while the solve goes on.
+function iterate(data, req) {
+  if (state.inflight !== req) return;
+  const swept = state.result ? state.result.summary.determined.swept : [];
+  drawOutline(data.shape, state.result ? state.result.shape : null, swept);
+  $("outline").dataset.iterate = data.iteration;
+  if (req.firstRedraw === undefined) req.firstRedraw = performance.now() - req.editTime;
 }
 
 function finished(result, req) {
@@ -220,10 +252,15 @@ function finished(result, req) {
   state.result = result;
   state.sentBody = req.body;
   adoptTargets(result);
+  const drawing = performance.now();
   render(result);
   if (req.fromDrop) {
-    state.latencies.push(performance.now() - req.editTime);
+    const now = performance.now();
+    state.latencies.push(now - req.editTime);
+    state.firstLatencies.push(req.firstRedraw ?? now - req.editTime);
     state.solveTimes.push(result.summary.wall_s * 1000);
+    state.edits.push({ ...result.timing, iterations: result.summary.iterations,
+      stop: result.summary.stop, draw_ms: now - drawing, streamed_first: req.firstRedraw !== undefined });
   }
 }
 
@@ -250,7 +287,7 @@ function render(result) {
   // A drag in progress keeps its plot (redrawing it would drop the point held).
   if (!state.dragging) drawTarget(result);
   drawResidual(result);
-  drawOutline(result);
+  drawOutline(result.shape, state.before, s.determined.swept);
   drawConstraints(s);
   startRolling(result);
   state.renders += 1;
@@ -327,27 +364,29 @@ function polar(samples) {
   return samples.map(([t, r]) => [r * 1000 * Math.cos(t), r * 1000 * Math.sin(t)]);
 }
 
-function drawOutline(result) {
+// The outline `shape` (as shape.json has it) to scale, `previous` dashed
+// beside it, the arcs `swept` in colour.
+function drawOutline(shape, previous, swept) {
   const svg = $("outline");
   clear(svg);
-  const now = polar(result.shape.samples);
-  const before = state.before ? polar(state.before.samples) : null;
+  const now = polar(shape.samples);
+  const before = previous ? polar(previous.samples) : null;
   const rmax = Math.max(...now.concat(before || []).map(([x, y]) => Math.hypot(x, y)));
   const s = 180 / rmax;
   const d = (pts, close) => pts.map(([x, y], i) => `${i ? "L" : "M"}${(200 + s * x).toFixed(2)},${(200 - s * y).toFixed(2)}`).join("") + (close ? "Z" : "");
-  const closed = result.shape.closed;
+  const closed = shape.closed;
   const edge = (pts) => (closed ? pts : [[0, 0], ...pts]);
   if (before) el("path", { class: "outline-before", d: d(edge(before), true) }, svg);
   el("path", { class: "outline-now", id: "outline-now", d: d(edge(now), true) }, svg);
   const tau = 2 * Math.PI;
-  for (const w of result.summary.determined.swept) {
+  for (const w of swept) {
     const [lo, hi] = [Math.min(w.from, w.to), Math.max(w.from, w.to)];
     const inArc = (t) => {
       if (!closed) return t >= lo && t <= hi;
       const u = ((t - lo) % tau + tau) % tau;
       return hi - lo >= tau || u <= hi - lo;
     };
-    const pts = result.shape.samples.filter(([t]) => inArc(t));
+    const pts = shape.samples.filter(([t]) => inArc(t));
     if (pts.length > 1) el("path", { class: "swept", d: d(polar(pts), false) }, svg);
   }
   el("circle", { class: "axle", cx: 200, cy: 200, r: 3 }, svg);

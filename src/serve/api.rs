@@ -9,7 +9,9 @@ use serde::Deserialize;
 use serde_json::{json, Value};
 
 use crate::design::report::{designed_problem, scenario_series};
-use crate::design::{describe_error, prepare, solve_prepared, DesignOutcome, Prepared};
+use crate::design::{
+    describe_error, prepare, run_design, solve_prepared, DesignOutcome, Prepared,
+};
 use crate::error::{Error, Result};
 use crate::export::{export_files, ExportPaths, ExportSettings};
 use crate::optim::{Iteration, Observer};
@@ -116,26 +118,92 @@ pub enum Designed {
     Cancelled,
 }
 
-/// Solve a prepared design under `observer` and build the response.
-pub fn solve_design(prepared: &Prepared, observer: impl Observer) -> Result<Designed> {
-    let outcome = solve_prepared(prepared, observer)?;
-    if outcome.result.stop == crate::optim::StopReason::Interrupted {
-        return Ok(Designed::Cancelled);
+/// An observer lent to a solve (a solve takes its observer by value).
+pub struct Lent<'a, O>(pub &'a mut O);
+
+impl<O: Observer> Observer for Lent<'_, O> {
+    fn observe(&mut self, iteration: &Iteration) {
+        self.0.observe(iteration)
     }
-    design_response(prepared, &outcome).map(Designed::Done)
+
+    fn interrupted(&mut self) -> bool {
+        self.0.interrupted()
+    }
 }
 
-/// The response of a finished design: the summary as in summary.json, the
-/// shape as in shape.json, target against achieved, and the designed run.
-fn design_response(prepared: &Prepared, outcome: &DesignOutcome) -> Result<Value> {
+/// Only an observer's stop requests: the iterations are not reported.
+struct StopsOnly<'a, O>(&'a mut O);
+
+impl<O: Observer> Observer for StopsOnly<'_, O> {
+    fn observe(&mut self, _: &Iteration) {}
+
+    fn interrupted(&mut self) -> bool {
+        self.0.interrupted()
+    }
+}
+
+/// Solve a prepared design under `observer`; `None` when the observer
+/// stopped it (at an iteration, or as it ended: no response is built then).
+pub fn solve(prepared: &Prepared, observer: &mut impl Observer) -> Result<Option<DesignOutcome>> {
+    let outcome = solve_prepared(prepared, Lent(&mut *observer))?;
+    let stopped = outcome.result.stop == crate::optim::StopReason::Interrupted;
+    Ok((!stopped && !observer.interrupted()).then_some(outcome))
+}
+
+/// The shape after the solver's first iteration, for the page to draw while
+/// the rest runs: the same design stopped after one iteration, which is the
+/// full solve's first iterate when the solve is one plain run (one start, no
+/// staged first solve on integrated targets) of more than one iteration.
+/// `None` for any other solve, or when the observer stops it.
+///
+/// It costs the full solve one iteration more: the solver's observer sees
+/// no parameters, so the iterate cannot be taken from the full solve itself.
+pub fn first_iterate(prepared: &Prepared, observer: &mut impl Observer) -> Result<Option<Value>> {
     let design = &prepared.design;
-    let name = &design.problem.name;
-    let shape: Value = serde_json::from_str(&shape_file_json(
+    let plain = design.starts == 1 && crate::design::staging::integrated(design).is_none();
+    if !plain || design.settings.max_iterations <= 1 {
+        return Ok(None);
+    }
+    let mut once = design.clone();
+    once.settings.max_iterations = 1;
+    let start = &prepared.start;
+    let outcome = run_design(
+        &once,
+        start.p.clone(),
+        &start.label,
+        start.objectives,
+        StopsOnly(observer),
+    )?;
+    if outcome.result.stop == crate::optim::StopReason::Interrupted
+        || outcome.result.iterations != 1
+    {
+        return Ok(None);
+    }
+    let unit = design.error_unit();
+    let rms = outcome.summary.rms_error;
+    Ok(Some(json!({
+        "iteration": 1,
+        "rms": rms,
+        "rms_text": describe_error(rms, &unit),
+        "shape": shape_json(&outcome, &design.problem.name)?,
+    })))
+}
+
+/// A design's shape as shape.json has it.
+fn shape_json(outcome: &DesignOutcome, name: &str) -> Result<Value> {
+    serde_json::from_str(&shape_file_json(
         &outcome.shape,
         Some(&outcome.shape_spec),
         Some(name),
     )?)
-    .map_err(|e| Error::Numerical(format!("shape JSON: {e}")))?;
+    .map_err(|e| Error::Numerical(format!("shape JSON: {e}")))
+}
+
+/// The response of a finished design: the summary as in summary.json, the
+/// shape as in shape.json, target against achieved, and the designed run.
+pub fn design_response(prepared: &Prepared, outcome: &DesignOutcome) -> Result<Value> {
+    let design = &prepared.design;
+    let shape = shape_json(outcome, &design.problem.name)?;
     let designed = designed_problem(design, outcome);
     let run = crate::trajectory::run(&designed, None, Frame::ThetaDecreasing)?.output()?;
     let targets: Vec<Value> = scenario_series(design, &design.scenarios[0], &outcome.p)

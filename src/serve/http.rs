@@ -2,6 +2,7 @@
 //! routing it, and writing JSON, file and event-stream responses.
 
 use std::io::{Cursor, Read, Write};
+use std::time::Instant;
 
 use serde_json::{json, Value};
 use tiny_http::{Header, Method, Request, Response, StatusCode};
@@ -132,6 +133,22 @@ fn client_id(request: &Request) -> Result<String, Reply> {
     }
 }
 
+/// The client's count of this edit: the `X-Kinshape-Edit` header, a whole
+/// number from 1 to 2^53 (the page counts its edits, so an older edit that
+/// reaches the server late cannot supersede a newer one); none without it.
+fn edit_number(request: &Request) -> Result<Option<u64>, Reply> {
+    let Some(text) = header_value(request, "X-Kinshape-Edit") else {
+        return Ok(None);
+    };
+    match text.trim().parse::<u64>() {
+        Ok(n) if (1..=1 << 53).contains(&n) => Ok(Some(n)),
+        _ => Err(error_reply(
+            400,
+            &format!("X-Kinshape-Edit: expected a whole number from 1 to 2^53, got '{text}'"),
+        )),
+    }
+}
+
 /// Answer one request.
 pub fn handle(request: Request, state: &State) {
     let checked = state
@@ -224,46 +241,104 @@ fn export(body: &str) -> Reply {
     }
 }
 
+/// Where a design's time went, ms: waiting for its client's older design
+/// to stop and for a slot, validating, the first iterate (streams only),
+/// the solve, and building the response.
+#[derive(Debug, Clone, Copy, Default)]
+struct Timing {
+    queued: f64,
+    prepare: f64,
+    first_iterate: f64,
+    solve: f64,
+    respond: f64,
+}
+
+impl Timing {
+    fn json(&self) -> Value {
+        json!({
+            "queued_ms": self.queued,
+            "prepare_ms": self.prepare,
+            "first_iterate_ms": self.first_iterate,
+            "solve_ms": self.solve,
+            "respond_ms": self.respond,
+        })
+    }
+}
+
+/// Milliseconds since `since`, and restart it.
+fn lap(since: &mut Instant) -> f64 {
+    let ms = since.elapsed().as_secs_f64() * 1e3;
+    *since = Instant::now();
+    ms
+}
+
 /// `POST /api/design`: wait for this client's older design to stop and for
 /// a slot, validate (400 before any solving), then solve; with
 /// `Accept: text/event-stream` (or `?stream=1`) the iterations stream as
 /// server-sent events and the result is the last event.
 fn design(request: Request, state: &State, body: &str) {
+    let mut clock = Instant::now();
+    let mut timing = Timing::default();
     let client = match client_id(&request) {
         Ok(c) => c,
         Err(reply) => return send(request, reply),
     };
-    let ticket = state.jobs.ticket(&client);
+    let edit = match edit_number(&request) {
+        Ok(n) => n,
+        Err(reply) => return send(request, reply),
+    };
+    let ticket = state.jobs.ticket(&client, edit);
     let _running = match state.jobs.run(&ticket, state.config.solve_wait) {
         Ok(r) => r,
         Err(why) => return send(request, refused(why)),
     };
+    timing.queued = lap(&mut clock);
     // Validation builds the design problem (and may simulate for a warm
     // start), so it too runs in the slot; it ends before any event is sent.
     let prepared = match api::prepare_design(body) {
         Ok(p) => p,
         Err(e) => return send(request, library_error(&e)),
     };
+    timing.prepare = lap(&mut clock);
     let streamed = header_value(&request, "Accept")
         .is_some_and(|a| a.contains("text/event-stream"))
         || query_value(request.url(), "stream") == Some("1");
     let unit = prepared.design.error_unit();
     // Chunked event streams need HTTP/1.1.
     if streamed && *request.http_version() >= tiny_http::HTTPVersion(1, 1) {
-        return stream_design(request, &prepared, &ticket, unit);
+        return stream_design(request, &prepared, &ticket, unit, timing);
     }
-    let observer = Progress {
+    let mut observer = Progress {
         out: None,
         ticket: &ticket,
         unit,
         broken: false,
     };
-    let response = match api::solve_design(&prepared, observer) {
+    let solved = solve_timed(&prepared, &mut observer, &mut timing);
+    let response = match solved {
         Ok(Designed::Done(v)) => json_reply(200, &v),
         Ok(Designed::Cancelled) => refused(Refused::Superseded),
         Err(e) => library_error(&e),
     };
     send(request, response)
+}
+
+/// Solve and build the response, timing each; the timing goes into the result.
+fn solve_timed(
+    prepared: &crate::design::Prepared,
+    observer: &mut Progress<'_>,
+    timing: &mut Timing,
+) -> crate::error::Result<Designed> {
+    let mut clock = Instant::now();
+    let solved = api::solve(prepared, observer)?;
+    timing.solve = lap(&mut clock);
+    let Some(outcome) = solved else {
+        return Ok(Designed::Cancelled);
+    };
+    let mut v = api::design_response(prepared, &outcome)?;
+    timing.respond = lap(&mut clock);
+    v["timing"] = timing.json();
+    Ok(Designed::Done(v))
 }
 
 /// Receives the solver's iterations: sends each as an event (when
@@ -276,13 +351,22 @@ struct Progress<'a> {
     broken: bool,
 }
 
-impl Observer for Progress<'_> {
-    fn observe(&mut self, it: &Iteration) {
+impl Progress<'_> {
+    /// Send one event (when streaming); a failed write marks the client gone.
+    fn send(&mut self, event: &str, data: &Value) {
         if let Some(out) = self.out.as_mut() {
-            let data = api::iteration_json(it, self.unit);
-            if send_event(&mut **out, "iteration", &data).is_err() {
+            if send_event(&mut **out, event, data).is_err() {
                 self.broken = true;
             }
+        }
+    }
+}
+
+impl Observer for Progress<'_> {
+    fn observe(&mut self, it: &Iteration) {
+        if self.out.is_some() {
+            let data = api::iteration_json(it, self.unit);
+            self.send("iteration", &data);
         }
     }
 
@@ -305,6 +389,7 @@ fn stream_design(
     prepared: &crate::design::Prepared,
     ticket: &Ticket,
     unit: crate::design::ErrorUnit,
+    mut timing: Timing,
 ) {
     let mut out = request.into_writer();
     let head = "HTTP/1.1 200 OK\r\nContent-Type: text/event-stream\r\nCache-Control: no-store\r\n\
@@ -321,13 +406,20 @@ fn stream_design(
     if send_event(&mut *out, "start", &start).is_err() {
         return;
     }
-    let observer = Progress {
+    let mut observer = Progress {
         out: Some(&mut *out),
         ticket,
         unit,
         broken: false,
     };
-    let (event, data) = match api::solve_design(prepared, observer) {
+    // The first iterate's shape first, so the page redraws after one
+    // iteration; its failure is the full solve's to report.
+    let clock = Instant::now();
+    if let Ok(Some(first)) = api::first_iterate(prepared, &mut observer) {
+        observer.send("iterate", &first);
+    }
+    timing.first_iterate = clock.elapsed().as_secs_f64() * 1e3;
+    let (event, data) = match solve_timed(prepared, &mut observer, &mut timing) {
         Ok(Designed::Done(v)) => ("result", v),
         Ok(Designed::Cancelled) => (
             "cancelled",
@@ -340,6 +432,7 @@ fn stream_design(
             ("error", json!({"status": status, "body": body}))
         }
     };
-    let _ = send_event(&mut *out, event, &data);
+    observer.send(event, &data);
+    drop(observer);
     let _ = out.write_all(b"0\r\n\r\n").and_then(|()| out.flush());
 }

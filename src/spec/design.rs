@@ -349,6 +349,41 @@ pub struct SolverSpec {
     /// deterministic smooth perturbations of it (ln R ± 0.1 cos(mθ + φ),
     /// m = 1, 2, 3). The best feasible result is kept; 1 is a single solve.
     pub starts: usize,
+    /// Stop once the objective has stopped improving: this many accepted
+    /// steps in a row, each lowering ½‖r‖² by less than this fraction
+    /// (default 4 steps below 1e-9, the solver's own). The designer in the
+    /// browser stops sooner (2 steps below 1e-3): a dragged point is an
+    /// exploration.
+    #[serde(skip_serializing_if = "StagnationSpec::is_default")]
+    pub stagnation: StagnationSpec,
+}
+
+/// When a solve counts as stalled: `steps` accepted steps in a row, each
+/// lowering the objective by less than `relative_decrease` of it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StagnationSpec {
+    /// Accepted steps in a row (≥ 1).
+    pub steps: usize,
+    /// The relative decrease of ½‖r‖² below which a step counts (≥ 0).
+    pub relative_decrease: f64,
+}
+
+impl Default for StagnationSpec {
+    fn default() -> Self {
+        let (steps, relative_decrease) = crate::optim::Settings::default().stagnation;
+        StagnationSpec {
+            steps,
+            relative_decrease,
+        }
+    }
+}
+
+impl StagnationSpec {
+    /// The solver's own default (left out when a problem is written).
+    pub fn is_default(&self) -> bool {
+        *self == StagnationSpec::default()
+    }
 }
 
 impl Default for SolverSpec {
@@ -360,6 +395,7 @@ impl Default for SolverSpec {
             max_step: solver.max_step,
             smoothing: 1.0,
             starts: 1,
+            stagnation: StagnationSpec::default(),
         }
     }
 }
@@ -373,6 +409,7 @@ impl TryFrom<&SolverSpec> for crate::optim::Settings {
             .max_iterations(spec.max_iterations)
             .rms_tolerance(spec.rms_tolerance)
             .max_step(spec.max_step)
+            .stagnation((spec.stagnation.steps, spec.stagnation.relative_decrease))
             .build()
     }
 }

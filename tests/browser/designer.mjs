@@ -136,6 +136,11 @@ async function functional(page, url) {
     assert(after !== before, "the outline changed");
     assert(/\d.*mm/.test(await page.textContent("#rms")), "RMS shown");
     assert(await page.$("#outline .outline-before"), "the previous outline drawn beside it");
+    const edit = await page.evaluate(() => window.kinshape.edits.at(-1));
+    assert(edit.streamed_first, "the first iterate's outline was drawn before the result");
+    const solver = await page.evaluate(() => JSON.parse(window.kinshape.sentBody).design.solver);
+    assert(solver.stagnation && solver.stagnation.steps === 2 && solver.max_iterations <= 10,
+      `the re-design's exploring settings are in the problem sent: ${JSON.stringify(solver)}`);
   });
   await check("r_min above r_max shows the field error beside r_min", async () => {
     await page.fill("#r_min", "90");
@@ -199,7 +204,7 @@ async function latency(page, url, count) {
   await page.goto(url);
   await page.selectOption("#preset", "bench_recover_ks2.json");
   await page.waitForFunction(() => window.kinshape.result && window.kinshape.result.summary.name.includes("recover_ks2"), null, { timeout: 120000 });
-  await page.evaluate(() => { window.kinshape.latencies = []; window.kinshape.solveTimes = []; });
+  await page.evaluate(() => Object.assign(window.kinshape, { latencies: [], firstLatencies: [], solveTimes: [], edits: [], cancelled: 0 }));
   for (let i = 0; i < count; i++) {
     await drag(page, 1 + (i % 7), i % 2 ? dragPx : -dragPx);
     await page.waitForFunction((k) => window.kinshape.latencies.length > k, i, { timeout: 60000 }).catch(async (e) => {
@@ -207,12 +212,25 @@ async function latency(page, url, count) {
       throw new Error(`drag ${i}: no redraw (status '${seen[0]}', error '${seen[1]}'): ${e.message}`);
     });
   }
-  const { latencies, solveTimes } = await page.evaluate(() => window.kinshape);
+  const { latencies, firstLatencies, solveTimes, edits, cancelled } = await page.evaluate(() => window.kinshape);
   const f = (v) => v.toFixed(1);
-  const its = await page.evaluate(() => window.kinshape.result.summary.iterations);
-  console.log(`designer latency over ${count} drags of ${dragPx} px on recover_ks2 (16 knots, 96 target samples; last edit ${its} iterations):`);
-  console.log(`  edit → redrawn shape  p50 ${f(quantile(latencies, 0.5))} ms  p95 ${f(quantile(latencies, 0.95))} ms  max ${f(Math.max(...latencies))} ms`);
-  console.log(`  server solve          p50 ${f(quantile(solveTimes, 0.5))} ms  p95 ${f(quantile(solveTimes, 0.95))} ms`);
+  const row = (name, xs) => console.log(`  ${name.padEnd(34)} p50 ${f(quantile(xs, 0.5)).padStart(6)} ms  p95 ${f(quantile(xs, 0.95)).padStart(6)} ms  max ${f(Math.max(...xs)).padStart(6)} ms`);
+  const col = (key) => edits.map((e) => e[key]);
+  const its = col("iterations");
+  const stops = {};
+  for (const e of edits) stops[e.stop] = (stops[e.stop] || 0) + 1;
+  const body = await page.evaluate(() => JSON.parse(window.kinshape.sentBody).design.solver);
+  console.log(`designer latency over ${count} drags of ${dragPx} px on recover_ks2 (16 knots, 96 target samples; solver ${JSON.stringify(body)}):`);
+  row("edit → first redrawn outline", firstLatencies);
+  row("edit → final redrawn shape", latencies);
+  row("server: solve (summary wall_s)", solveTimes);
+  row("server: waiting for the older edit", col("queued_ms"));
+  row("server: validation", col("prepare_ms"));
+  row("server: first iterate", col("first_iterate_ms"));
+  row("server: solve and its report", col("solve_ms"));
+  row("server: response (designed run)", col("respond_ms"));
+  row("page: drawing the result", col("draw_ms"));
+  console.log(`  iterations per edit: p50 ${quantile(its, 0.5)}, p95 ${quantile(its, 0.95)}, max ${Math.max(...its)}; stops ${JSON.stringify(stops)}; first iterate streamed in ${edits.filter((e) => e.streamed_first).length}/${edits.length}; designs superseded ${cancelled}`);
 }
 
 async function main() {
