@@ -289,7 +289,12 @@ fn bad_input_gets_400_with_the_field_path() {
     );
     let r = post(&s, "/api/design", "", &never);
     assert_eq!(r.status, 400);
-    assert_eq!(r.json()["field"], "design.solver.stagnation", "{}", r.json());
+    assert_eq!(
+        r.json()["field"],
+        "design.solver.stagnation",
+        "{}",
+        r.json()
+    );
 }
 
 #[test]
@@ -385,10 +390,20 @@ fn the_stream_sends_every_iteration_then_the_result() {
     assert_eq!(first["rms"], iterations[0]["rms"]);
     assert_eq!(first["shape"]["format"], "kinshape-shape");
     let samples = first["shape"]["samples"].as_array().unwrap();
-    assert_eq!(samples.len(), result["shape"]["samples"].as_array().unwrap().len());
+    assert_eq!(
+        samples.len(),
+        result["shape"]["samples"].as_array().unwrap().len()
+    );
     assert_ne!(first["shape"]["samples"], result["shape"]["samples"]);
     // Where the time went, in the result.
-    for key in ["queued_ms", "prepare_ms", "first_iterate_ms", "solve_ms", "respond_ms"] {
+    for key in [
+        "read_ms",
+        "queued_ms",
+        "prepare_ms",
+        "first_iterate_ms",
+        "solve_ms",
+        "respond_ms",
+    ] {
         assert!(result["timing"][key].as_f64().unwrap() >= 0.0, "{key}");
     }
 }
@@ -427,14 +442,23 @@ fn an_edit_the_client_counted_older_than_one_seen_is_refused() {
     let s = server(|_| {});
     let tab = "\r\nX-Kinshape-Client: tab3\r\nX-Kinshape-Edit:";
     let quick = long_recover(1);
-    assert_eq!(post(&s, "/api/design", &format!("{tab} 5"), &quick).status, 200);
+    assert_eq!(
+        post(&s, "/api/design", &format!("{tab} 5"), &quick).status,
+        200
+    );
     // Edit 4 reaching the server after edit 5 (another connection) is stale.
     let stale = post(&s, "/api/design", &format!("{tab} 4"), &quick);
     assert_eq!(stale.status, 409, "{}", stale.json());
-    assert_eq!(post(&s, "/api/design", &format!("{tab} 6"), &quick).status, 200);
+    assert_eq!(
+        post(&s, "/api/design", &format!("{tab} 6"), &quick).status,
+        200
+    );
     let bad = post(&s, "/api/design", &format!("{tab} soon"), &quick);
     assert_eq!(bad.status, 400);
-    assert!(bad.json()["error"].as_str().unwrap().contains("X-Kinshape-Edit"));
+    assert!(bad.json()["error"]
+        .as_str()
+        .unwrap()
+        .contains("X-Kinshape-Edit"));
 }
 
 #[test]

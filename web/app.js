@@ -150,7 +150,7 @@ function showError(body, status) {
 // stopped improving (2 steps in a row that each lower it by less than
 // 0.1 %) and after at most this many iterations. Both go into the problem
 // sent, so the downloaded problem reproduces the shape with `kinshape design`.
-const EXPLORE = { max_iterations: 10, stagnation: { steps: 2, relative_decrease: 1e-3 } };
+const EXPLORE = { max_iterations: 8, stagnation: { steps: 2, relative_decrease: 1e-3 } };
 
 // The body of the next design: the problem as edited, started from the last
 // solution (with the exploring settings when "quick re-designs" is on).
@@ -171,8 +171,8 @@ function warmBody() {
 }
 
 function edit({ fromDrop = false, coalesce = false } = {}) {
-  const body = warmBody();
   const editTime = performance.now();
+  const body = warmBody();
   if (coalesce && state.inflight) {
     state.pending = { body, editTime, fromDrop };
     return;
@@ -187,6 +187,7 @@ async function design(body, editTime, fromDrop) {
   state.inflight = req;
   clearErrors();
   $("status").textContent = "designing…";
+  req.sent = performance.now() - editTime;
   try {
     const r = await fetch("/api/design", {
       method: "POST", body, signal: req.controller.signal,
@@ -222,12 +223,18 @@ async function readEvents(response, req) {
       buffer = buffer.slice(cut + 2);
       const event = (block.match(/^event: (.*)$/m) || [])[1];
       const data = JSON.parse((block.match(/^data: (.*)$/m) || [])[1] || "null");
-      if (event === "start") max = data.max_iterations;
+      if (event === "start") {
+        max = data.max_iterations;
+        req.started = performance.now() - req.editTime;
+      }
       else if (event === "iteration") {
         $("status").textContent = `iteration ${data.iteration}/${max}`;
         $("rms").textContent = data.rms_text;
       } else if (event === "iterate") iterate(data, req);
-      else if (event === "result") finished(data, req);
+      else if (event === "result") {
+        req.arrived = performance.now() - req.editTime;
+        finished(data, req);
+      }
       else if (event === "error") showError(data.body, data.status);
       else if (event === "cancelled") {
         state.cancelled += 1;
@@ -259,7 +266,8 @@ function finished(result, req) {
     state.latencies.push(now - req.editTime);
     state.firstLatencies.push(req.firstRedraw ?? now - req.editTime);
     state.solveTimes.push(result.summary.wall_s * 1000);
-    state.edits.push({ ...result.timing, iterations: result.summary.iterations,
+    state.edits.push({ ...result.timing, sent_ms: req.sent, started_ms: req.started, result_ms: req.arrived,
+      iterations: result.summary.iterations,
       stop: result.summary.stop, draw_ms: now - drawing, streamed_first: req.firstRedraw !== undefined });
   }
 }

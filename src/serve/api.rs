@@ -9,14 +9,12 @@ use serde::Deserialize;
 use serde_json::{json, Value};
 
 use crate::design::report::{designed_problem, scenario_series};
-use crate::design::{
-    describe_error, prepare, run_design, solve_prepared, DesignOutcome, Prepared,
-};
+use crate::design::{describe_error, prepare, solve_prepared, DesignOutcome, Prepared};
 use crate::error::{Error, Result};
 use crate::export::{export_files, ExportPaths, ExportSettings};
 use crate::optim::{Iteration, Observer};
 use crate::problem::{Problem, ProblemSpec};
-use crate::shape::{build_shape, shape_file_json, ShapeSpec};
+use crate::shape::{build_shape, shape_file_json, AnyShape, LogSpline, ShapeSpec};
 use crate::trajectory::{Frame, Row};
 
 /// How a problem body is named in error messages (the command line names the file).
@@ -119,7 +117,7 @@ pub enum Designed {
 }
 
 /// An observer lent to a solve (a solve takes its observer by value).
-pub struct Lent<'a, O>(pub &'a mut O);
+struct Lent<'a, O>(&'a mut O);
 
 impl<O: Observer> Observer for Lent<'_, O> {
     fn observe(&mut self, iteration: &Iteration) {
@@ -151,7 +149,7 @@ pub fn solve(prepared: &Prepared, observer: &mut impl Observer) -> Result<Option
 }
 
 /// The shape after the solver's first iteration, for the page to draw while
-/// the rest runs: the same design stopped after one iteration, which is the
+/// the rest runs: the same solve stopped after one iteration, which is the
 /// full solve's first iterate when the solve is one plain run (one start, no
 /// staged first solve on integrated targets) of more than one iteration.
 /// `None` for any other solve, or when the observer stops it.
@@ -160,50 +158,46 @@ pub fn solve(prepared: &Prepared, observer: &mut impl Observer) -> Result<Option
 /// no parameters, so the iterate cannot be taken from the full solve itself.
 pub fn first_iterate(prepared: &Prepared, observer: &mut impl Observer) -> Result<Option<Value>> {
     let design = &prepared.design;
+    let settings = design.solver_settings();
     let plain = design.starts == 1 && crate::design::staging::integrated(design).is_none();
-    if !plain || design.settings.max_iterations <= 1 {
+    if !plain || settings.max_iterations <= 1 {
         return Ok(None);
     }
-    let mut once = design.clone();
-    once.settings.max_iterations = 1;
-    let start = &prepared.start;
-    let outcome = run_design(
-        &once,
-        start.p.clone(),
-        &start.label,
-        start.objectives,
-        StopsOnly(observer),
-    )?;
-    if outcome.result.stop == crate::optim::StopReason::Interrupted
-        || outcome.result.iterations != 1
-    {
+    let once = crate::optim::Settings {
+        max_iterations: 1,
+        ..settings
+    };
+    let outcome = crate::optim::solve(design, &prepared.start.p, &once, StopsOnly(observer));
+    if outcome.stop == crate::optim::StopReason::Interrupted || outcome.iterations != 1 {
         return Ok(None);
     }
-    let unit = design.error_unit();
-    let rms = outcome.summary.rms_error;
+    let knots = design.knots();
+    let shape = AnyShape::Spline(LogSpline::new(
+        design.basis.clone(),
+        outcome.p[..knots].to_vec(),
+    ));
+    let definition = design.shape_spec(&outcome.p);
+    let shape = shape_json(&shape, &definition, &design.problem.name)?;
+    let rms = crate::optim::rms(&outcome.residuals);
     Ok(Some(json!({
         "iteration": 1,
         "rms": rms,
-        "rms_text": describe_error(rms, &unit),
-        "shape": shape_json(&outcome, &design.problem.name)?,
+        "rms_text": describe_error(rms, &design.error_unit()),
+        "shape": shape,
     })))
 }
 
 /// A design's shape as shape.json has it.
-fn shape_json(outcome: &DesignOutcome, name: &str) -> Result<Value> {
-    serde_json::from_str(&shape_file_json(
-        &outcome.shape,
-        Some(&outcome.shape_spec),
-        Some(name),
-    )?)
-    .map_err(|e| Error::Numerical(format!("shape JSON: {e}")))
+fn shape_json(shape: &AnyShape, definition: &ShapeSpec, name: &str) -> Result<Value> {
+    serde_json::from_str(&shape_file_json(shape, Some(definition), Some(name))?)
+        .map_err(|e| Error::Numerical(format!("shape JSON: {e}")))
 }
 
 /// The response of a finished design: the summary as in summary.json, the
 /// shape as in shape.json, target against achieved, and the designed run.
 pub fn design_response(prepared: &Prepared, outcome: &DesignOutcome) -> Result<Value> {
     let design = &prepared.design;
-    let shape = shape_json(outcome, &design.problem.name)?;
+    let shape = shape_json(&outcome.shape, &outcome.shape_spec, &design.problem.name)?;
     let designed = designed_problem(design, outcome);
     let run = crate::trajectory::run(&designed, None, Frame::ThetaDecreasing)?.output()?;
     let targets: Vec<Value> = scenario_series(design, &design.scenarios[0], &outcome.p)

@@ -193,12 +193,13 @@ fn route(mut request: Request, state: &State) {
     let response = match request.method() {
         Method::Get if !api => page(&path),
         Method::Post if api => {
+            let arrived = Instant::now();
             let body = match read_body(&mut request, state.config.max_body) {
                 Ok(body) => body,
                 Err(reply) => return send(request, reply),
             };
             match path.as_str() {
-                "/api/design" => return design(request, state, &body),
+                "/api/design" => return design(request, state, &body, arrived),
                 "/api/simulate" => simulate(state, &body),
                 _ => export(&body),
             }
@@ -241,11 +242,12 @@ fn export(body: &str) -> Reply {
     }
 }
 
-/// Where a design's time went, ms: waiting for its client's older design
-/// to stop and for a slot, validating, the first iterate (streams only),
-/// the solve, and building the response.
+/// Where a design's time went, ms: reading the body, waiting for its
+/// client's older design to stop and for a slot, validating, the first
+/// iterate (streams only), the solve, and building the response.
 #[derive(Debug, Clone, Copy, Default)]
 struct Timing {
+    read: f64,
     queued: f64,
     prepare: f64,
     first_iterate: f64,
@@ -256,6 +258,7 @@ struct Timing {
 impl Timing {
     fn json(&self) -> Value {
         json!({
+            "read_ms": self.read,
             "queued_ms": self.queued,
             "prepare_ms": self.prepare,
             "first_iterate_ms": self.first_iterate,
@@ -276,9 +279,12 @@ fn lap(since: &mut Instant) -> f64 {
 /// a slot, validate (400 before any solving), then solve; with
 /// `Accept: text/event-stream` (or `?stream=1`) the iterations stream as
 /// server-sent events and the result is the last event.
-fn design(request: Request, state: &State, body: &str) {
-    let mut clock = Instant::now();
-    let mut timing = Timing::default();
+fn design(request: Request, state: &State, body: &str, arrived: Instant) {
+    let mut clock = arrived;
+    let mut timing = Timing {
+        read: lap(&mut clock),
+        ..Timing::default()
+    };
     let client = match client_id(&request) {
         Ok(c) => c,
         Err(reply) => return send(request, reply),
@@ -433,6 +439,5 @@ fn stream_design(
         }
     };
     observer.send(event, &data);
-    drop(observer);
     let _ = out.write_all(b"0\r\n\r\n").and_then(|()| out.flush());
 }

@@ -139,7 +139,7 @@ async function functional(page, url) {
     const edit = await page.evaluate(() => window.kinshape.edits.at(-1));
     assert(edit.streamed_first, "the first iterate's outline was drawn before the result");
     const solver = await page.evaluate(() => JSON.parse(window.kinshape.sentBody).design.solver);
-    assert(solver.stagnation && solver.stagnation.steps === 2 && solver.max_iterations <= 10,
+    assert(solver.stagnation && solver.stagnation.steps === 2 && solver.max_iterations <= 8,
       `the re-design's exploring settings are in the problem sent: ${JSON.stringify(solver)}`);
   });
   await check("r_min above r_max shows the field error beside r_min", async () => {
@@ -224,6 +224,10 @@ async function latency(page, url, count) {
   row("edit → first redrawn outline", firstLatencies);
   row("edit → final redrawn shape", latencies);
   row("server: solve (summary wall_s)", solveTimes);
+  row("page: edit → request sent", col("sent_ms"));
+  row("page: edit → the stream's start", col("started_ms"));
+  row("page: edit → the result received", col("result_ms"));
+  row("server: reading the body", col("read_ms"));
   row("server: waiting for the older edit", col("queued_ms"));
   row("server: validation", col("prepare_ms"));
   row("server: first iterate", col("first_iterate_ms"));
