@@ -9,7 +9,9 @@
 // DXF downloads and parses, the downloaded problem reproduces the shape
 // with `kinshape design`, and a foreign Origin or a missing token is
 // refused. With --bench N it instead times N scripted drags on
-// recover_ks2 (edit → redrawn shape, and the server's solve time beside it).
+// recover_ks2: edit → the first redrawn outline (the first iterate's) and →
+// the final redrawn shape, the server's solve time beside them, and where
+// the time went (the server's stages, the page's drawing, iterations).
 
 import { spawn, spawnSync, execFileSync } from "node:child_process";
 import { createRequire } from "node:module";
@@ -220,7 +222,8 @@ async function latency(page, url, count) {
   const stops = {};
   for (const e of edits) stops[e.stop] = (stops[e.stop] || 0) + 1;
   const body = await page.evaluate(() => JSON.parse(window.kinshape.sentBody).design.solver);
-  console.log(`designer latency over ${count} drags of ${dragPx} px on recover_ks2 (16 knots, 96 target samples; solver ${JSON.stringify(body)}):`);
+  const load = os.loadavg().map((l) => l.toFixed(1)).join(", ");
+  console.log(`designer latency over ${count} drags of ${dragPx} px on recover_ks2 (16 knots, 96 target samples; solver ${JSON.stringify(body)}; ${os.cpus().length} cores, load average ${load}):`);
   row("edit → first redrawn outline", firstLatencies);
   row("edit → final redrawn shape", latencies);
   row("server: solve (summary wall_s)", solveTimes);
