@@ -374,6 +374,15 @@ enum Start<D> {
     Stuck(StopReason),
 }
 
+/// Simulations started in this process, on any scalar.
+static SIMULATIONS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+/// How many simulations ([`simulate_at`], on any scalar) this process has
+/// started: what a test reads to see that no work is done twice.
+pub fn simulations_started() -> usize {
+    SIMULATIONS.load(std::sync::atomic::Ordering::Relaxed)
+}
+
 /// Simulate, sampling at the given increasing times (s): a loop over
 /// stick–slip phases (one phase without stick–slip friction), each an
 /// integration to the first event.
@@ -385,6 +394,7 @@ pub fn simulate_at<D: Scalar>(
     settings: &RunSettings,
     outputs: &[f64],
 ) -> Run<D> {
+    SIMULATIONS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let mut phases = Phases {
         model,
         events: Events { shape },

@@ -8,7 +8,7 @@ use crate::model::{Model, ModelKind};
 use crate::problem::Problem;
 use crate::scalar::Scalar;
 use crate::shape::Shape;
-use crate::simulate::{initial_state, simulate, Dynamics, Run, Sample, StopReason};
+use crate::simulate::{initial_state, output_times, simulate, Dynamics, Run, Sample, StopReason};
 use crate::spec::design::Channel;
 
 /// One output row (SI units; see the README for the columns).
@@ -201,36 +201,62 @@ pub fn run(problem: &Problem, kind: Option<ModelKind>, frame: Frame) -> Result<T
     let (model, plate) = problem.model_for(shape, kind);
     let settings = problem.run_settings(problem.duration);
     let y0 = initial_state(model.as_ref(), problem.theta0, problem.omega0);
-    let mut run = simulate(model.as_ref(), shape, problem.setup.friction, y0, &settings);
-    if matches!(
-        run.stop,
-        StopReason::NonFinite { .. } | StopReason::StepTooSmall { .. }
-    ) {
-        if let Some(e) = problem.load_fault_near(run.end.y[0], run.end.t) {
-            return Err(e);
+    let run = simulate(model.as_ref(), shape, problem.setup.friction, y0, &settings);
+    Trajectory::new(problem, kind, (model, plate), run, frame)
+}
+
+/// A run of `problem` (its own model, its start and the work integrals in
+/// the state) made elsewhere, read as a trajectory without simulating it
+/// again: only its samples at the problem's output times (and the final
+/// state) are kept, as [`run`] keeps them. How a design writes the run it
+/// already made of the designed shape.
+pub fn of_run(problem: &Problem, mut run: Run<f64>, frame: Frame) -> Result<Trajectory<'_>> {
+    let grid = output_times(&problem.run_settings(problem.duration));
+    run.samples
+        .retain(|s| grid.binary_search_by(|t| t.total_cmp(&s.t)).is_ok());
+    let parts = problem.model_for(&problem.shape, problem.model);
+    Trajectory::new(problem, problem.model, parts, run, frame)
+}
+
+impl<'a> Trajectory<'a> {
+    /// The trajectory of `run`, made with `model` (and its plate) for `problem`.
+    fn new(
+        problem: &'a Problem,
+        kind: ModelKind,
+        (model, plate): (Box<dyn Model<f64> + 'a>, crate::plate::MassProperties<f64>),
+        mut run: Run<f64>,
+        frame: Frame,
+    ) -> Result<Self> {
+        if matches!(
+            run.stop,
+            StopReason::NonFinite { .. } | StopReason::StepTooSmall { .. }
+        ) {
+            if let Some(e) = problem.load_fault_near(run.end.y[0], run.end.t) {
+                return Err(e);
+            }
         }
+        // The samples move out of the run (the summary reads only its stop and counts).
+        let mut samples = std::mem::take(&mut run.samples);
+        if samples.last().is_none_or(|s| run.end.t > s.t + 1e-12) {
+            samples.push(run.end.clone());
+        }
+        let mut trajectory = Trajectory {
+            problem,
+            kind,
+            model,
+            plate,
+            run,
+            samples,
+            direction: 1.0,
+        };
+        if frame == Frame::Travel {
+            trajectory.direction = (0..trajectory.samples.len())
+                .map(|i| trajectory.value(Channel::V, i))
+                .find(|v| v.abs() > 1e-9)
+                .map_or(1.0, f64::signum);
+        }
+        Ok(trajectory)
     }
-    // The samples move out of the run (the summary reads only its stop and counts).
-    let mut samples = std::mem::take(&mut run.samples);
-    if samples.last().is_none_or(|s| run.end.t > s.t + 1e-12) {
-        samples.push(run.end.clone());
-    }
-    let mut trajectory = Trajectory {
-        problem,
-        kind,
-        model,
-        plate,
-        run,
-        samples,
-        direction: 1.0,
-    };
-    if frame == Frame::Travel {
-        trajectory.direction = (0..trajectory.samples.len())
-            .map(|i| trajectory.value(Channel::V, i))
-            .find(|v| v.abs() > 1e-9)
-            .map_or(1.0, f64::signum);
-    }
-    Ok(trajectory)
 }
 
 /// Run a problem with its own model or `kind` and make its rows and

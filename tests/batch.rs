@@ -744,3 +744,61 @@ fn a_row_folder_that_is_a_link_is_never_followed() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn every_mass_a_design_prints_is_the_same_number() {
+    // The plate mass in summary.json, its max_mass constraint's value,
+    // simulation.json and cohort.csv: one number, to 1e-12 kg.
+    let dir = scratch("mass");
+    let manifest = cohort(&dir, 1);
+    let template = std::fs::read_to_string(root().join("problems/gems_cohort.json"))
+        .unwrap()
+        .replace(
+            "\"min_curvature_radius\": 0.003,",
+            "\"min_curvature_radius\": 0.003, \"max_mass\": 1.0,",
+        );
+    assert!(template.contains("max_mass"));
+    let out = dir.join("out");
+    let run = batch_with(&dir, &manifest, &template, &out);
+    assert_eq!(
+        run.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let rows = rows_of(&out);
+    assert!(!rows.is_empty());
+    let json = |name: &str, file: &str| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(out.join(name).join(file)).unwrap()).unwrap()
+    };
+    for row in &rows {
+        let name = &row["name"];
+        assert_eq!(row["status"], "designed", "{name}");
+        let csv: f64 = row["mass_kg"].parse().unwrap();
+        let summary = json(name, "summary.json");
+        let reported = summary["plate_mass_kg"].as_f64().unwrap();
+        let constraint = summary["constraints"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["name"] == "max_mass")
+            .expect("a max_mass row")["value"]
+            .as_f64()
+            .unwrap();
+        let simulated = json(name, "simulation.json")["plate_mass_kg"]
+            .as_f64()
+            .unwrap();
+        assert!(reported > 0.01 && reported < 1.0, "{name}: {reported} kg");
+        for (what, m) in [
+            ("cohort.csv", csv),
+            ("the max_mass constraint", constraint),
+            ("simulation.json", simulated),
+        ] {
+            assert!(
+                (m - reported).abs() <= 1e-12,
+                "{name}: {what} {m} kg, summary.json {reported} kg"
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -133,13 +133,8 @@ fn design_job(
     output.add("thumb.svg", thumbnail(&outline));
     let s = &outcome.summary;
     let (r_min_mm, r_max_mm) = radii(&outcome.shape);
-    let mass_kg = crate::plate::properties::<f64>(
-        &outcome.shape,
-        &prepared.design.problem.plate,
-        // The design's own quadrature: the same mass as its max_mass constraint.
-        &prepared.design.problem.quadrature,
-    )
-    .mass;
+    // The design's one mass (its max_mass constraint's and its report's).
+    let mass_kg = s.plate_mass_kg;
     let (rms, rms_unit) = in_table_unit(s.rms_error, s.rms_unit.as_str());
     let result = RowResult {
         line: job.row.line,

@@ -353,6 +353,7 @@ fn scenarios(problem: &Problem, spec: &DesignSpec) -> Result<Vec<Scenario>> {
             name: "nominal".into(),
             weight: 1.0,
             setup: problem.setup.clone(),
+            problem_load: true,
         }]);
     }
     let mut files = SeriesFiles::default();
@@ -387,6 +388,7 @@ fn scenarios(problem: &Problem, spec: &DesignSpec) -> Result<Vec<Scenario>> {
                 name: s.name.clone(),
                 weight: s.weight,
                 setup: built,
+                problem_load: false,
             })
         })
         .collect()

@@ -6,6 +6,7 @@ use nalgebra::DMatrix;
 use serde::Serialize;
 
 use super::problem::{DesignProblem, TargetKind};
+use crate::simulate::Run;
 
 /// The arc of contact angles one load case swept at the solution.
 #[derive(Debug, Clone, Serialize)]
@@ -43,16 +44,26 @@ pub struct Determined {
 /// Below this relative singular value a direction counts as undetermined.
 const UNDETERMINED: f64 = 1e-6;
 
-/// The analysis for parameters `p` and the Jacobian `jac` at (or next to) them.
-pub fn determined(design: &DesignProblem, p: &[f64], jac: Option<&DMatrix<f64>>) -> Determined {
+/// The analysis from the designed runs (one per load case, in the
+/// scenarios' order: [`DesignedRuns::cases`](super::designed::DesignedRuns))
+/// and the Jacobian `jac` at (or next to) the solution. A run's arc is read
+/// at the target times and its end: what the targets see.
+pub fn determined(
+    design: &DesignProblem,
+    runs: &[Run<f64>],
+    jac: Option<&DMatrix<f64>>,
+) -> Determined {
     let mut swept = Vec::new();
     if design.dynamic {
-        let shape = design.shape(p);
-        for s in &design.scenarios {
-            let run = design.evaluate(&s.setup, &shape, p).run;
+        for (s, run) in design.scenarios.iter().zip(runs) {
+            let at_target = |t: f64| {
+                let i = design.times.partition_point(|x| *x < t - 1e-9);
+                design.times.get(i).is_some_and(|x| (x - t).abs() < 1e-9)
+            };
             let angles = run
                 .samples
                 .iter()
+                .filter(|x| at_target(x.t))
                 .chain(std::iter::once(&run.end))
                 .map(|x| x.y[0]);
             let (from, to) = angles.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), t| {

@@ -2,6 +2,7 @@
 //! constraints (ln R spline → forward model on duals → Gauss–Newton SQP).
 
 pub mod build;
+pub mod designed;
 pub mod determined;
 pub mod kinds;
 pub mod problem;
@@ -11,6 +12,7 @@ pub mod warm_start;
 
 pub use crate::spec::DesignSpec;
 pub use build::build_design;
+pub use designed::DesignedRuns;
 pub use determined::Determined;
 pub use kinds::{ConstraintKind, ConstraintUnit, ErrorUnit};
 pub use problem::{DesignProblem, Scenario, Target, TargetKind};
@@ -126,7 +128,10 @@ pub struct DesignSummary {
     pub start: String,
     /// Linearisations a step was tried from.
     pub iterations: usize,
-    /// Forward simulations (residual evaluations).
+    /// Forward simulations, counted as the solver counts them (residual
+    /// evaluations, each running every load case), then the designed
+    /// shape's runs after the solve: one more (two when the problem's own
+    /// load is not a load case; [`DesignedRuns::evaluations`]).
     pub forward_sims: usize,
     /// Jacobian evaluations.
     pub jacobians: usize,
@@ -143,6 +148,10 @@ pub struct DesignSummary {
     /// The optimised release angle, rad, when it was a design variable.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub release_angle: Option<f64>,
+    /// The plate's mass at the result, kg, by the problem's quadrature: the
+    /// one mass every output prints (the max_mass constraint's value, the
+    /// report, simulation.json and cohort.csv).
+    pub plate_mass_kg: f64,
     /// Every constraint met at the result.
     pub constraints_ok: bool,
     /// Each constraint group's worst value at the result.
@@ -346,6 +355,8 @@ pub struct DesignOutcome {
     pub shape_spec: ShapeSpec,
     /// The solver's outcome: its history, work and stop reason.
     pub result: Outcome,
+    /// The designed shape's runs, each made once after the solve.
+    pub runs: DesignedRuns,
 }
 
 impl DesignProblem {
@@ -380,8 +391,14 @@ impl DesignProblem {
 
     /// A constraint's physical value at angle θ of the designed shape (in
     /// [`ConstraintKind::unit`]): what its raw margin means. Groups over
-    /// angles always have θ; the plate mass has none.
-    fn physical(&self, kind: ConstraintKind, shape: &LogSpline<f64>, theta: Option<f64>) -> f64 {
+    /// angles always have θ; the plate mass (`plate_mass`, kg) has none.
+    fn physical(
+        &self,
+        kind: ConstraintKind,
+        shape: &LogSpline<f64>,
+        theta: Option<f64>,
+        plate_mass: f64,
+    ) -> f64 {
         let at = theta.map(|t| crate::shape::Shape::<f64>::radius(shape, t));
         match kind {
             ConstraintKind::RMin(_)
@@ -394,11 +411,11 @@ impl DesignProblem {
                 let w = r.r * r.r + r.dr * r.dr;
                 w * w.sqrt() / crate::geometry::convexity_numerator(&r) * 1e3
             }),
-            ConstraintKind::MaxMass(_) => self.plate_properties(shape).mass,
+            ConstraintKind::MaxMass(_) => plate_mass,
         }
     }
 
-    fn reports(&self, result: &Outcome) -> Vec<ConstraintReport> {
+    fn reports(&self, result: &Outcome, plate_mass: f64) -> Vec<ConstraintReport> {
         let c = &result.constraints;
         let shape = self.shape(&result.p);
         let mut out: Vec<ConstraintReport> = c
@@ -424,7 +441,7 @@ impl DesignProblem {
                     ok: worst >= -1e-9,
                     binding,
                     quantity: kind.quantity().into(),
-                    value: self.physical(kind, &shape, angle),
+                    value: self.physical(kind, &shape, angle, plate_mass),
                     limit: kind.limit(),
                     unit: kind.unit(),
                 }
@@ -442,7 +459,7 @@ impl DesignProblem {
                 ok: h.abs() <= 1e-9,
                 binding: true,
                 quantity: kind.quantity().into(),
-                value: self.physical(kind, &shape, Some(theta)),
+                value: self.physical(kind, &shape, Some(theta), plate_mass),
                 limit: kind.limit(),
                 unit: kind.unit(),
             });
@@ -547,8 +564,12 @@ pub fn run_design(
     let settings = design.solver_settings();
     let (result, starts) = solve_from_starts(design, &p0, &settings, design.starts, observer);
     let wall_s = clock.elapsed().as_secs_f64();
-    let determined = determined::determined(design, &result.p, Some(&result.jacobian));
-    let constraints = design.reports(&result);
+    // Each load case simulated once more, at the solution; nothing after
+    // this simulates again.
+    let runs = DesignedRuns::simulate(design, &result.p);
+    let determined = determined::determined(design, &runs.cases, Some(&result.jacobian));
+    let plate_mass_kg = design.plate_properties(&design.shape(&result.p)).mass;
+    let constraints = design.reports(&result, plate_mass_kg);
     let constraints_ok = constraints.iter().all(|c| c.ok);
     let rms_error = residual_rms(&result.residuals);
     let converged = result.converged(settings.feasibility_tolerance);
@@ -563,24 +584,11 @@ pub fn run_design(
     let scenarios = design
         .scenarios
         .iter()
-        .map(|s| {
-            let single = if design.scenarios.len() == 1 {
-                // Already in hand: the solver's residuals are this
-                // scenario's, times √weight, then the static ones.
-                let mut r = result.residuals.clone();
-                let scale = s.weight.sqrt();
-                for v in r.iter_mut().take(design.residual_count()) {
-                    *v /= scale;
-                }
-                r
-            } else {
-                design.residuals_for(s, &result.p)
-            };
-            ScenarioReport {
-                name: s.name.clone(),
-                weight: s.weight,
-                rms_error: residual_rms(&single),
-            }
+        .enumerate()
+        .map(|(i, s)| ScenarioReport {
+            name: s.name.clone(),
+            weight: s.weight,
+            rms_error: residual_rms(&design.case_residuals(&result.residuals, i)),
         })
         .collect();
     let shape_spec = design.shape_spec(&result.p);
@@ -607,7 +615,7 @@ pub fn run_design(
             _ => start.to_string(),
         },
         iterations: result.iterations,
-        forward_sims: result.work.residuals,
+        forward_sims: result.work.residuals + runs.evaluations(),
         jacobians: result.work.jacobians,
         qps: result.work.qps,
         stationarity: result.stationarity,
@@ -615,6 +623,7 @@ pub fn run_design(
         knots: design.knots(),
         periodic: design.basis.period().is_some(),
         release_angle: design.release_angle.then(|| design.release(&result.p)),
+        plate_mass_kg,
         constraints_ok,
         constraints,
         scenarios,
@@ -627,11 +636,13 @@ pub fn run_design(
         shape,
         shape_spec,
         result,
+        runs,
     })
 }
 
 impl DesignProblem {
-    /// Residuals of one scenario alone (for per-scenario reports).
+    /// Residuals of one scenario alone at any point p (simulated: a design's
+    /// own result reads them from its residuals, [`Self::case_residuals`]).
     pub fn residuals_for(&self, scenario: &Scenario, p: &[f64]) -> Vec<f64> {
         let mut r = self.scenario_residuals(&scenario.setup, p);
         r.extend(self.force_residuals(p));

@@ -19,7 +19,9 @@ use crate::plate::{properties, MassProperties, Plate};
 use crate::problem::Problem;
 use crate::scalar::Scalar;
 use crate::shape::{LogSpline, Shape};
-use crate::simulate::{initial_state, simulate_at, Dynamics, Run, RunSettings, Sample, StopReason};
+use crate::simulate::{
+    initial_state, output_times, simulate_at, Dynamics, Run, RunSettings, Sample, StopReason,
+};
 use crate::spec::design::{Channel, ConstraintSpec};
 use crate::trajectory::channel_value;
 
@@ -37,6 +39,9 @@ pub struct Scenario {
     pub weight: f64,
     /// The setup with the load case's overrides.
     pub setup: Setup,
+    /// The problem's own load, unchanged (the one load case of a file that
+    /// gives none): its designed run is the one trajectory.csv shows.
+    pub problem_load: bool,
 }
 
 /// What a target compares.
@@ -184,6 +189,22 @@ impl DesignProblem {
         }
     }
 
+    /// The plate's mass properties and the model of `setup` for `shape`.
+    fn model<'a, D: Scalar>(
+        &self,
+        setup: &'a Setup,
+        shape: &'a LogSpline<D>,
+    ) -> (MassProperties<D>, Box<dyn Model<D> + 'a>) {
+        let plate = self.plate_properties(shape);
+        let parts = ModelParts {
+            shape,
+            plate,
+            setup,
+            options: self.problem.options,
+        };
+        (plate, model::build(self.problem.model, parts))
+    }
+
     /// One scenario's forward evaluation at parameters p for `shape`
     /// (`self.shape(p)`): the plate's mass properties, the model and its
     /// run sampled at the target times, each built once.
@@ -193,16 +214,7 @@ impl DesignProblem {
         shape: &'a LogSpline<D>,
         p: &[D],
     ) -> Evaluation<'a, D> {
-        let plate = self.plate_properties(shape);
-        let model = model::build(
-            self.problem.model,
-            ModelParts {
-                shape,
-                plate,
-                setup,
-                options: self.problem.options,
-            },
-        );
+        let (plate, model) = self.model(setup, shape);
         let mut y0 = initial_state(
             model.as_ref(),
             self.release(p),
@@ -223,6 +235,27 @@ impl DesignProblem {
             model,
             run,
         }
+    }
+
+    /// The designed shape's run of one load case, made once after the
+    /// solve: the full state (the work integrals too), sampled at the
+    /// problem's output times and at the target times, so the swept arcs
+    /// and trajectory.csv read this one run
+    /// ([`DesignedRuns`](super::designed::DesignedRuns)).
+    pub fn designed_run(&self, setup: &Setup, p: &[f64]) -> Run<f64> {
+        let shape = self.shape(p);
+        let (_, model) = self.model(setup, &shape);
+        let y0 = initial_state(model.as_ref(), self.release(p), self.problem.omega0);
+        let settings = self.settings();
+        let outputs = with_times(output_times(&settings), &self.times);
+        simulate_at(
+            model.as_ref(),
+            &shape,
+            setup.friction,
+            y0,
+            &settings,
+            &outputs,
+        )
     }
 
     /// The plate's mass properties for a shape, by the problem's quadrature
@@ -292,6 +325,18 @@ impl DesignProblem {
             }
         }
         out
+    }
+
+    /// One load case's residuals, read from the solver's residuals `all`
+    /// (every case's block times √weight, then the static ones): its block
+    /// unweighted, then the static residuals. No simulation.
+    pub fn case_residuals(&self, all: &[f64], case: usize) -> Vec<f64> {
+        let n = self.residual_count();
+        let scale = self.scenarios.get(case).map_or(1.0, |s| s.weight.sqrt());
+        let block = all.get(case * n..(case + 1) * n).unwrap_or(&[]);
+        let mut r: Vec<f64> = block.iter().map(|v| v / scale).collect();
+        r.extend_from_slice(all.get(self.scenarios.len() * n..).unwrap_or(&[]));
+        r
     }
 
     /// Number of residuals one scenario contributes.
@@ -564,6 +609,20 @@ impl LeastSquares for DesignProblem {
     fn constraints(&self, p: &[f64]) -> Constraints {
         self.shape_constraints(p, true)
     }
+}
+
+/// The output times `grid` with the target times `targets` that are not
+/// on it, in order: the grid's own values are kept exactly (trajectory.csv
+/// picks its rows by them).
+fn with_times(mut grid: Vec<f64>, targets: &[f64]) -> Vec<f64> {
+    let on_grid = |t: f64| {
+        let i = grid.partition_point(|g| *g < t - 1e-12);
+        grid.get(i).is_some_and(|g| (g - t).abs() <= 1e-12)
+    };
+    let extra: Vec<f64> = targets.iter().copied().filter(|t| !on_grid(*t)).collect();
+    grid.extend(extra);
+    grid.sort_by(f64::total_cmp);
+    grid
 }
 
 /// Whether a plate is given directly (its mass then does not change with the shape).

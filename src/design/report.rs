@@ -4,7 +4,7 @@
 //! against the start the solver began from, with the solver's detail folded
 //! below.
 
-use super::{describe_error, DesignOutcome, DesignProblem, Prepared, Scenario, TargetKind};
+use super::{describe_error, DesignOutcome, DesignProblem, Prepared, TargetKind};
 use crate::error::Result;
 use crate::io::to_json_pretty;
 use crate::output::Output;
@@ -17,9 +17,16 @@ use crate::spec::design::Channel;
 /// A channel, its target points and its achieved points.
 pub type SeriesPlot = (Channel, Vec<(f64, f64)>, Vec<(f64, f64)>);
 
-/// Target and achieved values (SI) of each series target under one load case.
-pub fn scenario_series(design: &DesignProblem, scenario: &Scenario, p: &[f64]) -> Vec<SeriesPlot> {
-    let r = design.residuals_for(scenario, p);
+/// Target and achieved values (SI) of each series target under load case
+/// `case` at the solution: the achieved values are the target plus the
+/// solver's own residuals there ([`DesignProblem::case_residuals`]), so no
+/// run is simulated for them.
+pub fn scenario_series(
+    design: &DesignProblem,
+    outcome: &DesignOutcome,
+    case: usize,
+) -> Vec<SeriesPlot> {
+    let r = design.case_residuals(&outcome.result.residuals, case);
     let mut at = 0;
     let mut out = Vec::new();
     for target in &design.targets {
@@ -63,13 +70,14 @@ pub struct TargetCurves {
     pub achieved: Vec<(String, Vec<(f64, f64)>)>,
 }
 
-/// Every series target with the achieved curve of every load case (one
-/// simulation per load case).
-pub fn target_curves(design: &DesignProblem, p: &[f64]) -> Vec<TargetCurves> {
+/// Every series target with the achieved curve of every load case (read
+/// from the solver's residuals: no simulation).
+pub fn target_curves(design: &DesignProblem, outcome: &DesignOutcome) -> Vec<TargetCurves> {
     let mut out: Vec<TargetCurves> = Vec::new();
-    for scenario in &design.scenarios {
-        for (i, (channel, target, achieved)) in
-            scenario_series(design, scenario, p).into_iter().enumerate()
+    for (case, scenario) in design.scenarios.iter().enumerate() {
+        for (i, (channel, target, achieved)) in scenario_series(design, outcome, case)
+            .into_iter()
+            .enumerate()
         {
             if out.len() <= i {
                 out.push(TargetCurves {
@@ -200,12 +208,9 @@ fn radius_range_mm(shape: &dyn Shape<f64>) -> (f64, f64) {
 
 /// What a maker needs first: the shape's size, the plate's mass, the fit to
 /// the target in its unit and whether the constraints hold.
-fn making_table(
-    design: &DesignProblem,
-    outcome: &DesignOutcome,
-    plate_mass_kg: f64,
-) -> Vec<(String, String)> {
+fn making_table(design: &DesignProblem, outcome: &DesignOutcome) -> Vec<(String, String)> {
     let s = &outcome.summary;
+    let plate_mass_kg = s.plate_mass_kg;
     let domain = Shape::<f64>::domain(&outcome.shape);
     let (lo, hi) = radius_range_mm(&outcome.shape);
     let mut t = vec![(
@@ -464,10 +469,11 @@ pub fn designed_problem(
 }
 
 /// Add every output of a design run to `output`; returns the designed
-/// shape's run (simulated once here, for trajectory.csv and the report),
+/// shape's run under the problem's own load (for trajectory.csv and the
+/// report: the run the design made after its solve, not simulated again),
 /// x counted as the targets count it: positive the way the shape rolls as
 /// θ decreases (`Frame::ThetaDecreasing`), whichever way it goes. The
-/// report simulates each load case once more for its achieved curves.
+/// achieved curves are the solver's residuals at the solution.
 pub fn write_design(
     output: &mut Output,
     prepared: &Prepared,
@@ -476,11 +482,9 @@ pub fn write_design(
     let design = &prepared.design;
     let summary = to_json_pretty(&outcome.summary)?;
     let designed = designed_problem(design, outcome);
-    let trajectory =
-        crate::trajectory::run(&designed, None, crate::trajectory::Frame::ThetaDecreasing)?
-            .output()?;
+    let trajectory = outcome.runs.trajectory(&designed)?.output()?;
     let mut figures = Vec::new();
-    for (i, curves) in target_curves(design, &outcome.p).iter().enumerate() {
+    for (i, curves) in target_curves(design, outcome).iter().enumerate() {
         figures.extend(target_figures(i, curves, outcome)?);
     }
     figures.push(radius_figure(prepared, outcome)?);
@@ -529,7 +533,7 @@ pub fn write_design(
         &trajectory,
         &outcome.shape,
         Some(&designed.setup.fv),
-        making_table(design, outcome, trajectory.summary.plate_mass_kg),
+        making_table(design, outcome),
         table,
         captions,
     );

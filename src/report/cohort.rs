@@ -173,7 +173,8 @@ impl RowResult {
             text_cell(&self.rms_unit),
             self.iterations.map_or(String::new(), |i| i.to_string()),
             format!("{:.3}", self.seconds),
-            num(self.mass_kg, 4),
+            // Every digit: the same number as the design's summary.json.
+            self.mass_kg.map_or(String::new(), |v| v.to_string()),
             num(self.r_min_mm, 2),
             num(self.r_max_mm, 2),
             text_cell(&self.constraints),

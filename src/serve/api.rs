@@ -15,7 +15,7 @@ use crate::export::{export_files, ExportPaths, ExportSettings};
 use crate::optim::{Iteration, Observer};
 use crate::problem::{Problem, ProblemSpec};
 use crate::shape::{build_shape, shape_file_json, ShapeSpec};
-use crate::trajectory::{Frame, Row};
+use crate::trajectory::Row;
 
 /// How a problem body is named in error messages (the command line names the file).
 pub const PROBLEM_ORIGIN: &str = "problem";
@@ -137,8 +137,8 @@ fn design_response(prepared: &Prepared, outcome: &DesignOutcome) -> Result<Value
     )?)
     .map_err(|e| Error::Numerical(format!("shape JSON: {e}")))?;
     let designed = designed_problem(design, outcome);
-    let run = crate::trajectory::run(&designed, None, Frame::ThetaDecreasing)?.output()?;
-    let targets: Vec<Value> = scenario_series(design, &design.scenarios[0], &outcome.p)
+    let run = outcome.runs.trajectory(&designed)?.output()?;
+    let targets: Vec<Value> = scenario_series(design, outcome, 0)
         .into_iter()
         .map(|(channel, target, achieved)| {
             json!({
