@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use kinshape::design::{build_design, choose_start, run_design, DesignOutcome};
+use kinshape::design::{prepare, solve_prepared, DesignOutcome};
 use kinshape::problem::{read_problem_and_design, Problem, ProblemSpec};
 use kinshape::spec::design::DesignSpec;
 
@@ -16,17 +16,8 @@ fn problems() -> std::path::PathBuf {
 }
 
 fn solve((problem, design): &Loaded) -> DesignOutcome {
-    let spec = design.clone().expect("design section");
-    let (design, p0) = build_design(problem, &spec, "test").expect("design builds");
-    let start = choose_start(&design, &spec, p0);
-    run_design(
-        &design,
-        start.p,
-        &start.label,
-        start.objectives,
-        kinshape::optim::Silent,
-    )
-    .expect("design runs")
+    let prepared = prepare(problem, design.clone(), "test").expect("design builds");
+    solve_prepared(&prepared, kinshape::optim::Silent).expect("design runs")
 }
 
 fn loaded(spec: ProblemSpec, origin: &str) -> Loaded {

@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use kinshape::design::{build_design, choose_start, run_design};
+use kinshape::design::{prepare, solve_prepared};
 use kinshape::optim::rms as residual_rms;
 use kinshape::problem::{Problem, ProblemSpec};
 
@@ -12,17 +12,9 @@ fn robust_design_has_a_lower_worst_case_error_than_the_nominal_design() {
     let spec: ProblemSpec = kinshape::io::read_json(&dir.join("gems_wheel.json")).unwrap();
     let solve = |spec: ProblemSpec| {
         let (problem, design_spec) = Problem::with_design(spec, &dir, "gems_wheel.json").unwrap();
-        let design_spec = design_spec.unwrap();
-        let (design, p0) = build_design(&problem, &design_spec, "gems").unwrap();
-        let start = choose_start(&design, &design_spec, p0);
-        let out = run_design(
-            &design,
-            start.p,
-            &start.label,
-            start.objectives,
-            kinshape::optim::Silent,
-        )
-        .unwrap();
+        let prepared = prepare(&problem, design_spec, "gems").unwrap();
+        let out = solve_prepared(&prepared, kinshape::optim::Silent).unwrap();
+        let design = prepared.design;
         (design, out)
     };
     let (robust, robust_out) = solve(spec.clone());

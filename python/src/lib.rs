@@ -13,7 +13,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
 
-use kinshape::design::{prepare, solve_prepared};
+use kinshape::design::run_spec;
 use kinshape::error::Error;
 use kinshape::export::{export_files, ExportPaths, ExportSettings};
 use kinshape::fit::{fit as fit_problem, FitProblem, Measured, Parameter};
@@ -483,12 +483,14 @@ fn design<'py>(
     let result = detached(py, move || {
         let spec: ProblemSpec = kinshape::io::parse_json(&problem_json, &origin)?;
         let (problem, design) = Problem::with_design(spec, Path::new(&base), &origin)?;
-        let prepared = prepare(&problem, design, &origin)?;
-        observer_ref.rms_unit = display_unit(prepared.design.error_unit().as_str());
-        let outcome = solve_prepared(&prepared, ObserverRef(observer_ref))?;
-        let design = &prepared.design;
         let mut files = Output::files();
-        let run = kinshape::design::report::write_design(&mut files, &prepared, &outcome)?;
+        let observe = move |prepared: &kinshape::design::Prepared| {
+            observer_ref.rms_unit = display_unit(prepared.design.error_unit().as_str());
+            ObserverRef(observer_ref)
+        };
+        let designed = run_spec(&problem, design, &origin, observe, &mut files)?;
+        let (design, outcome) = (&designed.prepared.design, &designed.outcome);
+        let run = &designed.trajectory;
         let html = files.take("report.html").unwrap_or_default();
         Ok((
             kinshape::io::to_json_pretty(&outcome.summary)?,

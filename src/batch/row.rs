@@ -110,10 +110,15 @@ fn design_job(
     let origin = format!("{} (line {})", job.name, job.row.line);
     let spec: crate::problem::ProblemSpec = crate::io::parse_json(&job.problem_json, &origin)?;
     let (problem, design) = crate::problem::Problem::with_design(spec, base, &origin)?;
-    let prepared = crate::design::prepare(&problem, design, &origin)?;
-    let outcome = crate::design::solve_prepared(&prepared, crate::optim::Silent)?;
     let mut output = Output::folder(folder, true)?;
-    crate::design::report::write_design(&mut output, &prepared, &outcome)?;
+    let designed = crate::design::run_spec(
+        &problem,
+        design,
+        &origin,
+        |_| crate::optim::Silent,
+        &mut output,
+    )?;
+    let outcome = &designed.outcome;
     let settings = crate::export::ExportSettings {
         label: format!("{} wheel", job.name),
         ..Default::default()

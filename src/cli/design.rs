@@ -5,8 +5,7 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::design::report::write_design;
-use crate::design::{describe_error, prepare, solve_prepared};
+use crate::design::{describe_error, run_spec, DesignSummary, ErrorUnit, Prepared};
 use crate::error::Result;
 use crate::output::Output;
 use crate::problem::{read_problem_and_design, Problem, ProblemSpec};
@@ -71,10 +70,8 @@ fn load(args: &DesignArgs) -> Result<(Problem, Option<DesignSpec>, String)> {
 
 pub(crate) fn run(args: DesignArgs) -> Result<()> {
     let (problem, design, origin) = load(&args)?;
-    let prepared = prepare(&problem, design, &origin)?;
-    let (design, spec) = (&prepared.design, &prepared.spec);
     let mut output = Output::folder(&args.output, args.force)?;
-    let bar = ProgressBar::new(spec.solver.max_iterations as u64);
+    let bar = ProgressBar::new(0);
     bar.set_style(
         ProgressStyle::with_template("{bar:30} {pos}/{len} iterations {msg}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
@@ -83,32 +80,52 @@ pub(crate) fn run(args: DesignArgs) -> Result<()> {
         bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }
     let quiet = args.json;
-    let unit = design.error_unit();
-    let outcome = solve_prepared(&prepared, |it: &crate::optim::Iteration| {
-        bar.set_position(it.iteration as u64);
-        if !quiet {
-            let line = format!(
-                "iter {:>3}  objective {:.4e}  RMS error {}  step {:.3e}  damping {:.2e}  violation {:.2e}{}{}{}",
-                it.iteration, it.objective, describe_error(it.rms, &unit), it.step, it.damping, it.violation,
-                if it.accelerated { "  accelerated" } else { "" },
-                if it.qp { "  QP" } else { "" },
-                if it.accepted { "" } else { "  (no step accepted)" }
-            );
-            if bar.is_hidden() {
-                eprintln!("{line}");
-            } else {
-                bar.println(line);
+    let observe = |prepared: &Prepared| {
+        bar.set_length(prepared.spec.solver.max_iterations as u64);
+        let unit = prepared.design.error_unit();
+        let bar = &bar;
+        move |it: &crate::optim::Iteration| {
+            bar.set_position(it.iteration as u64);
+            if !quiet {
+                let line = iteration_line(it, &unit);
+                if bar.is_hidden() {
+                    eprintln!("{line}");
+                } else {
+                    bar.println(line);
+                }
             }
         }
-    })?;
+    };
+    let designed = run_spec(&problem, design, &origin, observe, &mut output)?;
     bar.finish_and_clear();
-    write_design(&mut output, &prepared, &outcome)?;
     output.publish()?;
-    let s = &outcome.summary;
+    let s = &designed.outcome.summary;
     if args.json {
         println!("{}", crate::io::to_json_pretty(s)?);
         return Ok(());
     }
+    print_summary(s);
+    println!(
+        "wrote {}/shape.json, trajectory.csv, summary.json and plots",
+        args.output.display()
+    );
+    Ok(())
+}
+
+/// One iteration's progress line.
+fn iteration_line(it: &crate::optim::Iteration, unit: &ErrorUnit) -> String {
+    format!(
+        "iter {:>3}  objective {:.4e}  RMS error {}  step {:.3e}  damping {:.2e}  violation {:.2e}{}{}{}",
+        it.iteration, it.objective, describe_error(it.rms, unit), it.step, it.damping, it.violation,
+        if it.accelerated { "  accelerated" } else { "" },
+        if it.qp { "  QP" } else { "" },
+        if it.accepted { "" } else { "  (no step accepted)" }
+    )
+}
+
+/// The summary as the terminal shows it: the stop, the start, the result,
+/// each constraint, load case and start, and what the targets shaped.
+fn print_summary(s: &DesignSummary) {
     println!("{}: {}", s.name, s.stop_reason);
     println!(
         "  start       {} (objective at the problem's shape {:.4e}{}; started at {:.4e})",
@@ -169,9 +186,4 @@ pub(crate) fn run(args: DesignArgs) -> Result<()> {
     if !d.knots_free.is_empty() || d.undetermined_directions > 0 {
         println!("  free        {}", d.held_by);
     }
-    println!(
-        "wrote {}/shape.json, trajectory.csv, summary.json and plots",
-        args.output.display()
-    );
-    Ok(())
 }

@@ -44,15 +44,9 @@ pub struct Determined {
 /// Below this relative singular value a direction counts as undetermined.
 const UNDETERMINED: f64 = 1e-6;
 
-/// The analysis from the designed runs (one per load case, in the
-/// scenarios' order: [`DesignedRuns::cases`](super::designed::DesignedRuns))
-/// and the Jacobian `jac` at (or next to) the solution. A run's arc is read
-/// at the target times and its end: what the targets see.
-pub fn determined(
-    design: &DesignProblem,
-    runs: &[Run<f64>],
-    jac: Option<&DMatrix<f64>>,
-) -> Determined {
+/// The arcs each load case's run swept at the target times and its end,
+/// then the angles of the static force targets.
+fn swept(design: &DesignProblem, runs: &[Run<f64>]) -> Vec<Swept> {
     let mut swept = Vec::new();
     if design.dynamic {
         for (s, run) in design.scenarios.iter().zip(runs) {
@@ -94,6 +88,19 @@ pub fn determined(
             }
         }
     }
+    swept
+}
+
+/// The analysis from the designed runs (one per load case, in the
+/// scenarios' order: [`DesignedRuns::cases`](super::designed::DesignedRuns))
+/// and the Jacobian `jac` at (or next to) the solution. A run's arc is read
+/// at the target times and its end: what the targets see.
+pub fn determined(
+    design: &DesignProblem,
+    runs: &[Run<f64>],
+    jac: Option<&DMatrix<f64>>,
+) -> Determined {
+    let swept = swept(design, runs);
     let knots = design.basis.knots();
     let spacing = if knots.len() > 1 {
         (knots[knots.len() - 1] - knots[0]) / (knots.len() - 1) as f64

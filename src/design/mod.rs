@@ -507,6 +507,41 @@ pub fn prepare(
     })
 }
 
+/// A design run end to end ([`run_spec`]): the prepared design, its
+/// outcome and the designed shape's run as written (trajectory.csv).
+pub struct Designed {
+    /// The built design problem, its section as written and its start.
+    pub prepared: Prepared,
+    /// The solve's outcome and summary.
+    pub outcome: DesignOutcome,
+    /// The designed shape's run under the problem's own load, as written.
+    pub trajectory: crate::trajectory::SimOutput,
+}
+
+/// The one design pipeline, run by the CLI, the batch, Python and the
+/// tests: build the problem's design section (from `origin`) and choose the
+/// start ([`prepare`]), solve under the observer that `observe` makes from
+/// the prepared design (it may read the design's units or iteration cap),
+/// and add every output to `output` ([`report::write_design`]); publishing
+/// `output` is the caller's.
+pub fn run_spec<O: Observer>(
+    problem: &crate::problem::Problem,
+    design: Option<DesignSpec>,
+    origin: &str,
+    observe: impl FnOnce(&Prepared) -> O,
+    output: &mut crate::output::Output,
+) -> Result<Designed> {
+    let prepared = prepare(problem, design, origin)?;
+    let observer = observe(&prepared);
+    let outcome = solve_prepared(&prepared, observer)?;
+    let trajectory = report::write_design(output, &prepared, &outcome)?;
+    Ok(Designed {
+        prepared,
+        outcome,
+        trajectory,
+    })
+}
+
 /// Solve a prepared design, reporting each iteration to `observer`.
 pub fn solve_prepared(prepared: &Prepared, observer: impl Observer) -> Result<DesignOutcome> {
     let start = &prepared.start;

@@ -289,18 +289,17 @@ fn start_label(prepared: &Prepared, outcome: &DesignOutcome) -> String {
     }
 }
 
+/// The arcs the contact swept under the load cases, (from, to) in rad.
+fn swept_arcs(outcome: &DesignOutcome) -> Vec<(f64, f64)> {
+    let swept = &outcome.summary.determined.swept;
+    swept.iter().map(|w| (w.from, w.to)).collect()
+}
+
 /// R(θ) of the designed shape, the start the solver began from and the
 /// problem's shape as written, with every load case's swept arc shaded.
 fn radius_figure(prepared: &Prepared, outcome: &DesignOutcome) -> Result<Figure> {
     let design = &prepared.design;
-    let arcs: Vec<(f64, f64)> = outcome
-        .summary
-        .determined
-        .swept
-        .iter()
-        .map(|w| (w.from, w.to))
-        .collect();
-    let bands = swept_bands(&outcome.shape, &arcs);
+    let bands = swept_bands(&outcome.shape, &swept_arcs(outcome));
     let start = design.shape(&prepared.start.p);
     let label = start_label(prepared, outcome);
     let svg = line_plot_with_bands(
@@ -488,14 +487,7 @@ pub fn write_design(
         figures.extend(target_figures(i, curves, outcome)?);
     }
     figures.push(radius_figure(prepared, outcome)?);
-    let arcs: Vec<(f64, f64)> = outcome
-        .summary
-        .determined
-        .swept
-        .iter()
-        .map(|w| (w.from, w.to))
-        .collect();
-    let bands = swept_bands(&outcome.shape, &arcs);
+    let bands = swept_bands(&outcome.shape, &swept_arcs(outcome));
     let load = crate::report::write::ReactionLoad::of(
         &design.problem.setup.fv,
         design.release(&outcome.p),

@@ -176,12 +176,47 @@ fn set_friction(spec: &mut ProblemSpec, treatment: Treatment) {
 
 /// The readings reproduced, from the shipped problem files in `dir`.
 pub fn variants(dir: &Path) -> Result<Vec<Variant>> {
-    let ks1 = load_spec(dir, "paper_ks1.json")?;
-    let ks2 = load_spec(dir, "paper_ks2.json")?;
+    let mut list = ks1_variants(dir, &load_spec(dir, "paper_ks1.json")?)?;
+    list.extend(ks2_variants(dir, &load_spec(dir, "paper_ks2.json")?)?);
+    let paper = ModelKind::Paper;
+    let exact = ModelKind::Exact;
+    for case in ["board_back", "board_front"] {
+        let spec = load_spec(dir, &format!("{case}.json"))?;
+        list.push(variant(
+            case,
+            "paper",
+            "paper eq 30, stick-slip, moving start",
+            dir,
+            spec.clone(),
+            paper,
+        )?);
+        list.push(variant(
+            case,
+            "exact",
+            "exact Lagrangian, stick-slip, moving start",
+            dir,
+            spec,
+            exact,
+        )?);
+    }
+    Ok(list)
+}
+
+/// With carrier inertia, m_app(R cos ψ)².
+fn carrier(s: &ProblemSpec) -> ProblemSpec {
+    with(s, |s| s.model_options.carrier_inertia = true)
+}
+
+/// With stick–slip friction.
+fn stick(s: &ProblemSpec) -> ProblemSpec {
+    with(s, |s| set_friction(s, Treatment::StickSlip))
+}
+
+/// KS1's readings: the paper's model, with carrier inertia and the paper's
+/// scheme, and the exact Lagrangian.
+fn ks1_variants(dir: &Path, ks1: &ProblemSpec) -> Result<Vec<Variant>> {
     let (paper, exact) = (ModelKind::Paper, ModelKind::Exact);
-    let ci = |s: &ProblemSpec| with(s, |s| s.model_options.carrier_inertia = true);
-    let stick = |s: &ProblemSpec| with(s, |s| set_friction(s, Treatment::StickSlip));
-    let mut list = vec![
+    Ok(vec![
         variant(
             "paper_ks1",
             "paper",
@@ -195,7 +230,7 @@ pub fn variants(dir: &Path) -> Result<Vec<Variant>> {
             "paper-carrier",
             "paper + carrier inertia m_app(R cos ψ)²",
             dir,
-            ci(&ks1),
+            carrier(&ks1),
             paper,
         )?,
         variant(
@@ -203,7 +238,7 @@ pub fn variants(dir: &Path) -> Result<Vec<Variant>> {
             "paper-carrier-scheme",
             "paper + carrier inertia, paper's sign(0)=0 RK4 0.002 s",
             dir,
-            with(&ci(&ks1), |s| set_friction(s, Treatment::Paper)),
+            with(&carrier(&ks1), |s| set_friction(s, Treatment::Paper)),
             paper,
         )?,
         variant(
@@ -214,6 +249,14 @@ pub fn variants(dir: &Path) -> Result<Vec<Variant>> {
             ks1.clone(),
             exact,
         )?,
+    ])
+}
+
+/// KS2's readings: releases at 3.6, 3.7 and 4.9 under each friction
+/// treatment, the printed eq 29, and the exact Lagrangian.
+fn ks2_variants(dir: &Path, ks2: &ProblemSpec) -> Result<Vec<Variant>> {
+    let (paper, exact) = (ModelKind::Paper, ModelKind::Exact);
+    Ok(vec![
         variant(
             "paper_ks2",
             "paper-3.6-scheme",
@@ -243,7 +286,7 @@ pub fn variants(dir: &Path) -> Result<Vec<Variant>> {
             "paper-carrier-3.7",
             "paper + carrier inertia, θ₀ = 3.7, stick-slip",
             dir,
-            with(&ci(&stick(&ks2)), |s| s.start.theta = 3.7),
+            with(&carrier(&stick(&ks2)), |s| s.start.theta = 3.7),
             paper,
         )?,
         variant(
@@ -273,27 +316,7 @@ pub fn variants(dir: &Path) -> Result<Vec<Variant>> {
             with(&stick(&ks2), |s| s.start.theta = 3.7),
             exact,
         )?,
-    ];
-    for case in ["board_back", "board_front"] {
-        let spec = load_spec(dir, &format!("{case}.json"))?;
-        list.push(variant(
-            case,
-            "paper",
-            "paper eq 30, stick-slip, moving start",
-            dir,
-            spec.clone(),
-            paper,
-        )?);
-        list.push(variant(
-            case,
-            "exact",
-            "exact Lagrangian, stick-slip, moving start",
-            dir,
-            spec,
-            exact,
-        )?);
-    }
-    Ok(list)
+    ])
 }
 
 const FIG8: [(&str, Channel); 6] = [
