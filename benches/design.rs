@@ -25,7 +25,7 @@ fn bench_problem(file: &str) -> (DesignProblem, Vec<f64>) {
 }
 
 fn solve(design: &DesignProblem, p0: &[f64]) -> DesignOutcome {
-    run_design(design, p0.to_vec(), "bench", (None, None), Silent).expect("solves")
+    run_design(design, p0.to_vec(), "bench", Default::default(), Silent).expect("solves")
 }
 
 fn median(mut v: Vec<f64>) -> f64 {

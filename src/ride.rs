@@ -25,7 +25,7 @@ use crate::plate::{Plate, PlateSpec};
 use crate::problem::Problem;
 use crate::shape::{load_shape, AnyShape, ShapeSpec};
 use crate::trajectory::run_problem;
-use crate::trajectory::Row;
+use crate::trajectory::TrajectoryRow;
 
 /// One wheel of the board.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -265,7 +265,13 @@ fn coast(v: f64, dt: f64, friction: &Friction, mass: f64, work: &mut Rk4Work<f64
     (work.y1[0].max(0.0), f0[0])
 }
 
-fn engage(spec: &RideSpec, wheel: &Wheel, t0: f64, v0: f64, until: f64) -> Result<Vec<Row>> {
+fn engage(
+    spec: &RideSpec,
+    wheel: &Wheel,
+    t0: f64,
+    v0: f64,
+    until: f64,
+) -> Result<Vec<TrajectoryRow>> {
     let shift: Vec<f64> = wheel.t.iter().map(|t| t - t0).collect();
     let setup = Setup {
         rig: Rig::Ground,

@@ -176,6 +176,14 @@ impl StopReason {
     }
 }
 
+impl std::fmt::Display for StopReason {
+    /// The sentence for people ([`StopReason::describe`]), as the solver's
+    /// stop (`optim::SolveStop`) shows its own.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.describe())
+    }
+}
+
 /// One sampled state, with the sign friction had there (None: the
 /// treatment's own) and whether it was stuck.
 #[derive(Debug, Clone)]

@@ -13,7 +13,7 @@ use crate::spec::design::Channel;
 
 /// One output row (SI units; see the README for the columns).
 #[derive(Debug, Clone, Copy, Serialize)]
-pub struct Row {
+pub struct TrajectoryRow {
     /// Time, s.
     pub t: f64,
     /// Contact angle, rad.
@@ -45,7 +45,7 @@ pub struct Row {
     pub energy_balance: f64,
 }
 
-impl Row {
+impl TrajectoryRow {
     /// The row's value of `channel` (x in the direction of travel, as the
     /// row holds it); `None` for d²θ/dt², which rows do not keep.
     pub fn channel(&self, channel: Channel) -> Option<f64> {
@@ -80,6 +80,10 @@ impl Row {
         ]
     }
 }
+
+/// The former name of [`TrajectoryRow`], kept while src/reproduce/ (owned
+/// elsewhere this session) still names it; to go when it is renamed there.
+pub type Row = TrajectoryRow;
 
 /// What a run reports.
 #[derive(Debug, Clone, Serialize)]
@@ -157,7 +161,7 @@ pub struct Summary {
 #[derive(Debug, Clone)]
 pub struct SimOutput {
     /// One row per output sample (and the final state).
-    pub rows: Vec<Row>,
+    pub rows: Vec<TrajectoryRow>,
     /// What the run reports.
     pub summary: Summary,
 }
@@ -304,9 +308,9 @@ impl Trajectory<'_> {
     }
 
     /// The rows of every sample, in this trajectory's frame.
-    pub fn rows(&self) -> Result<Vec<Row>> {
+    pub fn rows(&self) -> Result<Vec<TrajectoryRow>> {
         let shape: &dyn Shape<f64> = &self.problem.shape;
-        let mut rows: Vec<Row> = self
+        let mut rows: Vec<TrajectoryRow> = self
             .samples
             .iter()
             .map(|s| row(self.model.as_ref(), shape, &self.dynamics(s.direction), s))
@@ -350,11 +354,11 @@ fn row(
     shape: &dyn Shape<f64>,
     dynamics: &Dynamics<f64>,
     s: &Sample<f64>,
-) -> Row {
+) -> TrajectoryRow {
     let (theta, rate, t) = (s.y[0], s.y[1], s.t);
     let m = Motion::at(dynamics, s);
     let e = model.energies(theta, rate);
-    Row {
+    TrajectoryRow {
         t,
         theta,
         x: channel_value(Channel::X, dynamics, shape, s),
@@ -373,7 +377,7 @@ fn row(
 }
 
 /// Fill in the energy balance relative to the first row.
-fn energy_reference(rows: &mut [Row]) {
+fn energy_reference(rows: &mut [TrajectoryRow]) {
     if let Some(first) = rows.first().copied() {
         let e0 = first.kinetic + first.potential;
         for r in rows {
@@ -382,13 +386,13 @@ fn energy_reference(rows: &mut [Row]) {
     }
 }
 
-fn row_is_finite(r: &Row) -> bool {
+fn row_is_finite(r: &TrajectoryRow) -> bool {
     r.values().iter().all(|v| v.is_finite())
 }
 
 /// First time at which a channel changes sign (linear interpolation), once it
 /// has left the start: values under 1 % of its largest magnitude are start-up noise.
-pub fn first_zero(rows: &[Row], channel: impl Fn(&Row) -> f64) -> Option<f64> {
+pub fn first_zero(rows: &[TrajectoryRow], channel: impl Fn(&TrajectoryRow) -> f64) -> Option<f64> {
     let largest = rows.iter().map(|r| channel(r).abs()).fold(0.0, f64::max);
     let start = rows
         .iter()
@@ -430,7 +434,7 @@ fn summarise(
     problem: &Problem,
     kind: ModelKind,
     run: &Run<f64>,
-    rows: &[Row],
+    rows: &[TrajectoryRow],
     mass: f64,
     inertia: f64,
 ) -> Summary {
@@ -516,8 +520,8 @@ fn summarise(
 }
 
 /// Linear interpolation of a channel of a run at t (None outside the run).
-pub fn sample(rows: &[Row], t: f64, channel: Channel) -> Option<f64> {
-    let channel = |r: &Row| r.channel(channel).unwrap_or(0.0);
+pub fn sample(rows: &[TrajectoryRow], t: f64, channel: Channel) -> Option<f64> {
+    let channel = |r: &TrajectoryRow| r.channel(channel).unwrap_or(0.0);
     let i = rows.partition_point(|r| r.t <= t);
     if i == 0 || i > rows.len() || (i == rows.len() && t > rows[rows.len() - 1].t + 1e-9) {
         return (i == rows.len() && (t - rows[i - 1].t).abs() < 1e-9)

@@ -22,7 +22,7 @@ use kinshape::output::Output;
 use kinshape::plate::PlateSpec;
 use kinshape::problem::{Problem, ProblemSpec};
 use kinshape::shape::{build_shape, read_shape_file, shape_file_json, AnyShape, Shape, ShapeSpec};
-use kinshape::trajectory::{Row, SimOutput};
+use kinshape::trajectory::{SimOutput, TrajectoryRow};
 
 /// kinshape's error as the Python exception `kinshape.KinshapeError`.
 fn raise(py: Python<'_>, e: Error) -> PyErr {
@@ -68,7 +68,7 @@ fn problem_from(json: &str, base: &str, origin: &str) -> kinshape::Result<Proble
 }
 
 /// Every row of a run as one flat row-major array (columns as `COLUMNS`).
-fn flat_rows(rows: &[Row]) -> Vec<f64> {
+fn flat_rows(rows: &[TrajectoryRow]) -> Vec<f64> {
     rows.iter().flat_map(|r| r.values()).collect()
 }
 

@@ -476,7 +476,17 @@ pub struct Start {
     /// What the start is, in words.
     pub label: String,
     /// ½‖r‖² at the problem's shape and at the warm start (when made).
-    pub objectives: (Option<f64>, Option<f64>),
+    pub objectives: StartObjectives,
+}
+
+/// ½‖r‖² where a design could start, as the choice of start measured them
+/// (none when no warm start was asked for: the solver measures the start).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StartObjectives {
+    /// At the problem's own shape.
+    pub shape: Option<f64>,
+    /// At the warm start from the KS equation (None: not made, or its run failed).
+    pub warm_start: Option<f64>,
 }
 
 /// A problem's design, ready to solve: the built design problem, its
@@ -562,7 +572,10 @@ pub fn choose_start(design: &DesignProblem, spec: &DesignSpec, p0: Vec<f64>) -> 
         if let Some(w) = warm_start::warm_start(design, &p0) {
             let (f0, fw) = (objective(&p0), objective(&w));
             // A warm start whose run fails (NaN) is no start: it is not reported.
-            let objectives = (Some(f0), fw.is_finite().then_some(fw));
+            let objectives = StartObjectives {
+                shape: Some(f0),
+                warm_start: fw.is_finite().then_some(fw),
+            };
             if fw < f0
                 && design.constraints(&w).violation() <= design.constraints(&p0).violation() + 1e-12
             {
@@ -582,7 +595,7 @@ pub fn choose_start(design: &DesignProblem, spec: &DesignSpec, p0: Vec<f64>) -> 
     Start {
         p: p0,
         label: "the problem's shape at the knots".into(),
-        objectives: (None, None),
+        objectives: StartObjectives::default(),
     }
 }
 
@@ -592,7 +605,7 @@ pub fn run_design(
     design: &DesignProblem,
     p0: Vec<f64>,
     start: &str,
-    objectives: (Option<f64>, Option<f64>),
+    objectives: StartObjectives,
     observer: impl Observer,
 ) -> Result<DesignOutcome> {
     let clock = Instant::now();
@@ -640,8 +653,8 @@ pub fn run_design(
         rms_error,
         rms_tolerance: settings.rms_tolerance,
         rms_unit: design.error_unit(),
-        objective_initial: objectives.0.unwrap_or(result.objective_initial),
-        objective_warm_start: objectives.1,
+        objective_initial: objectives.shape.unwrap_or(result.objective_initial),
+        objective_warm_start: objectives.warm_start,
         objective_start: result.objective_initial,
         objective_final: result.objective,
         // The start the kept result came from (a multi-start may keep a perturbation).

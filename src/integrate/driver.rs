@@ -81,9 +81,9 @@ pub enum Stop<K> {
     StepTooSmall(f64),
 }
 
-/// The result of a run.
+/// The result of an integration: where and why it stopped, and its samples.
 #[derive(Debug, Clone)]
-pub struct Outcome<D, K> {
+pub struct Integration<D, K> {
     /// Where it stopped (time, s).
     pub t: f64,
     /// The derivative parts of the stop time (zero real part): an event's
@@ -115,7 +115,7 @@ pub fn integrate<D: Scalar, K: Copy>(
     t_end: f64,
     outputs: &[f64],
     events: &[Event<D, K>],
-) -> Outcome<D, K> {
+) -> Integration<D, K> {
     let mut sampler = Sampler::new(outputs, t0, &y0);
     let mut stepper = Stepper::new(sys, method, t0, y0, t_end);
     let mut watch = Watch::new(events, t0, stepper.state());
@@ -137,7 +137,7 @@ pub fn integrate<D: Scalar, K: Copy>(
         sampler.take_until(t_stop, &stepper);
         if let Some((index, s)) = fired {
             let (shift, y) = at_root(&events[index], &stepper, s);
-            return Outcome {
+            return Integration {
                 t: t_stop,
                 t_shift: shift * h,
                 y,
@@ -148,7 +148,7 @@ pub fn integrate<D: Scalar, K: Copy>(
         }
         watch.advance();
     };
-    Outcome {
+    Integration {
         t: stepper.t(),
         t_shift: D::zero(),
         steps: stepper.steps(),

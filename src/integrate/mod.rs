@@ -9,7 +9,7 @@ mod driver;
 mod stepper;
 mod steppers;
 
-pub use driver::{integrate, Event, EventDirection, Outcome, Stop};
+pub use driver::{integrate, Event, EventDirection, Integration, Stop};
 pub use stepper::{Method, StepOutcome, Stepper, EVENT_TOLERANCE, MAX_STEPS};
 pub use steppers::{rk4_into, Rk4Work};
 

@@ -11,7 +11,7 @@ use std::fmt::Write as _;
 
 use crate::load::Load;
 use crate::shape::{AnyShape, Shape};
-use crate::trajectory::Row;
+use crate::trajectory::TrajectoryRow;
 
 /// Which rig the animation draws.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -29,7 +29,7 @@ pub struct Page<'a> {
     /// The shape drawn.
     pub shape: &'a AnyShape,
     /// The run animated and plotted.
-    pub rows: &'a [Row],
+    pub rows: &'a [TrajectoryRow],
     /// Which rig is drawn.
     pub scene: Scene,
     /// +1 if the rows' x is the raw travel, −1 if flipped (see `Summary::travel_direction`).
@@ -85,7 +85,7 @@ fn outline_mm(shape: &AnyShape) -> (Vec<f64>, Vec<f64>) {
 /// The outline (mm, body frame) along each θ range the run's contact swept,
 /// as polylines of interleaved x, y: drawn over the wheel so a user sees
 /// which part of the cut shape the motion used.
-fn swept_arcs_mm(shape: &AnyShape, rows: &[Row]) -> Vec<Vec<f64>> {
+fn swept_arcs_mm(shape: &AnyShape, rows: &[TrajectoryRow]) -> Vec<Vec<f64>> {
     let bands = super::write::swept_bands(shape, super::write::swept(rows).as_slice());
     bands
         .iter()
@@ -134,7 +134,7 @@ pub fn report_html(page: &Page) -> String {
         .rows
         .last()
         .filter(|_| (page.rows.len() - 1) % stride != 0);
-    let frames: Vec<&Row> = page.rows.iter().step_by(stride).chain(last).collect();
+    let frames: Vec<&TrajectoryRow> = page.rows.iter().step_by(stride).chain(last).collect();
     let (ox, oy) = outline_mm(page.shape);
     let arcs: Vec<String> = swept_arcs_mm(page.shape, page.rows)
         .into_iter()

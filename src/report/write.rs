@@ -10,13 +10,13 @@ use crate::error::Result;
 use crate::io::to_json_pretty;
 use crate::output::Output;
 use crate::shape::{AnyShape, Shape};
-use crate::trajectory::{Row, SimOutput, Summary};
+use crate::trajectory::{SimOutput, Summary, TrajectoryRow};
 
 /// Column names of trajectory.csv, in order.
 pub const COLUMNS: &str = "t,theta,x,v,a,a_eq22,phi,omega,rate,kinetic,potential,work_applied,work_friction,energy_balance";
 
 /// The CSV text of a trajectory.
-pub fn trajectory_csv(rows: &[Row]) -> String {
+pub fn trajectory_csv(rows: &[TrajectoryRow]) -> String {
     let mut out = String::with_capacity(rows.len() * 200);
     out.push_str(COLUMNS);
     out.push('\n');
@@ -65,9 +65,10 @@ pub fn caption_of(file: &str) -> &'static str {
 
 /// The plots of x, v, a and θ against t, as (file name, SVG).
 pub fn plots(out: &SimOutput) -> Result<Vec<(&'static str, String)>> {
-    let channel = |f: fn(&Row) -> f64| out.rows.iter().map(|r| (r.t, f(r))).collect::<Vec<_>>();
+    let channel =
+        |f: fn(&TrajectoryRow) -> f64| out.rows.iter().map(|r| (r.t, f(r))).collect::<Vec<_>>();
     let model = format!("{:?} model", out.summary.model).to_lowercase();
-    let one = |title: &str, unit: &str, f: fn(&Row) -> f64| {
+    let one = |title: &str, unit: &str, f: fn(&TrajectoryRow) -> f64| {
         line_plot(
             &format!("{} — {title}", out.summary.name),
             "t (s)",
@@ -136,7 +137,7 @@ impl ReactionLoad {
 pub const SWEPT_LABEL: &str = "θ swept by the contact";
 
 /// The contact angles a run swept, smallest and largest (rad, unwrapped).
-pub fn swept(rows: &[Row]) -> Option<(f64, f64)> {
+pub fn swept(rows: &[TrajectoryRow]) -> Option<(f64, f64)> {
     let (from, to) = rows
         .iter()
         .map(|r| r.theta)
@@ -211,7 +212,7 @@ pub fn reaction_plot(
 pub fn shape_plots(
     shape: &AnyShape,
     load: &ReactionLoad,
-    rows: &[Row],
+    rows: &[TrajectoryRow],
 ) -> Result<Vec<(&'static str, String)>> {
     let bands = swept_bands(shape, swept(rows).as_slice());
     Ok(vec![

@@ -15,7 +15,7 @@ use crate::export::{export_files, ExportPaths, ExportSettings};
 use crate::optim::{Iteration, Observer};
 use crate::problem::{Problem, ProblemSpec};
 use crate::shape::{build_shape, shape_file_json, ShapeSpec};
-use crate::trajectory::Row;
+use crate::trajectory::TrajectoryRow;
 
 /// How a problem body is named in error messages (the command line names the file).
 pub const PROBLEM_ORIGIN: &str = "problem";
@@ -160,8 +160,8 @@ fn design_response(prepared: &Prepared, outcome: &DesignOutcome) -> Result<Value
 }
 
 /// The plotted channels of a run, one array per channel.
-fn columns(rows: &[Row]) -> Value {
-    let column = |f: fn(&Row) -> f64| rows.iter().map(f).collect::<Vec<f64>>();
+fn columns(rows: &[TrajectoryRow]) -> Value {
+    let column = |f: fn(&TrajectoryRow) -> f64| rows.iter().map(f).collect::<Vec<f64>>();
     json!({
         "t": column(|r| r.t),
         "theta": column(|r| r.theta),

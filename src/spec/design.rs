@@ -71,7 +71,7 @@ pub enum Initial {
 /// The channels of a run: what a target, a fit or a plot can name. The
 /// one channel type; values come from `trajectory::channel_value` (on any
 /// scalar: design residuals, `trajectory::Trajectory` for fits) or
-/// `trajectory::Row::channel` (written rows). x, v and a count positive in
+/// `trajectory::TrajectoryRow::channel` (written rows). x, v and a count positive in
 /// a frame ([`Channel::follows_travel`], `trajectory::Frame`): design
 /// targets the way the shape rolls as θ decreases, simulations and fits the
 /// way the run actually goes (`Summary::travel_direction`).
