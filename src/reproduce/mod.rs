@@ -230,7 +230,7 @@ fn ks1_variants(dir: &Path, ks1: &ProblemSpec) -> Result<Vec<Variant>> {
             "paper-carrier",
             "paper + carrier inertia m_app(R cos ψ)²",
             dir,
-            carrier(&ks1),
+            carrier(ks1),
             paper,
         )?,
         variant(
@@ -238,7 +238,7 @@ fn ks1_variants(dir: &Path, ks1: &ProblemSpec) -> Result<Vec<Variant>> {
             "paper-carrier-scheme",
             "paper + carrier inertia, paper's sign(0)=0 RK4 0.002 s",
             dir,
-            with(&carrier(&ks1), |s| set_friction(s, Treatment::Paper)),
+            with(&carrier(ks1), |s| set_friction(s, Treatment::Paper)),
             paper,
         )?,
         variant(
@@ -270,7 +270,7 @@ fn ks2_variants(dir: &Path, ks2: &ProblemSpec) -> Result<Vec<Variant>> {
             "paper-3.6-stick",
             "paper, θ₀ = 3.6, stick-slip",
             dir,
-            stick(&ks2),
+            stick(ks2),
             paper,
         )?,
         variant(
@@ -278,7 +278,7 @@ fn ks2_variants(dir: &Path, ks2: &ProblemSpec) -> Result<Vec<Variant>> {
             "paper-3.6-smooth",
             "paper, θ₀ = 3.6, smooth friction (ε = 0.01 m/s)",
             dir,
-            with(&ks2, |s| set_friction(s, Treatment::Smooth)),
+            with(ks2, |s| set_friction(s, Treatment::Smooth)),
             paper,
         )?,
         variant(
@@ -286,7 +286,7 @@ fn ks2_variants(dir: &Path, ks2: &ProblemSpec) -> Result<Vec<Variant>> {
             "paper-carrier-3.7",
             "paper + carrier inertia, θ₀ = 3.7, stick-slip",
             dir,
-            with(&carrier(&stick(&ks2)), |s| s.start.theta = 3.7),
+            with(&carrier(&stick(ks2)), |s| s.start.theta = 3.7),
             paper,
         )?,
         variant(
@@ -294,7 +294,7 @@ fn ks2_variants(dir: &Path, ks2: &ProblemSpec) -> Result<Vec<Variant>> {
             "paper-4.9",
             "paper, θ₀ = 4.9 (the text's release), stick-slip",
             dir,
-            with(&stick(&ks2), |s| s.start.theta = 4.9),
+            with(&stick(ks2), |s| s.start.theta = 4.9),
             paper,
         )?,
         variant(
@@ -302,7 +302,7 @@ fn ks2_variants(dir: &Path, ks2: &ProblemSpec) -> Result<Vec<Variant>> {
             "printed-eq29-4.9",
             "printed eq 29 R = 5 in·exp(−0.71 cos θ), θ₀ = 4.9, stick-slip",
             dir,
-            with(&stick(&ks2), |s| {
+            with(&stick(ks2), |s| {
                 s.shape.formula = Some("5.0*0.0254*exp(-0.71*cos(theta))".into());
                 s.start.theta = 4.9;
             }),
@@ -313,7 +313,7 @@ fn ks2_variants(dir: &Path, ks2: &ProblemSpec) -> Result<Vec<Variant>> {
             "exact-3.7",
             "exact Lagrangian, θ₀ = 3.7, stick-slip",
             dir,
-            with(&stick(&ks2), |s| s.start.theta = 3.7),
+            with(&stick(ks2), |s| s.start.theta = 3.7),
             exact,
         )?,
     ])
