@@ -25,7 +25,7 @@ use serde::Serialize;
 
 use crate::error::Result;
 use crate::optim::{
-    self, rms as residual_rms, LeastSquares, Observer, Outcome, Settings, StopReason,
+    self, rms as residual_rms, LeastSquares, Observer, Outcome, Settings, SolveStop,
 };
 use crate::shape::{AnyShape, LogSpline, ShapeSpec, SplineSpec};
 
@@ -719,7 +719,7 @@ fn describe_stop(
     } else {
         format!("; binding constraint: {}", binding.join(", "))
     };
-    let against = if result.stop == StopReason::TargetReached {
+    let against = if result.stop == SolveStop::TargetReached {
         format!("RMS error {rms_text} ≤ {tol_text}")
     } else if tolerance == 0.0 {
         format!("RMS error {rms_text}")

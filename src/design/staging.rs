@@ -18,6 +18,7 @@
 //! the posed problem's, so the integration's error does not enter it.
 
 use super::problem::{DesignProblem, Target, TargetKind};
+use crate::optim::Stagnation;
 use crate::spec::design::Channel;
 
 /// Most iterations the integrated stage takes: it only has to bring the
@@ -28,7 +29,10 @@ pub const INTEGRATED_STAGE_ITERATIONS: usize = 20;
 /// objective by less than 5 %: it has fitted what the integration kept of the
 /// target (sampled rates integrate with an error of their own, largest across
 /// a friction reversal, which no shape should be fitted to).
-pub const INTEGRATED_STAGE_STAGNATION: (usize, f64) = (2, 0.05);
+pub const INTEGRATED_STAGE_STAGNATION: Stagnation = Stagnation {
+    steps: 2,
+    fraction: 0.05,
+};
 
 /// The RMS tolerance of the integrated stage for a posed tolerance: a rate
 /// error ε held over the targets' RMS time τ moves its double integral by

@@ -19,7 +19,7 @@ use super::Constraints;
 
 /// A row of the working set.
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum Row {
+enum WorkingRow {
     Equality(usize),
     Inequality(usize),
 }
@@ -27,7 +27,7 @@ enum Row {
 /// The working set: its rows, their normals scaled by L⁻¹ and their multipliers.
 #[derive(Default)]
 struct WorkingSet {
-    rows: Vec<Row>,
+    rows: Vec<WorkingRow>,
     /// L⁻¹ nⱼ for each row j, the columns of W.
     scaled: Vec<DVector<f64>>,
     multipliers: Vec<f64>,
@@ -47,7 +47,7 @@ struct Directions {
 }
 
 impl WorkingSet {
-    fn contains(&self, row: Row) -> bool {
+    fn contains(&self, row: WorkingRow) -> bool {
         self.rows.contains(&row)
     }
 
@@ -95,7 +95,7 @@ impl WorkingSet {
         }
     }
 
-    fn push(&mut self, row: Row, scaled: DVector<f64>, multiplier: f64) {
+    fn push(&mut self, row: WorkingRow, scaled: DVector<f64>, multiplier: f64) {
         self.rows.push(row);
         self.scaled.push(scaled);
         self.multipliers.push(multiplier);
@@ -112,7 +112,7 @@ impl WorkingSet {
     fn partial_step(&self, dual: &DVector<f64>) -> (f64, Option<usize>) {
         let mut best = (f64::INFINITY, None);
         for (j, row) in self.rows.iter().enumerate() {
-            if matches!(row, Row::Inequality(_)) && dual[j] > 0.0 {
+            if matches!(row, WorkingRow::Inequality(_)) && dual[j] > 0.0 {
                 let t = self.multipliers[j].max(0.0) / dual[j];
                 if t < best.0 {
                     best = (t, Some(j));
@@ -144,7 +144,7 @@ pub fn dual_active_set_qp(system: &DampedSystem, c: &Constraints, tol: f64) -> O
         let t = -(c.eq[k] + normal.dot(&x)) / dir.curvature;
         x.axpy(t, &dir.primal, 1.0);
         set.step_multipliers(t, &dir.dual);
-        set.push(Row::Equality(k), dir.scaled, t);
+        set.push(WorkingRow::Equality(k), dir.scaled, t);
     }
 
     // Phase 2: add the most broken inequality row until none is broken.
@@ -156,7 +156,7 @@ pub fn dual_active_set_qp(system: &DampedSystem, c: &Constraints, tol: f64) -> O
         let broken = values
             .iter()
             .enumerate()
-            .filter(|(i, v)| **v < -tol && !set.contains(Row::Inequality(*i)))
+            .filter(|(i, v)| **v < -tol && !set.contains(WorkingRow::Inequality(*i)))
             .min_by(|a, b| a.1.total_cmp(b.1));
         let Some((p, _)) = broken else { break };
         let normal = c.ineq_jac.row(p).transpose();
@@ -171,7 +171,7 @@ pub fn dual_active_set_qp(system: &DampedSystem, c: &Constraints, tol: f64) -> O
             if value >= -tol {
                 // Met by the partial steps already: keep it only if it carries weight.
                 if added > 0.0 && dir.curvature > 0.0 {
-                    set.push(Row::Inequality(p), dir.scaled, added);
+                    set.push(WorkingRow::Inequality(p), dir.scaled, added);
                 }
                 break;
             }
@@ -191,7 +191,7 @@ pub fn dual_active_set_qp(system: &DampedSystem, c: &Constraints, tol: f64) -> O
             set.step_multipliers(t, &dir.dual);
             added += t;
             if t_full <= t_partial {
-                set.push(Row::Inequality(p), dir.scaled, added);
+                set.push(WorkingRow::Inequality(p), dir.scaled, added);
                 break;
             }
             set.remove(blocking?);
@@ -205,8 +205,8 @@ pub fn dual_active_set_qp(system: &DampedSystem, c: &Constraints, tol: f64) -> O
     let mut ineq_multipliers = Vec::new();
     for (row, u) in set.rows.iter().zip(&set.multipliers) {
         match *row {
-            Row::Equality(k) => eq_multipliers[k] = *u,
-            Row::Inequality(i) => ineq_multipliers.push((i, u.max(0.0))),
+            WorkingRow::Equality(k) => eq_multipliers[k] = *u,
+            WorkingRow::Inequality(i) => ineq_multipliers.push((i, u.max(0.0))),
         }
     }
     Some(QpStep {
@@ -242,36 +242,61 @@ pub fn capped_dual_qp(
     if size <= max_step {
         return Some(first);
     }
-    // Bracket: (lo, gap < 0) too long, (hi, gap ≥ 0) inside the cap.
+    // Bracket: lo too long (gap < 0), hi inside the cap (gap ≥ 0).
     let scale = system.hessian.diagonal().amax().max(1e-300);
-    let mut lo = (0.0, gap(size));
+    let mut lo = Ridge {
+        ridge: 0.0,
+        gap: gap(size),
+    };
     let mut ridge = (system.gradient.norm() / max_step).max(1e-6 * scale);
     let mut hi = loop {
         let (step, size) = solve(ridge)?;
+        let at = Ridge {
+            ridge,
+            gap: gap(size),
+        };
         if size <= max_step {
-            break (ridge, gap(size), step, size);
+            break Inside { at, step, size };
         }
-        lo = (ridge, gap(size));
+        lo = at;
         ridge *= 8.0;
         if ridge > 1e12 * scale {
             return None;
         }
     };
     for _ in 0..12 {
-        if hi.3 >= 0.95 * max_step {
+        if hi.size >= 0.95 * max_step {
             break;
         }
-        let (a, b) = (lo.0, hi.0);
-        let secant = a - lo.1 * (b - a) / (hi.1 - lo.1);
+        let (a, b) = (lo.ridge, hi.at.ridge);
+        let secant = a - lo.gap * (b - a) / (hi.at.gap - lo.gap);
         let ridge = secant.clamp(a + 0.05 * (b - a), b - 0.05 * (b - a));
         let (step, size) = solve(ridge)?;
+        let at = Ridge {
+            ridge,
+            gap: gap(size),
+        };
         if size <= max_step {
-            hi = (ridge, gap(size), step, size);
+            hi = Inside { at, step, size };
         } else {
-            lo = (ridge, gap(size));
+            lo = at;
         }
     }
-    Some(hi.2)
+    Some(hi.step)
+}
+
+/// A ridge μ tried and the gap 1/‖d(μ)‖ − 1/Δ it left.
+#[derive(Clone, Copy)]
+struct Ridge {
+    ridge: f64,
+    gap: f64,
+}
+
+/// A ridge whose step is inside the cap: the step and its length.
+struct Inside {
+    at: Ridge,
+    step: QpStep,
+    size: f64,
 }
 
 #[cfg(test)]

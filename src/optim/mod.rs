@@ -24,9 +24,9 @@ mod test_problems;
 mod trial;
 
 pub use constraints::{Constraints, Group};
-pub use settings::{Settings, SettingsBuilder, SettingsError};
+pub use settings::{Settings, SettingsBuilder, SettingsError, Stagnation};
 pub use solver::{half_norm2, relative_singular_values, rms, solve, Observer, Silent};
-pub use status::{Iteration, Outcome, StopReason, Work};
+pub use status::{Iteration, Outcome, SolveStop, Work};
 
 use nalgebra::DMatrix;
 

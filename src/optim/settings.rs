@@ -33,9 +33,25 @@ pub struct Settings {
     pub feasibility_tolerance: f64,
     /// Most damped retries of one linearisation before giving up on it.
     pub max_trials: usize,
-    /// Stop after this many accepted steps in a row that each lower the
-    /// objective by less than this fraction.
-    pub stagnation: (usize, f64),
+    /// When slow progress stops the solve.
+    pub stagnation: Stagnation,
+}
+
+/// Stop after `steps` accepted steps in a row that each lower the objective
+/// by less than `fraction` of it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stagnation {
+    /// Slow steps in a row that stop the solve (at least 1).
+    pub steps: usize,
+    /// A step lowering the objective by less than this fraction is slow.
+    pub fraction: f64,
+}
+
+impl From<(usize, f64)> for Stagnation {
+    /// (steps, fraction).
+    fn from((steps, fraction): (usize, f64)) -> Self {
+        Stagnation { steps, fraction }
+    }
 }
 
 impl Default for Settings {
@@ -53,7 +69,10 @@ impl Default for Settings {
             accept_ratio: 1e-4,
             feasibility_tolerance: 1e-9,
             max_trials: 12,
-            stagnation: (4, 1e-9),
+            stagnation: Stagnation {
+                steps: 4,
+                fraction: 1e-9,
+            },
         }
     }
 }
@@ -135,7 +154,7 @@ impl Settings {
                 return Err(SettingsError { field, expected });
             }
         }
-        if self.stagnation.0 == 0 || !non_negative(self.stagnation.1) {
+        if self.stagnation.steps == 0 || !non_negative(self.stagnation.fraction) {
             return Err(SettingsError {
                 field: "stagnation",
                 expected: "at least 1 step and a finite fraction ≥ 0",
@@ -176,8 +195,15 @@ setters!(
     accept_ratio: f64,
     feasibility_tolerance: f64,
     max_trials: usize,
-    stagnation: (usize, f64),
 );
+
+impl SettingsBuilder {
+    /// Set `stagnation` (a [`Stagnation`] or its (steps, fraction)).
+    pub fn stagnation(mut self, value: impl Into<Stagnation>) -> Self {
+        self.0.stagnation = value.into();
+        self
+    }
+}
 
 impl SettingsBuilder {
     /// The settings, if every one is in range.

@@ -20,13 +20,13 @@ use super::direction::Direction;
 use super::iterate::{Best, Iterate};
 use super::stationarity::stationarity;
 use super::trial::Trial;
-use super::{Constraints, Iteration, LeastSquares, Outcome, Settings, StopReason, Work};
+use super::{Constraints, Iteration, LeastSquares, Outcome, Settings, SolveStop, Work};
 
 /// Receives every iteration, and may ask the solver to stop between them.
 pub trait Observer {
     /// Called after each iteration.
     fn observe(&mut self, iteration: &Iteration);
-    /// Checked before each iteration: `true` stops with [`StopReason::Interrupted`].
+    /// Checked before each iteration: `true` stops with [`SolveStop::Interrupted`].
     fn interrupted(&mut self) -> bool {
         false
     }
@@ -198,7 +198,7 @@ pub fn solve(
     let mut history = Vec::new();
     let stop = loop {
         if observer.interrupted() {
-            break StopReason::Interrupted;
+            break SolveStop::Interrupted;
         }
         if let Some(stop) = solver.check_termination(&state) {
             break stop;
@@ -282,40 +282,40 @@ impl Solver<'_> {
     }
 
     /// The one stop test, on the state as it stands before an iteration.
-    pub(super) fn check_termination(&self, state: &State) -> Option<StopReason> {
+    pub(super) fn check_termination(&self, state: &State) -> Option<SolveStop> {
         let at = &state.current;
         if state.iteration == 0 && !at.is_finite() {
             let why = "the residuals or constraints are not finite at the start";
-            return Some(StopReason::Failed(why.into()));
+            return Some(SolveStop::Failed(why.into()));
         }
         if self.target_met(at) {
-            return Some(StopReason::TargetReached);
+            return Some(SolveStop::TargetReached);
         }
         match &state.last {
-            Some(Progress::Failed(e)) => return Some(StopReason::Failed(format!("QP: {e}"))),
-            Some(Progress::NoDescent) => return Some(StopReason::NoDescent),
-            Some(Progress::Accepted { negligible: true }) => return Some(StopReason::SmallStep),
+            Some(Progress::Failed(e)) => return Some(SolveStop::Failed(format!("QP: {e}"))),
+            Some(Progress::NoDescent) => return Some(SolveStop::NoDescent),
+            Some(Progress::Accepted { negligible: true }) => return Some(SolveStop::SmallStep),
             _ => {}
         }
-        if state.slow >= self.settings.stagnation.0 {
-            return Some(StopReason::Stagnated);
+        if state.slow >= self.settings.stagnation.steps {
+            return Some(SolveStop::Stagnated);
         }
         if let Some(model) = &state.model {
             let dir = match &model.first {
                 Ok(dir) => dir,
-                Err(e) => return Some(StopReason::Failed(format!("QP: {e}"))),
+                Err(e) => return Some(SolveStop::Failed(format!("QP: {e}"))),
             };
             let feasible = self.feasible(&at.constraints);
             if feasible && at.stationarity <= self.settings.gradient_tolerance {
-                return Some(StopReason::Stationary);
+                return Some(SolveStop::Stationary);
             }
             // A step below the parameters' resolution: a fixed point
             // (zero-residual problems end here, MINPACK's xtol).
             if feasible && dir.damping <= SMALL_STEP_DAMPING && self.negligible(&dir.v, &at.p) {
-                return Some(StopReason::SmallStep);
+                return Some(SolveStop::SmallStep);
             }
         }
-        (state.iteration >= self.settings.max_iterations).then_some(StopReason::MaxIterations)
+        (state.iteration >= self.settings.max_iterations).then_some(SolveStop::MaxIterations)
     }
 
     /// Phase: damped trials from the current model until one lowers the
@@ -406,7 +406,7 @@ impl Solver<'_> {
                 || (actual_rel.abs() <= self.settings.objective_tolerance
                     && predicted_rel.abs() <= self.settings.objective_tolerance
                     && trial.ratio <= 2.0));
-        state.slow = if actual_rel.abs() < self.settings.stagnation.1 {
+        state.slow = if actual_rel.abs() < self.settings.stagnation.fraction {
             state.slow + 1
         } else {
             0
@@ -436,7 +436,7 @@ impl Solver<'_> {
     fn finish(
         self,
         best: Best,
-        stop: StopReason,
+        stop: SolveStop,
         objective_initial: f64,
         iterations: usize,
         history: Vec<Iteration>,
@@ -450,7 +450,7 @@ impl Solver<'_> {
             point.multipliers = fitted;
         }
         let stop = if self.target_met(&point) && point.is_finite() {
-            StopReason::TargetReached
+            SolveStop::TargetReached
         } else {
             stop
         };

@@ -7,9 +7,9 @@ use nalgebra::DMatrix;
 use super::Constraints;
 
 /// Why the solver stopped. One type for every caller (design, fit), with one
-/// meaning of "converged": [`StopReason::is_converged`].
+/// meaning of "converged": [`SolveStop::is_converged`].
 #[derive(Debug, Clone, PartialEq)]
-pub enum StopReason {
+pub enum SolveStop {
     /// √(mean r²) fell to the requested tolerance with the constraints met.
     TargetReached,
     /// First-order optimality: the scaled gradient of the Lagrangian is below
@@ -32,43 +32,43 @@ pub enum StopReason {
     Failed(String),
 }
 
-impl StopReason {
+impl SolveStop {
     /// Converged means: the target was reached, or a first-order stationary
     /// point (or a fixed point of the iteration) was found, with the
     /// constraints met. Every caller reads convergence through this.
     pub fn is_converged(&self) -> bool {
         matches!(
             self,
-            StopReason::TargetReached | StopReason::Stationary | StopReason::SmallStep
+            SolveStop::TargetReached | SolveStop::Stationary | SolveStop::SmallStep
         )
     }
 
     /// A short machine-readable tag.
     pub fn tag(&self) -> &'static str {
         match self {
-            StopReason::TargetReached => "target_reached",
-            StopReason::Stationary => "stationary",
-            StopReason::SmallStep => "small_step",
-            StopReason::Stagnated => "stagnated",
-            StopReason::NoDescent => "no_descent",
-            StopReason::MaxIterations => "max_iterations",
-            StopReason::Interrupted => "interrupted",
-            StopReason::Failed(_) => "failed",
+            SolveStop::TargetReached => "target_reached",
+            SolveStop::Stationary => "stationary",
+            SolveStop::SmallStep => "small_step",
+            SolveStop::Stagnated => "stagnated",
+            SolveStop::NoDescent => "no_descent",
+            SolveStop::MaxIterations => "max_iterations",
+            SolveStop::Interrupted => "interrupted",
+            SolveStop::Failed(_) => "failed",
         }
     }
 }
 
-impl fmt::Display for StopReason {
+impl fmt::Display for SolveStop {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            StopReason::TargetReached => write!(f, "target reached"),
-            StopReason::Stationary => write!(f, "local minimum (first-order optimality)"),
-            StopReason::SmallStep => write!(f, "local minimum (steps became negligible)"),
-            StopReason::Stagnated => write!(f, "stagnated (steps stopped improving the objective)"),
-            StopReason::NoDescent => write!(f, "no damped step lowered the objective"),
-            StopReason::MaxIterations => write!(f, "iteration cap reached"),
-            StopReason::Interrupted => write!(f, "interrupted"),
-            StopReason::Failed(e) => write!(f, "failed: {e}"),
+            SolveStop::TargetReached => write!(f, "target reached"),
+            SolveStop::Stationary => write!(f, "local minimum (first-order optimality)"),
+            SolveStop::SmallStep => write!(f, "local minimum (steps became negligible)"),
+            SolveStop::Stagnated => write!(f, "stagnated (steps stopped improving the objective)"),
+            SolveStop::NoDescent => write!(f, "no damped step lowered the objective"),
+            SolveStop::MaxIterations => write!(f, "iteration cap reached"),
+            SolveStop::Interrupted => write!(f, "interrupted"),
+            SolveStop::Failed(e) => write!(f, "failed: {e}"),
         }
     }
 }
@@ -144,7 +144,7 @@ pub struct Outcome {
     /// The constraints at `p`.
     pub constraints: Constraints,
     /// Why the solver stopped.
-    pub stop: StopReason,
+    pub stop: SolveStop,
     /// Iterations: linearisations a step was tried from (the final stop
     /// test at the last point reached is not counted).
     pub iterations: usize,
@@ -178,7 +178,7 @@ impl Outcome {
         self.work += earlier.work;
     }
 
-    /// Converged in the one sense [`StopReason::is_converged`] gives, with the
+    /// Converged in the one sense [`SolveStop::is_converged`] gives, with the
     /// constraints met.
     pub fn converged(&self, feasibility_tolerance: f64) -> bool {
         self.stop.is_converged() && self.constraints.violation() <= feasibility_tolerance

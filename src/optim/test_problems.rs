@@ -182,7 +182,7 @@ fn equality_constrained_fit_meets_the_equality_and_is_stationary() {
 fn target_tolerance_stops_early_and_observers_can_interrupt() {
     let s = Settings::builder().rms_tolerance(1e-2).build().unwrap();
     let out = solve(&Rosenbrock, &[-1.2, 1.0], &s, Silent);
-    assert_eq!(out.stop, StopReason::TargetReached);
+    assert_eq!(out.stop, SolveStop::TargetReached);
     assert!(rms(&out.residuals) <= 1e-2);
 
     struct StopAfter(usize);
@@ -195,6 +195,6 @@ fn target_tolerance_stops_early_and_observers_can_interrupt() {
         }
     }
     let out = solve(&Rosenbrock, &[-1.2, 1.0], &settings(), StopAfter(2));
-    assert_eq!(out.stop, StopReason::Interrupted);
+    assert_eq!(out.stop, SolveStop::Interrupted);
     assert_eq!(out.iterations, 2);
 }

@@ -119,7 +119,7 @@ pub enum Designed {
 /// Solve a prepared design under `observer` and build the response.
 pub fn solve_design(prepared: &Prepared, observer: impl Observer) -> Result<Designed> {
     let outcome = solve_prepared(prepared, observer)?;
-    if outcome.result.stop == crate::optim::StopReason::Interrupted {
+    if outcome.result.stop == crate::optim::SolveStop::Interrupted {
         return Ok(Designed::Cancelled);
     }
     design_response(prepared, &outcome).map(Designed::Done)
