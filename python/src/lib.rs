@@ -485,8 +485,10 @@ fn design<'py>(
         let (problem, design) = Problem::with_design(spec, Path::new(&base), &origin)?;
         let mut files = Output::files();
         let observe = move |prepared: &kinshape::design::Prepared| {
-            observer_ref.rms_unit = display_unit(prepared.design.error_unit().as_str());
-            ObserverRef(observer_ref)
+            // Moved into the closure's body (not reborrowed): it outlives the closure.
+            let observer = observer_ref;
+            observer.rms_unit = display_unit(prepared.design.error_unit().as_str());
+            ObserverRef(observer)
         };
         let designed = run_spec(&problem, design, &origin, observe, &mut files)?;
         let (design, outcome) = (&designed.prepared.design, &designed.outcome);
