@@ -176,6 +176,14 @@ impl StopReason {
     }
 }
 
+impl std::fmt::Display for StopReason {
+    /// The sentence for people ([`StopReason::describe`]), as the solver's
+    /// stop (`optim::SolveStop`) shows its own.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.describe())
+    }
+}
+
 /// One sampled state, with the sign friction had there (None: the
 /// treatment's own) and whether it was stuck.
 #[derive(Debug, Clone)]
@@ -374,6 +382,15 @@ enum Start<D> {
     Stuck(StopReason),
 }
 
+/// Simulations started in this process, on any scalar.
+static SIMULATIONS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+/// How many simulations ([`simulate_at`], on any scalar) this process has
+/// started: what a test reads to see that no work is done twice.
+pub fn simulations_started() -> usize {
+    SIMULATIONS.load(std::sync::atomic::Ordering::Relaxed)
+}
+
 /// Simulate, sampling at the given increasing times (s): a loop over
 /// stick–slip phases (one phase without stick–slip friction), each an
 /// integration to the first event.
@@ -385,6 +402,7 @@ pub fn simulate_at<D: Scalar>(
     settings: &RunSettings,
     outputs: &[f64],
 ) -> Run<D> {
+    SIMULATIONS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let mut phases = Phases {
         model,
         events: Events { shape },

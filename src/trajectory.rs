@@ -8,12 +8,12 @@ use crate::model::{Model, ModelKind};
 use crate::problem::Problem;
 use crate::scalar::Scalar;
 use crate::shape::Shape;
-use crate::simulate::{initial_state, simulate, Dynamics, Run, Sample, StopReason};
+use crate::simulate::{initial_state, output_times, simulate, Dynamics, Run, Sample, StopReason};
 use crate::spec::design::Channel;
 
 /// One output row (SI units; see the README for the columns).
 #[derive(Debug, Clone, Copy, Serialize)]
-pub struct Row {
+pub struct TrajectoryRow {
     /// Time, s.
     pub t: f64,
     /// Contact angle, rad.
@@ -45,7 +45,7 @@ pub struct Row {
     pub energy_balance: f64,
 }
 
-impl Row {
+impl TrajectoryRow {
     /// The row's value of `channel` (x in the direction of travel, as the
     /// row holds it); `None` for d²θ/dt², which rows do not keep.
     pub fn channel(&self, channel: Channel) -> Option<f64> {
@@ -80,6 +80,10 @@ impl Row {
         ]
     }
 }
+
+/// The former name of [`TrajectoryRow`], kept while src/reproduce/ (owned
+/// elsewhere this session) still names it; to go when it is renamed there.
+pub type Row = TrajectoryRow;
 
 /// What a run reports.
 #[derive(Debug, Clone, Serialize)]
@@ -157,7 +161,7 @@ pub struct Summary {
 #[derive(Debug, Clone)]
 pub struct SimOutput {
     /// One row per output sample (and the final state).
-    pub rows: Vec<Row>,
+    pub rows: Vec<TrajectoryRow>,
     /// What the run reports.
     pub summary: Summary,
 }
@@ -201,36 +205,62 @@ pub fn run(problem: &Problem, kind: Option<ModelKind>, frame: Frame) -> Result<T
     let (model, plate) = problem.model_for(shape, kind);
     let settings = problem.run_settings(problem.duration);
     let y0 = initial_state(model.as_ref(), problem.theta0, problem.omega0);
-    let mut run = simulate(model.as_ref(), shape, problem.setup.friction, y0, &settings);
-    if matches!(
-        run.stop,
-        StopReason::NonFinite { .. } | StopReason::StepTooSmall { .. }
-    ) {
-        if let Some(e) = problem.load_fault_near(run.end.y[0], run.end.t) {
-            return Err(e);
+    let run = simulate(model.as_ref(), shape, problem.setup.friction, y0, &settings);
+    Trajectory::new(problem, kind, (model, plate), run, frame)
+}
+
+/// A run of `problem` (its own model, its start and the work integrals in
+/// the state) made elsewhere, read as a trajectory without simulating it
+/// again: only its samples at the problem's output times (and the final
+/// state) are kept, as [`run`] keeps them. How a design writes the run it
+/// already made of the designed shape.
+pub fn of_run(problem: &Problem, mut run: Run<f64>, frame: Frame) -> Result<Trajectory<'_>> {
+    let grid = output_times(&problem.run_settings(problem.duration));
+    run.samples
+        .retain(|s| grid.binary_search_by(|t| t.total_cmp(&s.t)).is_ok());
+    let parts = problem.model_for(&problem.shape, problem.model);
+    Trajectory::new(problem, problem.model, parts, run, frame)
+}
+
+impl<'a> Trajectory<'a> {
+    /// The trajectory of `run`, made with `model` (and its plate) for `problem`.
+    fn new(
+        problem: &'a Problem,
+        kind: ModelKind,
+        (model, plate): (Box<dyn Model<f64> + 'a>, crate::plate::MassProperties<f64>),
+        mut run: Run<f64>,
+        frame: Frame,
+    ) -> Result<Self> {
+        if matches!(
+            run.stop,
+            StopReason::NonFinite { .. } | StopReason::StepTooSmall { .. }
+        ) {
+            if let Some(e) = problem.load_fault_near(run.end.y[0], run.end.t) {
+                return Err(e);
+            }
         }
+        // The samples move out of the run (the summary reads only its stop and counts).
+        let mut samples = std::mem::take(&mut run.samples);
+        if samples.last().is_none_or(|s| run.end.t > s.t + 1e-12) {
+            samples.push(run.end.clone());
+        }
+        let mut trajectory = Trajectory {
+            problem,
+            kind,
+            model,
+            plate,
+            run,
+            samples,
+            direction: 1.0,
+        };
+        if frame == Frame::Travel {
+            trajectory.direction = (0..trajectory.samples.len())
+                .map(|i| trajectory.value(Channel::V, i))
+                .find(|v| v.abs() > 1e-9)
+                .map_or(1.0, f64::signum);
+        }
+        Ok(trajectory)
     }
-    // The samples move out of the run (the summary reads only its stop and counts).
-    let mut samples = std::mem::take(&mut run.samples);
-    if samples.last().is_none_or(|s| run.end.t > s.t + 1e-12) {
-        samples.push(run.end.clone());
-    }
-    let mut trajectory = Trajectory {
-        problem,
-        kind,
-        model,
-        plate,
-        run,
-        samples,
-        direction: 1.0,
-    };
-    if frame == Frame::Travel {
-        trajectory.direction = (0..trajectory.samples.len())
-            .map(|i| trajectory.value(Channel::V, i))
-            .find(|v| v.abs() > 1e-9)
-            .map_or(1.0, f64::signum);
-    }
-    Ok(trajectory)
 }
 
 /// Run a problem with its own model or `kind` and make its rows and
@@ -278,9 +308,9 @@ impl Trajectory<'_> {
     }
 
     /// The rows of every sample, in this trajectory's frame.
-    pub fn rows(&self) -> Result<Vec<Row>> {
+    pub fn rows(&self) -> Result<Vec<TrajectoryRow>> {
         let shape: &dyn Shape<f64> = &self.problem.shape;
-        let mut rows: Vec<Row> = self
+        let mut rows: Vec<TrajectoryRow> = self
             .samples
             .iter()
             .map(|s| row(self.model.as_ref(), shape, &self.dynamics(s.direction), s))
@@ -324,11 +354,11 @@ fn row(
     shape: &dyn Shape<f64>,
     dynamics: &Dynamics<f64>,
     s: &Sample<f64>,
-) -> Row {
+) -> TrajectoryRow {
     let (theta, rate, t) = (s.y[0], s.y[1], s.t);
     let m = Motion::at(dynamics, s);
     let e = model.energies(theta, rate);
-    Row {
+    TrajectoryRow {
         t,
         theta,
         x: channel_value(Channel::X, dynamics, shape, s),
@@ -347,7 +377,7 @@ fn row(
 }
 
 /// Fill in the energy balance relative to the first row.
-fn energy_reference(rows: &mut [Row]) {
+fn energy_reference(rows: &mut [TrajectoryRow]) {
     if let Some(first) = rows.first().copied() {
         let e0 = first.kinetic + first.potential;
         for r in rows {
@@ -356,13 +386,13 @@ fn energy_reference(rows: &mut [Row]) {
     }
 }
 
-fn row_is_finite(r: &Row) -> bool {
+fn row_is_finite(r: &TrajectoryRow) -> bool {
     r.values().iter().all(|v| v.is_finite())
 }
 
 /// First time at which a channel changes sign (linear interpolation), once it
 /// has left the start: values under 1 % of its largest magnitude are start-up noise.
-pub fn first_zero(rows: &[Row], channel: impl Fn(&Row) -> f64) -> Option<f64> {
+pub fn first_zero(rows: &[TrajectoryRow], channel: impl Fn(&TrajectoryRow) -> f64) -> Option<f64> {
     let largest = rows.iter().map(|r| channel(r).abs()).fold(0.0, f64::max);
     let start = rows
         .iter()
@@ -404,7 +434,7 @@ fn summarise(
     problem: &Problem,
     kind: ModelKind,
     run: &Run<f64>,
-    rows: &[Row],
+    rows: &[TrajectoryRow],
     mass: f64,
     inertia: f64,
 ) -> Summary {
@@ -490,8 +520,8 @@ fn summarise(
 }
 
 /// Linear interpolation of a channel of a run at t (None outside the run).
-pub fn sample(rows: &[Row], t: f64, channel: Channel) -> Option<f64> {
-    let channel = |r: &Row| r.channel(channel).unwrap_or(0.0);
+pub fn sample(rows: &[TrajectoryRow], t: f64, channel: Channel) -> Option<f64> {
+    let channel = |r: &TrajectoryRow| r.channel(channel).unwrap_or(0.0);
     let i = rows.partition_point(|r| r.t <= t);
     if i == 0 || i > rows.len() || (i == rows.len() && t > rows[rows.len() - 1].t + 1e-9) {
         return (i == rows.len() && (t - rows[i - 1].t).abs() < 1e-9)

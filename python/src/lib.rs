@@ -13,7 +13,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
 
-use kinshape::design::{prepare, solve_prepared};
+use kinshape::design::run_spec;
 use kinshape::error::Error;
 use kinshape::export::{export_files, ExportPaths, ExportSettings, Travel};
 use kinshape::fit::{fit as fit_problem, FitProblem, Measured, Parameter};
@@ -22,7 +22,7 @@ use kinshape::output::Output;
 use kinshape::plate::PlateSpec;
 use kinshape::problem::{Problem, ProblemSpec};
 use kinshape::shape::{build_shape, read_shape_file, shape_file_json, AnyShape, Shape, ShapeSpec};
-use kinshape::trajectory::{Row, SimOutput};
+use kinshape::trajectory::{SimOutput, TrajectoryRow};
 
 /// kinshape's error as the Python exception `kinshape.KinshapeError`.
 fn raise(py: Python<'_>, e: Error) -> PyErr {
@@ -68,7 +68,7 @@ fn problem_from(json: &str, base: &str, origin: &str) -> kinshape::Result<Proble
 }
 
 /// Every row of a run as one flat row-major array (columns as `COLUMNS`).
-fn flat_rows(rows: &[Row]) -> Vec<f64> {
+fn flat_rows(rows: &[TrajectoryRow]) -> Vec<f64> {
     rows.iter().flat_map(|r| r.values()).collect()
 }
 
@@ -525,12 +525,16 @@ fn design<'py>(
     let result = detached(py, move || {
         let spec: ProblemSpec = kinshape::io::parse_json(&problem_json, &origin)?;
         let (problem, design) = Problem::with_design(spec, Path::new(&base), &origin)?;
-        let prepared = prepare(&problem, design, &origin)?;
-        observer_ref.rms_unit = display_unit(prepared.design.error_unit().as_str());
-        let outcome = solve_prepared(&prepared, ObserverRef(observer_ref))?;
-        let design = &prepared.design;
         let mut files = Output::files();
-        let run = kinshape::design::report::write_design(&mut files, &prepared, &outcome)?;
+        let observe = move |prepared: &kinshape::design::Prepared| {
+            // Moved into the closure's body (not reborrowed): it outlives the closure.
+            let observer = observer_ref;
+            observer.rms_unit = display_unit(prepared.design.error_unit().as_str());
+            ObserverRef(observer)
+        };
+        let designed = run_spec(&problem, design, &origin, observe, &mut files)?;
+        let (design, outcome) = (&designed.prepared.design, &designed.outcome);
+        let run = &designed.trajectory;
         let html = files.take("report.html").unwrap_or_default();
         Ok((
             kinshape::io::to_json_pretty(&outcome.summary)?,

@@ -110,10 +110,15 @@ fn design_job(
     let origin = format!("{} (line {})", job.name, job.row.line);
     let spec: crate::problem::ProblemSpec = crate::io::parse_json(&job.problem_json, &origin)?;
     let (problem, design) = crate::problem::Problem::with_design(spec, base, &origin)?;
-    let prepared = crate::design::prepare(&problem, design, &origin)?;
-    let outcome = crate::design::solve_prepared(&prepared, crate::optim::Silent)?;
     let mut output = Output::folder(folder, true)?;
-    crate::design::report::write_design(&mut output, &prepared, &outcome)?;
+    let designed = crate::design::run_spec(
+        &problem,
+        design,
+        &origin,
+        |_| crate::optim::Silent,
+        &mut output,
+    )?;
+    let outcome = &designed.outcome;
     let settings = crate::export::ExportSettings {
         label: format!("{} wheel", job.name),
         ..Default::default()
@@ -133,13 +138,8 @@ fn design_job(
     output.add("thumb.svg", thumbnail(&outline));
     let s = &outcome.summary;
     let (r_min_mm, r_max_mm) = radii(&outcome.shape);
-    let mass_kg = crate::plate::properties::<f64>(
-        &outcome.shape,
-        &prepared.design.problem.plate,
-        // The design's own quadrature: the same mass as its max_mass constraint.
-        &prepared.design.problem.quadrature,
-    )
-    .mass;
+    // The design's one mass (its max_mass constraint's and its report's).
+    let mass_kg = s.plate_mass_kg;
     let (rms, rms_unit) = in_table_unit(s.rms_error, s.rms_unit.as_str());
     let result = RowResult {
         line: job.row.line,

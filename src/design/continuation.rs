@@ -17,7 +17,7 @@
 use std::sync::Arc;
 
 use crate::numeric::spline::{CubicSpline, SampledBasis, SplineBasis};
-use crate::optim::{Observer, Outcome, Settings, StopReason};
+use crate::optim::{Observer, Outcome, Settings, SolveStop, Stagnation};
 
 use super::problem::DesignProblem;
 use super::{solve_staged, Offset};
@@ -30,7 +30,10 @@ pub const MIN_KNOTS: usize = 24;
 /// each of this many accepted steps in a row is creeping: it stops there
 /// and the coarse stage is tried (the stalled 32-knot closed shape above
 /// lowers it by ~1% per iteration from its 5th).
-pub const CREEP: (usize, f64) = (4, 0.02);
+pub const CREEP: Stagnation = Stagnation {
+    steps: 4,
+    fraction: 0.02,
+};
 
 /// Solve from p0 (with the integrated stage for rate targets). On a spline
 /// of at least [`MIN_KNOTS`] with a positive RMS target, a solve that ends
@@ -89,7 +92,7 @@ pub(super) fn solve_continued(
 fn missed(outcome: &Outcome) -> bool {
     !matches!(
         outcome.stop,
-        StopReason::TargetReached | StopReason::Interrupted | StopReason::Failed(_)
+        SolveStop::TargetReached | SolveStop::Interrupted | SolveStop::Failed(_)
     )
 }
 

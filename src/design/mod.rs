@@ -3,6 +3,7 @@
 
 pub mod build;
 mod continuation;
+pub mod designed;
 pub mod determined;
 pub mod kinds;
 pub mod problem;
@@ -12,6 +13,7 @@ pub mod warm_start;
 
 pub use crate::spec::DesignSpec;
 pub use build::build_design;
+pub use designed::DesignedRuns;
 pub use determined::Determined;
 pub use kinds::{ConstraintKind, ConstraintUnit, ErrorUnit};
 pub use problem::{DesignProblem, Scenario, Target, TargetKind};
@@ -24,7 +26,7 @@ use serde::Serialize;
 
 use crate::error::Result;
 use crate::optim::{
-    self, rms as residual_rms, LeastSquares, Observer, Outcome, Settings, StopReason,
+    self, rms as residual_rms, LeastSquares, Observer, Outcome, Settings, SolveStop,
 };
 use crate::shape::{AnyShape, LogSpline, ShapeSpec, SplineSpec};
 
@@ -128,7 +130,10 @@ pub struct DesignSummary {
     pub start: String,
     /// Linearisations a step was tried from.
     pub iterations: usize,
-    /// Forward simulations (residual evaluations).
+    /// Forward simulations, counted as the solver counts them (residual
+    /// evaluations, each running every load case), then the designed
+    /// shape's runs after the solve: one more (two when the problem's own
+    /// load is not a load case; [`DesignedRuns::evaluations`]).
     pub forward_sims: usize,
     /// Jacobian evaluations.
     pub jacobians: usize,
@@ -145,6 +150,10 @@ pub struct DesignSummary {
     /// The optimised release angle, rad, when it was a design variable.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub release_angle: Option<f64>,
+    /// The plate's mass at the result, kg, by the problem's quadrature: the
+    /// one mass every output prints (the max_mass constraint's value, the
+    /// report, simulation.json and cohort.csv).
+    pub plate_mass_kg: f64,
     /// Every constraint met at the result.
     pub constraints_ok: bool,
     /// Each constraint group's worst value at the result.
@@ -351,6 +360,8 @@ pub struct DesignOutcome {
     pub shape_spec: ShapeSpec,
     /// The solver's outcome: its history, work and stop reason.
     pub result: Outcome,
+    /// The designed shape's runs, each made once after the solve.
+    pub runs: DesignedRuns,
 }
 
 impl DesignProblem {
@@ -385,8 +396,14 @@ impl DesignProblem {
 
     /// A constraint's physical value at angle θ of the designed shape (in
     /// [`ConstraintKind::unit`]): what its raw margin means. Groups over
-    /// angles always have θ; the plate mass has none.
-    fn physical(&self, kind: ConstraintKind, shape: &LogSpline<f64>, theta: Option<f64>) -> f64 {
+    /// angles always have θ; the plate mass (`plate_mass`, kg) has none.
+    fn physical(
+        &self,
+        kind: ConstraintKind,
+        shape: &LogSpline<f64>,
+        theta: Option<f64>,
+        plate_mass: f64,
+    ) -> f64 {
         let at = theta.map(|t| crate::shape::Shape::<f64>::radius(shape, t));
         match kind {
             ConstraintKind::RMin(_)
@@ -399,11 +416,11 @@ impl DesignProblem {
                 let w = r.r * r.r + r.dr * r.dr;
                 w * w.sqrt() / crate::geometry::convexity_numerator(&r) * 1e3
             }),
-            ConstraintKind::MaxMass(_) => self.plate_properties(shape).mass,
+            ConstraintKind::MaxMass(_) => plate_mass,
         }
     }
 
-    fn reports(&self, result: &Outcome) -> Vec<ConstraintReport> {
+    fn reports(&self, result: &Outcome, plate_mass: f64) -> Vec<ConstraintReport> {
         let c = &result.constraints;
         let shape = self.shape(&result.p);
         let mut out: Vec<ConstraintReport> = c
@@ -429,7 +446,7 @@ impl DesignProblem {
                     ok: worst >= -1e-9,
                     binding,
                     quantity: kind.quantity().into(),
-                    value: self.physical(kind, &shape, angle),
+                    value: self.physical(kind, &shape, angle, plate_mass),
                     limit: kind.limit(),
                     unit: kind.unit(),
                 }
@@ -447,7 +464,7 @@ impl DesignProblem {
                 ok: h.abs() <= 1e-9,
                 binding: true,
                 quantity: kind.quantity().into(),
-                value: self.physical(kind, &shape, Some(theta)),
+                value: self.physical(kind, &shape, Some(theta), plate_mass),
                 limit: kind.limit(),
                 unit: kind.unit(),
             });
@@ -464,7 +481,17 @@ pub struct Start {
     /// What the start is, in words.
     pub label: String,
     /// ½‖r‖² at the problem's shape and at the warm start (when made).
-    pub objectives: (Option<f64>, Option<f64>),
+    pub objectives: StartObjectives,
+}
+
+/// ½‖r‖² where a design could start, as the choice of start measured them
+/// (none when no warm start was asked for: the solver measures the start).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StartObjectives {
+    /// At the problem's own shape.
+    pub shape: Option<f64>,
+    /// At the warm start from the KS equation (None: not made, or its run failed).
+    pub warm_start: Option<f64>,
 }
 
 /// A problem's design, ready to solve: the built design problem, its
@@ -495,6 +522,41 @@ pub fn prepare(
     })
 }
 
+/// A design run end to end ([`run_spec`]): the prepared design, its
+/// outcome and the designed shape's run as written (trajectory.csv).
+pub struct Designed {
+    /// The built design problem, its section as written and its start.
+    pub prepared: Prepared,
+    /// The solve's outcome and summary.
+    pub outcome: DesignOutcome,
+    /// The designed shape's run under the problem's own load, as written.
+    pub trajectory: crate::trajectory::SimOutput,
+}
+
+/// The one design pipeline, run by the CLI, the batch, Python and the
+/// tests: build the problem's design section (from `origin`) and choose the
+/// start ([`prepare`]), solve under the observer that `observe` makes from
+/// the prepared design (it may read the design's units or iteration cap),
+/// and add every output to `output` ([`report::write_design`]); publishing
+/// `output` is the caller's.
+pub fn run_spec<O: Observer>(
+    problem: &crate::problem::Problem,
+    design: Option<DesignSpec>,
+    origin: &str,
+    observe: impl FnOnce(&Prepared) -> O,
+    output: &mut crate::output::Output,
+) -> Result<Designed> {
+    let prepared = prepare(problem, design, origin)?;
+    let observer = observe(&prepared);
+    let outcome = solve_prepared(&prepared, observer)?;
+    let trajectory = report::write_design(output, &prepared, &outcome)?;
+    Ok(Designed {
+        prepared,
+        outcome,
+        trajectory,
+    })
+}
+
 /// Solve a prepared design, reporting each iteration to `observer`.
 pub fn solve_prepared(prepared: &Prepared, observer: impl Observer) -> Result<DesignOutcome> {
     let start = &prepared.start;
@@ -515,7 +577,10 @@ pub fn choose_start(design: &DesignProblem, spec: &DesignSpec, p0: Vec<f64>) -> 
         if let Some(w) = warm_start::warm_start(design, &p0) {
             let (f0, fw) = (objective(&p0), objective(&w));
             // A warm start whose run fails (NaN) is no start: it is not reported.
-            let objectives = (Some(f0), fw.is_finite().then_some(fw));
+            let objectives = StartObjectives {
+                shape: Some(f0),
+                warm_start: fw.is_finite().then_some(fw),
+            };
             if fw < f0
                 && design.constraints(&w).violation() <= design.constraints(&p0).violation() + 1e-12
             {
@@ -535,7 +600,7 @@ pub fn choose_start(design: &DesignProblem, spec: &DesignSpec, p0: Vec<f64>) -> 
     Start {
         p: p0,
         label: "the problem's shape at the knots".into(),
-        objectives: (None, None),
+        objectives: StartObjectives::default(),
     }
 }
 
@@ -545,15 +610,19 @@ pub fn run_design(
     design: &DesignProblem,
     p0: Vec<f64>,
     start: &str,
-    objectives: (Option<f64>, Option<f64>),
+    objectives: StartObjectives,
     observer: impl Observer,
 ) -> Result<DesignOutcome> {
     let clock = Instant::now();
     let settings = design.solver_settings();
     let (result, starts) = solve_from_starts(design, &p0, &settings, design.starts, observer);
     let wall_s = clock.elapsed().as_secs_f64();
-    let determined = determined::determined(design, &result.p, Some(&result.jacobian));
-    let constraints = design.reports(&result);
+    // Each load case simulated once more, at the solution; nothing after
+    // this simulates again.
+    let runs = DesignedRuns::simulate(design, &result.p);
+    let determined = determined::determined(design, &runs.cases, Some(&result.jacobian));
+    let plate_mass_kg = design.plate_properties(&design.shape(&result.p)).mass;
+    let constraints = design.reports(&result, plate_mass_kg);
     let constraints_ok = constraints.iter().all(|c| c.ok);
     let rms_error = residual_rms(&result.residuals);
     let converged = result.converged(settings.feasibility_tolerance);
@@ -568,24 +637,11 @@ pub fn run_design(
     let scenarios = design
         .scenarios
         .iter()
-        .map(|s| {
-            let single = if design.scenarios.len() == 1 {
-                // Already in hand: the solver's residuals are this
-                // scenario's, times √weight, then the static ones.
-                let mut r = result.residuals.clone();
-                let scale = s.weight.sqrt();
-                for v in r.iter_mut().take(design.residual_count()) {
-                    *v /= scale;
-                }
-                r
-            } else {
-                design.residuals_for(s, &result.p)
-            };
-            ScenarioReport {
-                name: s.name.clone(),
-                weight: s.weight,
-                rms_error: residual_rms(&single),
-            }
+        .enumerate()
+        .map(|(i, s)| ScenarioReport {
+            name: s.name.clone(),
+            weight: s.weight,
+            rms_error: residual_rms(&design.case_residuals(&result.residuals, i)),
         })
         .collect();
     let shape_spec = design.shape_spec(&result.p);
@@ -602,8 +658,8 @@ pub fn run_design(
         rms_error,
         rms_tolerance: settings.rms_tolerance,
         rms_unit: design.error_unit(),
-        objective_initial: objectives.0.unwrap_or(result.objective_initial),
-        objective_warm_start: objectives.1,
+        objective_initial: objectives.shape.unwrap_or(result.objective_initial),
+        objective_warm_start: objectives.warm_start,
         objective_start: result.objective_initial,
         objective_final: result.objective,
         // The start the kept result came from (a multi-start may keep a perturbation).
@@ -612,7 +668,7 @@ pub fn run_design(
             _ => start.to_string(),
         },
         iterations: result.iterations,
-        forward_sims: result.work.residuals,
+        forward_sims: result.work.residuals + runs.evaluations(),
         jacobians: result.work.jacobians,
         qps: result.work.qps,
         stationarity: result.stationarity,
@@ -620,6 +676,7 @@ pub fn run_design(
         knots: design.knots(),
         periodic: design.basis.period().is_some(),
         release_angle: design.release_angle.then(|| design.release(&result.p)),
+        plate_mass_kg,
         constraints_ok,
         constraints,
         scenarios,
@@ -632,11 +689,13 @@ pub fn run_design(
         shape,
         shape_spec,
         result,
+        runs,
     })
 }
 
 impl DesignProblem {
-    /// Residuals of one scenario alone (for per-scenario reports).
+    /// Residuals of one scenario alone at any point p (simulated: a design's
+    /// own result reads them from its residuals, [`Self::case_residuals`]).
     pub fn residuals_for(&self, scenario: &Scenario, p: &[f64]) -> Vec<f64> {
         let mut r = self.scenario_residuals(&scenario.setup, p);
         r.extend(self.force_residuals(p));
@@ -665,7 +724,7 @@ fn describe_stop(
     } else {
         format!("; binding constraint: {}", binding.join(", "))
     };
-    let against = if result.stop == StopReason::TargetReached {
+    let against = if result.stop == SolveStop::TargetReached {
         format!("RMS error {rms_text} ≤ {tol_text}")
     } else if tolerance == 0.0 {
         format!("RMS error {rms_text}")

@@ -176,104 +176,10 @@ fn set_friction(spec: &mut ProblemSpec, treatment: Treatment) {
 
 /// The readings reproduced, from the shipped problem files in `dir`.
 pub fn variants(dir: &Path) -> Result<Vec<Variant>> {
-    let ks1 = load_spec(dir, "paper_ks1.json")?;
-    let ks2 = load_spec(dir, "paper_ks2.json")?;
-    let (paper, exact) = (ModelKind::Paper, ModelKind::Exact);
-    let ci = |s: &ProblemSpec| with(s, |s| s.model_options.carrier_inertia = true);
-    let stick = |s: &ProblemSpec| with(s, |s| set_friction(s, Treatment::StickSlip));
-    let mut list = vec![
-        variant(
-            "paper_ks1",
-            "paper",
-            "paper eqs 19/22, stick-slip",
-            dir,
-            ks1.clone(),
-            paper,
-        )?,
-        variant(
-            "paper_ks1",
-            "paper-carrier",
-            "paper + carrier inertia m_app(R cos ψ)²",
-            dir,
-            ci(&ks1),
-            paper,
-        )?,
-        variant(
-            "paper_ks1",
-            "paper-carrier-scheme",
-            "paper + carrier inertia, paper's sign(0)=0 RK4 0.002 s",
-            dir,
-            with(&ci(&ks1), |s| set_friction(s, Treatment::Paper)),
-            paper,
-        )?,
-        variant(
-            "paper_ks1",
-            "exact",
-            "exact Lagrangian, stick-slip",
-            dir,
-            ks1.clone(),
-            exact,
-        )?,
-        variant(
-            "paper_ks2",
-            "paper-3.6-scheme",
-            "paper, θ₀ = 3.6, paper's sign(0)=0 RK4 0.002 s",
-            dir,
-            ks2.clone(),
-            paper,
-        )?,
-        variant(
-            "paper_ks2",
-            "paper-3.6-stick",
-            "paper, θ₀ = 3.6, stick-slip",
-            dir,
-            stick(&ks2),
-            paper,
-        )?,
-        variant(
-            "paper_ks2",
-            "paper-3.6-smooth",
-            "paper, θ₀ = 3.6, smooth friction (ε = 0.01 m/s)",
-            dir,
-            with(&ks2, |s| set_friction(s, Treatment::Smooth)),
-            paper,
-        )?,
-        variant(
-            "paper_ks2",
-            "paper-carrier-3.7",
-            "paper + carrier inertia, θ₀ = 3.7, stick-slip",
-            dir,
-            with(&ci(&stick(&ks2)), |s| s.start.theta = 3.7),
-            paper,
-        )?,
-        variant(
-            "paper_ks2",
-            "paper-4.9",
-            "paper, θ₀ = 4.9 (the text's release), stick-slip",
-            dir,
-            with(&stick(&ks2), |s| s.start.theta = 4.9),
-            paper,
-        )?,
-        variant(
-            "paper_ks2",
-            "printed-eq29-4.9",
-            "printed eq 29 R = 5 in·exp(−0.71 cos θ), θ₀ = 4.9, stick-slip",
-            dir,
-            with(&stick(&ks2), |s| {
-                s.shape.formula = Some("5.0*0.0254*exp(-0.71*cos(theta))".into());
-                s.start.theta = 4.9;
-            }),
-            paper,
-        )?,
-        variant(
-            "paper_ks2",
-            "exact-3.7",
-            "exact Lagrangian, θ₀ = 3.7, stick-slip",
-            dir,
-            with(&stick(&ks2), |s| s.start.theta = 3.7),
-            exact,
-        )?,
-    ];
+    let mut list = ks1_variants(dir, &load_spec(dir, "paper_ks1.json")?)?;
+    list.extend(ks2_variants(dir, &load_spec(dir, "paper_ks2.json")?)?);
+    let paper = ModelKind::Paper;
+    let exact = ModelKind::Exact;
     for case in ["board_back", "board_front"] {
         let spec = load_spec(dir, &format!("{case}.json"))?;
         list.push(variant(
@@ -294,6 +200,123 @@ pub fn variants(dir: &Path) -> Result<Vec<Variant>> {
         )?);
     }
     Ok(list)
+}
+
+/// With carrier inertia, m_app(R cos ψ)².
+fn carrier(s: &ProblemSpec) -> ProblemSpec {
+    with(s, |s| s.model_options.carrier_inertia = true)
+}
+
+/// With stick–slip friction.
+fn stick(s: &ProblemSpec) -> ProblemSpec {
+    with(s, |s| set_friction(s, Treatment::StickSlip))
+}
+
+/// KS1's readings: the paper's model, with carrier inertia and the paper's
+/// scheme, and the exact Lagrangian.
+fn ks1_variants(dir: &Path, ks1: &ProblemSpec) -> Result<Vec<Variant>> {
+    let (paper, exact) = (ModelKind::Paper, ModelKind::Exact);
+    Ok(vec![
+        variant(
+            "paper_ks1",
+            "paper",
+            "paper eqs 19/22, stick-slip",
+            dir,
+            ks1.clone(),
+            paper,
+        )?,
+        variant(
+            "paper_ks1",
+            "paper-carrier",
+            "paper + carrier inertia m_app(R cos ψ)²",
+            dir,
+            carrier(ks1),
+            paper,
+        )?,
+        variant(
+            "paper_ks1",
+            "paper-carrier-scheme",
+            "paper + carrier inertia, paper's sign(0)=0 RK4 0.002 s",
+            dir,
+            with(&carrier(ks1), |s| set_friction(s, Treatment::Paper)),
+            paper,
+        )?,
+        variant(
+            "paper_ks1",
+            "exact",
+            "exact Lagrangian, stick-slip",
+            dir,
+            ks1.clone(),
+            exact,
+        )?,
+    ])
+}
+
+/// KS2's readings: releases at 3.6, 3.7 and 4.9 under each friction
+/// treatment, the printed eq 29, and the exact Lagrangian.
+fn ks2_variants(dir: &Path, ks2: &ProblemSpec) -> Result<Vec<Variant>> {
+    let (paper, exact) = (ModelKind::Paper, ModelKind::Exact);
+    Ok(vec![
+        variant(
+            "paper_ks2",
+            "paper-3.6-scheme",
+            "paper, θ₀ = 3.6, paper's sign(0)=0 RK4 0.002 s",
+            dir,
+            ks2.clone(),
+            paper,
+        )?,
+        variant(
+            "paper_ks2",
+            "paper-3.6-stick",
+            "paper, θ₀ = 3.6, stick-slip",
+            dir,
+            stick(ks2),
+            paper,
+        )?,
+        variant(
+            "paper_ks2",
+            "paper-3.6-smooth",
+            "paper, θ₀ = 3.6, smooth friction (ε = 0.01 m/s)",
+            dir,
+            with(ks2, |s| set_friction(s, Treatment::Smooth)),
+            paper,
+        )?,
+        variant(
+            "paper_ks2",
+            "paper-carrier-3.7",
+            "paper + carrier inertia, θ₀ = 3.7, stick-slip",
+            dir,
+            with(&carrier(&stick(ks2)), |s| s.start.theta = 3.7),
+            paper,
+        )?,
+        variant(
+            "paper_ks2",
+            "paper-4.9",
+            "paper, θ₀ = 4.9 (the text's release), stick-slip",
+            dir,
+            with(&stick(ks2), |s| s.start.theta = 4.9),
+            paper,
+        )?,
+        variant(
+            "paper_ks2",
+            "printed-eq29-4.9",
+            "printed eq 29 R = 5 in·exp(−0.71 cos θ), θ₀ = 4.9, stick-slip",
+            dir,
+            with(&stick(ks2), |s| {
+                s.shape.formula = Some("5.0*0.0254*exp(-0.71*cos(theta))".into());
+                s.start.theta = 4.9;
+            }),
+            paper,
+        )?,
+        variant(
+            "paper_ks2",
+            "exact-3.7",
+            "exact Lagrangian, θ₀ = 3.7, stick-slip",
+            dir,
+            with(&stick(ks2), |s| s.start.theta = 3.7),
+            exact,
+        )?,
+    ])
 }
 
 const FIG8: [(&str, Channel); 6] = [

@@ -15,7 +15,7 @@ use crate::export::{export_files, ExportPaths, ExportSettings};
 use crate::optim::{Iteration, Observer};
 use crate::problem::{Problem, ProblemSpec};
 use crate::shape::{build_shape, shape_file_json, AnyShape, LogSpline, ShapeSpec};
-use crate::trajectory::{Frame, Row};
+use crate::trajectory::TrajectoryRow;
 
 /// How a problem body is named in error messages (the command line names the file).
 pub const PROBLEM_ORIGIN: &str = "problem";
@@ -144,7 +144,7 @@ impl<O: Observer> Observer for StopsOnly<'_, O> {
 /// stopped it (at an iteration, or as it ended: no response is built then).
 pub fn solve(prepared: &Prepared, observer: &mut impl Observer) -> Result<Option<DesignOutcome>> {
     let outcome = solve_prepared(prepared, Lent(&mut *observer))?;
-    let stopped = outcome.result.stop == crate::optim::StopReason::Interrupted;
+    let stopped = outcome.result.stop == crate::optim::SolveStop::Interrupted;
     Ok((!stopped && !observer.interrupted()).then_some(outcome))
 }
 
@@ -168,7 +168,7 @@ pub fn first_iterate(prepared: &Prepared, observer: &mut impl Observer) -> Resul
         ..settings
     };
     let outcome = crate::optim::solve(design, &prepared.start.p, &once, StopsOnly(observer));
-    if outcome.stop == crate::optim::StopReason::Interrupted || outcome.iterations != 1 {
+    if outcome.stop == crate::optim::SolveStop::Interrupted || outcome.iterations != 1 {
         return Ok(None);
     }
     let knots = design.knots();
@@ -199,8 +199,8 @@ pub fn design_response(prepared: &Prepared, outcome: &DesignOutcome) -> Result<V
     let design = &prepared.design;
     let shape = shape_json(&outcome.shape, &outcome.shape_spec, &design.problem.name)?;
     let designed = designed_problem(design, outcome);
-    let run = crate::trajectory::run(&designed, None, Frame::ThetaDecreasing)?.output()?;
-    let targets: Vec<Value> = scenario_series(design, &design.scenarios[0], &outcome.p)
+    let run = outcome.runs.trajectory(&designed)?.output()?;
+    let targets: Vec<Value> = scenario_series(design, outcome, 0)
         .into_iter()
         .map(|(channel, target, achieved)| {
             json!({
@@ -222,8 +222,8 @@ pub fn design_response(prepared: &Prepared, outcome: &DesignOutcome) -> Result<V
 }
 
 /// The plotted channels of a run, one array per channel.
-fn columns(rows: &[Row]) -> Value {
-    let column = |f: fn(&Row) -> f64| rows.iter().map(f).collect::<Vec<f64>>();
+fn columns(rows: &[TrajectoryRow]) -> Value {
+    let column = |f: fn(&TrajectoryRow) -> f64| rows.iter().map(f).collect::<Vec<f64>>();
     json!({
         "t": column(|r| r.t),
         "theta": column(|r| r.theta),
