@@ -40,11 +40,23 @@ pub enum Parameter {
     RollingArm,
     /// θ₀, the release angle (rad).
     ReleaseAngle,
+    /// s, a scale on R(θ) (a formula shape cut s times as large; its plate
+    /// mass and inertia follow): no-slip travel scales by s.
+    Scale,
+    /// μ_r, the rail friction on the axle's vertical motion,
+    /// F_rail = μ_r N_c (the exact model's `rail_friction`).
+    RailFriction,
+    /// τ, a time offset of the measured curve: its t = 0 is τ s after the
+    /// release (a measurement nuisance, not a property of the rig).
+    TimeOffset,
+    /// δ, an offset added to the model's x before comparing with a measured
+    /// x, m (the measurement's origin; a nuisance).
+    XOffset,
 }
 
 impl Parameter {
     /// Every parameter, in the order the help lists them.
-    pub const ALL: [Parameter; 10] = [
+    pub const ALL: [Parameter; 14] = [
         Parameter::MuS,
         Parameter::MuK,
         Parameter::CF,
@@ -55,6 +67,10 @@ impl Parameter {
         Parameter::Viscous,
         Parameter::RollingArm,
         Parameter::ReleaseAngle,
+        Parameter::Scale,
+        Parameter::RailFriction,
+        Parameter::TimeOffset,
+        Parameter::XOffset,
     ];
 
     /// The name used on the command line and in reports.
@@ -70,6 +86,10 @@ impl Parameter {
             Parameter::Viscous => "mu_v",
             Parameter::RollingArm => "rolling_arm",
             Parameter::ReleaseAngle => "theta0",
+            Parameter::Scale => "scale",
+            Parameter::RailFriction => "mu_rail",
+            Parameter::TimeOffset => "t_offset",
+            Parameter::XOffset => "x_offset",
         }
     }
 
@@ -86,7 +106,16 @@ impl Parameter {
             Parameter::Viscous => "viscous friction coefficient apart from mu_k, 1/(m/s)",
             Parameter::RollingArm => "rolling-resistance lever arm at the contact, m",
             Parameter::ReleaseAngle => "release angle, rad",
+            Parameter::Scale => "scale on the shape's radius R(θ)",
+            Parameter::RailFriction => "rail friction coefficient on the axle's vertical motion",
+            Parameter::TimeOffset => "time from release to the measurement's t = 0, s",
+            Parameter::XOffset => "offset added to the model's x before comparing, m",
         }
+    }
+
+    /// A nuisance of the measurement, applied when comparing, not to the problem.
+    pub fn is_measurement(self) -> bool {
+        matches!(self, Parameter::TimeOffset | Parameter::XOffset)
     }
 
     /// A mass, kept above 1 g while fitting.
@@ -189,6 +218,12 @@ impl FitProblem {
         for p in params {
             start.push(current(&problem, *p)?);
         }
+        if params.contains(&Parameter::XOffset) && measured.channel != Channel::X {
+            return Err(field_error(
+                "params",
+                "x_offset needs a measured x (an offset does not change v or a)",
+            ));
+        }
         let (first, last) = (
             measured.t.first().copied().unwrap_or(0.0),
             measured.t.last().copied().unwrap_or(0.0),
@@ -222,19 +257,42 @@ impl FitProblem {
         })
     }
 
-    /// The problem with parameters p (in physical units).
+    /// The problem with parameters p (in physical units); with a time
+    /// offset τ > 0 it runs τ longer, so the last measured time is covered.
     pub fn apply(&self, p: &[f64]) -> Problem {
         let mut problem = self.problem.clone();
         for (param, value) in self.params.iter().zip(p) {
             set(&mut problem, *param, *value);
         }
+        let tau = self.offset(p, Parameter::TimeOffset);
+        if tau > 0.0 {
+            problem.duration += tau;
+        }
         problem
     }
 
+    /// The value of a measurement nuisance in p (physical units), 0 if not fitted.
+    pub fn offset(&self, p: &[f64], which: Parameter) -> f64 {
+        self.params
+            .iter()
+            .position(|q| *q == which)
+            .map_or(0.0, |j| p[j])
+    }
+
+    /// Physical values from the solver's q (1 at the start): each parameter
+    /// scaled by its start value, a measurement offset (start 0) as q − 1 in
+    /// its unit.
     fn physical(&self, q: &[f64]) -> Vec<f64> {
         q.iter()
             .zip(&self.start)
-            .map(|(q, s)| q * scale(*s))
+            .zip(&self.params)
+            .map(|((q, s), p)| {
+                if p.is_measurement() {
+                    q - 1.0
+                } else {
+                    q * scale(*s)
+                }
+            })
             .collect()
     }
 }
@@ -298,7 +356,34 @@ fn current(problem: &Problem, param: Parameter) -> Result<f64> {
         // A zero start would make the scaled step absolute in metres.
         Parameter::RollingArm => friction(|f| f.rolling_arm.max(1e-4)),
         Parameter::ReleaseAngle => Ok(problem.theta0),
+        Parameter::Scale => match &problem.shape {
+            crate::shape::AnyShape::Formula(_) => Ok(1.0),
+            _ => Err(needs("a shape given as a formula")),
+        },
+        Parameter::RailFriction => {
+            if problem.model != crate::model::ModelKind::Exact {
+                Err(needs("the exact model"))
+            } else if s.friction.is_none() {
+                Err(needs("a problem with friction (for its sign treatment)"))
+            } else {
+                // A zero start would make the scaled step absolute.
+                Ok(problem.options.rail_friction.max(1e-2))
+            }
+        }
+        Parameter::TimeOffset | Parameter::XOffset => Ok(0.0),
     }
+}
+
+/// R(θ) scaled by s: the formula wrapped as s·(formula) on the same range.
+fn scaled(shape: &crate::shape::AnyShape, s: f64) -> Option<crate::shape::AnyShape> {
+    let crate::shape::AnyShape::Formula(f) = shape else {
+        return None;
+    };
+    let d = crate::shape::Shape::<f64>::domain(f);
+    let expr = crate::expr::Expr::parse(&format!("{s}*({})", f.source()), &["theta"]).ok()?;
+    Some(crate::shape::AnyShape::Formula(
+        crate::shape::FormulaShape::new(expr, d.from, d.to),
+    ))
 }
 
 fn set(problem: &mut Problem, param: Parameter, value: f64) {
@@ -320,6 +405,15 @@ fn set(problem: &mut Problem, param: Parameter, value: f64) {
             }
         }
         Parameter::ReleaseAngle => problem.theta0 = value,
+        // A scale that does not print as a number (NaN) leaves the shape, and
+        // the solver's constraint keeps s > 0.
+        Parameter::Scale => {
+            if let Some(shape) = scaled(&problem.shape, value) {
+                problem.shape = shape;
+            }
+        }
+        Parameter::RailFriction => problem.options.rail_friction = value,
+        Parameter::TimeOffset | Parameter::XOffset => {}
         Parameter::PlatformMass | Parameter::AppliedMass => {
             if let Rig::Platform {
                 platform_mass,
@@ -363,19 +457,26 @@ impl LeastSquares for FitProblem {
         self.params.len()
     }
 
+    /// Model minus measured at each measured time t: the model at t + τ,
+    /// plus δ on x (τ, δ the measurement offsets, 0 unless fitted).
     fn residuals(&self, q: &[f64]) -> Vec<f64> {
-        let problem = self.apply(&self.physical(q));
+        let p = self.physical(q);
+        let problem = self.apply(&p);
         let nan = || vec![f64::NAN; self.measured.t.len()];
         let Ok(run) = trajectory::run(&problem, None, Frame::Travel) else {
             return nan();
         };
+        let (tau, delta) = (
+            self.offset(&p, Parameter::TimeOffset),
+            self.offset(&p, Parameter::XOffset),
+        );
         // Only the measured channel at the measured times: no rows, no summary.
         let channel = self.measured.channel;
         self.measured
             .t
             .iter()
             .zip(&self.measured.value)
-            .map(|(t, v)| run.at(*t, channel) - v)
+            .map(|(t, v)| run.at(*t + tau, channel) + delta - v)
             .collect()
     }
 
@@ -398,7 +499,8 @@ impl LeastSquares for FitProblem {
     }
 
     /// Friction coefficients and masses stay physical: p ≥ 0 (masses > 0),
-    /// μ_s ≥ μ_k, and a release angle on an open shape's range.
+    /// μ_s ≥ μ_k, a scale ≥ 0.1, and a release angle on an open shape's
+    /// range; the measurement offsets are free.
     fn constraints(&self, q: &[f64]) -> Constraints {
         let n = q.len();
         let mut c = Constraints::none(n);
@@ -416,7 +518,10 @@ impl LeastSquares for FitProblem {
                     rows.push((q[j] * k - d.from, up));
                     rows.push((d.to - q[j] * k, down));
                 }
-            } else if *param != Parameter::FvOffset {
+            } else if *param == Parameter::Scale {
+                // A shape at least a tenth of the one in the file.
+                rows.push((q[j] * k - 0.1, up));
+            } else if *param != Parameter::FvOffset && !param.is_measurement() {
                 let floor = if param.is_mass() { 1e-3 } else { 0.0 };
                 rows.push((q[j] * k - floor, up));
             }
@@ -449,12 +554,27 @@ pub struct Estimate {
     /// Its standard error, same unit.
     pub std: f64,
     /// Identified by the data: a standard error below half the value (and
-    /// a finite one).
+    /// a finite one; for a measurement offset, below 0.01 s or m).
     pub identified: bool,
 }
 
 /// A standard error below this fraction of the value counts as identified.
 pub const IDENTIFIED_RELATIVE_STD: f64 = 0.5;
+
+/// A measurement offset counts as identified when its standard error is
+/// below this (s for τ, m for δ): an offset near 0 has no relative scale.
+pub const IDENTIFIED_OFFSET_STD: f64 = 0.01;
+
+/// Whether the data identify a parameter: a finite, positive standard
+/// error below half the value (below [`IDENTIFIED_OFFSET_STD`] for an offset).
+fn identified(param: Parameter, value: f64, std: f64) -> bool {
+    let bound = if param.is_measurement() {
+        IDENTIFIED_OFFSET_STD
+    } else {
+        IDENTIFIED_RELATIVE_STD * value.abs()
+    };
+    std.is_finite() && std > 0.0 && std < bound
+}
 
 /// What `fit --json` prints.
 #[derive(Debug, Clone, Serialize)]
@@ -520,9 +640,7 @@ pub fn fit(fp: &FitProblem, max_iterations: usize) -> Result<FitReport> {
                 Estimate {
                     value: p[j],
                     std,
-                    identified: std.is_finite()
-                        && std > 0.0
-                        && std < IDENTIFIED_RELATIVE_STD * p[j].abs(),
+                    identified: identified(*param, p[j], std),
                 },
             )
         })

@@ -194,6 +194,13 @@ impl Friction {
         }
     }
 
+    /// The generalised force of a resistance that follows only the sign of
+    /// the motion, −sign(v)·N·arm: the rail friction on the carrier, whose
+    /// arm μ_r|dy_O/dq| the model supplies (sign as the treatment has it).
+    pub fn signed_force<D: Scalar>(&self, v: D, direction: Option<f64>, normal: D, arm: D) -> D {
+        -(self.sign(v, direction) * normal * arm)
+    }
+
     /// The most resistance friction can offer at rest: N(μ_s|dx/dq| + e).
     pub fn static_limit<D: Scalar>(&self, normal: D, lever: D) -> D {
         normal.abs() * (lever.abs() * self.mu_s + self.rolling_arm)

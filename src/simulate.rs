@@ -7,7 +7,7 @@
 use crate::friction::{Friction, Treatment};
 use crate::integrate::{integrate, Event, EventDirection, Method, OdeSystem, Stop};
 use crate::model::contact::{contact_at, Contact};
-use crate::model::{Forces, Model};
+use crate::model::{DynamicLoad, Forces, Model};
 use crate::scalar::Scalar;
 use crate::shape::Shape;
 
@@ -37,8 +37,32 @@ impl<D: Scalar> Dynamics<'_, D> {
     /// The model's terms, rotation acceleration q̈ and the friction generalised force.
     pub fn evaluate(&self, t: D, theta: D, rate: D) -> (Forces<D>, D, D) {
         let f = self.model.forces(t, theta, rate);
-        let friction = self.friction_force(f.lever, f.normal, rate);
-        (f, (f.drive + friction) / f.mass, friction)
+        let (accel, friction) = self.solve(f.drive, f.mass, f.lever, f.normal, f.load, rate);
+        (f, accel, friction)
+    }
+
+    /// q̈ and the friction generalised force. A load that depends on q̈ (the
+    /// dynamic contact load) makes friction A + B q̈, and M q̈ = drive + A + B q̈
+    /// is solved for q̈; without one, q̈ = (drive + friction)/M as ever.
+    fn solve(
+        &self,
+        drive: D,
+        mass: D,
+        lever: D,
+        normal: D,
+        load: Option<DynamicLoad<D>>,
+        rate: D,
+    ) -> (D, D) {
+        let fixed = self.friction_force(lever, normal, rate);
+        let (Some(l), Some(fr)) = (load, self.friction) else {
+            return ((drive + fixed) / mass, fixed);
+        };
+        let v = lever * rate;
+        let at_rest = fixed + fr.signed_force(v, self.direction, l.contact, l.rail_arm);
+        let per_accel = self.friction_force(lever, l.normal_accel, rate)
+            + fr.signed_force(v, self.direction, l.contact_accel, l.rail_arm);
+        let accel = (drive + at_rest) / (mass - per_accel);
+        (accel, at_rest + per_accel * accel)
     }
 
     /// The friction generalised force −μ(v)·N·dx/dq at v = (dx/dq)·q̇.
@@ -71,7 +95,9 @@ impl<D: Scalar> OdeSystem<D> for Dynamics<'_, D> {
         if !self.energy {
             let m = self.model.motion_terms(t, y[0], y[1]);
             dy[0] = m.theta_rate;
-            dy[1] = (m.drive + self.friction_force(m.lever, m.normal, y[1])) / m.mass;
+            dy[1] = self
+                .solve(m.drive, m.mass, m.lever, m.normal, m.load, y[1])
+                .0;
             dy[2] = m.lever * y[1];
             return;
         }
@@ -557,9 +583,14 @@ fn start_direction<D: Scalar>(
 
 /// Drive at rest and the static-friction limit N(μ_s|dx/dq| + e).
 fn stiction<D: Scalar>(model: &dyn Model<D>, friction: Friction, t: f64, theta: D) -> (D, D) {
-    let (drive, _) = model.drive_and_mass(D::from(t), theta, D::zero());
-    let limit = friction.static_limit(model.normal_force(D::from(t), theta), model.lever(theta));
-    (drive, limit)
+    let f = model.forces(D::from(t), theta, D::zero());
+    let limit = friction.static_limit(f.normal, f.lever);
+    // The rail's share at rest: μ_r N_c |dy_O/dq| (the dynamic part of the
+    // loads is not in the break-away test: it starts from q̈ = 0).
+    match f.load {
+        Some(l) => (f.drive, limit + l.contact.abs() * l.rail_arm),
+        None => (f.drive, limit),
+    }
 }
 
 /// Hold the state while stuck under time-varying loads, until the drive

@@ -666,3 +666,102 @@ fn rolling_resistance_and_viscous_friction_keep_the_energy_balance() {
     }
     assert!(travel[1] < travel[0] && travel[2] < travel[0], "{travel:?}");
 }
+
+#[test]
+fn dynamic_contact_load_and_rail_friction_keep_the_energy_balance() {
+    // Each path of resistance is a generalised force solved with q̈: the
+    // books still balance, T + V − W_load − W_friction constant. The rail
+    // resists on top of the track, so the shape travels less in the time.
+    let shape = ks1();
+    let setup = platform(120.0, smooth());
+    let no_track = Friction {
+        mu_s: 0.0,
+        mu_k: 0.0,
+        c_f: 0.0,
+        ..smooth().unwrap()
+    };
+    let rail_only = platform(120.0, Some(no_track));
+    let load = ModelOptions {
+        contact_load: true,
+        ..ModelOptions::default()
+    };
+    let rail = ModelOptions {
+        rail_friction: 0.3,
+        ..ModelOptions::default()
+    };
+    let both = ModelOptions {
+        contact_load: true,
+        rail_friction: 0.3,
+        ..ModelOptions::default()
+    };
+    let mut travel = Vec::new();
+    for (setup, options) in [
+        (&setup, load),
+        (&setup, both),
+        (&setup, rail),
+        (&rail_only, rail),
+    ] {
+        let r = run::<f64>(
+            ModelKind::Exact,
+            &shape,
+            setup,
+            options,
+            6.1,
+            0.0,
+            &settings(0.6, DOPRI),
+        );
+        let (drift, scale) = energy_drift(ModelKind::Exact, &shape, setup, options, &r);
+        assert!(
+            drift < 1e-7 * scale,
+            "{options:?}: drift {drift:e} of {scale} J"
+        );
+        let end = r.samples.last().unwrap();
+        assert!(end.y[4] < 0.0, "{options:?}: friction did no work");
+        travel.push(end.y[2].abs());
+    }
+    assert!(travel[1] < travel[0], "{travel:?}");
+}
+
+#[test]
+fn contact_load_on_a_circle_is_the_static_weight() {
+    // A centred circle keeps its axle at one height: ÿ_O = 0, so the
+    // contact carries Fv and the plate's weight, and the track that plus the
+    // platform's, at any speed; the load does not depend on q̈.
+    let a = 0.1;
+    let shape = formula(&format!("{a}"), 0.0, std::f64::consts::TAU);
+    let setup = platform(120.0, smooth());
+    let plate = uniform_properties::<f64>(&shape, 633.0, 0.0159, &PlateQuadrature::default());
+    let m = model::build(
+        ModelKind::Exact,
+        ModelParts {
+            shape: &shape,
+            plate,
+            setup: &setup,
+            options: ModelOptions {
+                contact_load: true,
+                ..ModelOptions::default()
+            },
+        },
+    );
+    for (theta, rate) in [(0.3, 0.0), (2.0, 3.0), (5.0, -7.0)] {
+        let f = m.forces(0.0, theta, rate);
+        let l = f.load.expect("a dynamic load");
+        let weight = 120.0 + plate.mass * 9.81;
+        assert!(rel(l.contact, weight) < 1e-12, "{} vs {weight}", l.contact);
+        assert!(l.contact_accel.abs() < 1e-12 && l.normal_accel.abs() < 1e-12);
+        assert!(rel(f.normal, weight + 2.5 * 9.81) < 1e-12);
+        assert_eq!(l.rail_arm, 0.0);
+    }
+    // Off by default: no dynamic load at all, N = Fv.
+    let off = model::build(
+        ModelKind::Exact,
+        ModelParts {
+            shape: &shape,
+            plate,
+            setup: &setup,
+            options: ModelOptions::default(),
+        },
+    );
+    let f = off.forces(0.0, 1.0, 2.0);
+    assert!(f.load.is_none() && f.normal == 120.0);
+}

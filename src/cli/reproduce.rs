@@ -8,7 +8,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 use crate::error::Result;
 use crate::output::Output;
 use crate::reproduce::report::write_reproduction;
-use crate::reproduce::{cross, cross_cases, run_all, variants};
+use crate::reproduce::rig_report::rig_study;
+use crate::reproduce::{cross, cross_cases, run_all, variants, Curves};
 
 const AFTER: &str =
     "Runs problems/paper_ks1.json, paper_ks2.json, board_back.json and board_front.json under
@@ -24,6 +25,13 @@ Stribeck with its own viscous coefficient, eq 20 with a rolling-resistance torqu
 with the release angle unknown; the paper's coefficients are the baseline. Each fit comes with
 standard errors, singular values and correlations (DIR/cross_validation.json), and the
 section says which parameters the data identify and what limits the prediction.
+
+The rig as built: no-slip travel to KS1's corner against release and scale, KS2's
+equilibrium against its measured swing, the resistance each measured curve implies (inverse
+dynamics through the exact model, plotted against speed and |q/p|), and one declared model
+(exact, track friction with the dynamic contact load, rail friction, each shape's scale,
+release and measurement offsets unknown) calibrated on each shape and predicting the other
+(DIR/rig_cross_validation.json).
 
 Example:
   kinshape reproduce -o results/reproduction --force";
@@ -66,9 +74,21 @@ pub(crate) fn run(args: ReproduceArgs) -> Result<()> {
     bar.set_message("cross-validation: 16 calibrations");
     let (ks1, ks2) = cross_cases(&args.problems, &args.data)?;
     let cv = cross::cross_validate(&ks1, &ks2)?;
+    bar.set_message("the rig as built: geometry, inverse dynamics, the declared model");
+    let figures = [
+        Curves::read(&args.data.join("fig8_ks1.csv"))?,
+        Curves::read(&args.data.join("fig8_ks2.csv"))?,
+    ];
+    let rig = rig_study(&ks1, &ks2, [&figures[0], &figures[1]])?;
     bar.inc(1);
     bar.finish_and_clear();
-    write_reproduction(&mut output, &args.data, &outcomes, (&cv, [&ks1, &ks2]))?;
+    write_reproduction(
+        &mut output,
+        &args.data,
+        &outcomes,
+        (&cv, [&ks1, &ks2]),
+        &rig,
+    )?;
     output.publish()?;
     for o in &outcomes {
         let s = &o.output.summary;

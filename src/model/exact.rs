@@ -12,7 +12,9 @@
 //! The plate's centroid adds ẑ × c (c rotated with the body).
 
 use super::contact::{contact, rotated, Contact};
-use super::{Energies, Forces, Model, ModelKind, ModelParts, Moves, PlateMass, Rig, GRAVITY};
+use super::{
+    DynamicLoad, Energies, Forces, Model, ModelKind, ModelParts, Moves, PlateMass, Rig, GRAVITY,
+};
 use crate::scalar::Scalar;
 
 /// The exact model.
@@ -156,6 +158,43 @@ impl<'a, D: Scalar> ExactModel<'a, D> {
         };
         force[0] * m.axle[0] + force[1] * m.axle[1]
     }
+
+    /// The contact load N_c = Fv + W g + Σ m ÿ (vertical momentum of the
+    /// carrier, carried masses and plate; the rail's own vertical reaction
+    /// left out), as N_c at q̈ = 0 and ∂N_c/∂q̈, with the rail friction's
+    /// arm; None when neither `contact_load` nor `rail_friction` is on. With
+    /// a height's rate a per unit φ̇, ÿ = a q̈ + (da/dθ)/(dφ/dθ) q̇².
+    fn dynamic_load(&self, fv: D, m: &Motion<D>, rate: D) -> Option<DynamicLoad<D>> {
+        let options = self.parts.options;
+        if !options.contact_load && options.rail_friction == 0.0 {
+            return None;
+        }
+        let to_phi = -m.c.kappa;
+        let vertical = self.vertical + self.both;
+        let weight = fv + (self.weighed_mass + self.carried_weight) * GRAVITY;
+        let curvature =
+            (m.axle_rate[1] * vertical + m.centroid_rate[1] * self.moving_mass) / to_phi;
+        let contact_accel = m.axle[1] * vertical + m.centroid[1] * self.moving_mass;
+        Some(DynamicLoad {
+            normal_accel: if options.contact_load {
+                contact_accel
+            } else {
+                D::zero()
+            },
+            contact: weight + curvature * rate * rate,
+            contact_accel,
+            // |dy_O/dφ| = |R cos ψ| on either rig.
+            rail_arm: m.axle[1].abs() * options.rail_friction,
+        })
+    }
+
+    /// The platform's weight on the track, N (0 on the ground).
+    fn platform_weight(&self) -> D {
+        match self.parts.setup.rig {
+            Rig::Platform { platform_mass, .. } => D::from(platform_mass * GRAVITY),
+            Rig::Ground => D::zero(),
+        }
+    }
 }
 
 impl<D: Scalar> Model<D> for ExactModel<'_, D> {
@@ -166,9 +205,12 @@ impl<D: Scalar> Model<D> for ExactModel<'_, D> {
         let to_phi = -m.c.kappa;
         let applied = self.applied_force(t, theta, &m);
         let drive = applied - potential_theta / to_phi - mass_theta / to_phi * rate * rate * 0.5;
-        let normal = match self.parts.setup.friction.and_then(|f| f.normal_force) {
-            Some(n) => D::from(n),
-            None => self.parts.setup.fv.eval(theta, t),
+        let fv = self.parts.setup.fv.eval(theta, t);
+        let load = self.dynamic_load(fv, &m, rate);
+        let normal = match (load, self.parts.setup.friction.and_then(|f| f.normal_force)) {
+            (Some(l), _) if self.parts.options.contact_load => l.contact + self.platform_weight(),
+            (_, Some(n)) => D::from(n),
+            _ => fv,
         };
         Forces {
             theta_rate: rate / to_phi,
@@ -178,6 +220,7 @@ impl<D: Scalar> Model<D> for ExactModel<'_, D> {
             mass,
             normal,
             applied_power: applied * rate,
+            load,
         }
     }
 

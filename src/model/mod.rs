@@ -59,6 +59,41 @@ pub struct ModelOptions {
     /// Where the plate mass goes; default: centroid (exact), axle on ground / none on the rig (paper).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub plate_mass: Option<PlateMass>,
+    /// Exact model: the track's friction acts with the dynamic load
+    /// N_c + m_plat g, N_c = Σ m (g + ÿ) of everything the contact carries,
+    /// solved with q̈ each step; off, N = Fv (or the friction's
+    /// `normal_force`), as the paper.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub contact_load: bool,
+    /// Exact model: μ_r of a friction F_rail = μ_r N_c against the axle's
+    /// vertical motion (the rig's carrier on its rails), generalised force
+    /// −F_rail sign(ẏ_O) dy_O/dq; 0: none, as the paper. It takes sign(v)
+    /// from the friction's treatment, so it needs a `friction` block.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub rail_friction: f64,
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+
+/// The load friction acts with when it depends on the acceleration (the
+/// dynamic contact load, docs/physics.md §5): each part is linear in q̈.
+#[derive(Debug, Clone, Copy)]
+pub struct DynamicLoad<D> {
+    /// ∂N/∂q̈ of the track's normal load N (its value at q̈ = 0 is `normal`).
+    pub normal_accel: D,
+    /// The contact load N_c at q̈ = 0, N.
+    pub contact: D,
+    /// ∂N_c/∂q̈.
+    pub contact_accel: D,
+    /// The rail friction's arm μ_r |dy_O/dq|, m: its generalised force is
+    /// −sign(v)·N_c·arm.
+    pub rail_arm: D,
 }
 
 /// Kinetic and potential energy, J.
@@ -87,6 +122,8 @@ pub struct Forces<D> {
     pub normal: D,
     /// Physical power of the applied loads (exact kinematics), W.
     pub applied_power: D,
+    /// The parts of the loads that depend on q̈; None: `normal` is the load.
+    pub load: Option<DynamicLoad<D>>,
 }
 
 /// The terms of [`Forces`] that the motion alone needs: what every step of
@@ -103,6 +140,8 @@ pub struct MotionTerms<D> {
     pub mass: D,
     /// Normal force friction acts with, N.
     pub normal: D,
+    /// The parts of the loads that depend on q̈.
+    pub load: Option<DynamicLoad<D>>,
 }
 
 impl<D> From<Forces<D>> for MotionTerms<D> {
@@ -113,6 +152,7 @@ impl<D> From<Forces<D>> for MotionTerms<D> {
             drive: f.drive,
             mass: f.mass,
             normal: f.normal,
+            load: f.load,
         }
     }
 }

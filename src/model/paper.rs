@@ -91,6 +91,7 @@ impl<D: Scalar> Model<D> for PaperModel<'_, D> {
                 .and_then(|f| f.normal_force)
                 .map_or(fv, D::from),
             applied_power,
+            load: None,
         }
     }
 
@@ -118,6 +119,7 @@ impl<D: Scalar> Model<D> for PaperModel<'_, D> {
                 .friction
                 .and_then(|f| f.normal_force)
                 .map_or(fv, D::from),
+            load: None,
         }
     }
 

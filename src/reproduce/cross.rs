@@ -342,3 +342,140 @@ pub fn points(rows: &[Row], channel: Channel) -> Vec<(f64, f64)> {
         .filter_map(|r| Some((r.t, r.channel(channel)?)))
         .collect()
 }
+
+/// The rig's parameters of the declared model (issue: the rig as built):
+/// track friction eq 20 with the dynamic contact load, and the rail friction.
+pub const RIG_PARAMS: [Parameter; 4] = [
+    Parameter::MuS,
+    Parameter::MuK,
+    Parameter::CF,
+    Parameter::RailFriction,
+];
+
+/// Each shape's own unknowns in the declared model: the scale on R, the
+/// release angle, and the measurement's time and x offsets.
+pub const SHAPE_PARAMS: [Parameter; 4] = [
+    Parameter::Scale,
+    Parameter::ReleaseAngle,
+    Parameter::TimeOffset,
+    Parameter::XOffset,
+];
+
+/// `problem` under the declared model: the exact Lagrangian model, smooth
+/// friction, the track's friction with the dynamic contact load
+/// N_c + m_plat g and a rail friction μ_r N_c (its start 0).
+pub fn declared(problem: &Problem) -> Problem {
+    let mut p = Reading::Exact.apply(problem);
+    p.options.contact_load = true;
+    p
+}
+
+/// RMS of a run against a measured curve with the measurement offsets
+/// (τ, δ): the model at t + τ, plus δ; past the run's end the last state.
+pub fn rms_shifted(rows: &[Row], measured: &Measured, (tau, delta): (f64, f64)) -> f64 {
+    let last = rows
+        .last()
+        .and_then(|r| r.channel(measured.channel))
+        .unwrap_or(f64::NAN);
+    let sum: f64 = measured
+        .t
+        .iter()
+        .zip(&measured.value)
+        .map(|(t, v)| {
+            let d = sample(rows, *t + tau, measured.channel).unwrap_or(last) + delta - v;
+            d * d
+        })
+        .sum();
+    (sum / measured.t.len().max(1) as f64).sqrt()
+}
+
+/// One fit of the declared model to a case, and its run.
+#[derive(Debug, Clone)]
+pub struct DeclaredFit {
+    /// The fit, with standard errors, correlations and identified flags.
+    pub fit: FitReport,
+    /// The fitted problem.
+    pub problem: Problem,
+    /// The run at the fitted parameters.
+    pub rows: Vec<Row>,
+    /// Measurement offsets (τ s, δ m) fitted.
+    pub offsets: (f64, f64),
+    /// RMS x, m, against the measured curve (with the offsets).
+    pub rms_x: f64,
+    /// RMS v, m/s, against the measured curve (with τ).
+    pub rms_v: f64,
+    /// Why the run ended, and the travel then (m).
+    pub stop: (&'static str, f64),
+}
+
+fn declared_fit(start: Problem, params: &[Parameter], case: &Case) -> Result<DeclaredFit> {
+    let fp = FitProblem::new(start, params, case.x.clone())?;
+    let report = fit(&fp, MAX_ITERATIONS)?;
+    let values: Vec<f64> = params
+        .iter()
+        .map(|p| report.params[p.name()].value)
+        .collect();
+    let offsets = (
+        fp.offset(&values, Parameter::TimeOffset),
+        fp.offset(&values, Parameter::XOffset),
+    );
+    let problem = fp.apply(&values);
+    let out = run_problem(&problem, None)?;
+    Ok(DeclaredFit {
+        rms_x: rms_shifted(&out.rows, &case.x, offsets),
+        rms_v: rms_shifted(&out.rows, &case.v, (offsets.0, 0.0)),
+        stop: (out.summary.stop_reason, out.summary.x_end),
+        rows: out.rows,
+        offsets,
+        fit: report,
+        problem,
+    })
+}
+
+/// The declared model calibrated on one shape and predicting the other.
+#[derive(Debug, Clone)]
+pub struct DeclaredRow {
+    /// Calibrated on.
+    pub from: &'static str,
+    /// Predicted.
+    pub to: &'static str,
+    /// Rig and shape unknowns fitted on `from`.
+    pub calibration: DeclaredFit,
+    /// `to` as its file has it (s = 1, its θ₀, no offsets), with the rig's
+    /// fitted parameters: a prediction with no fitting at all.
+    pub as_printed: Prediction,
+    /// `to`'s own unknowns (s, θ₀, τ, δ) fitted with the rig's parameters
+    /// held at `from`'s: what the transferred resistance predicts once the
+    /// other shape's geometry and release are read from its own curve.
+    pub refit: DeclaredFit,
+}
+
+/// Calibrate the declared model on `from` (rig and shape unknowns), then
+/// predict `to` with the rig's parameters: as printed, and with `to`'s own
+/// geometry, release and offsets fitted while the rig's stay fixed.
+pub fn declared_cross(from: &Case, to: &Case) -> Result<DeclaredRow> {
+    let all: Vec<Parameter> = RIG_PARAMS.iter().chain(&SHAPE_PARAMS).copied().collect();
+    let calibration = declared_fit(declared(&from.problem), &all, from)?;
+    let rig: Vec<(Parameter, f64)> = RIG_PARAMS
+        .iter()
+        .map(|p| (*p, calibration.fit.params[p.name()].value))
+        .collect();
+    let target = with_parameters(&declared(&to.problem), &rig)?;
+    let as_printed = predict(&target, to)?;
+    let refit = declared_fit(target, &SHAPE_PARAMS, to)?;
+    Ok(DeclaredRow {
+        from: from.name,
+        to: to.name,
+        calibration,
+        as_printed,
+        refit,
+    })
+}
+
+/// Both directions of the declared model, in parallel.
+pub fn declared_both(ks1: &Case, ks2: &Case) -> Result<Vec<DeclaredRow>> {
+    [(ks1, ks2), (ks2, ks1)]
+        .par_iter()
+        .map(|(from, to)| declared_cross(from, to))
+        .collect()
+}

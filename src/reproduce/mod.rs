@@ -4,7 +4,10 @@
 
 pub mod cross;
 pub mod cross_report;
+pub mod inverse;
 pub mod report;
+pub mod rig;
+pub mod rig_report;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

@@ -265,6 +265,7 @@ pub fn write_reproduction(
     data: &Path,
     outcomes: &[Outcome],
     cross: (&CrossValidation, [&Case; 2]),
+    rig: &super::rig_report::RigStudy,
 ) -> Result<()> {
     for o in outcomes {
         let dir = variant_dir(Path::new(""), &o.variant);
@@ -303,6 +304,7 @@ pub fn write_reproduction(
         overlay(output, case, &fig, &list)?;
     }
     write_cross_validation(output, &mut md, cross.0, cross.1)?;
+    super::rig_report::write_rig(output, &mut md, rig, cross.1)?;
     let board: Vec<&Outcome> = outcomes
         .iter()
         .filter(|o| o.variant.case.starts_with("board"))
