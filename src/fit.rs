@@ -257,6 +257,18 @@ impl FitProblem {
         })
     }
 
+    /// Start a parameter the problem does not store — the scale (the file's
+    /// shape is scale 1) or a measurement offset (0) — at `value` instead (a
+    /// fit continued from an earlier one); others start from the problem.
+    pub fn start_at(mut self, which: Parameter, value: f64) -> Self {
+        if which.is_measurement() || which == Parameter::Scale {
+            if let Some(j) = self.params.iter().position(|p| *p == which) {
+                self.start[j] = value;
+            }
+        }
+        self
+    }
+
     /// The problem with parameters p (in physical units); with a time
     /// offset τ > 0 it runs τ longer, so the last measured time is covered.
     pub fn apply(&self, p: &[f64]) -> Problem {
@@ -280,15 +292,15 @@ impl FitProblem {
     }
 
     /// Physical values from the solver's q (1 at the start): each parameter
-    /// scaled by its start value, a measurement offset (start 0) as q − 1 in
-    /// its unit.
+    /// scaled by its start value, a measurement offset as its start plus
+    /// q − 1 in its unit (an offset's start is often 0).
     fn physical(&self, q: &[f64]) -> Vec<f64> {
         q.iter()
             .zip(&self.start)
             .zip(&self.params)
             .map(|((q, s), p)| {
                 if p.is_measurement() {
-                    q - 1.0
+                    s + (q - 1.0)
                 } else {
                     q * scale(*s)
                 }
@@ -499,7 +511,7 @@ impl LeastSquares for FitProblem {
     }
 
     /// Friction coefficients and masses stay physical: p ≥ 0 (masses > 0),
-    /// μ_s ≥ μ_k, a scale ≥ 0.1, and a release angle on an open shape's
+    /// μ_s ≥ μ_k, a scale within [`SCALE_BOUNDS`], and a release angle on an open shape's
     /// range; the measurement offsets are free.
     fn constraints(&self, q: &[f64]) -> Constraints {
         let n = q.len();
@@ -519,8 +531,10 @@ impl LeastSquares for FitProblem {
                     rows.push((d.to - q[j] * k, down));
                 }
             } else if *param == Parameter::Scale {
-                // A shape at least a tenth of the one in the file.
-                rows.push((q[j] * k - 0.1, up));
+                let mut down = vec![0.0; n];
+                down[j] = -k;
+                rows.push((q[j] * k - SCALE_BOUNDS.0, up));
+                rows.push((SCALE_BOUNDS.1 - q[j] * k, down));
             } else if *param != Parameter::FvOffset && !param.is_measurement() {
                 let floor = if param.is_mass() { 1e-3 } else { 0.0 };
                 rows.push((q[j] * k - floor, up));
@@ -545,6 +559,11 @@ impl LeastSquares for FitProblem {
         c
     }
 }
+
+/// The scale on R a fit may reach: a cut shape within 25 % of the file's
+/// size (a larger error is not a scale but another shape, and its mass and
+/// inertia would be another rig's).
+pub const SCALE_BOUNDS: (f64, f64) = (0.8, 1.25);
 
 /// A fitted parameter.
 #[derive(Debug, Clone, Serialize)]

@@ -371,18 +371,23 @@ pub fn declared(problem: &Problem) -> Problem {
 }
 
 /// RMS of a run against a measured curve with the measurement offsets
-/// (τ, δ): the model at t + τ, plus δ; past the run's end the last state.
+/// (τ, δ): the model at t + τ, plus δ; before the release the first state,
+/// past the run's end the last (as `fit` compares them).
 pub fn rms_shifted(rows: &[Row], measured: &Measured, (tau, delta): (f64, f64)) -> f64 {
-    let last = rows
-        .last()
-        .and_then(|r| r.channel(measured.channel))
-        .unwrap_or(f64::NAN);
+    let value = |r: Option<&Row>| {
+        r.and_then(|r| r.channel(measured.channel))
+            .unwrap_or(f64::NAN)
+    };
+    let (first, last) = (value(rows.first()), value(rows.last()));
+    let start = rows.first().map_or(0.0, |r| r.t);
     let sum: f64 = measured
         .t
         .iter()
         .zip(&measured.value)
         .map(|(t, v)| {
-            let d = sample(rows, *t + tau, measured.channel).unwrap_or(last) + delta - v;
+            let at = *t + tau;
+            let held = if at < start { first } else { last };
+            let d = sample(rows, at, measured.channel).unwrap_or(held) + delta - v;
             d * d
         })
         .sum();
@@ -408,9 +413,26 @@ pub struct DeclaredFit {
     pub stop: (&'static str, f64),
 }
 
-fn declared_fit(start: Problem, params: &[Parameter], case: &Case) -> Result<DeclaredFit> {
-    let fp = FitProblem::new(start, params, case.x.clone())?;
-    let report = fit(&fp, MAX_ITERATIONS)?;
+/// Most iterations of a declared-model fit (eight unknowns).
+const DECLARED_ITERATIONS: usize = 100;
+
+/// Where a calibration of the rig's rail friction starts: the order of the
+/// slope of the implied resistance against |q/p| (inverse dynamics).
+pub const RAIL_START: f64 = 0.1;
+
+/// Fit `params` of the declared model to `case`'s x from `start`, with the
+/// scale and offsets starting at `from` (the values of an earlier stage).
+fn declared_fit(
+    start: Problem,
+    params: &[Parameter],
+    case: &Case,
+    from: &[(Parameter, f64)],
+) -> Result<DeclaredFit> {
+    let fp = from.iter().try_fold(
+        FitProblem::new(start, params, case.x.clone())?,
+        |fp, (p, v)| Ok::<_, crate::error::Error>(fp.start_at(*p, *v)),
+    )?;
+    let report = fit(&fp, DECLARED_ITERATIONS)?;
     let values: Vec<f64> = params
         .iter()
         .map(|p| report.params[p.name()].value)
@@ -450,19 +472,34 @@ pub struct DeclaredRow {
     pub refit: DeclaredFit,
 }
 
-/// Calibrate the declared model on `from` (rig and shape unknowns), then
+/// Calibrate the declared model on `from` (rig and shape unknowns, in two
+/// stages: its own unknowns first, under the paper's friction), then
 /// predict `to` with the rig's parameters: as printed, and with `to`'s own
 /// geometry, release and offsets fitted while the rig's stay fixed.
 pub fn declared_cross(from: &Case, to: &Case) -> Result<DeclaredRow> {
+    // In two stages: the shape's own unknowns under the paper's friction
+    // (and μ_rail = RAIL_START), then everything from there.
+    let start = with_parameters(
+        &declared(&from.problem),
+        &[(Parameter::RailFriction, RAIL_START)],
+    )?;
+    let own = declared_fit(start.clone(), &SHAPE_PARAMS, from, &[])?;
+    let value = |p: Parameter| own.fit.params[p.name()].value;
+    let stage = with_parameters(
+        &start,
+        &[(Parameter::ReleaseAngle, value(Parameter::ReleaseAngle))],
+    )?;
+    let carried =
+        [Parameter::Scale, Parameter::TimeOffset, Parameter::XOffset].map(|p| (p, value(p)));
     let all: Vec<Parameter> = RIG_PARAMS.iter().chain(&SHAPE_PARAMS).copied().collect();
-    let calibration = declared_fit(declared(&from.problem), &all, from)?;
+    let calibration = declared_fit(stage, &all, from, &carried)?;
     let rig: Vec<(Parameter, f64)> = RIG_PARAMS
         .iter()
         .map(|p| (*p, calibration.fit.params[p.name()].value))
         .collect();
     let target = with_parameters(&declared(&to.problem), &rig)?;
     let as_printed = predict(&target, to)?;
-    let refit = declared_fit(target, &SHAPE_PARAMS, to)?;
+    let refit = refit_own(&target, to)?;
     Ok(DeclaredRow {
         from: from.name,
         to: to.name,
@@ -470,6 +507,34 @@ pub fn declared_cross(from: &Case, to: &Case) -> Result<DeclaredRow> {
         as_printed,
         refit,
     })
+}
+
+/// Release angles a refit starts from, about the file's (rad): the fit of
+/// θ₀ has local minima a rad or so apart (KS2 released near its balance).
+const REFIT_RELEASES: [f64; 3] = [0.0, -0.3, 0.3];
+
+/// `case`'s own unknowns fitted with the rig's parameters held, from each
+/// release in [`REFIT_RELEASES`] (kept on an open shape's range); the best.
+fn refit_own(target: &Problem, case: &Case) -> Result<DeclaredFit> {
+    let d = crate::shape::Shape::<f64>::domain(&target.shape);
+    let mut best: Option<DeclaredFit> = None;
+    for shift in REFIT_RELEASES {
+        let mut theta0 = target.theta0 + shift;
+        if !d.closed {
+            theta0 = theta0.clamp(d.from, d.to);
+        }
+        let start = with_parameters(target, &[(Parameter::ReleaseAngle, theta0)])?;
+        let Ok(f) = declared_fit(start, &SHAPE_PARAMS, case, &[]) else {
+            continue;
+        };
+        if best
+            .as_ref()
+            .is_none_or(|b| f.fit.rms_residual < b.fit.rms_residual)
+        {
+            best = Some(f);
+        }
+    }
+    best.ok_or_else(|| crate::error::Error::Numerical(format!("no refit of {} ran", case.name)))
 }
 
 /// Both directions of the declared model, in parallel.

@@ -21,7 +21,7 @@ const SCAN_STEP: f64 = 1e-3;
 const BISECTIONS: usize = 60;
 
 /// No-slip platform travel between contact angles `from` and `to`, m:
-/// |∫ p κ dθ| (Simpson, [`PANELS`] panels).
+/// |∫ p κ dθ| (Simpson's rule, 4000 panels).
 pub fn no_slip_travel(shape: &dyn Shape<f64>, from: f64, to: f64) -> f64 {
     let f = |theta: f64| {
         let c = contact(shape, theta);

@@ -127,6 +127,32 @@ fn geometry(md: &mut String, s: &RigStudy) {
     let _ = writeln!(md);
 }
 
+/// The range over the hypotheses of one shape of a statistic of its points.
+fn range(s: &RigStudy, case: &str, f: &dyn Fn(&Implied) -> f64) -> (f64, f64) {
+    s.implied
+        .iter()
+        .filter(|h| h.case == case)
+        .map(f)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        })
+}
+
+/// What the inverse dynamics say, in two lines.
+fn summary(md: &mut String, s: &RigStudy, until: f64) {
+    let all = f64::INFINITY;
+    let (k1, k2) = (
+        range(s, "KS1", &|h| h.mean_mu(all)),
+        range(s, "KS2", &|h| h.mean_mu(until)),
+    );
+    let (b1, b2) = (
+        range(s, "KS1", &|h| h.slope_fit(all).1),
+        range(s, "KS2", &|h| h.slope_fit(until).1),
+    );
+    let _ = writeln!(md, "\n- Mean implied μ_eff (N = Fv): KS1 {:.3}–{:.3}, KS2 {:.3}–{:.3} over the hypotheses above: the two shapes need different resistance at the same speeds under every geometry tried here.", k1.0, k1.1, k2.0, k2.1);
+    let _ = writeln!(md, "- Slope of μ_eff against |q/p|: KS1 {:.3}–{:.3}, KS2 {:.3}–{:.3}. A rail friction μ_rail N_c|q| adds about μ_rail·|q/p| to μ_eff, so a common positive slope would point to it; the slope depends on the geometry hypothesis as much as on the shape.", b1.0, b1.1, b2.0, b2.1);
+}
+
 fn inverse(output: &mut Output, md: &mut String, s: &RigStudy) -> Result<()> {
     let until = speeding_up(s);
     let _ = writeln!(
@@ -163,6 +189,7 @@ fn inverse(output: &mut Output, md: &mut String, s: &RigStudy) -> Result<()> {
             b
         );
     }
+    summary(md, s, until);
     let _ = writeln!(
         md,
         "\n![μ against speed](inverse_mu_speed.svg) ![μ against |q/p|](inverse_mu_slope.svg)\n"
@@ -237,6 +264,20 @@ fn strongest(fit: &FitReport) -> String {
     format!("{}–{} {:.2}", fit.order[best.1], fit.order[best.2], best.0)
 }
 
+/// "a–b 0.98, …": the pairs of estimates with |correlation| ≥ 0.9.
+fn tied(fit: &FitReport) -> Option<String> {
+    let mut out = Vec::new();
+    for i in 0..fit.order.len() {
+        for j in 0..i {
+            let c = fit.correlation[i][j];
+            if c.abs() >= 0.9 {
+                out.push(format!("{}–{} {c:.2}", fit.order[i], fit.order[j]));
+            }
+        }
+    }
+    (!out.is_empty()).then(|| out.join(", "))
+}
+
 fn fit_row(md: &mut String, what: &str, r: &DeclaredRow, f: &DeclaredFit) {
     let _ = writeln!(
         md,
@@ -275,9 +316,37 @@ fn declared(output: &mut Output, md: &mut String, s: &RigStudy, cases: [&Case; 2
     }
     let _ = writeln!(md);
     for r in &s.declared {
+        let f = &r.calibration.fit;
+        let loose: Vec<&str> = f
+            .order
+            .iter()
+            .filter(|n| !f.params[*n].identified)
+            .map(String::as_str)
+            .collect();
+        let _ = writeln!(md, "- Calibration on {}: {}; pairs the data trade against each other (|correlation| ≥ 0.9): {}.", r.from,
+            if loose.is_empty() { "every estimate identified".to_string() } else { format!("not identified: {}", loose.join(", ")) },
+            tied(f).unwrap_or_else(|| "none".into()));
+    }
+    for r in &s.declared {
         let ok = r.refit.rms_x <= TARGET_RMS_X;
         let _ = writeln!(md, "- {} → {}: as printed {:.3} m RMS x; with {}'s own geometry, release and offsets fitted and the rig held, {:.3} m ({} the {:.2} m target).", r.from, r.to, r.as_printed.rms_x, r.to, r.refit.rms_x, if ok { "within" } else { "outside" }, TARGET_RMS_X);
     }
+    let both = s.declared.iter().all(|r| r.refit.rms_x <= TARGET_RMS_X);
+    let printed = s
+        .declared
+        .iter()
+        .all(|r| r.as_printed.rms_x <= TARGET_RMS_X);
+    let _ = writeln!(
+        md,
+        "- {}",
+        if printed {
+            "The declared model predicts each shape from the other within the target with the shapes as printed.".to_string()
+        } else if both {
+            format!("As printed, the declared model does not predict the other shape within {TARGET_RMS_X:.2} m; it does once that shape's own scale, release and offsets are read from its curve. The resistance then transfers, but the geometry and release of each run are not known from the paper: they have to be measured (the cut profile's radii, the contact angle and the instant of release on the recording) before the prediction can be made without looking at the curve it predicts.")
+        } else {
+            format!("The data cannot decide: no declared model here predicts both directions within {TARGET_RMS_X:.2} m. The rig's friction trades against each shape's scale, release and time offset (the correlations above), so one measured x(t) per shape cannot separate a resistance law from the geometry. Needed: the cut profiles' radii (s), the contact angle at release and the instant of release on each recording (θ₀, τ), and the carrier's vertical position or the contact load against time (N_c, which separates the track's friction from the rails').")
+        }
+    );
     for case in cases {
         let slug = case.name.to_lowercase();
         let mut series = vec![Series {
