@@ -18,9 +18,12 @@ Parameters: mu_s, mu_k, c_f (s/m), platform_mass (kg), applied_mass (kg), axle_m
 fv_offset (N, added to a constant or measured Fv), and three the problem schema does not offer
 (kept for calibration studies): mu_v (a viscous coefficient apart from mu_k, 1/(m/s)),
 rolling_arm (a rolling-resistance torque e·N at the contact, m), theta0 (the release angle,
-rad, kept on an open shape's range). Each estimate says whether the data identify it
-(standard error below half its value); --json adds the Jacobian's singular values and the
-correlation matrix.
+rad, kept on an open shape's range), scale (a factor on a formula shape's R, 0.8–1.25),
+mu_rail (the exact model's rail friction on the axle's vertical motion); and two of the
+measurement, not the rig: t_offset (s from the release to the measured t = 0) and x_offset
+(m added to the model's x). Each estimate says whether the data identify it (standard error
+below half its value; for an offset below 0.01 s or m); --json adds the Jacobian's singular
+values and the correlation matrix.
 
 The measured CSV has a header with a time column (s) and the fitted column: x (m, the
 default), v (m/s), a (m/s²) or theta (rad), with x positive in the direction of travel as
