@@ -765,3 +765,66 @@ fn contact_load_on_a_circle_is_the_static_weight() {
     let f = off.forces(0.0, 1.0, 2.0);
     assert!(f.load.is_none() && f.normal == 120.0);
 }
+
+#[test]
+fn dynamic_contact_load_is_the_vertical_momentum_balance() {
+    // With the plate's mass at the axle, everything the contact carries
+    // moves with the axle's height y_O = p(θ): N_c = Fv + m g + (m_app + m) ÿ_O.
+    // ÿ_O by central differences of p along the run against the model's
+    // N₀ + N₁ q̈ with q̈ solved: an independent route to the same load.
+    let shape = ks1();
+    let setup = platform(120.0, smooth());
+    let options = ModelOptions {
+        contact_load: true,
+        plate_mass: Some(PlateMass::Axle),
+        ..ModelOptions::default()
+    };
+    let plate = uniform_properties::<f64>(&shape, 633.0, 0.0159, &PlateQuadrature::default());
+    let m = model::build(
+        ModelKind::Exact,
+        ModelParts {
+            shape: &shape,
+            plate,
+            setup: &setup,
+            options,
+        },
+    );
+    let r = run::<f64>(
+        ModelKind::Exact,
+        &shape,
+        &setup,
+        options,
+        6.1,
+        0.0,
+        &settings(0.6, DOPRI),
+    );
+    let dynamics = kinshape::simulate::Dynamics {
+        model: m.as_ref(),
+        friction: setup.friction,
+        direction: None,
+        energy: false,
+    };
+    let height = |k: usize| kinshape::model::contact::contact(&shape, r.samples[k].y[0]).support;
+    let dt = r.samples[1].t - r.samples[0].t;
+    let carried = 120.0 / 9.81 + plate.mass;
+    let mut largest: f64 = 0.0;
+    for k in 1..r.samples.len() - 1 {
+        let y = &r.samples[k].y;
+        let (accel, _) = dynamics.acceleration(r.samples[k].t, y[0], y[1]);
+        let l = m.forces(r.samples[k].t, y[0], y[1]).load.unwrap();
+        let model_load = l.contact + l.contact_accel * accel;
+        let y_dd = (height(k + 1) - 2.0 * height(k) + height(k - 1)) / (dt * dt);
+        let balance = 120.0 + plate.mass * 9.81 + carried * y_dd;
+        largest = largest.max((carried * y_dd).abs());
+        // Not in the first 50 ms: smooth friction's tanh(v/ε) switches on
+        // within a few ms of release, faster than differences at 5 ms follow.
+        assert!(
+            r.samples[k].t < 0.05 || (model_load - balance).abs() < 3e-4 * balance,
+            "t {}: {model_load} vs {balance}",
+            r.samples[k].t
+        );
+    }
+    // The check has teeth: the axle's acceleration moves the load by more
+    // than the tolerance.
+    assert!(largest > 1.0, "{largest}");
+}
