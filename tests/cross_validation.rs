@@ -126,3 +126,67 @@ fn noisy_calibration_on_ks2_predicts_ks1_within_its_noise() {
         .rows;
     assert!(rms_against(&paper, &ks1.x) > 5.0 * NOISE_M);
 }
+
+/// A shape's measured x and v from the declared model itself (as printed,
+/// no offsets) with the given rig: μ_s, μ_k, C_f, μ_rail.
+fn declared_synthetic(file: &str, name: &'static str, rig: [f64; 4]) -> Case {
+    use kinshape::fit::{with_parameters, Parameter};
+    use kinshape::reproduce::cross::{declared, RIG_PARAMS};
+    let problem = read_problem(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("problems")
+            .join(file),
+    )
+    .unwrap();
+    let values: Vec<(Parameter, f64)> = RIG_PARAMS.iter().copied().zip(rig).collect();
+    let real = with_parameters(&declared(&problem), &values).unwrap();
+    let rows = run_problem(&real, None).unwrap().rows;
+    let last = rows.last().unwrap().x;
+    let t: Vec<f64> = (1..)
+        .map(|k| k as f64 * 0.01)
+        .take_while(|t| *t <= problem.duration + 1e-9)
+        .collect();
+    let x: Vec<f64> = t
+        .iter()
+        .map(|t| sample(&rows, *t, Channel::X).unwrap_or(last))
+        .collect();
+    let v: Vec<f64> = t
+        .iter()
+        .map(|t| sample(&rows, *t, Channel::V).unwrap_or(0.0))
+        .collect();
+    Case {
+        name,
+        problem,
+        x: Measured::of_channel(t.clone(), x, "x").unwrap(),
+        v: Measured::of_channel(t, v, "v").unwrap(),
+    }
+}
+
+#[test]
+fn declared_model_on_its_own_rig_predicts_the_other_shape() {
+    // When the rig is the declared model (track friction with the dynamic
+    // load, rail friction, the shapes as printed), calibrating its eight
+    // unknowns on one shape and refitting the other's own four must follow
+    // both curves to well under the 8 cm the paper's data are judged by.
+    use kinshape::reproduce::cross::declared_cross;
+    let rig = [0.30, 0.10, 4.0, 0.15];
+    let ks1 = declared_synthetic("paper_ks1.json", "KS1", rig);
+    let ks2 = declared_synthetic("paper_ks2.json", "KS2", rig);
+    for (from, to) in [(&ks2, &ks1), (&ks1, &ks2)] {
+        let row = declared_cross(from, to).unwrap();
+        assert!(
+            row.calibration.rms_x < 2e-3,
+            "{} calibration {} m: {:?}",
+            from.name,
+            row.calibration.rms_x,
+            row.calibration.fit.params
+        );
+        assert!(
+            row.refit.rms_x < 1e-2,
+            "{} → {}: {} m",
+            from.name,
+            to.name,
+            row.refit.rms_x
+        );
+    }
+}
