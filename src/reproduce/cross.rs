@@ -342,3 +342,205 @@ pub fn points(rows: &[Row], channel: Channel) -> Vec<(f64, f64)> {
         .filter_map(|r| Some((r.t, r.channel(channel)?)))
         .collect()
 }
+
+/// The rig's parameters of the declared model (issue: the rig as built):
+/// track friction eq 20 with the dynamic contact load, and the rail friction.
+pub const RIG_PARAMS: [Parameter; 4] = [
+    Parameter::MuS,
+    Parameter::MuK,
+    Parameter::CF,
+    Parameter::RailFriction,
+];
+
+/// Each shape's own unknowns in the declared model: the scale on R, the
+/// release angle, and the measurement's time and x offsets.
+pub const SHAPE_PARAMS: [Parameter; 4] = [
+    Parameter::Scale,
+    Parameter::ReleaseAngle,
+    Parameter::TimeOffset,
+    Parameter::XOffset,
+];
+
+/// `problem` under the declared model: the exact Lagrangian model, smooth
+/// friction, the track's friction with the dynamic contact load
+/// N_c + m_plat g and a rail friction μ_r N_c (its start 0).
+pub fn declared(problem: &Problem) -> Problem {
+    let mut p = Reading::Exact.apply(problem);
+    p.options.contact_load = true;
+    p
+}
+
+/// RMS of a run against a measured curve with the measurement offsets
+/// (τ, δ): the model at t + τ, plus δ; before the release the first state,
+/// past the run's end the last (as `fit` compares them).
+pub fn rms_shifted(rows: &[Row], measured: &Measured, (tau, delta): (f64, f64)) -> f64 {
+    let value = |r: Option<&Row>| {
+        r.and_then(|r| r.channel(measured.channel))
+            .unwrap_or(f64::NAN)
+    };
+    let (first, last) = (value(rows.first()), value(rows.last()));
+    let start = rows.first().map_or(0.0, |r| r.t);
+    let sum: f64 = measured
+        .t
+        .iter()
+        .zip(&measured.value)
+        .map(|(t, v)| {
+            let at = *t + tau;
+            let held = if at < start { first } else { last };
+            let d = sample(rows, at, measured.channel).unwrap_or(held) + delta - v;
+            d * d
+        })
+        .sum();
+    (sum / measured.t.len().max(1) as f64).sqrt()
+}
+
+/// One fit of the declared model to a case, and its run.
+#[derive(Debug, Clone)]
+pub struct DeclaredFit {
+    /// The fit, with standard errors, correlations and identified flags.
+    pub fit: FitReport,
+    /// The fitted problem.
+    pub problem: Problem,
+    /// The run at the fitted parameters.
+    pub rows: Vec<Row>,
+    /// Measurement offsets (τ s, δ m) fitted.
+    pub offsets: (f64, f64),
+    /// RMS x, m, against the measured curve (with the offsets).
+    pub rms_x: f64,
+    /// RMS v, m/s, against the measured curve (with τ).
+    pub rms_v: f64,
+    /// Why the run ended, and the travel then (m).
+    pub stop: (&'static str, f64),
+}
+
+/// Most iterations of a declared-model fit (eight unknowns).
+const DECLARED_ITERATIONS: usize = 100;
+
+/// Where a calibration of the rig's rail friction starts: the order of the
+/// slope of the implied resistance against |q/p| (inverse dynamics).
+pub const RAIL_START: f64 = 0.1;
+
+/// Fit `params` of the declared model to `case`'s x from `start`, with the
+/// scale and offsets starting at `from` (the values of an earlier stage).
+fn declared_fit(
+    start: Problem,
+    params: &[Parameter],
+    case: &Case,
+    from: &[(Parameter, f64)],
+) -> Result<DeclaredFit> {
+    let fp = from.iter().try_fold(
+        FitProblem::new(start, params, case.x.clone())?,
+        |fp, (p, v)| Ok::<_, crate::error::Error>(fp.start_at(*p, *v)),
+    )?;
+    let report = fit(&fp, DECLARED_ITERATIONS)?;
+    let values: Vec<f64> = params
+        .iter()
+        .map(|p| report.params[p.name()].value)
+        .collect();
+    let offsets = (
+        fp.offset(&values, Parameter::TimeOffset),
+        fp.offset(&values, Parameter::XOffset),
+    );
+    let problem = fp.apply(&values);
+    let out = run_problem(&problem, None)?;
+    Ok(DeclaredFit {
+        rms_x: rms_shifted(&out.rows, &case.x, offsets),
+        rms_v: rms_shifted(&out.rows, &case.v, (offsets.0, 0.0)),
+        stop: (out.summary.stop_reason, out.summary.x_end),
+        rows: out.rows,
+        offsets,
+        fit: report,
+        problem,
+    })
+}
+
+/// The declared model calibrated on one shape and predicting the other.
+#[derive(Debug, Clone)]
+pub struct DeclaredRow {
+    /// Calibrated on.
+    pub from: &'static str,
+    /// Predicted.
+    pub to: &'static str,
+    /// Rig and shape unknowns fitted on `from`.
+    pub calibration: DeclaredFit,
+    /// `to` as its file has it (s = 1, its θ₀, no offsets), with the rig's
+    /// fitted parameters: a prediction with no fitting at all.
+    pub as_printed: Prediction,
+    /// `to`'s own unknowns (s, θ₀, τ, δ) fitted with the rig's parameters
+    /// held at `from`'s: what the transferred resistance predicts once the
+    /// other shape's geometry and release are read from its own curve.
+    pub refit: DeclaredFit,
+}
+
+/// Calibrate the declared model on `from` (rig and shape unknowns, in two
+/// stages: its own unknowns first, under the paper's friction), then
+/// predict `to` with the rig's parameters: as printed, and with `to`'s own
+/// geometry, release and offsets fitted while the rig's stay fixed.
+pub fn declared_cross(from: &Case, to: &Case) -> Result<DeclaredRow> {
+    // In two stages: the shape's own unknowns under the paper's friction
+    // (and μ_rail = RAIL_START), then everything from there.
+    let start = with_parameters(
+        &declared(&from.problem),
+        &[(Parameter::RailFriction, RAIL_START)],
+    )?;
+    let own = declared_fit(start.clone(), &SHAPE_PARAMS, from, &[])?;
+    let value = |p: Parameter| own.fit.params[p.name()].value;
+    let stage = with_parameters(
+        &start,
+        &[(Parameter::ReleaseAngle, value(Parameter::ReleaseAngle))],
+    )?;
+    let carried =
+        [Parameter::Scale, Parameter::TimeOffset, Parameter::XOffset].map(|p| (p, value(p)));
+    let all: Vec<Parameter> = RIG_PARAMS.iter().chain(&SHAPE_PARAMS).copied().collect();
+    let calibration = declared_fit(stage, &all, from, &carried)?;
+    let rig: Vec<(Parameter, f64)> = RIG_PARAMS
+        .iter()
+        .map(|p| (*p, calibration.fit.params[p.name()].value))
+        .collect();
+    let target = with_parameters(&declared(&to.problem), &rig)?;
+    let as_printed = predict(&target, to)?;
+    let refit = refit_own(&target, to)?;
+    Ok(DeclaredRow {
+        from: from.name,
+        to: to.name,
+        calibration,
+        as_printed,
+        refit,
+    })
+}
+
+/// Release angles a refit starts from, about the file's (rad): the fit of
+/// θ₀ has local minima a rad or so apart (KS2 released near its balance).
+const REFIT_RELEASES: [f64; 3] = [0.0, -0.3, 0.3];
+
+/// `case`'s own unknowns fitted with the rig's parameters held, from each
+/// release in [`REFIT_RELEASES`] (kept on an open shape's range); the best.
+fn refit_own(target: &Problem, case: &Case) -> Result<DeclaredFit> {
+    let d = crate::shape::Shape::<f64>::domain(&target.shape);
+    let mut best: Option<DeclaredFit> = None;
+    for shift in REFIT_RELEASES {
+        let mut theta0 = target.theta0 + shift;
+        if !d.closed {
+            theta0 = theta0.clamp(d.from, d.to);
+        }
+        let start = with_parameters(target, &[(Parameter::ReleaseAngle, theta0)])?;
+        let Ok(f) = declared_fit(start, &SHAPE_PARAMS, case, &[]) else {
+            continue;
+        };
+        if best
+            .as_ref()
+            .is_none_or(|b| f.fit.rms_residual < b.fit.rms_residual)
+        {
+            best = Some(f);
+        }
+    }
+    best.ok_or_else(|| crate::error::Error::Numerical(format!("no refit of {} ran", case.name)))
+}
+
+/// Both directions of the declared model, in parallel.
+pub fn declared_both(ks1: &Case, ks2: &Case) -> Result<Vec<DeclaredRow>> {
+    [(ks1, ks2), (ks2, ks1)]
+        .par_iter()
+        .map(|(from, to)| declared_cross(from, to))
+        .collect()
+}
