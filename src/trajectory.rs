@@ -81,10 +81,6 @@ impl TrajectoryRow {
     }
 }
 
-/// The former name of [`TrajectoryRow`], kept while src/reproduce/ (owned
-/// elsewhere this session) still names it; to go when it is renamed there.
-pub type Row = TrajectoryRow;
-
 /// What a run reports.
 #[derive(Debug, Clone, Serialize)]
 pub struct Summary {

@@ -70,7 +70,7 @@ fn ks1_corner_travel_matches_the_simulated_run_and_the_issue() {
     // An independent route: the exact model integrates x = ∫ p q̇ dt to the
     // corner event; friction changes when, not where.
     let out = run_problem(&ks1, Some(ModelKind::Exact)).unwrap();
-    assert_eq!(out.summary.stop_reason, "edge_corner");
+    assert_eq!(out.summary.stop, "edge_corner");
     assert!(
         (out.summary.x_end - x61).abs() < 1e-5,
         "{} vs {x61}",

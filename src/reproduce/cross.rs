@@ -20,7 +20,7 @@ use crate::friction::Treatment;
 use crate::model::ModelKind;
 use crate::problem::Problem;
 use crate::spec::design::Channel;
-use crate::trajectory::{run_problem, sample, Row};
+use crate::trajectory::{run_problem, sample, TrajectoryRow};
 
 /// Most calibration iterations.
 const MAX_ITERATIONS: usize = 60;
@@ -175,7 +175,7 @@ impl Case {
 
 /// RMS of a run's channel against a measured curve; past the run's end
 /// (the corner touched, or at rest) the last state is held, as in `fit`.
-pub fn rms_against(rows: &[Row], measured: &Measured) -> f64 {
+pub fn rms_against(rows: &[TrajectoryRow], measured: &Measured) -> f64 {
     let last = rows
         .last()
         .and_then(|r| r.channel(measured.channel))
@@ -196,7 +196,7 @@ pub fn rms_against(rows: &[Row], measured: &Measured) -> f64 {
 #[derive(Debug, Clone)]
 pub struct Prediction {
     /// The run's rows.
-    pub rows: Vec<Row>,
+    pub rows: Vec<TrajectoryRow>,
     /// Why the run ended.
     pub stop_reason: &'static str,
     /// Travel at the end, m.
@@ -337,7 +337,7 @@ pub fn cross_validate(ks1: &Case, ks2: &Case) -> Result<CrossValidation> {
 }
 
 /// The channel's samples of a run, for plots.
-pub fn points(rows: &[Row], channel: Channel) -> Vec<(f64, f64)> {
+pub fn points(rows: &[TrajectoryRow], channel: Channel) -> Vec<(f64, f64)> {
     rows.iter()
         .filter_map(|r| Some((r.t, r.channel(channel)?)))
         .collect()
@@ -373,8 +373,8 @@ pub fn declared(problem: &Problem) -> Problem {
 /// RMS of a run against a measured curve with the measurement offsets
 /// (τ, δ): the model at t + τ, plus δ; before the release the first state,
 /// past the run's end the last (as `fit` compares them).
-pub fn rms_shifted(rows: &[Row], measured: &Measured, (tau, delta): (f64, f64)) -> f64 {
-    let value = |r: Option<&Row>| {
+pub fn rms_shifted(rows: &[TrajectoryRow], measured: &Measured, (tau, delta): (f64, f64)) -> f64 {
+    let value = |r: Option<&TrajectoryRow>| {
         r.and_then(|r| r.channel(measured.channel))
             .unwrap_or(f64::NAN)
     };
@@ -402,7 +402,7 @@ pub struct DeclaredFit {
     /// The fitted problem.
     pub problem: Problem,
     /// The run at the fitted parameters.
-    pub rows: Vec<Row>,
+    pub rows: Vec<TrajectoryRow>,
     /// Measurement offsets (τ s, δ m) fitted.
     pub offsets: (f64, f64),
     /// RMS x, m, against the measured curve (with the offsets).
@@ -446,7 +446,7 @@ fn declared_fit(
     Ok(DeclaredFit {
         rms_x: rms_shifted(&out.rows, &case.x, offsets),
         rms_v: rms_shifted(&out.rows, &case.v, (offsets.0, 0.0)),
-        stop: (out.summary.stop_reason, out.summary.x_end),
+        stop: (out.summary.stop, out.summary.x_end),
         rows: out.rows,
         offsets,
         fit: report,

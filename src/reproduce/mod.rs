@@ -17,7 +17,7 @@ use crate::friction::Treatment;
 use crate::model::ModelKind;
 use crate::problem::{IntegratorKind, IntegratorSpec, Problem, ProblemSpec};
 use crate::spec::design::Channel;
-use crate::trajectory::{run_problem, sample, Row, SimOutput};
+use crate::trajectory::{run_problem, sample, SimOutput, TrajectoryRow};
 
 /// A digitised figure: named columns over time, None where not drawn.
 #[derive(Debug, Clone)]
@@ -86,7 +86,7 @@ impl Curves {
 /// RMS difference between a run's channel and a curve, over the curve's
 /// samples within the run (shifted by `offset` s), and how many there were.
 pub fn rms(
-    rows: &[Row],
+    rows: &[TrajectoryRow],
     curve: &[(f64, f64)],
     channel: Channel,
     offset: f64,

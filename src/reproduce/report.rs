@@ -11,7 +11,7 @@ use crate::error::Result;
 use crate::output::Output;
 use crate::report::plots::{line_plot, Series};
 use crate::spec::design::Channel;
-use crate::trajectory::{first_zero, Row};
+use crate::trajectory::{first_zero, TrajectoryRow};
 
 fn fmt(v: Option<f64>, digits: usize) -> String {
     v.map_or("—".into(), |v| format!("{v:.digits$}"))
@@ -22,7 +22,7 @@ fn fit(o: &Outcome, column: &str) -> Option<f64> {
 }
 
 /// A digitised figure's curves as rows, to measure them like our runs.
-fn curve_rows(c: &Curves, which: &str) -> Vec<Row> {
+fn curve_rows(c: &Curves, which: &str) -> Vec<TrajectoryRow> {
     let pick = |name: &str| {
         c.columns
             .get(&format!("{name}_{which}{}", unit(name)))
@@ -37,7 +37,7 @@ fn curve_rows(c: &Curves, which: &str) -> Vec<Row> {
                 v.get(i).copied().flatten()?,
                 a.get(i).copied().flatten()?,
             );
-            Some(Row {
+            Some(TrajectoryRow {
                 t: c.t[i],
                 theta: 0.0,
                 x,
@@ -75,7 +75,7 @@ struct Measures {
     amplitude: Option<f64>,
 }
 
-fn measure(rows: &[Row]) -> Measures {
+fn measure(rows: &[TrajectoryRow]) -> Measures {
     let last = rows.last();
     let zero_v = first_zero(rows, |r| r.v);
     let amplitude = zero_v.map(|t0| {

@@ -291,7 +291,7 @@ fn fit_row(md: &mut String, what: &str, r: &DeclaredRow, f: &DeclaredFit) {
         f.stop.1,
         f.fit.singular_values.last().copied().unwrap_or(f64::NAN),
         strongest(&f.fit),
-        f.fit.stop_reason,
+        f.fit.stop_message,
         f.fit.iterations
     );
 }
