@@ -215,6 +215,49 @@ fn stl_is_watertight_with_the_right_volume() {
     }
 }
 
+/// The same shape exports to the same STL byte for byte in two processes
+/// (the side walls' order once came from a HashMap, seeded per process).
+#[test]
+fn stl_is_the_same_file_run_after_run() {
+    let bin = env!("CARGO_BIN_EXE_kinshape");
+    let dir = scratch("stl_repeat");
+    let shape = dir.join("tip.json");
+    let made = std::process::Command::new(bin)
+        .args([
+            "shape", "--fr", "0.3", "--fv", "1", "--r0", "0.05", "--from", "4.3", "--to", "5.2",
+            "-o",
+        ])
+        .arg(&shape)
+        .output()
+        .unwrap();
+    assert!(
+        made.status.success(),
+        "{}",
+        String::from_utf8_lossy(&made.stderr)
+    );
+    let export = |file: &str| {
+        let out = dir.join(file);
+        let run = std::process::Command::new(bin)
+            .arg("export")
+            .arg(&shape)
+            .arg("--stl")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        std::fs::read(out).unwrap()
+    };
+    let (first, second, third) = (export("a.stl"), export("b.stl"), export("c.stl"));
+    assert!(
+        first == second && second == third,
+        "the STL differs between runs"
+    );
+}
+
 #[test]
 fn export_refuses_bad_input_and_writes_nothing() {
     let dir = scratch("bad");

@@ -111,12 +111,14 @@ fn zip(outer: &[([f64; 2], f64)], inner: &[([f64; 2], f64)], tris: &mut Vec<[[f6
     }
 }
 
-/// Boundary loops of the face as directed edges with the material on the left.
+/// Boundary loops of the face as directed edges with the material on the left,
+/// in a fixed order (a BTreeMap: the same outline gives the same file, byte
+/// for byte, run after run).
 fn boundary(tris: &[[[f64; 2]; 3]]) -> Vec<([f64; 2], [f64; 2])> {
-    use std::collections::HashMap;
+    use std::collections::BTreeMap;
     let key = |p: [f64; 2]| (p[0].to_bits(), p[1].to_bits());
     type Key = ((u64, u64), (u64, u64));
-    let mut count: HashMap<Key, ([f64; 2], [f64; 2])> = HashMap::new();
+    let mut count: BTreeMap<Key, ([f64; 2], [f64; 2])> = BTreeMap::new();
     for t in tris {
         for e in 0..3 {
             let (a, b) = (t[e], t[(e + 1) % 3]);
