@@ -103,6 +103,10 @@ pub struct Summary {
     pub stop: &'static str,
     /// Why the run ended, in words.
     pub stop_message: String,
+    /// Why the run ended, as the simulation's own type (not written: `stop`
+    /// and `stop_message` are its tag and its words), for callers that act on it.
+    #[serde(skip)]
+    pub stopped: crate::simulate::StopReason,
     /// When it ended, s.
     pub t_end: f64,
     /// When it came to rest for good (stick–slip), s.
@@ -484,6 +488,7 @@ fn summarise(
         travel_direction: 1.0,
         stop: run.stop.tag(),
         stop_message: run.stop.describe(),
+        stopped: run.stop.clone(),
         t_end: last.t,
         t_rest: run.rest_time,
         theta_end: last.theta,

@@ -198,7 +198,7 @@ pub struct Prediction {
     /// The run's rows.
     pub rows: Vec<TrajectoryRow>,
     /// Why the run ended.
-    pub stop_reason: &'static str,
+    pub stop: crate::simulate::StopReason,
     /// Travel at the end, m.
     pub x_end: f64,
     /// RMS x, m, against the measured curve.
@@ -212,7 +212,7 @@ fn predict(problem: &Problem, case: &Case) -> Result<Prediction> {
     Ok(Prediction {
         rms_x: rms_against(&out.rows, &case.x),
         rms_v: rms_against(&out.rows, &case.v),
-        stop_reason: out.summary.stop,
+        stop: out.summary.stopped.clone(),
         x_end: out.summary.x_end,
         rows: out.rows,
     })

@@ -11,6 +11,7 @@ use crate::error::Result;
 use crate::fit::IDENTIFIED_RELATIVE_STD;
 use crate::output::Output;
 use crate::report::plots::{line_plot, Series};
+use crate::simulate::StopReason;
 use crate::spec::design::Channel;
 
 /// A value for a table, with −0 and rounding noise shown as 0.
@@ -115,7 +116,7 @@ pub fn write_cross_validation(
             b.case,
             num(b.prediction.rms_x, 4),
             num(b.prediction.rms_v, 3),
-            b.prediction.stop_reason,
+            b.prediction.stop.tag(),
             num(b.prediction.x_end, 3)
         );
     }
@@ -137,7 +138,7 @@ pub fn write_cross_validation(
             num(r.calibrated.rms_x, 4),
             num(r.predicted.rms_x, 4),
             num(r.predicted.rms_v, 3),
-            r.predicted.stop_reason,
+            r.predicted.stop.tag(),
             num(r.predicted.x_end, 3),
             r.fit.singular_values.last().copied().unwrap_or(0.0),
             corr,
@@ -157,7 +158,14 @@ pub fn write_cross_validation(
         );
     }
     let _ = writeln!(md, "\n");
-    let json = CrossJson {
+    let json = cross_json(cv);
+    output.add("cross_validation.json", crate::io::to_json_pretty(&json)?);
+    Ok(())
+}
+
+/// cross_validation.json: every calibration and the paper's coefficients' runs.
+fn cross_json(cv: &CrossValidation) -> CrossJson<'_> {
+    CrossJson {
         rows: cv
             .rows
             .iter()
@@ -170,7 +178,7 @@ pub fn write_cross_validation(
                 rms_x_calibration_m: r.calibrated.rms_x,
                 rms_x_predicted_m: r.predicted.rms_x,
                 rms_v_predicted_m_s: r.predicted.rms_v,
-                predicted_stop: r.predicted.stop_reason,
+                predicted_stop: r.predicted.stop.tag(),
                 predicted_x_end_m: r.predicted.x_end,
             })
             .collect(),
@@ -182,24 +190,35 @@ pub fn write_cross_validation(
                 case: b.case,
                 rms_x_m: b.prediction.rms_x,
                 rms_v_m_s: b.prediction.rms_v,
-                stop: b.prediction.stop_reason,
+                stop: b.prediction.stop.tag(),
                 x_end_m: b.prediction.x_end,
             })
             .collect(),
-    };
-    output.add("cross_validation.json", crate::io::to_json_pretty(&json)?);
-    Ok(())
+    }
 }
 
 /// Plain statements from the numbers: the best cross-prediction, whether any
 /// law beats the paper's coefficients, and what limits the prediction.
-fn findings(md: &mut String, cv: &CrossValidation, [ks1, ks2]: [&Case; 2]) {
-    let baseline = |reading: Reading, case: &str| {
-        cv.baselines
-            .iter()
-            .find(|b| b.reading == reading && b.case == case)
-            .map(|b| b.prediction.rms_x)
-    };
+fn findings(md: &mut String, cv: &CrossValidation, cases: [&Case; 2]) {
+    best_prediction(md, cv);
+    each_direction(md, cv, cases);
+    laws_that_earn_a_place(md, cv);
+    what_limits_ks1(md, cv, cases[0]);
+    what_limits_ks2(md, cv, cases);
+    let _ = writeln!(md);
+}
+
+/// The paper's coefficients' RMS x on `case` under `reading`.
+fn baseline(cv: &CrossValidation, reading: Reading, case: &str) -> Option<f64> {
+    cv.baselines
+        .iter()
+        .find(|b| b.reading == reading && b.case == case)
+        .map(|b| b.prediction.rms_x)
+}
+
+/// The best cross-prediction of all, beside the paper's coefficients.
+fn best_prediction(md: &mut String, cv: &CrossValidation) {
+    let baseline = |reading: Reading, case: &str| baseline(cv, reading, case);
     if let Some(best) = cv.best() {
         let _ = writeln!(
             md,
@@ -214,6 +233,11 @@ fn findings(md: &mut String, cv: &CrossValidation, [ks1, ks2]: [&Case; 2]) {
             baseline(best.reading, best.to).map_or("—".into(), |v| num(v, 3))
         );
     }
+}
+
+/// Each direction's calibrations and best prediction.
+fn each_direction(md: &mut String, cv: &CrossValidation, [ks1, ks2]: [&Case; 2]) {
+    let baseline = |reading: Reading, case: &str| baseline(cv, reading, case);
     for (from, to) in [(ks1.name, ks2.name), (ks2.name, ks1.name)] {
         let rows: Vec<&CrossRow> = cv.rows.iter().filter(|r| r.from == from).collect();
         let Some(best) = rows
@@ -242,6 +266,10 @@ fn findings(md: &mut String, cv: &CrossValidation, [ks1, ks2]: [&Case; 2]) {
             }
         );
     }
+}
+
+/// Which laws earn a place: better predictions than eq 20, in both directions.
+fn laws_that_earn_a_place(md: &mut String, cv: &CrossValidation) {
     // Which laws earn a place: better predictions than eq 20, in both directions.
     for law in [Law::Viscous, Law::Rolling, Law::ReleaseAngle] {
         let gains: Vec<f64> = cv
@@ -269,6 +297,10 @@ fn findings(md: &mut String, cv: &CrossValidation, [ks1, ks2]: [&Case; 2]) {
             }
         );
     }
+}
+
+/// The no-slip geometry caps KS1's travel where the corner touches.
+fn what_limits_ks1(md: &mut String, cv: &CrossValidation, ks1: &Case) {
     // The no-slip geometry caps KS1's travel where the corner touches.
     let corner: Vec<(Reading, f64)> = Reading::ALL
         .iter()
@@ -283,7 +315,7 @@ fn findings(md: &mut String, cv: &CrossValidation, [ks1, ks2]: [&Case; 2]) {
                         .filter(|b| b.reading == *reading && b.case == ks1.name)
                         .map(|b| &b.prediction),
                 )
-                .filter(|p| p.stop_reason == "edge_corner")
+                .filter(|p| matches!(p.stop, StopReason::EdgeCorner { .. }))
                 .map(|p| p.x_end)
                 .next()
                 .map(|x| (*reading, x))
@@ -307,6 +339,10 @@ fn findings(md: &mut String, cv: &CrossValidation, [ks1, ks2]: [&Case; 2]) {
             num(measured_max, 3)
         );
     }
+}
+
+/// KS2, released near its balance, moves only when μ_s is low.
+fn what_limits_ks2(md: &mut String, cv: &CrossValidation, [ks1, ks2]: [&Case; 2]) {
     let measured_ks2 = ks2
         .x
         .value
@@ -336,7 +372,6 @@ fn findings(md: &mut String, cv: &CrossValidation, [ks1, ks2]: [&Case; 2]) {
             num(measured_ks2, 3)
         );
     }
-    let _ = writeln!(md);
 }
 
 /// x and v of one shape: measured, the paper's coefficients and the

@@ -306,7 +306,7 @@ fn declared(output: &mut Output, md: &mut String, s: &RigStudy, cases: [&Case; 2
     let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
     for r in &s.declared {
         fit_row(md, "calibration (rig + own unknowns)", r, &r.calibration);
-        let _ = writeln!(md, "| {} → {} | prediction, {} as printed | rig from {} | {:.4} | {:.3} | {}, {:.3} | | | |", r.from, r.to, r.to, r.from, r.as_printed.rms_x, r.as_printed.rms_v, r.as_printed.stop_reason, r.as_printed.x_end);
+        let _ = writeln!(md, "| {} → {} | prediction, {} as printed | rig from {} | {:.4} | {:.3} | {}, {:.3} | | | |", r.from, r.to, r.to, r.from, r.as_printed.rms_x, r.as_printed.rms_v, r.as_printed.stop.tag(), r.as_printed.x_end);
         fit_row(
             md,
             "prediction, own s, θ₀, τ, δ fitted, rig held",
