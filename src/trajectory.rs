@@ -81,6 +81,25 @@ impl TrajectoryRow {
     }
 }
 
+/// Which rig a run was on, as its summary names it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SetupKind {
+    /// The shape under a loaded platform.
+    Platform,
+    /// The shape rolling on the ground with a body on its axle.
+    Ground,
+}
+
+impl std::fmt::Display for SetupKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            SetupKind::Platform => "platform",
+            SetupKind::Ground => "ground",
+        })
+    }
+}
+
 /// What a run reports.
 #[derive(Debug, Clone, Serialize)]
 pub struct Summary {
@@ -88,8 +107,8 @@ pub struct Summary {
     pub name: String,
     /// The equations of motion.
     pub model: ModelKind,
-    /// `platform` or `ground`.
-    pub setup: &'static str,
+    /// The rig: `platform` or `ground` in summary.json.
+    pub setup: SetupKind,
     /// Friction, in words.
     pub friction: String,
     /// The integrator, in words.
@@ -480,8 +499,8 @@ fn summarise(
         name: problem.name.clone(),
         model: kind,
         setup: match problem.setup.rig {
-            crate::model::Rig::Platform { .. } => "platform",
-            crate::model::Rig::Ground => "ground",
+            crate::model::Rig::Platform { .. } => SetupKind::Platform,
+            crate::model::Rig::Ground => SetupKind::Ground,
         },
         friction: describe_friction(problem),
         integrator: describe_method(problem.method),

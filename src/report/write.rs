@@ -315,10 +315,9 @@ pub fn run_page(
     table: Vec<(String, String)>,
     plots: Vec<(String, String)>,
 ) -> String {
-    let scene = if out.summary.setup == "ground" {
-        Scene::Ground
-    } else {
-        Scene::Platform
+    let scene = match out.summary.setup {
+        crate::trajectory::SetupKind::Ground => Scene::Ground,
+        crate::trajectory::SetupKind::Platform => Scene::Platform,
     };
     report_html(&Page {
         title,
