@@ -123,10 +123,10 @@ pub fn build_design(
 /// The angles a design covers: a full turn from the start shape's first
 /// angle when closed, else `from`..`to` (the shape's own by default).
 #[derive(Clone, Copy)]
-struct DesignedRange {
-    periodic: bool,
-    from: f64,
-    to: f64,
+pub(super) struct DesignedRange {
+    pub periodic: bool,
+    pub from: f64,
+    pub to: f64,
 }
 
 /// The designed range, and the knots' count checked against it.
@@ -155,7 +155,7 @@ fn designed_range(problem: &Problem, spec: &DesignSpec, origin: &str) -> Result<
 
 /// `count` angles evenly over the range: a closed range's last point is a
 /// turn short of its first, an open range's is its end.
-fn evenly(range: DesignedRange, count: usize) -> Vec<f64> {
+pub(super) fn evenly(range: DesignedRange, count: usize) -> Vec<f64> {
     let DesignedRange { periodic, from, to } = range;
     if periodic {
         (0..count)

@@ -19,8 +19,9 @@ use std::sync::Arc;
 use crate::numeric::spline::{CubicSpline, SampledBasis, SplineBasis};
 use crate::optim::{Observer, Outcome, Settings, SolveStop, Stagnation};
 
+use super::build::{evenly, DesignedRange};
 use super::problem::DesignProblem;
-use super::{solve_staged, Offset};
+use super::{rank, solve_staged, Offset};
 
 /// Fewest knots a design must have for a coarse stage (the coarse spline
 /// has half as many; fewer than 12 knots rarely carry a target's motion).
@@ -75,8 +76,7 @@ pub(super) fn solve_continued(
     }
     let done = fine.iterations;
     let mut resumed = solve_staged(design, &direct.p, settings, Offset(&mut observer, done));
-    let tolerance = settings.feasibility_tolerance;
-    if better(&fine, &resumed, tolerance) {
+    if rank(&fine, &resumed, settings.feasibility_tolerance).is_lt() {
         // Keep the continued point; count the resumed solve's work too.
         let (iterations, work) = (resumed.iterations, resumed.work);
         fine.iterations += iterations;
@@ -96,36 +96,21 @@ fn missed(outcome: &Outcome) -> bool {
     )
 }
 
-/// `a` is better than `b`: feasible where `b` is not, else a lower objective.
-fn better(a: &Outcome, b: &Outcome, tolerance: f64) -> bool {
-    let feasible = |o: &Outcome| o.constraints.violation() <= tolerance && o.objective.is_finite();
-    match (feasible(a), feasible(b)) {
-        (true, false) => true,
-        (false, true) => false,
-        _ => a.objective < b.objective,
-    }
-}
-
 /// The same design on half the knots, evenly over the same range; the
 /// damping metric's bending weight scaled with knots² as the spec's is.
 pub(super) fn coarsened(design: &DesignProblem) -> Option<DesignProblem> {
     let fine = design.basis.knots();
     let n = fine.len() / 2;
-    let from = fine[0];
-    let basis = match design.basis.period() {
-        Some(period) => {
-            let knots: Vec<f64> = (0..n)
-                .map(|j| from + period * j as f64 / n as f64)
-                .collect();
-            SplineBasis::periodic(&knots, period)
-        }
-        None => {
-            let to = fine[fine.len() - 1];
-            let knots: Vec<f64> = (0..n)
-                .map(|j| from + (to - from) * j as f64 / (n - 1) as f64)
-                .collect();
-            SplineBasis::open(&knots)
-        }
+    let range = DesignedRange {
+        periodic: design.basis.period().is_some(),
+        from: fine[0],
+        to: fine[fine.len() - 1],
+    };
+    let knots = evenly(range, n);
+    let basis = if range.periodic {
+        SplineBasis::periodic(&knots, std::f64::consts::TAU)
+    } else {
+        SplineBasis::open(&knots)
     }
     .ok()?;
     let basis = Arc::new(basis);

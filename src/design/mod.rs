@@ -305,19 +305,7 @@ fn solve_from_starts(
     let tol = settings.feasibility_tolerance;
     let feasible = |o: &Outcome| o.constraints.violation() <= tol && o.objective.is_finite();
     let kept = (0..count)
-        .min_by(|&a, &b| {
-            let (oa, ob) = (&outcomes[a], &outcomes[b]);
-            match (feasible(oa), feasible(ob)) {
-                (true, false) => std::cmp::Ordering::Less,
-                (false, true) => std::cmp::Ordering::Greater,
-                (true, true) => oa.objective.total_cmp(&ob.objective),
-                (false, false) => oa
-                    .constraints
-                    .violation()
-                    .total_cmp(&ob.constraints.violation()),
-            }
-            .then(a.cmp(&b))
-        })
+        .min_by(|&a, &b| rank(&outcomes[a], &outcomes[b], tol).then(a.cmp(&b)))
         .unwrap_or(0);
     let reports = outcomes
         .iter()
@@ -335,6 +323,23 @@ fn solve_from_starts(
         .collect();
     let best = outcomes.into_iter().nth(kept).expect("kept is an index");
     (best, reports)
+}
+
+/// How two outcomes of one design compare: a feasible one before an
+/// infeasible one, then the lower objective among feasible ones, the lower
+/// violation among infeasible ones.
+fn rank(a: &Outcome, b: &Outcome, tolerance: f64) -> std::cmp::Ordering {
+    use std::cmp::Ordering;
+    let feasible = |o: &Outcome| o.constraints.violation() <= tolerance && o.objective.is_finite();
+    match (feasible(a), feasible(b)) {
+        (true, false) => Ordering::Less,
+        (false, true) => Ordering::Greater,
+        (true, true) => a.objective.total_cmp(&b.objective),
+        (false, false) => a
+            .constraints
+            .violation()
+            .total_cmp(&b.constraints.violation()),
+    }
 }
 
 /// Per-scenario RMS at the solution.
