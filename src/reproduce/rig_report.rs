@@ -347,6 +347,17 @@ fn declared(output: &mut Output, md: &mut String, s: &RigStudy, cases: [&Case; 2
             format!("The data cannot decide: no declared model here predicts both directions within {TARGET_RMS_X:.2} m. The rig's friction trades against each shape's scale, release and time offset (the correlations above), so one measured x(t) per shape cannot separate a resistance law from the geometry. Needed: the cut profiles' radii (s), the contact angle at release and the instant of release on each recording (θ₀, τ), and the carrier's vertical position or the contact load against time (N_c, which separates the track's friction from the rails').")
         }
     );
+    declared_plots(output, s, cases)?;
+    let _ = writeln!(
+        md,
+        "\n![KS1](declared_ks1_x.svg) ![KS2](declared_ks2_x.svg)\n"
+    );
+    Ok(())
+}
+
+/// Each shape's measured x beside the declared model's curves (calibrated on
+/// it, or predicted for it with its own geometry refitted).
+fn declared_plots(output: &mut Output, s: &RigStudy, cases: [&Case; 2]) -> Result<()> {
     for case in cases {
         let slug = case.name.to_lowercase();
         let mut series = vec![Series {
@@ -391,10 +402,6 @@ fn declared(output: &mut Output, md: &mut String, s: &RigStudy, cases: [&Case; 2
             )?,
         );
     }
-    let _ = writeln!(
-        md,
-        "\n![KS1](declared_ks1_x.svg) ![KS2](declared_ks2_x.svg)\n"
-    );
     Ok(())
 }
 
