@@ -129,53 +129,84 @@ impl WorkingSet {
 /// the equalities depend on each other, or the rounds run out (a numerical
 /// breakdown).
 pub fn dual_active_set_qp(system: &DampedSystem, c: &Constraints, tol: f64) -> Option<QpStep> {
-    let n = system.gradient.len();
-    let lower = system.lower();
-    let mut x = system.solve_negative(&system.gradient);
-    let mut set = WorkingSet::default();
+    let x = system.solve_negative(&system.gradient);
+    let mut solve = DualSolve {
+        lower: system.lower(),
+        c,
+        tol: tol.max(1e-9) * 1e-3,
+        rounds_left: 4 * (x.len() + c.ineq.len()) + 8,
+        x,
+        set: WorkingSet::default(),
+    };
+    solve.add_equalities()?;
+    solve.add_inequalities()?;
+    solve.x.iter().all(|v| v.is_finite()).then(|| solve.step())
+}
 
-    // Phase 1: the equalities, each by a full step; their multipliers are free.
-    for k in 0..c.eq.len() {
-        let normal = c.eq_jac.row(k).transpose();
-        let dir = set.directions(&lower, &normal)?;
-        if dir.curvature == 0.0 {
-            return None;
-        }
-        let t = -(c.eq[k] + normal.dot(&x)) / dir.curvature;
-        x.axpy(t, &dir.primal, 1.0);
-        set.step_multipliers(t, &dir.dual);
-        set.push(WorkingRow::Equality(k), dir.scaled, t);
-    }
+/// The dual active-set method's state: the primal point, the working set,
+/// and the rounds it may still take (a bound on the work).
+struct DualSolve<'a> {
+    /// The Cholesky factor of the damped system.
+    lower: DMatrix<f64>,
+    c: &'a Constraints,
+    /// A row above −tol counts as met.
+    tol: f64,
+    rounds_left: usize,
+    x: DVector<f64>,
+    set: WorkingSet,
+}
 
-    // Phase 2: add the most broken inequality row until none is broken.
-    let tol = tol.max(1e-9) * 1e-3;
-    let mut rounds = 0;
-    let max_rounds = 4 * (n + c.ineq.len()) + 8;
-    loop {
-        let values = c.linearised_all(x.as_slice());
-        let broken = values
-            .iter()
-            .enumerate()
-            .filter(|(i, v)| **v < -tol && !set.contains(WorkingRow::Inequality(*i)))
-            .min_by(|a, b| a.1.total_cmp(b.1));
-        let Some((p, _)) = broken else { break };
-        let normal = c.ineq_jac.row(p).transpose();
-        let mut added = 0.0;
-        loop {
-            rounds += 1;
-            if rounds > max_rounds {
+impl DualSolve<'_> {
+    /// Phase 1: the equalities, each by a full step; their multipliers are free.
+    fn add_equalities(&mut self) -> Option<()> {
+        for k in 0..self.c.eq.len() {
+            let normal = self.c.eq_jac.row(k).transpose();
+            let dir = self.set.directions(&self.lower, &normal)?;
+            if dir.curvature == 0.0 {
                 return None;
             }
-            let dir = set.directions(&lower, &normal)?;
-            let value = c.linearised_ineq(p, x.as_slice());
-            if value >= -tol {
+            let t = -(self.c.eq[k] + normal.dot(&self.x)) / dir.curvature;
+            self.x.axpy(t, &dir.primal, 1.0);
+            self.set.step_multipliers(t, &dir.dual);
+            self.set.push(WorkingRow::Equality(k), dir.scaled, t);
+        }
+        Some(())
+    }
+
+    /// Phase 2: add the most broken inequality row until none is broken
+    /// (`None` when the rows cannot all be met or the rounds run out).
+    fn add_inequalities(&mut self) -> Option<()> {
+        loop {
+            let values = self.c.linearised_all(self.x.as_slice());
+            let broken = values
+                .iter()
+                .enumerate()
+                .filter(|(i, v)| **v < -self.tol && !self.set.contains(WorkingRow::Inequality(*i)))
+                .min_by(|a, b| a.1.total_cmp(b.1));
+            let Some((p, _)) = broken else {
+                return Some(());
+            };
+            self.add_row(p)?;
+        }
+    }
+
+    /// Goldfarb–Idnani's step for one violated row `p`: partial steps that
+    /// drop the blocking rows, then the full step that makes `p` active.
+    fn add_row(&mut self, p: usize) -> Option<()> {
+        let normal = self.c.ineq_jac.row(p).transpose();
+        let mut added = 0.0;
+        loop {
+            self.rounds_left = self.rounds_left.checked_sub(1)?;
+            let dir = self.set.directions(&self.lower, &normal)?;
+            let value = self.c.linearised_ineq(p, self.x.as_slice());
+            if value >= -self.tol {
                 // Met by the partial steps already: keep it only if it carries weight.
                 if added > 0.0 && dir.curvature > 0.0 {
-                    set.push(WorkingRow::Inequality(p), dir.scaled, added);
+                    self.set.push(WorkingRow::Inequality(p), dir.scaled, added);
                 }
-                break;
+                return Some(());
             }
-            let (t_partial, blocking) = set.partial_step(&dir.dual);
+            let (t_partial, blocking) = self.set.partial_step(&dir.dual);
             let t_full = if dir.curvature > 0.0 {
                 -value / dir.curvature
             } else {
@@ -186,34 +217,34 @@ pub fn dual_active_set_qp(system: &DampedSystem, c: &Constraints, tol: f64) -> O
                 return None; // the linearised rows cannot all be met
             }
             if t_full.is_finite() {
-                x.axpy(t, &dir.primal, 1.0);
+                self.x.axpy(t, &dir.primal, 1.0);
             }
-            set.step_multipliers(t, &dir.dual);
+            self.set.step_multipliers(t, &dir.dual);
             added += t;
             if t_full <= t_partial {
-                set.push(WorkingRow::Inequality(p), dir.scaled, added);
-                break;
+                self.set.push(WorkingRow::Inequality(p), dir.scaled, added);
+                return Some(());
             }
-            set.remove(blocking?);
+            self.set.remove(blocking?);
         }
     }
 
-    if !x.iter().all(|v| v.is_finite()) {
-        return None;
-    }
-    let mut eq_multipliers = vec![0.0; c.eq.len()];
-    let mut ineq_multipliers = Vec::new();
-    for (row, u) in set.rows.iter().zip(&set.multipliers) {
-        match *row {
-            WorkingRow::Equality(k) => eq_multipliers[k] = *u,
-            WorkingRow::Inequality(i) => ineq_multipliers.push((i, u.max(0.0))),
+    /// Phase 3: the step and the multipliers by row kind.
+    fn step(self) -> QpStep {
+        let mut eq_multipliers = vec![0.0; self.c.eq.len()];
+        let mut ineq_multipliers = Vec::new();
+        for (row, u) in self.set.rows.iter().zip(&self.set.multipliers) {
+            match *row {
+                WorkingRow::Equality(k) => eq_multipliers[k] = *u,
+                WorkingRow::Inequality(i) => ineq_multipliers.push((i, u.max(0.0))),
+            }
+        }
+        QpStep {
+            d: self.x.iter().copied().collect(),
+            ineq_multipliers,
+            eq_multipliers,
         }
     }
-    Some(QpStep {
-        d: x.iter().copied().collect(),
-        ineq_multipliers,
-        eq_multipliers,
-    })
 }
 
 /// The QP with the step cap ‖d‖₂ ≤ Δ as well. The cap's KKT condition adds a

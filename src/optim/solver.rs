@@ -284,6 +284,13 @@ impl Solver<'_> {
     /// The one stop test, on the state as it stands before an iteration.
     pub(super) fn check_termination(&self, state: &State) -> Option<SolveStop> {
         let at = &state.current;
+        if state.iteration == 0 {
+            // Every path that builds settings (a builder, a spec, a stage's
+            // derived copy) is checked here once, before the first step.
+            if let Err(e) = self.settings.validate() {
+                return Some(SolveStop::Failed(format!("settings: {e}")));
+            }
+        }
         if state.iteration == 0 && !at.is_finite() {
             let why = "the residuals or constraints are not finite at the start";
             return Some(SolveStop::Failed(why.into()));

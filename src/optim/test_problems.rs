@@ -198,3 +198,19 @@ fn target_tolerance_stops_early_and_observers_can_interrupt() {
     assert_eq!(out.stop, SolveStop::Interrupted);
     assert_eq!(out.iterations, 2);
 }
+
+#[test]
+fn settings_made_by_struct_update_are_validated_by_solve() {
+    // A derived copy (as the staged and continued solves make) bypasses the
+    // builder; solve checks it before the first step.
+    let bad = Settings {
+        max_step: f64::NAN,
+        ..settings()
+    };
+    let out = solve(&Rosenbrock, &[-1.2, 1.0], &bad, Silent);
+    assert_eq!(out.iterations, 0);
+    match out.stop {
+        SolveStop::Failed(why) => assert!(why.contains("max_step"), "{why}"),
+        other => panic!("expected a settings failure, got {other}"),
+    }
+}
