@@ -17,7 +17,7 @@ use recovery::{anchor_json, cases, recover, Case};
 use serde_json::Value;
 
 /// The cases solved by the anchor too: platform rig, closed, noise-free.
-const ANCHOR_CASES: [&str; 10] = [
+const ANCHOR_CASES: [&str; 11] = [
     "ks2 x 16",
     "ks2 x 32",
     "ks2 x 64",
@@ -28,6 +28,7 @@ const ANCHOR_CASES: [&str; 10] = [
     "ks2 x 16, released at 5.3",
     "ks2 x 16 from a circle",
     "trilobe x 16 from a circle",
+    "five-term x 32 (creeps directly)",
 ];
 /// Solves per case behind the anchor's median time to the target.
 const ANCHOR_REPS: usize = 3;

@@ -85,7 +85,7 @@ fn closed(name: &'static str, truth: &'static str, knots: usize, channel: &'stat
 }
 
 /// Every case of the suite: channels x, v, θ, θ̈, a and ω; 16 to 128 knots;
-/// closed and open shapes; the platform and the ground rig; 0
+/// closed and open shapes and a sector; the platform and the ground rig; 0
 /// and 1 mm noise; plain, KS-warm and far starts; release angles away from
 /// the benchmark's.
 pub fn cases() -> Vec<Case> {
@@ -173,6 +173,17 @@ pub fn cases() -> Vec<Case> {
         theta0: 5.3,
         ..closed("open spiral theta 12", KS2, 12, "theta")
     });
+    // An open sector of 2 rad: the contact runs to the sector's end (its
+    // edge), so every knot but the last is shaped by the motion.
+    for (name, channel) in [("sector x 12", "x"), ("sector theta 12", "theta")] {
+        out.push(Case {
+            truth: "0.08*exp(0.4*theta)",
+            start: "0.08*exp(0.3*theta)",
+            range: (0.0, 2.0),
+            theta0: 1.8,
+            ..closed(name, KS2, 12, channel)
+        });
+    }
     out.push(Case {
         rig: Rig::Ground,
         ..closed("ks2 on the ground x 16", KS2, 16, "x")
