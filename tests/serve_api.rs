@@ -382,26 +382,29 @@ fn the_stream_sends_every_iteration_then_the_result() {
         assert_eq!(it["iteration"], k + 1);
         assert!(it["rms_text"].as_str().unwrap().ends_with("mm"));
     }
-    // The first iterate's shape comes before the solve's iterations, and is
-    // the solve's own first iterate: the same RMS to the last bit.
-    assert_eq!(ev[1].0, "iterate");
-    let first = &ev[1].1;
-    assert_eq!(first["iteration"], 1);
-    assert_eq!(first["rms"], iterations[0]["rms"]);
-    assert_eq!(first["shape"]["format"], "kinshape-shape");
-    let samples = first["shape"]["samples"].as_array().unwrap();
-    assert_eq!(
-        samples.len(),
-        result["shape"]["samples"].as_array().unwrap().len()
-    );
-    assert_ne!(first["shape"]["samples"], result["shape"]["samples"]);
+    // Every iteration carries its iterate's outline, sampled as the
+    // result's shape is: the first differs from the result, and the last
+    // (the solution: a plain solve keeps its last iterate) is the result's
+    // samples to the last bit.
+    let samples = |v: &Value| v["samples"].as_array().unwrap().clone();
+    let result_samples = samples(&result["shape"]);
+    for it in &iterations {
+        let outline = &it["outline"];
+        assert_eq!(outline["closed"], result["shape"]["closed"]);
+        assert_eq!(samples(outline).len(), result_samples.len());
+    }
+    assert_ne!(samples(&iterations[0]["outline"]), result_samples);
+    let last = iterations.last().unwrap();
+    assert_eq!(last["rms"], result["summary"]["rms_error"]);
+    assert_eq!(samples(&last["outline"]), result_samples);
     // Where the time went, in the result.
     for key in [
         "read_ms",
         "queued_ms",
         "prepare_ms",
-        "first_iterate_ms",
         "solve_ms",
+        "first_event_ms",
+        "events_ms",
         "respond_ms",
     ] {
         assert!(result["timing"][key].as_f64().unwrap() >= 0.0, "{key}");

@@ -227,10 +227,7 @@ async function readEvents(response, req) {
         max = data.max_iterations;
         req.started = performance.now() - req.editTime;
       }
-      else if (event === "iteration") {
-        $("status").textContent = `iteration ${data.iteration}/${max}`;
-        $("rms").textContent = data.rms_text;
-      } else if (event === "iterate") iterate(data, req);
+      else if (event === "iteration") iterate(data, req, max);
       else if (event === "result") {
         req.arrived = performance.now() - req.editTime;
         finished(data, req);
@@ -244,11 +241,15 @@ async function readEvents(response, req) {
   }
 }
 
-// The shape after the first iteration, drawn while the solve goes on.
-function iterate(data, req) {
+// One iteration: its RMS, and its iterate's outline drawn while the solve
+// goes on (every iteration's, so the shape moves as the solver does).
+function iterate(data, req, max) {
   if (state.inflight !== req) return;
+  $("status").textContent = `iteration ${data.iteration}/${max}`;
+  $("rms").textContent = data.rms_text;
+  if (!data.outline) return;
   const swept = state.result ? state.result.summary.determined.swept : [];
-  drawOutline(data.shape, state.result ? state.result.shape : null, swept);
+  drawOutline(data.outline, state.result ? state.result.shape : null, swept);
   $("outline").dataset.iterate = data.iteration;
   if (req.firstRedraw === undefined) req.firstRedraw = performance.now() - req.editTime;
 }

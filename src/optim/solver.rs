@@ -373,6 +373,7 @@ impl Solver<'_> {
             trials,
             accelerated: tried.accelerated,
             qp: tried.qp,
+            p: state.current.p.clone(),
         }
     }
 

@@ -96,6 +96,10 @@ pub struct Iteration {
     pub accelerated: bool,
     /// Whether a QP was solved (some constraint was within reach).
     pub qp: bool,
+    /// The parameters after the iteration (the accepted point, or the
+    /// unchanged one when no step was accepted): what a progress display
+    /// draws the iterate from.
+    pub p: Vec<f64>,
 }
 
 /// Counts of the work a solve did.

@@ -9,12 +9,16 @@ use serde::Deserialize;
 use serde_json::{json, Value};
 
 use crate::design::report::{designed_problem, scenario_series};
-use crate::design::{describe_error, prepare, solve_prepared, DesignOutcome, Prepared};
+use crate::design::{
+    describe_error, prepare, solve_prepared, DesignOutcome, DesignProblem, ErrorUnit, Prepared,
+};
 use crate::error::{Error, Result};
 use crate::export::{export_files, ExportPaths, ExportSettings};
 use crate::optim::{Iteration, Observer};
 use crate::problem::{Problem, ProblemSpec};
-use crate::shape::{build_shape, shape_file_json, AnyShape, LogSpline, ShapeSpec};
+use crate::shape::{
+    build_shape, shape_file_json, shape_samples, AnyShape, LogSpline, Shape, ShapeSpec,
+};
 use crate::trajectory::TrajectoryRow;
 
 /// How a problem body is named in error messages (the command line names the file).
@@ -95,9 +99,10 @@ pub fn prepare_design(text: &str) -> Result<Prepared> {
     Ok(prepared)
 }
 
-/// One solver iteration as the progress stream sends it.
-pub fn iteration_json(it: &Iteration, unit: crate::design::ErrorUnit) -> Value {
-    json!({
+/// One solver iteration as the progress stream sends it, with the
+/// iterate's outline when its parameters are the design's own.
+pub fn iteration_json(it: &Iteration, design: &DesignProblem, unit: ErrorUnit) -> Value {
+    let mut v = json!({
         "iteration": it.iteration,
         "objective": it.objective,
         "rms": it.rms,
@@ -105,7 +110,31 @@ pub fn iteration_json(it: &Iteration, unit: crate::design::ErrorUnit) -> Value {
         "violation": it.violation,
         "accepted": it.accepted,
         "qp": it.qp,
-    })
+    });
+    if let Some(outline) = outline_json(design, &it.p) {
+        v["outline"] = outline;
+    }
+    v
+}
+
+/// The outline of the design at solver parameters `p`: its shape built as
+/// the final shape is (the ln R spline on the design's knots) and sampled
+/// as shape.json samples it, so the solution's outline is the result's
+/// `shape.samples` exactly. `None` for parameters of another spline (the
+/// coarse stage of a knot continuation has half the knots).
+pub fn outline_json(design: &DesignProblem, p: &[f64]) -> Option<Value> {
+    let knots = design.knots();
+    if p.len() != knots + usize::from(design.release_angle) {
+        return None;
+    }
+    let shape = AnyShape::Spline(LogSpline::new(design.basis.clone(), p[..knots].to_vec()));
+    let domain = Shape::<f64>::domain(&shape);
+    Some(json!({
+        "from": domain.from,
+        "to": domain.to,
+        "closed": domain.closed,
+        "samples": shape_samples(&shape),
+    }))
 }
 
 /// How a design ended.
@@ -129,62 +158,12 @@ impl<O: Observer> Observer for Lent<'_, O> {
     }
 }
 
-/// Only an observer's stop requests: the iterations are not reported.
-struct StopsOnly<'a, O>(&'a mut O);
-
-impl<O: Observer> Observer for StopsOnly<'_, O> {
-    fn observe(&mut self, _: &Iteration) {}
-
-    fn interrupted(&mut self) -> bool {
-        self.0.interrupted()
-    }
-}
-
 /// Solve a prepared design under `observer`; `None` when the observer
 /// stopped it (at an iteration, or as it ended: no response is built then).
 pub fn solve(prepared: &Prepared, observer: &mut impl Observer) -> Result<Option<DesignOutcome>> {
     let outcome = solve_prepared(prepared, Lent(&mut *observer))?;
     let stopped = outcome.result.stop == crate::optim::SolveStop::Interrupted;
     Ok((!stopped && !observer.interrupted()).then_some(outcome))
-}
-
-/// The shape after the solver's first iteration, for the page to draw while
-/// the rest runs: the same solve stopped after one iteration, which is the
-/// full solve's first iterate when the solve is one plain run (one start, no
-/// staged first solve on integrated targets) of more than one iteration.
-/// `None` for any other solve, or when the observer stops it.
-///
-/// It costs the full solve one iteration more: the solver's observer sees
-/// no parameters, so the iterate cannot be taken from the full solve itself.
-pub fn first_iterate(prepared: &Prepared, observer: &mut impl Observer) -> Result<Option<Value>> {
-    let design = &prepared.design;
-    let settings = design.solver_settings();
-    let plain = design.starts == 1 && crate::design::staging::integrated(design).is_none();
-    if !plain || settings.max_iterations <= 1 {
-        return Ok(None);
-    }
-    let once = crate::optim::Settings {
-        max_iterations: 1,
-        ..settings
-    };
-    let outcome = crate::optim::solve(design, &prepared.start.p, &once, StopsOnly(observer));
-    if outcome.stop == crate::optim::SolveStop::Interrupted || outcome.iterations != 1 {
-        return Ok(None);
-    }
-    let knots = design.knots();
-    let shape = AnyShape::Spline(LogSpline::new(
-        design.basis.clone(),
-        outcome.p[..knots].to_vec(),
-    ));
-    let definition = design.shape_spec(&outcome.p);
-    let shape = shape_json(&shape, &definition, &design.problem.name)?;
-    let rms = crate::optim::rms(&outcome.residuals);
-    Ok(Some(json!({
-        "iteration": 1,
-        "rms": rms,
-        "rms_text": describe_error(rms, &design.error_unit()),
-        "shape": shape,
-    })))
 }
 
 /// A design's shape as shape.json has it.

@@ -243,15 +243,18 @@ fn export(body: &str) -> Reply {
 }
 
 /// Where a design's time went, ms: reading the body, waiting for its
-/// client's older design to stop and for a slot, validating, the first
-/// iterate (streams only), the solve, and building the response.
+/// client's older design to stop and for a slot, validating, the solve
+/// (its progress events included), and building the response; of the
+/// solve, the time to the first progress event sent and the time spent
+/// building and sending the progress events (streams only).
 #[derive(Debug, Clone, Copy, Default)]
 struct Timing {
     read: f64,
     queued: f64,
     prepare: f64,
-    first_iterate: f64,
     solve: f64,
+    first_event: f64,
+    events: f64,
     respond: f64,
 }
 
@@ -261,8 +264,9 @@ impl Timing {
             "read_ms": self.read,
             "queued_ms": self.queued,
             "prepare_ms": self.prepare,
-            "first_iterate_ms": self.first_iterate,
             "solve_ms": self.solve,
+            "first_event_ms": self.first_event,
+            "events_ms": self.events,
             "respond_ms": self.respond,
         })
     }
@@ -309,17 +313,11 @@ fn design(request: Request, state: &State, body: &str, arrived: Instant) {
     let streamed = header_value(&request, "Accept")
         .is_some_and(|a| a.contains("text/event-stream"))
         || query_value(request.url(), "stream") == Some("1");
-    let unit = prepared.design.error_unit();
     // Chunked event streams need HTTP/1.1.
     if streamed && *request.http_version() >= tiny_http::HTTPVersion(1, 1) {
-        return stream_design(request, &prepared, &ticket, unit, timing);
+        return stream_design(request, &prepared, &ticket, timing);
     }
-    let mut observer = Progress {
-        out: None,
-        ticket: &ticket,
-        unit,
-        broken: false,
-    };
+    let mut observer = Progress::new(None, &prepared, &ticket);
     let solved = solve_timed(&prepared, &mut observer, &mut timing);
     let response = match solved {
         Ok(Designed::Done(v)) => json_reply(200, &v),
@@ -336,8 +334,11 @@ fn solve_timed(
     timing: &mut Timing,
 ) -> crate::error::Result<Designed> {
     let mut clock = Instant::now();
+    observer.began = clock;
     let solved = api::solve(prepared, observer)?;
     timing.solve = lap(&mut clock);
+    timing.first_event = observer.first_event.unwrap_or(0.0);
+    timing.events = observer.events_s * 1e3;
     let Some(outcome) = solved else {
         return Ok(Designed::Cancelled);
     };
@@ -347,17 +348,41 @@ fn solve_timed(
     Ok(Designed::Done(v))
 }
 
-/// Receives the solver's iterations: sends each as an event (when
-/// streaming), and stops the solve when a newer design of the same client
-/// arrives or the client has gone.
+/// Receives the solver's iterations: sends each as an event with the
+/// iterate's outline (when streaming), and stops the solve when a newer
+/// design of the same client arrives or the client has gone.
 struct Progress<'a> {
     out: Option<&'a mut dyn Write>,
-    ticket: &'a Ticket,
+    design: &'a crate::design::DesignProblem,
     unit: crate::design::ErrorUnit,
+    ticket: &'a Ticket,
     broken: bool,
+    /// When the solve began, for `first_event`.
+    began: Instant,
+    /// Ms from the solve's start to the first iteration event sent.
+    first_event: Option<f64>,
+    /// Seconds spent building and sending iteration events.
+    events_s: f64,
 }
 
-impl Progress<'_> {
+impl<'a> Progress<'a> {
+    fn new(
+        out: Option<&'a mut dyn Write>,
+        prepared: &'a crate::design::Prepared,
+        ticket: &'a Ticket,
+    ) -> Progress<'a> {
+        Progress {
+            out,
+            design: &prepared.design,
+            unit: prepared.design.error_unit(),
+            ticket,
+            broken: false,
+            began: Instant::now(),
+            first_event: None,
+            events_s: 0.0,
+        }
+    }
+
     /// Send one event (when streaming); a failed write marks the client gone.
     fn send(&mut self, event: &str, data: &Value) {
         if let Some(out) = self.out.as_mut() {
@@ -370,10 +395,15 @@ impl Progress<'_> {
 
 impl Observer for Progress<'_> {
     fn observe(&mut self, it: &Iteration) {
-        if self.out.is_some() {
-            let data = api::iteration_json(it, self.unit);
-            self.send("iteration", &data);
+        if self.out.is_none() || self.broken {
+            return;
         }
+        let clock = Instant::now();
+        let data = api::iteration_json(it, self.design, self.unit);
+        self.send("iteration", &data);
+        self.events_s += clock.elapsed().as_secs_f64();
+        self.first_event
+            .get_or_insert_with(|| self.began.elapsed().as_secs_f64() * 1e3);
     }
 
     fn interrupted(&mut self) -> bool {
@@ -394,7 +424,6 @@ fn stream_design(
     request: Request,
     prepared: &crate::design::Prepared,
     ticket: &Ticket,
-    unit: crate::design::ErrorUnit,
     mut timing: Timing,
 ) {
     let mut out = request.into_writer();
@@ -407,24 +436,12 @@ fn stream_design(
     let start = json!({
         "max_iterations": prepared.spec.solver.max_iterations,
         "knots": prepared.design.knots(),
-        "rms_unit": unit.as_str(),
+        "rms_unit": prepared.design.error_unit().as_str(),
     });
     if send_event(&mut *out, "start", &start).is_err() {
         return;
     }
-    let mut observer = Progress {
-        out: Some(&mut *out),
-        ticket,
-        unit,
-        broken: false,
-    };
-    // The first iterate's shape first, so the page redraws after one
-    // iteration; its failure is the full solve's to report.
-    let clock = Instant::now();
-    if let Ok(Some(first)) = api::first_iterate(prepared, &mut observer) {
-        observer.send("iterate", &first);
-    }
-    timing.first_iterate = clock.elapsed().as_secs_f64() * 1e3;
+    let mut observer = Progress::new(Some(&mut *out), prepared, ticket);
     let (event, data) = match solve_timed(prepared, &mut observer, &mut timing) {
         Ok(Designed::Done(v)) => ("result", v),
         Ok(Designed::Cancelled) => (

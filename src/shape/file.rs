@@ -74,10 +74,7 @@ pub fn shape_file_json(
     name: Option<&str>,
 ) -> Result<String> {
     let domain = Shape::<f64>::domain(shape);
-    let samples = domain
-        .grid(SHAPE_SAMPLES)
-        .map(|t| [t, Shape::<f64>::radius(shape, t).r])
-        .collect();
+    let samples = shape_samples(shape);
     let file = ShapeFile {
         format: SHAPE_FORMAT.into(),
         version: 1,
@@ -90,6 +87,15 @@ pub fn shape_file_json(
         samples,
     };
     crate::io::to_json_pretty(&file)
+}
+
+/// A shape's `samples` as shape.json has them: [θ (rad), R (m)] at
+/// [`SHAPE_SAMPLES`] evenly spaced angles over its range.
+pub fn shape_samples(shape: &AnyShape) -> Vec<[f64; 2]> {
+    Shape::<f64>::domain(shape)
+        .grid(SHAPE_SAMPLES)
+        .map(|t| [t, Shape::<f64>::radius(shape, t).r])
+        .collect()
 }
 
 /// Read a shape file: the shape and the file as stored.

@@ -9,7 +9,9 @@ mod ks;
 mod log_spline;
 mod spec;
 
-pub use file::{read_shape_file, shape_file_json, ShapeFile, SHAPE_FORMAT, SHAPE_SAMPLES};
+pub use file::{
+    read_shape_file, shape_file_json, shape_samples, ShapeFile, SHAPE_FORMAT, SHAPE_SAMPLES,
+};
 pub use formula::FormulaShape;
 pub use ks::{KsShape, Profile};
 pub use log_spline::LogSpline;

@@ -9,7 +9,8 @@
 // DXF downloads and parses, the downloaded problem reproduces the shape
 // with `kinshape design`, and a foreign Origin or a missing token is
 // refused. With --bench N it instead times N scripted drags on
-// recover_ks2: edit → the first redrawn outline (the first iterate's) and →
+// recover_ks2: edit → the first redrawn outline (the first iteration's
+// iterate, streamed with its event) and →
 // the final redrawn shape, the server's solve time beside them, and where
 // the time went (the server's stages, the page's drawing, iterations).
 
@@ -139,7 +140,7 @@ async function functional(page, url) {
     assert(/\d.*mm/.test(await page.textContent("#rms")), "RMS shown");
     assert(await page.$("#outline .outline-before"), "the previous outline drawn beside it");
     const edit = await page.evaluate(() => window.kinshape.edits.at(-1));
-    assert(edit.streamed_first, "the first iterate's outline was drawn before the result");
+    assert(edit.streamed_first, "an iterate's outline was drawn before the result");
     const solver = await page.evaluate(() => JSON.parse(window.kinshape.sentBody).design.solver);
     assert(solver.stagnation && solver.stagnation.steps === 2 && solver.max_iterations <= 8,
       `the re-design's exploring settings are in the problem sent: ${JSON.stringify(solver)}`);
@@ -233,11 +234,12 @@ async function latency(page, url, count) {
   row("server: reading the body", col("read_ms"));
   row("server: waiting for the older edit", col("queued_ms"));
   row("server: validation", col("prepare_ms"));
-  row("server: first iterate", col("first_iterate_ms"));
   row("server: solve and its report", col("solve_ms"));
+  row("server: solve start → 1st event", col("first_event_ms"));
+  row("server: building/sending events", col("events_ms"));
   row("server: response (designed run)", col("respond_ms"));
   row("page: drawing the result", col("draw_ms"));
-  console.log(`  iterations per edit: p50 ${quantile(its, 0.5)}, p95 ${quantile(its, 0.95)}, max ${Math.max(...its)}; stops ${JSON.stringify(stops)}; first iterate streamed in ${edits.filter((e) => e.streamed_first).length}/${edits.length}; designs superseded ${cancelled}`);
+  console.log(`  iterations per edit: p50 ${quantile(its, 0.5)}, p95 ${quantile(its, 0.95)}, max ${Math.max(...its)}; stops ${JSON.stringify(stops)}; an iterate drawn before the result in ${edits.filter((e) => e.streamed_first).length}/${edits.length}; designs superseded ${cancelled}`);
 }
 
 async function main() {
