@@ -172,6 +172,7 @@ function warmBody() {
 
 function edit({ fromDrop = false, coalesce = false } = {}) {
   const editTime = performance.now();
+  stopRolling();
   const body = warmBody();
   if (coalesce && state.inflight) {
     state.pending = { body, editTime, fromDrop };
@@ -204,23 +205,45 @@ async function design(body, editTime, fromDrop) {
     if (state.inflight === req) {
       state.inflight = null;
       if (state.pending) design(state.pending.body, state.pending.editTime, state.pending.fromDrop);
+      else if (!rollTimer && !state.dragging && state.result) startRolling(state.result);
     }
   }
 }
+
+// For timed edits (drops), where the request's time went before the server
+// answered, from the browser's resource timing (an entry comes once the
+// response has ended): waiting to be written (for a connection) and
+// written → the response's headers.
+const awaitingTiming = [];
+new PerformanceObserver((list) => {
+  for (const entry of list.getEntries()) {
+    const i = awaitingTiming.findIndex((r) => Math.abs(r.editTime + r.sent - entry.startTime) < 2);
+    if (!entry.name.includes("/api/design") || i < 0) continue;
+    const [req] = awaitingTiming.splice(i, 1);
+    Object.assign(req.record, {
+      connect_ms: entry.requestStart - entry.startTime,
+      new_connection: entry.connectEnd > entry.connectStart,
+      headers_ms: entry.responseStart - entry.requestStart,
+    });
+  }
+  performance.clearResourceTimings();
+}).observe({ type: "resource" });
 
 async function readEvents(response, req) {
   const reader = response.body.getReader();
   const decoder = new TextDecoder();
   let buffer = "";
+  let scanned = 0; // the buffer before this holds no event's end
   let max = 0;
   for (;;) {
     const { value, done } = await reader.read();
     if (done) break;
     buffer += decoder.decode(value, { stream: true });
     let cut;
-    while ((cut = buffer.indexOf("\n\n")) >= 0) {
+    while ((cut = buffer.indexOf("\n\n", scanned)) >= 0) {
       const block = buffer.slice(0, cut);
       buffer = buffer.slice(cut + 2);
+      scanned = 0;
       const event = (block.match(/^event: (.*)$/m) || [])[1];
       const data = JSON.parse((block.match(/^data: (.*)$/m) || [])[1] || "null");
       if (event === "start") {
@@ -238,6 +261,7 @@ async function readEvents(response, req) {
         $("status").textContent = "superseded by a newer edit";
       }
     }
+    scanned = Math.max(0, buffer.length - 1);
   }
 }
 
@@ -267,9 +291,12 @@ function finished(result, req) {
     state.latencies.push(now - req.editTime);
     state.firstLatencies.push(req.firstRedraw ?? now - req.editTime);
     state.solveTimes.push(result.summary.wall_s * 1000);
-    state.edits.push({ ...result.timing, sent_ms: req.sent, started_ms: req.started, result_ms: req.arrived,
+    req.record = { ...result.timing, sent_ms: req.sent, started_ms: req.started, result_ms: req.arrived,
       iterations: result.summary.iterations,
-      stop: result.summary.stop, draw_ms: now - drawing, streamed_first: req.firstRedraw !== undefined });
+      stop: result.summary.stop, draw_ms: now - drawing, streamed_first: req.firstRedraw !== undefined };
+    state.edits.push(req.record);
+    awaitingTiming.push(req);
+    if (awaitingTiming.length > 50) awaitingTiming.shift();
   }
 }
 
@@ -298,7 +325,7 @@ function render(result) {
   drawResidual(result);
   drawOutline(result.shape, state.before, s.determined.swept);
   drawConstraints(s);
-  startRolling(result);
+  if (!state.dragging) startRolling(result);
   state.renders += 1;
   $("outline").dataset.renders = state.renders;
 }
@@ -346,7 +373,7 @@ function drawTarget(result) {
   const targetLine = line(svg, pts(target.value), f, "target");
   const controls = controlIndices(target.t.length);
   handles(svg, controls.map((i) => [target.t[i], target.value[i]]), f,
-    () => { state.dragging = true; },
+    () => { state.dragging = true; stopRolling(); },
     (c, v) => {
       const moved = dragged(target.value, controls, c, v);
       targetLine.setAttribute("d", path(pts(moved), f));
@@ -432,7 +459,15 @@ function fmt(v) {
 
 // ---- rolling -----------------------------------------------------------------
 
+// The rolling animation pauses while a target point is held or a design
+// runs (it resumes with the result): its frames are drawn in software here
+// and would take the CPU the solve and the redraw need.
 let rollTimer = null;
+
+function stopRolling() {
+  if (rollTimer) cancelAnimationFrame(rollTimer);
+  rollTimer = null;
+}
 
 function interp(xs, ys, x) {
   if (x <= xs[0]) return ys[0];
@@ -447,7 +482,7 @@ function interp(xs, ys, x) {
 // outward normal there points down: rotation −π/2 − θ + ψ, tan ψ = R'/R),
 // its axle at the travel x.
 function startRolling(result) {
-  if (rollTimer) cancelAnimationFrame(rollTimer);
+  stopRolling();
   const svg = $("roll");
   clear(svg);
   const samples = result.shape.samples;

@@ -121,19 +121,26 @@ pub fn iteration_json(it: &Iteration, design: &DesignProblem, unit: ErrorUnit) -
 /// the final shape is (the ln R spline on the design's knots) and sampled
 /// as shape.json samples it, so the solution's outline is the result's
 /// `shape.samples` exactly. `None` for parameters of another spline (the
-/// coarse stage of a knot continuation has half the knots).
+/// coarse stage of a knot continuation has half the knots) or an outline
+/// that is not finite.
 pub fn outline_json(design: &DesignProblem, p: &[f64]) -> Option<Value> {
     let knots = design.knots();
     if p.len() != knots + usize::from(design.release_angle) {
         return None;
     }
     let shape = AnyShape::Spline(LogSpline::new(design.basis.clone(), p[..knots].to_vec()));
+    let samples = shape_samples(&shape);
+    // An iterate too far out to sample (R overflowing) is not drawn: no
+    // output holds a NaN or an inf.
+    if !samples.iter().all(|[_, r]| r.is_finite()) {
+        return None;
+    }
     let domain = Shape::<f64>::domain(&shape);
     Some(json!({
         "from": domain.from,
         "to": domain.to,
         "closed": domain.closed,
-        "samples": shape_samples(&shape),
+        "samples": samples,
     }))
 }
 

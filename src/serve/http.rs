@@ -411,12 +411,12 @@ impl Observer for Progress<'_> {
     }
 }
 
-/// One server-sent event as one chunk of a chunked body.
+/// One server-sent event as one chunk of a chunked body, in one write (an
+/// outline's event is some 60 kB: one send, not three).
 fn send_event(out: &mut dyn Write, event: &str, data: &Value) -> std::io::Result<()> {
     let text = format!("event: {event}\ndata: {data}\n\n");
-    write!(out, "{:x}\r\n", text.len())?;
-    out.write_all(text.as_bytes())?;
-    out.write_all(b"\r\n")?;
+    let chunk = format!("{:x}\r\n{text}\r\n", text.len());
+    out.write_all(chunk.as_bytes())?;
     out.flush()
 }
 

@@ -230,6 +230,12 @@ async function latency(page, url, count) {
   row("server: solve (summary wall_s)", solveTimes);
   row("page: edit → request sent", col("sent_ms"));
   row("page: edit → the stream's start", col("started_ms"));
+  const timed = edits.filter((e) => e.headers_ms !== undefined);
+  if (timed.length) {
+    const tcol = (key) => timed.map((e) => e[key]);
+    row("browser: sent → request written", tcol("connect_ms"));
+    row("browser: request → response headers", tcol("headers_ms"));
+  }
   row("page: edit → the result received", col("result_ms"));
   row("server: reading the body", col("read_ms"));
   row("server: waiting for the older edit", col("queued_ms"));
@@ -239,7 +245,7 @@ async function latency(page, url, count) {
   row("server: building/sending events", col("events_ms"));
   row("server: response (designed run)", col("respond_ms"));
   row("page: drawing the result", col("draw_ms"));
-  console.log(`  iterations per edit: p50 ${quantile(its, 0.5)}, p95 ${quantile(its, 0.95)}, max ${Math.max(...its)}; stops ${JSON.stringify(stops)}; an iterate drawn before the result in ${edits.filter((e) => e.streamed_first).length}/${edits.length}; designs superseded ${cancelled}`);
+  console.log(`  iterations per edit: p50 ${quantile(its, 0.5)}, p95 ${quantile(its, 0.95)}, max ${Math.max(...its)}; stops ${JSON.stringify(stops)}; an iterate drawn before the result in ${edits.filter((e) => e.streamed_first).length}/${edits.length}; designs superseded ${cancelled}; requests on a new connection ${edits.filter((e) => e.new_connection).length}/${edits.length}`);
 }
 
 async function main() {
