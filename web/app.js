@@ -400,16 +400,23 @@ function polar(samples) {
   return samples.map(([t, r]) => [r * 1000 * Math.cos(t), r * 1000 * Math.sin(t)]);
 }
 
+// Every other sample of an outline (0.5° apart, under 2 px on screen), the
+// last kept: what is drawn. Drawn in software, each point costs raster time.
+function drawn(samples) {
+  return samples.filter((_, i) => i % 2 === 0 || i === samples.length - 1);
+}
+
 // The outline `shape` (as shape.json has it) to scale, `previous` dashed
 // beside it, the arcs `swept` in colour.
 function drawOutline(shape, previous, swept) {
   const svg = $("outline");
   clear(svg);
-  const now = polar(shape.samples);
-  const before = previous ? polar(previous.samples) : null;
-  const rmax = Math.max(...now.concat(before || []).map(([x, y]) => Math.hypot(x, y)));
+  const radii = shape.samples.map(([, r]) => r * 1000);
+  const rmax = Math.max(...radii, ...(previous ? previous.samples.map(([, r]) => r * 1000) : []));
+  const now = polar(drawn(shape.samples));
+  const before = previous ? polar(drawn(previous.samples)) : null;
   const s = 180 / rmax;
-  const d = (pts, close) => pts.map(([x, y], i) => `${i ? "L" : "M"}${(200 + s * x).toFixed(2)},${(200 - s * y).toFixed(2)}`).join("") + (close ? "Z" : "");
+  const d = (pts, close) => pts.map(([x, y], i) => `${i ? "L" : "M"}${(200 + s * x).toFixed(1)},${(200 - s * y).toFixed(1)}`).join("") + (close ? "Z" : "");
   const closed = shape.closed;
   const edge = (pts) => (closed ? pts : [[0, 0], ...pts]);
   if (before) el("path", { class: "outline-before", d: d(edge(before), true) }, svg);
@@ -422,14 +429,14 @@ function drawOutline(shape, previous, swept) {
       const u = ((t - lo) % tau + tau) % tau;
       return hi - lo >= tau || u <= hi - lo;
     };
-    const pts = shape.samples.filter(([t]) => inArc(t));
+    const pts = drawn(shape.samples).filter(([t]) => inArc(t));
     if (pts.length > 1) el("path", { class: "swept", d: d(polar(pts), false) }, svg);
   }
   el("circle", { class: "axle", cx: 200, cy: 200, r: 3 }, svg);
   const bar = [10, 20, 50, 100, 200].find((b) => b * s > 60) || 200;
   el("line", { class: "scalebar", x1: 20, x2: 20 + bar * s, y1: 385, y2: 385 }, svg);
   el("text", { x: 20, y: 378 }, svg).textContent = `${bar} mm`;
-  $("scale-note").textContent = `(R ${Math.min(...now.map(([x, y]) => Math.hypot(x, y))).toFixed(1)}–${Math.max(...now.map(([x, y]) => Math.hypot(x, y))).toFixed(1)} mm)`;
+  $("scale-note").textContent = `(R ${Math.min(...radii).toFixed(1)}–${Math.max(...radii).toFixed(1)} mm)`;
 }
 
 function drawConstraints(s) {
