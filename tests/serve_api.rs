@@ -382,12 +382,14 @@ fn the_stream_sends_every_iteration_then_the_result() {
         assert_eq!(it["iteration"], k + 1);
         assert!(it["rms_text"].as_str().unwrap().ends_with("mm"));
     }
-    // Every iteration carries its iterate's outline, sampled as the
-    // result's shape is: the first differs from the result, and the last
-    // (the solution: a plain solve keeps its last iterate) is the result's
-    // samples to the last bit.
+    // Every iteration carries its iterate's outline, every other sample of
+    // the result's shape (the last kept): the first differs from the
+    // result, and the last (the solution: a plain solve keeps its last
+    // iterate) is those samples of the result to the last bit.
     let samples = |v: &Value| v["samples"].as_array().unwrap().clone();
-    let result_samples = samples(&result["shape"]);
+    let all = samples(&result["shape"]);
+    assert_eq!(all.len() % 2, 1);
+    let result_samples: Vec<Value> = all.iter().step_by(2).cloned().collect();
     for it in &iterations {
         let outline = &it["outline"];
         assert_eq!(outline["closed"], result["shape"]["closed"]);

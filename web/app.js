@@ -400,10 +400,13 @@ function polar(samples) {
   return samples.map(([t, r]) => [r * 1000 * Math.cos(t), r * 1000 * Math.sin(t)]);
 }
 
-// Every other sample of an outline (0.5° apart, under 2 px on screen), the
-// last kept: what is drawn. Drawn in software, each point costs raster time.
+// About 721 samples of an outline (0.5° apart on a full turn, under 2 px
+// on screen), the last kept: what is drawn (in software here, each point
+// costs raster time). A shape's 1441 go to every other one; an iterate's
+// outline comes with 721.
 function drawn(samples) {
-  return samples.filter((_, i) => i % 2 === 0 || i === samples.length - 1);
+  const stride = Math.max(1, Math.round((samples.length - 1) / 720));
+  return samples.filter((_, i) => i % stride === 0 || i === samples.length - 1);
 }
 
 // The outline `shape` (as shape.json has it) to scale, `previous` dashed

@@ -118,18 +118,18 @@ pub fn iteration_json(it: &Iteration, design: &DesignProblem, unit: ErrorUnit) -
 }
 
 /// The outline of the design at solver parameters `p`: its shape built as
-/// the final shape is (the ln R spline on the design's knots) and sampled
-/// as shape.json samples it, so the solution's outline is the result's
-/// `shape.samples` exactly. `None` for parameters of another spline (the
-/// coarse stage of a knot continuation has half the knots) or an outline
-/// that is not finite.
+/// the final shape is (the ln R spline on the design's knots), every
+/// [`OUTLINE_STRIDE`]th of shape.json's samples (the last kept), so the
+/// solution's outline is exactly those of the result's `shape.samples`.
+/// `None` for parameters of another spline (the coarse stage of a knot
+/// continuation has half the knots) or an outline that is not finite.
 pub fn outline_json(design: &DesignProblem, p: &[f64]) -> Option<Value> {
     let knots = design.knots();
     if p.len() != knots + usize::from(design.release_angle) {
         return None;
     }
     let shape = AnyShape::Spline(LogSpline::new(design.basis.clone(), p[..knots].to_vec()));
-    let samples = shape_samples(&shape);
+    let samples = outline_samples(shape_samples(&shape));
     // An iterate too far out to sample (R overflowing) is not drawn: no
     // output holds a NaN or an inf.
     if !samples.iter().all(|[_, r]| r.is_finite()) {
@@ -142,6 +142,21 @@ pub fn outline_json(design: &DesignProblem, p: &[f64]) -> Option<Value> {
         "closed": domain.closed,
         "samples": samples,
     }))
+}
+
+/// An iterate's outline takes every this many of shape.json's samples
+/// (0.5° apart on a full turn: under 2 px as the page draws it), so each
+/// iteration's event is half the size it would be.
+pub const OUTLINE_STRIDE: usize = 2;
+
+/// Every [`OUTLINE_STRIDE`]th sample, the last always kept.
+pub fn outline_samples(samples: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
+    let last = samples.last().copied();
+    let mut out: Vec<[f64; 2]> = samples.into_iter().step_by(OUTLINE_STRIDE).collect();
+    if out.last().copied() != last {
+        out.extend(last);
+    }
+    out
 }
 
 /// How a design ended.
@@ -345,6 +360,16 @@ pub fn export(text: &str) -> Result<(Format, Vec<u8>)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_outline_keeps_every_other_sample_and_the_last() {
+        let samples = |n: usize| (0..n).map(|i| [i as f64, 1.0]).collect::<Vec<_>>();
+        let ts = |v: Vec<[f64; 2]>| v.iter().map(|s| s[0]).collect::<Vec<_>>();
+        assert_eq!(ts(outline_samples(samples(5))), [0.0, 2.0, 4.0]);
+        assert_eq!(ts(outline_samples(samples(6))), [0.0, 2.0, 4.0, 5.0]);
+        assert_eq!(outline_samples(samples(1441)).len(), 721);
+        assert!(outline_samples(Vec::new()).is_empty());
+    }
 
     #[test]
     fn a_path_anywhere_is_found_with_its_field() {
