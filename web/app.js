@@ -31,7 +31,7 @@ const state = {
   result: null,       // the last design's response
   sentBody: null,     // the body that produced `result`
   before: null,       // the outline before the last design
-  inflight: null,     // { controller, body, editTime }
+  inflight: null,     // the newest design's request: { body, editTime, fromDrop, … }
   pending: null,      // an edit waiting for the in-flight design (while dragging)
   dragging: false,    // a target point is held
   renders: 0,
@@ -181,26 +181,31 @@ function edit({ fromDrop = false, coalesce = false } = {}) {
   design(body, editTime, fromDrop);
 }
 
+// A newer design does not abort the older one's request: the server stops
+// the older at its next iteration (one design per client) and ends its
+// stream, whose connection is then free for the next edit. (An aborted
+// fetch closes its connection, and opening one costs ~10 ms on a busy
+// machine.) The older request's late events are ignored.
 async function design(body, editTime, fromDrop) {
-  if (state.inflight) state.inflight.controller.abort();
   state.pending = null;
-  const req = { controller: new AbortController(), body, editTime, fromDrop };
+  const req = { body, editTime, fromDrop };
   state.inflight = req;
   clearErrors();
   $("status").textContent = "designing…";
   req.sent = performance.now() - editTime;
   try {
     const r = await fetch("/api/design", {
-      method: "POST", body, signal: req.controller.signal,
+      method: "POST", body,
       headers: headers({ Accept: "text/event-stream", "X-Kinshape-Edit": String(++editCount) }),
     });
     if (!r.ok) {
-      showError(await r.json().catch(() => null), r.status);
+      const error = await r.json().catch(() => null);
+      if (state.inflight === req) showError(error, r.status);
       return;
     }
     await readEvents(r, req);
   } catch (e) {
-    if (e.name !== "AbortError") $("error").textContent = `the server did not answer: ${e.message}`;
+    if (state.inflight === req) $("error").textContent = `the server did not answer: ${e.message}`;
   } finally {
     if (state.inflight === req) {
       state.inflight = null;
@@ -245,6 +250,11 @@ async function readEvents(response, req) {
       buffer = buffer.slice(cut + 2);
       scanned = 0;
       const event = (block.match(/^event: (.*)$/m) || [])[1];
+      // A superseded design's events are not even parsed (an outline's is ~30 kB).
+      if (state.inflight !== req) {
+        if (event === "cancelled") state.cancelled += 1;
+        continue;
+      }
       const data = JSON.parse((block.match(/^data: (.*)$/m) || [])[1] || "null");
       if (event === "start") {
         max = data.max_iterations;
@@ -256,10 +266,7 @@ async function readEvents(response, req) {
         finished(data, req);
       }
       else if (event === "error") showError(data.body, data.status);
-      else if (event === "cancelled") {
-        state.cancelled += 1;
-        $("status").textContent = "superseded by a newer edit";
-      }
+      else if (event === "cancelled") state.cancelled += 1;
     }
     scanned = Math.max(0, buffer.length - 1);
   }
