@@ -1,9 +1,10 @@
 #!/bin/bash
 # The designer's latency: edit → redrawn shape in Chromium (headless), p50
 # and p95 over 50 scripted drags of recover_ks2's target — the first redraw
-# (the outline of the solver's first iterate) and the final one (the
-# result) — with the server's solve time, each stage of the request and
-# the iterations per edit beside them (`--drag PX` sets the drag, 12 px). A script rather than a criterion bench: the time
+# (the outline of the solver's first iterate, streamed with its iteration)
+# and the final one (the result) — with the server's solve time, each stage
+# of the request (the browser's resource timing included) and the iterations
+# per edit beside them (`--drag PX` sets the drag, 12 px). A script rather than a criterion bench: the time
 # measured is the browser's. Needs /usr/bin/chromium and npm (playwright-core
 # is installed into target/browser-test on first use).
 set -euo pipefail
