@@ -359,7 +359,7 @@ struct Progress<'a> {
     broken: bool,
     /// When the solve began, for `first_event`.
     began: Instant,
-    /// Ms from the solve's start to the first iteration event sent.
+    /// Milliseconds from the solve's start to the first iteration event sent.
     first_event: Option<f64>,
     /// Seconds spent building and sending iteration events.
     events_s: f64,
@@ -412,7 +412,7 @@ impl Observer for Progress<'_> {
 }
 
 /// One server-sent event as one chunk of a chunked body, in one write (an
-/// outline's event is some 60 kB: one send, not three).
+/// outline's event is some 30 kB: one send, not three).
 fn send_event(out: &mut dyn Write, event: &str, data: &Value) -> std::io::Result<()> {
     let text = format!("event: {event}\ndata: {data}\n\n");
     let chunk = format!("{:x}\r\n{text}\r\n", text.len());
