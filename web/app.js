@@ -272,13 +272,19 @@ async function readEvents(response, req) {
   }
 }
 
+// An iterate's outline is not drawn when one was drawn less than this long
+// ago: iterations come every few ms, each drawing takes CPU the solve needs
+// on a small machine, and the next iteration or the result draws it anyway.
+const OUTLINE_GAP_MS = 30;
+
 // One iteration: its RMS, and its iterate's outline drawn while the solve
-// goes on (every iteration's, so the shape moves as the solver does).
+// goes on, so the shape moves as the solver does.
 function iterate(data, req, max) {
   if (state.inflight !== req) return;
   $("status").textContent = `iteration ${data.iteration}/${max}`;
   $("rms").textContent = data.rms_text;
-  if (!data.outline) return;
+  if (!data.outline || performance.now() - (req.drawnAt ?? -Infinity) < OUTLINE_GAP_MS) return;
+  req.drawnAt = performance.now();
   const swept = state.result ? state.result.summary.determined.swept : [];
   drawOutline(data.outline, state.result ? state.result.shape : null, swept);
   $("outline").dataset.iterate = data.iteration;
