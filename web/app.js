@@ -31,7 +31,7 @@ const state = {
   result: null,       // the last design's response
   sentBody: null,     // the body that produced `result`
   before: null,       // the outline before the last design
-  inflight: null,     // { controller, body, editTime }
+  inflight: null,     // the newest design's request: { body, editTime, fromDrop, … }
   pending: null,      // an edit waiting for the in-flight design (while dragging)
   dragging: false,    // a target point is held
   renders: 0,
@@ -172,6 +172,7 @@ function warmBody() {
 
 function edit({ fromDrop = false, coalesce = false } = {}) {
   const editTime = performance.now();
+  stopRolling();
   const body = warmBody();
   if (coalesce && state.inflight) {
     state.pending = { body, editTime, fromDrop };
@@ -180,75 +181,112 @@ function edit({ fromDrop = false, coalesce = false } = {}) {
   design(body, editTime, fromDrop);
 }
 
+// A newer design does not abort the older one's request: the server stops
+// the older at its next iteration (one design per client) and ends its
+// stream, whose connection is then free for the next edit. (An aborted
+// fetch closes its connection, and opening one costs ~10 ms on a busy
+// machine.) The older request's late events are ignored.
 async function design(body, editTime, fromDrop) {
-  if (state.inflight) state.inflight.controller.abort();
   state.pending = null;
-  const req = { controller: new AbortController(), body, editTime, fromDrop };
+  const req = { body, editTime, fromDrop };
   state.inflight = req;
   clearErrors();
   $("status").textContent = "designing…";
   req.sent = performance.now() - editTime;
   try {
     const r = await fetch("/api/design", {
-      method: "POST", body, signal: req.controller.signal,
+      method: "POST", body,
       headers: headers({ Accept: "text/event-stream", "X-Kinshape-Edit": String(++editCount) }),
     });
     if (!r.ok) {
-      showError(await r.json().catch(() => null), r.status);
+      const error = await r.json().catch(() => null);
+      if (state.inflight === req) showError(error, r.status);
       return;
     }
     await readEvents(r, req);
   } catch (e) {
-    if (e.name !== "AbortError") $("error").textContent = `the server did not answer: ${e.message}`;
+    if (state.inflight === req) $("error").textContent = `the server did not answer: ${e.message}`;
   } finally {
     if (state.inflight === req) {
       state.inflight = null;
       if (state.pending) design(state.pending.body, state.pending.editTime, state.pending.fromDrop);
+      else if (!rollTimer && !state.dragging && state.result) startRolling(state.result);
     }
   }
 }
+
+// For timed edits (drops), where the request's time went before the server
+// answered, from the browser's resource timing (an entry comes once the
+// response has ended): waiting to be written (for a connection) and
+// written → the response's headers.
+const awaitingTiming = [];
+new PerformanceObserver((list) => {
+  for (const entry of list.getEntries()) {
+    const i = awaitingTiming.findIndex((r) => Math.abs(r.editTime + r.sent - entry.startTime) < 2);
+    if (!entry.name.includes("/api/design") || i < 0) continue;
+    const [req] = awaitingTiming.splice(i, 1);
+    Object.assign(req.record, {
+      connect_ms: entry.requestStart - entry.startTime,
+      new_connection: entry.connectEnd > entry.connectStart,
+      headers_ms: entry.responseStart - entry.requestStart,
+    });
+  }
+  performance.clearResourceTimings();
+}).observe({ type: "resource" });
 
 async function readEvents(response, req) {
   const reader = response.body.getReader();
   const decoder = new TextDecoder();
   let buffer = "";
+  let scanned = 0; // the buffer before this holds no event's end
   let max = 0;
   for (;;) {
     const { value, done } = await reader.read();
     if (done) break;
     buffer += decoder.decode(value, { stream: true });
     let cut;
-    while ((cut = buffer.indexOf("\n\n")) >= 0) {
+    while ((cut = buffer.indexOf("\n\n", scanned)) >= 0) {
       const block = buffer.slice(0, cut);
       buffer = buffer.slice(cut + 2);
+      scanned = 0;
       const event = (block.match(/^event: (.*)$/m) || [])[1];
+      // A superseded design's events are not even parsed (an outline's is ~30 kB).
+      if (state.inflight !== req) {
+        if (event === "cancelled") state.cancelled += 1;
+        continue;
+      }
       const data = JSON.parse((block.match(/^data: (.*)$/m) || [])[1] || "null");
       if (event === "start") {
         max = data.max_iterations;
         req.started = performance.now() - req.editTime;
       }
-      else if (event === "iteration") {
-        $("status").textContent = `iteration ${data.iteration}/${max}`;
-        $("rms").textContent = data.rms_text;
-      } else if (event === "iterate") iterate(data, req);
+      else if (event === "iteration") iterate(data, req, max);
       else if (event === "result") {
         req.arrived = performance.now() - req.editTime;
         finished(data, req);
       }
       else if (event === "error") showError(data.body, data.status);
-      else if (event === "cancelled") {
-        state.cancelled += 1;
-        $("status").textContent = "superseded by a newer edit";
-      }
+      else if (event === "cancelled") state.cancelled += 1;
     }
+    scanned = Math.max(0, buffer.length - 1);
   }
 }
 
-// The shape after the first iteration, drawn while the solve goes on.
-function iterate(data, req) {
+// An iterate's outline is not drawn when one was drawn less than this long
+// ago: iterations come every few ms, each drawing takes CPU the solve needs
+// on a small machine, and the next iteration or the result draws it anyway.
+const OUTLINE_GAP_MS = 30;
+
+// One iteration: its RMS, and its iterate's outline drawn while the solve
+// goes on, so the shape moves as the solver does.
+function iterate(data, req, max) {
   if (state.inflight !== req) return;
+  $("status").textContent = `iteration ${data.iteration}/${max}`;
+  $("rms").textContent = data.rms_text;
+  if (!data.outline || performance.now() - (req.drawnAt ?? -Infinity) < OUTLINE_GAP_MS) return;
+  req.drawnAt = performance.now();
   const swept = state.result ? state.result.summary.determined.swept : [];
-  drawOutline(data.shape, state.result ? state.result.shape : null, swept);
+  drawOutline(data.outline, state.result ? state.result.shape : null, swept);
   $("outline").dataset.iterate = data.iteration;
   if (req.firstRedraw === undefined) req.firstRedraw = performance.now() - req.editTime;
 }
@@ -266,9 +304,12 @@ function finished(result, req) {
     state.latencies.push(now - req.editTime);
     state.firstLatencies.push(req.firstRedraw ?? now - req.editTime);
     state.solveTimes.push(result.summary.wall_s * 1000);
-    state.edits.push({ ...result.timing, sent_ms: req.sent, started_ms: req.started, result_ms: req.arrived,
+    req.record = { ...result.timing, sent_ms: req.sent, started_ms: req.started, result_ms: req.arrived,
       iterations: result.summary.iterations,
-      stop: result.summary.stop, draw_ms: now - drawing, streamed_first: req.firstRedraw !== undefined });
+      stop: result.summary.stop, draw_ms: now - drawing, streamed_first: req.firstRedraw !== undefined };
+    state.edits.push(req.record);
+    awaitingTiming.push(req);
+    if (awaitingTiming.length > 50) awaitingTiming.shift();
   }
 }
 
@@ -297,7 +338,7 @@ function render(result) {
   drawResidual(result);
   drawOutline(result.shape, state.before, s.determined.swept);
   drawConstraints(s);
-  startRolling(result);
+  if (!state.dragging) startRolling(result);
   state.renders += 1;
   $("outline").dataset.renders = state.renders;
 }
@@ -345,7 +386,7 @@ function drawTarget(result) {
   const targetLine = line(svg, pts(target.value), f, "target");
   const controls = controlIndices(target.t.length);
   handles(svg, controls.map((i) => [target.t[i], target.value[i]]), f,
-    () => { state.dragging = true; },
+    () => { state.dragging = true; stopRolling(); },
     (c, v) => {
       const moved = dragged(target.value, controls, c, v);
       targetLine.setAttribute("d", path(pts(moved), f));
@@ -372,16 +413,26 @@ function polar(samples) {
   return samples.map(([t, r]) => [r * 1000 * Math.cos(t), r * 1000 * Math.sin(t)]);
 }
 
+// About 721 samples of an outline (0.5° apart on a full turn, under 2 px
+// on screen), the last kept: what is drawn (in software here, each point
+// costs raster time). A shape's 1441 go to every other one; an iterate's
+// outline comes with 721.
+function drawn(samples) {
+  const stride = Math.max(1, Math.round((samples.length - 1) / 720));
+  return samples.filter((_, i) => i % stride === 0 || i === samples.length - 1);
+}
+
 // The outline `shape` (as shape.json has it) to scale, `previous` dashed
 // beside it, the arcs `swept` in colour.
 function drawOutline(shape, previous, swept) {
   const svg = $("outline");
   clear(svg);
-  const now = polar(shape.samples);
-  const before = previous ? polar(previous.samples) : null;
-  const rmax = Math.max(...now.concat(before || []).map(([x, y]) => Math.hypot(x, y)));
+  const radii = shape.samples.map(([, r]) => r * 1000);
+  const rmax = Math.max(...radii, ...(previous ? previous.samples.map(([, r]) => r * 1000) : []));
+  const now = polar(drawn(shape.samples));
+  const before = previous ? polar(drawn(previous.samples)) : null;
   const s = 180 / rmax;
-  const d = (pts, close) => pts.map(([x, y], i) => `${i ? "L" : "M"}${(200 + s * x).toFixed(2)},${(200 - s * y).toFixed(2)}`).join("") + (close ? "Z" : "");
+  const d = (pts, close) => pts.map(([x, y], i) => `${i ? "L" : "M"}${(200 + s * x).toFixed(1)},${(200 - s * y).toFixed(1)}`).join("") + (close ? "Z" : "");
   const closed = shape.closed;
   const edge = (pts) => (closed ? pts : [[0, 0], ...pts]);
   if (before) el("path", { class: "outline-before", d: d(edge(before), true) }, svg);
@@ -394,14 +445,14 @@ function drawOutline(shape, previous, swept) {
       const u = ((t - lo) % tau + tau) % tau;
       return hi - lo >= tau || u <= hi - lo;
     };
-    const pts = shape.samples.filter(([t]) => inArc(t));
+    const pts = drawn(shape.samples).filter(([t]) => inArc(t));
     if (pts.length > 1) el("path", { class: "swept", d: d(polar(pts), false) }, svg);
   }
   el("circle", { class: "axle", cx: 200, cy: 200, r: 3 }, svg);
   const bar = [10, 20, 50, 100, 200].find((b) => b * s > 60) || 200;
   el("line", { class: "scalebar", x1: 20, x2: 20 + bar * s, y1: 385, y2: 385 }, svg);
   el("text", { x: 20, y: 378 }, svg).textContent = `${bar} mm`;
-  $("scale-note").textContent = `(R ${Math.min(...now.map(([x, y]) => Math.hypot(x, y))).toFixed(1)}–${Math.max(...now.map(([x, y]) => Math.hypot(x, y))).toFixed(1)} mm)`;
+  $("scale-note").textContent = `(R ${Math.min(...radii).toFixed(1)}–${Math.max(...radii).toFixed(1)} mm)`;
 }
 
 function drawConstraints(s) {
@@ -431,7 +482,15 @@ function fmt(v) {
 
 // ---- rolling -----------------------------------------------------------------
 
+// The rolling animation pauses while a target point is held or a design
+// runs (it resumes with the result): its frames are drawn in software here
+// and would take the CPU the solve and the redraw need.
 let rollTimer = null;
+
+function stopRolling() {
+  if (rollTimer) cancelAnimationFrame(rollTimer);
+  rollTimer = null;
+}
 
 function interp(xs, ys, x) {
   if (x <= xs[0]) return ys[0];
@@ -446,7 +505,7 @@ function interp(xs, ys, x) {
 // outward normal there points down: rotation −π/2 − θ + ψ, tan ψ = R'/R),
 // its axle at the travel x.
 function startRolling(result) {
-  if (rollTimer) cancelAnimationFrame(rollTimer);
+  stopRolling();
   const svg = $("roll");
   clear(svg);
   const samples = result.shape.samples;
