@@ -26,3 +26,38 @@ fn every_small_recovery_problem_is_recovered() {
     }
     assert!(failed.is_empty(), "not recovered:\n{}", failed.join("\n"));
 }
+
+/// Targets on an acceleration are solved through an integrated stage first:
+/// its iterations are marked, and their RMS is of the integrated channel
+/// (x in m for an `a` target), so progress lines can say so.
+#[test]
+fn the_integrated_stage_is_marked_and_has_its_own_unit() {
+    use kinshape::design::{prepare, solve_prepared, ErrorUnit};
+    use kinshape::optim::{Iteration, Stage};
+    use kinshape::problem::{Problem, ProblemSpec};
+
+    let case = cases()
+        .into_iter()
+        .find(|c| c.name == "ks2 a 16")
+        .expect("the suite has ks2 a 16");
+    let spec: ProblemSpec =
+        kinshape::io::parse_json(&common::recovery::problem_json(&case), case.name).unwrap();
+    let (problem, design) = Problem::with_design(spec, &std::env::temp_dir(), case.name).unwrap();
+    let prepared = prepare(&problem, design, case.name).unwrap();
+    assert_eq!(prepared.design.error_unit(), ErrorUnit::MetrePerSecond2);
+    assert_eq!(
+        prepared.design.stage_unit(Stage::Preliminary),
+        ErrorUnit::Metre
+    );
+    let mut seen: Vec<(Stage, f64)> = Vec::new();
+    solve_prepared(&prepared, |it: &Iteration| seen.push((it.stage, it.rms))).unwrap();
+    let first_posed = seen
+        .iter()
+        .position(|(s, _)| *s == Stage::Posed)
+        .expect("the posed problem is solved after the stage");
+    assert!(first_posed > 0, "the integrated stage comes first");
+    assert!(seen[first_posed..].iter().all(|(s, _)| *s == Stage::Posed));
+    // The stage's RMS is millimetres of travel; the posed one's, m/s².
+    let (_, stage_rms) = seen[first_posed - 1];
+    assert!(stage_rms < 0.01, "integrated stage RMS {stage_rms} m");
+}

@@ -459,6 +459,9 @@ struct PythonObserver {
     /// The unit the callback's `rms` is given in and its factor from the
     /// targets' SI unit: what the command line prints (mm for m, …).
     rms_unit: (&'static str, f64),
+    /// The same for the integrated stage (targets on an acceleration are
+    /// first fitted integrated twice: x or θ).
+    stage_unit: (&'static str, f64),
     failure: Option<PyErr>,
     stop: AtomicBool,
 }
@@ -471,8 +474,13 @@ impl Observer for PythonObserver {
                 let filled = (|| -> PyResult<()> {
                     info.set_item("iteration", it.iteration)?;
                     info.set_item("objective", it.objective)?;
-                    info.set_item("rms", it.rms * self.rms_unit.1)?;
-                    info.set_item("rms_unit", self.rms_unit.0)?;
+                    let (unit, stage) = match it.stage {
+                        kinshape::optim::Stage::Posed => (self.rms_unit, "posed"),
+                        kinshape::optim::Stage::Preliminary => (self.stage_unit, "integrated"),
+                    };
+                    info.set_item("rms", it.rms * unit.1)?;
+                    info.set_item("rms_unit", unit.0)?;
+                    info.set_item("stage", stage)?;
                     info.set_item("trials", it.trials)?;
                     info.set_item("step", it.step)?;
                     info.set_item("damping", it.damping)?;
@@ -518,6 +526,7 @@ fn design<'py>(
     let mut observer = PythonObserver {
         callback: on_iteration,
         rms_unit: ("weighted", 1.0),
+        stage_unit: ("weighted", 1.0),
         failure: None,
         stop: AtomicBool::new(false),
     };
@@ -530,6 +539,10 @@ fn design<'py>(
             // Moved into the closure's body (not reborrowed): it outlives the closure.
             let observer = observer_ref;
             observer.rms_unit = display_unit(prepared.design.error_unit().as_str());
+            let stage = prepared
+                .design
+                .stage_unit(kinshape::optim::Stage::Preliminary);
+            observer.stage_unit = display_unit(stage.as_str());
             ObserverRef(observer)
         };
         let designed = run_spec(&problem, design, &origin, observe, &mut files)?;

@@ -7,6 +7,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::design::{describe_error, run_spec, DesignSummary, ErrorUnit, Prepared};
 use crate::error::Result;
+use crate::optim::Stage;
 use crate::output::Output;
 use crate::problem::{read_problem_and_design, Problem, ProblemSpec};
 use crate::spec::design::DesignSpec;
@@ -88,11 +89,16 @@ pub(crate) fn run(args: DesignArgs) -> Result<()> {
     let quiet = args.json;
     let observe = |prepared: &Prepared| {
         bar.set_length(prepared.spec.solver.max_iterations as u64);
-        let unit = prepared.design.error_unit();
+        let posed = prepared.design.error_unit();
+        let preliminary = prepared.design.stage_unit(Stage::Preliminary);
         let bar = &bar;
         move |it: &crate::optim::Iteration| {
             bar.set_position(it.iteration as u64);
             if !quiet {
+                let unit = match it.stage {
+                    Stage::Posed => posed,
+                    Stage::Preliminary => preliminary,
+                };
                 let line = iteration_line(it, &unit);
                 if bar.is_hidden() {
                     eprintln!("{line}");
@@ -118,10 +124,15 @@ pub(crate) fn run(args: DesignArgs) -> Result<()> {
     Ok(())
 }
 
-/// One iteration's progress line.
+/// One iteration's progress line; the integrated stage's lines say so (their
+/// error is of the integrated targets, in `unit`).
 fn iteration_line(it: &crate::optim::Iteration, unit: &ErrorUnit) -> String {
+    let what = match it.stage {
+        Stage::Posed => "RMS error",
+        Stage::Preliminary => "RMS error (integrated targets)",
+    };
     format!(
-        "iter {:>3}  objective {:.4e}  RMS error {}  step {:.3e}  damping {:.2e}  violation {:.2e}{}{}{}",
+        "iter {:>3}  objective {:.4e}  {what} {}  step {:.3e}  damping {:.2e}  violation {:.2e}{}{}{}",
         it.iteration, it.objective, describe_error(it.rms, unit), it.step, it.damping, it.violation,
         if it.accelerated { "  accelerated" } else { "" },
         if it.qp { "  QP" } else { "" },

@@ -228,7 +228,7 @@ fn solve_staged(
             .min(staging::INTEGRATED_STAGE_ITERATIONS),
         ..*settings
     };
-    let first = optim::solve(&stage, p0, &first_settings, Offset(&mut observer, 0));
+    let first = optim::solve(&stage, p0, &first_settings, Preliminary(&mut observer));
     let second_settings = Settings {
         max_iterations: settings
             .max_iterations
@@ -261,6 +261,23 @@ impl<O: Observer> Observer for Offset<'_, O> {
         let mut shifted = iteration.clone();
         shifted.iteration += self.1;
         self.0.observe(&shifted)
+    }
+
+    fn interrupted(&mut self) -> bool {
+        self.0.interrupted()
+    }
+}
+
+/// An observer seen through a staged solve's first stage: its iterations
+/// are marked [`optim::Stage::Preliminary`] (their RMS is the integrated
+/// targets', in their units).
+struct Preliminary<'a, O>(&'a mut O);
+
+impl<O: Observer> Observer for Preliminary<'_, O> {
+    fn observe(&mut self, iteration: &optim::Iteration) {
+        let mut marked = iteration.clone();
+        marked.stage = optim::Stage::Preliminary;
+        self.0.observe(&marked)
     }
 
     fn interrupted(&mut self) -> bool {

@@ -160,6 +160,18 @@ impl DesignProblem {
         }
     }
 
+    /// The unit of an iteration's RMS in a solve of this design: the
+    /// targets' own ([`DesignProblem::error_unit`]), or, for the integrated
+    /// stage that targets on an acceleration are solved through first, the
+    /// units of the channels they integrate to.
+    pub fn stage_unit(&self, stage: crate::optim::Stage) -> ErrorUnit {
+        match stage {
+            crate::optim::Stage::Posed => self.error_unit(),
+            crate::optim::Stage::Preliminary => super::staging::integrated(self)
+                .map_or_else(|| self.error_unit(), |d| d.error_unit()),
+        }
+    }
+
     /// Number of knots.
     pub fn knots(&self) -> usize {
         self.basis.knots().len()

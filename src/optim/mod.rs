@@ -26,7 +26,7 @@ mod trial;
 pub use constraints::{Constraints, Group};
 pub use settings::{Settings, SettingsBuilder, SettingsError, Stagnation};
 pub use solver::{half_norm2, relative_singular_values, rms, solve, Observer, Silent};
-pub use status::{Iteration, Outcome, SolveStop, Work};
+pub use status::{Iteration, Outcome, SolveStop, Stage, Work};
 
 use nalgebra::DMatrix;
 

@@ -381,6 +381,7 @@ impl Solver<'_> {
             accelerated: tried.accelerated,
             qp: tried.qp,
             p: state.current.p.clone(),
+            stage: super::Stage::Posed,
         }
     }
 

@@ -73,6 +73,19 @@ impl fmt::Display for SolveStop {
     }
 }
 
+/// Which problem an iteration worked on. A staged solve first solves an
+/// easier problem to bring the start near (the design's targets on an
+/// acceleration, integrated twice); its residuals, and so its RMS, are in
+/// that problem's units, not the posed one's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Stage {
+    /// The problem as posed.
+    #[default]
+    Posed,
+    /// An easier problem solved first.
+    Preliminary,
+}
+
 /// One iteration (linearisation), for progress lines and the history.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Iteration {
@@ -100,6 +113,8 @@ pub struct Iteration {
     /// unchanged one when no step was accepted): what a progress display
     /// draws the iterate from.
     pub p: Vec<f64>,
+    /// The problem it worked on (set by a staged solve's caller).
+    pub stage: Stage,
 }
 
 /// Counts of the work a solve did.

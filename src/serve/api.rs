@@ -107,6 +107,10 @@ pub fn iteration_json(it: &Iteration, design: &DesignProblem, unit: ErrorUnit) -
         "objective": it.objective,
         "rms": it.rms,
         "rms_text": describe_error(it.rms, &unit),
+        "stage": match it.stage {
+            crate::optim::Stage::Posed => "posed",
+            crate::optim::Stage::Preliminary => "integrated",
+        },
         "violation": it.violation,
         "accepted": it.accepted,
         "qp": it.qp,

@@ -354,7 +354,8 @@ fn solve_timed(
 struct Progress<'a> {
     out: Option<&'a mut dyn Write>,
     design: &'a crate::design::DesignProblem,
-    unit: crate::design::ErrorUnit,
+    /// The RMS units of the posed problem and of the integrated stage.
+    units: [crate::design::ErrorUnit; 2],
     ticket: &'a Ticket,
     broken: bool,
     /// When the solve began, for `first_event`.
@@ -374,7 +375,10 @@ impl<'a> Progress<'a> {
         Progress {
             out,
             design: &prepared.design,
-            unit: prepared.design.error_unit(),
+            units: [
+                prepared.design.error_unit(),
+                prepared.design.stage_unit(crate::optim::Stage::Preliminary),
+            ],
             ticket,
             broken: false,
             began: Instant::now(),
@@ -399,7 +403,11 @@ impl Observer for Progress<'_> {
             return;
         }
         let clock = Instant::now();
-        let data = api::iteration_json(it, self.design, self.unit);
+        let unit = match it.stage {
+            crate::optim::Stage::Posed => self.units[0],
+            crate::optim::Stage::Preliminary => self.units[1],
+        };
+        let data = api::iteration_json(it, self.design, unit);
         self.send("iteration", &data);
         self.events_s += clock.elapsed().as_secs_f64();
         self.first_event
