@@ -559,7 +559,7 @@ fn the_downloaded_problem_reproduces_the_page_shape_with_the_cli() {
     // The page's exploring settings for a re-design.
     problem["design"]["solver"]["max_iterations"] = 10.into();
     problem["design"]["solver"]["stagnation"] =
-        serde_json::json!({"steps": 2, "relative_decrease": 1e-3});
+        serde_json::json!({"steps": 2, "relative_decrease": 1e-2});
     let body = problem.to_string();
     let page = post(&s, "/api/design", "", &body).json();
     assert!(page["summary"]["rms_error"].is_number(), "{page}");

@@ -148,9 +148,9 @@ function showError(body, status) {
 
 // A re-design after an edit explores: it stops once the objective has
 // stopped improving (2 steps in a row that each lower it by less than
-// 0.1 %) and after at most this many iterations. Both go into the problem
+// 1 %) and after at most this many iterations. Both go into the problem
 // sent, so the downloaded problem reproduces the shape with `kinshape design`.
-const EXPLORE = { max_iterations: 8, stagnation: { steps: 2, relative_decrease: 1e-3 } };
+const EXPLORE = { max_iterations: 8, stagnation: { steps: 2, relative_decrease: 1e-2 } };
 
 // The body of the next design: the problem as edited, started from the last
 // solution (with the exploring settings when "quick re-designs" is on).

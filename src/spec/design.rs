@@ -352,7 +352,7 @@ pub struct SolverSpec {
     /// Stop once the objective has stopped improving: this many accepted
     /// steps in a row, each lowering ½‖r‖² by less than this fraction
     /// (default 4 steps below 1e-9, the solver's own). The designer in the
-    /// browser stops sooner (2 steps below 1e-3): a dragged point is an
+    /// browser stops sooner (2 steps below 1e-2): a dragged point is an
     /// exploration.
     #[serde(skip_serializing_if = "StagnationSpec::is_default")]
     pub stagnation: StagnationSpec,
