@@ -1,8 +1,8 @@
 //! The recover_ks2 benchmark (docs/benchmark_recover_ks2.md): one forward
 //! simulation, one full 16-parameter Jacobian, the whole solve, and the
 //! side-by-side ratio against the CasADi + IPOPT anchor timed in the same
-//! run (`bash ../shared/bench/anchor/run.sh`, skipped with a notice when the
-//! anchor script is not beside the checkout).
+//! run (`bash benches/anchor/recover_ks2.sh`, the benchmark's reference
+//! script; skipped with a notice when python3 or casadi cannot be had).
 
 use std::hint::black_box;
 use std::path::Path;
@@ -35,7 +35,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 /// The anchor's median time to RMS < 0.5 mm, from its one-line output.
 fn anchor_seconds() -> Option<f64> {
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/bench/anchor/run.sh");
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/anchor/recover_ks2.sh");
     if !script.exists() {
         println!(
             "anchor: {} not found, no side-by-side ratio",
