@@ -381,6 +381,14 @@ fn design_table(s: &crate::design::DesignSummary) -> Vec<(String, String)> {
     if let Some(a) = s.release_angle {
         t.push(("release angle".into(), format!("{a:.4} rad")));
     }
+    t.extend(item_rows(s));
+    t.extend(determined_rows(&s.determined));
+    t
+}
+
+/// One row per constraint, load case and start.
+fn item_rows(s: &crate::design::DesignSummary) -> Vec<(String, String)> {
+    let mut t = Vec::new();
     for c in &s.constraints {
         t.push((
             format!("constraint {}", c.name),
@@ -416,7 +424,12 @@ fn design_table(s: &crate::design::DesignSummary) -> Vec<(String, String)> {
             ),
         ));
     }
-    let d = &s.determined;
+    t
+}
+
+/// What the targets shaped and what holds the rest.
+fn determined_rows(d: &crate::design::Determined) -> Vec<(String, String)> {
+    let mut t = Vec::new();
     for w in &d.swept {
         t.push((
             format!("arc shaped by the targets ({})", w.scenario),
