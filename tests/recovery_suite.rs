@@ -44,11 +44,9 @@ fn the_integrated_stage_is_marked_and_has_its_own_unit() {
         kinshape::io::parse_json(&common::recovery::problem_json(&case), case.name).unwrap();
     let (problem, design) = Problem::with_design(spec, &std::env::temp_dir(), case.name).unwrap();
     let prepared = prepare(&problem, design, case.name).unwrap();
-    assert_eq!(prepared.design.error_unit(), ErrorUnit::MetrePerSecond2);
-    assert_eq!(
-        prepared.design.stage_unit(Stage::Preliminary),
-        ErrorUnit::Metre
-    );
+    let units = prepared.design.stage_units();
+    assert_eq!(units.of(Stage::Posed), ErrorUnit::MetrePerSecond2);
+    assert_eq!(units.of(Stage::Preliminary), ErrorUnit::Metre);
     let mut seen: Vec<(Stage, f64)> = Vec::new();
     solve_prepared(&prepared, |it: &Iteration| seen.push((it.stage, it.rms))).unwrap();
     let first_posed = seen

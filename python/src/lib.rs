@@ -456,12 +456,10 @@ fn write_file(py: Python<'_>, path: PathBuf, bytes: Vec<u8>) -> PyResult<()> {
 /// Ctrl-C (KeyboardInterrupt) between iterations, holding the GIL only then.
 struct PythonObserver {
     callback: Option<Py<PyAny>>,
-    /// The unit the callback's `rms` is given in and its factor from the
-    /// targets' SI unit: what the command line prints (mm for m, …).
-    rms_unit: (&'static str, f64),
-    /// The same for the integrated stage (targets on an acceleration are
-    /// first fitted integrated twice: x or θ).
-    stage_unit: (&'static str, f64),
+    /// The design's RMS unit for each stage; the callback's `rms` is given
+    /// in what the command line prints for it (mm for m, …). `None` before
+    /// the design is prepared (weighted, factor 1).
+    units: Option<kinshape::design::StageUnits>,
     failure: Option<PyErr>,
     stop: AtomicBool,
 }
@@ -474,9 +472,12 @@ impl Observer for PythonObserver {
                 let filled = (|| -> PyResult<()> {
                     info.set_item("iteration", it.iteration)?;
                     info.set_item("objective", it.objective)?;
-                    let (unit, stage) = match it.stage {
-                        kinshape::optim::Stage::Posed => (self.rms_unit, "posed"),
-                        kinshape::optim::Stage::Preliminary => (self.stage_unit, "integrated"),
+                    let unit = self
+                        .units
+                        .map_or(("weighted", 1.0), |u| display_unit(u.of(it.stage).as_str()));
+                    let stage = match it.stage {
+                        kinshape::optim::Stage::Posed => "posed",
+                        kinshape::optim::Stage::Preliminary => "integrated",
                     };
                     info.set_item("rms", it.rms * unit.1)?;
                     info.set_item("rms_unit", unit.0)?;
@@ -525,8 +526,7 @@ fn design<'py>(
 ) -> PyResult<(String, PyShape, String, Bound<'py, PyArray1<f64>>, Vec<u8>)> {
     let mut observer = PythonObserver {
         callback: on_iteration,
-        rms_unit: ("weighted", 1.0),
-        stage_unit: ("weighted", 1.0),
+        units: None,
         failure: None,
         stop: AtomicBool::new(false),
     };
@@ -538,11 +538,7 @@ fn design<'py>(
         let observe = move |prepared: &kinshape::design::Prepared| {
             // Moved into the closure's body (not reborrowed): it outlives the closure.
             let observer = observer_ref;
-            observer.rms_unit = display_unit(prepared.design.error_unit().as_str());
-            let stage = prepared
-                .design
-                .stage_unit(kinshape::optim::Stage::Preliminary);
-            observer.stage_unit = display_unit(stage.as_str());
+            observer.units = Some(prepared.design.stage_units());
             ObserverRef(observer)
         };
         let designed = run_spec(&problem, design, &origin, observe, &mut files)?;

@@ -89,17 +89,12 @@ pub(crate) fn run(args: DesignArgs) -> Result<()> {
     let quiet = args.json;
     let observe = |prepared: &Prepared| {
         bar.set_length(prepared.spec.solver.max_iterations as u64);
-        let posed = prepared.design.error_unit();
-        let preliminary = prepared.design.stage_unit(Stage::Preliminary);
+        let units = prepared.design.stage_units();
         let bar = &bar;
         move |it: &crate::optim::Iteration| {
             bar.set_position(it.iteration as u64);
             if !quiet {
-                let unit = match it.stage {
-                    Stage::Posed => posed,
-                    Stage::Preliminary => preliminary,
-                };
-                let line = iteration_line(it, &unit);
+                let line = iteration_line(it, &units.of(it.stage));
                 if bar.is_hidden() {
                     eprintln!("{line}");
                 } else {

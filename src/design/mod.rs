@@ -16,7 +16,7 @@ pub use build::build_design;
 pub use designed::DesignedRuns;
 pub use determined::Determined;
 pub use kinds::{ConstraintKind, ConstraintUnit, ErrorUnit};
-pub use problem::{DesignProblem, Scenario, Target, TargetKind};
+pub use problem::{DesignProblem, Scenario, StageUnits, Target, TargetKind};
 
 use std::time::Instant;
 

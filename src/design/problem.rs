@@ -83,6 +83,23 @@ pub struct Target {
     pub weight: f64,
 }
 
+/// The RMS unit of each stage of a design's solve ([`DesignProblem::stage_units`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StageUnits {
+    posed: ErrorUnit,
+    preliminary: ErrorUnit,
+}
+
+impl StageUnits {
+    /// The unit an iteration of `stage` reports its RMS in.
+    pub fn of(&self, stage: crate::optim::Stage) -> ErrorUnit {
+        match stage {
+            crate::optim::Stage::Posed => self.posed,
+            crate::optim::Stage::Preliminary => self.preliminary,
+        }
+    }
+}
+
 /// One scenario's forward evaluation at a point: the shape, the plate's
 /// mass properties, the model built from them and its run.
 pub struct Evaluation<'a, D: Scalar> {
@@ -160,16 +177,14 @@ impl DesignProblem {
         }
     }
 
-    /// The unit of an iteration's RMS in a solve of this design: the
-    /// targets' own ([`DesignProblem::error_unit`]), or, for the integrated
-    /// stage that targets on an acceleration are solved through first, the
-    /// units of the channels they integrate to.
-    pub fn stage_unit(&self, stage: crate::optim::Stage) -> ErrorUnit {
-        match stage {
-            crate::optim::Stage::Posed => self.error_unit(),
-            crate::optim::Stage::Preliminary => super::staging::integrated(self)
-                .map_or_else(|| self.error_unit(), |d| d.error_unit()),
-        }
+    /// The units of an iteration's RMS in a solve of this design, found once:
+    /// the targets' own ([`DesignProblem::error_unit`]), and, for the
+    /// integrated stage that targets on an acceleration are solved through
+    /// first, the units of the channels they integrate to.
+    pub fn stage_units(&self) -> StageUnits {
+        let posed = self.error_unit();
+        let preliminary = super::staging::integrated(self).map_or(posed, |d| d.error_unit());
+        StageUnits { posed, preliminary }
     }
 
     /// Number of knots.

@@ -355,7 +355,7 @@ struct Progress<'a> {
     out: Option<&'a mut dyn Write>,
     design: &'a crate::design::DesignProblem,
     /// The RMS units of the posed problem and of the integrated stage.
-    units: [crate::design::ErrorUnit; 2],
+    units: crate::design::StageUnits,
     ticket: &'a Ticket,
     broken: bool,
     /// When the solve began, for `first_event`.
@@ -375,10 +375,7 @@ impl<'a> Progress<'a> {
         Progress {
             out,
             design: &prepared.design,
-            units: [
-                prepared.design.error_unit(),
-                prepared.design.stage_unit(crate::optim::Stage::Preliminary),
-            ],
+            units: prepared.design.stage_units(),
             ticket,
             broken: false,
             began: Instant::now(),
@@ -403,11 +400,7 @@ impl Observer for Progress<'_> {
             return;
         }
         let clock = Instant::now();
-        let unit = match it.stage {
-            crate::optim::Stage::Posed => self.units[0],
-            crate::optim::Stage::Preliminary => self.units[1],
-        };
-        let data = api::iteration_json(it, self.design, unit);
+        let data = api::iteration_json(it, self.design, self.units.of(it.stage));
         self.send("iteration", &data);
         self.events_s += clock.elapsed().as_secs_f64();
         self.first_event
