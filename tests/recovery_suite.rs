@@ -59,3 +59,40 @@ fn the_integrated_stage_is_marked_and_has_its_own_unit() {
     let (_, stage_rms) = seen[first_posed - 1];
     assert!(stage_rms < 0.01, "integrated stage RMS {stage_rms} m");
 }
+
+#[test]
+fn integrating_both_sides_leaves_the_spline_error_where_the_target_alone_drifts() {
+    use kinshape::design::prepare;
+    use kinshape::design::staging::{integrated, Integration};
+    use kinshape::optim::{rms, LeastSquares};
+    use kinshape::problem::{Problem, ProblemSpec};
+
+    // The wheel sticks within one sample. At the truth's values at the knots
+    // (an interpolating spline, not the truth itself: 0.58 mm of integrated
+    // error left) integrating the target alone adds the trapezoid's drift
+    // across the stick (7.4 mm).
+    let mut case = cases()
+        .into_iter()
+        .find(|c| c.name == "five-term a 16 (sticks)")
+        .expect("the suite has the sticking case");
+    case.start = case.truth;
+    let spec: ProblemSpec =
+        kinshape::io::parse_json(&common::recovery::problem_json(&case), case.name).unwrap();
+    let (problem, design) = Problem::with_design(spec, &std::env::temp_dir(), case.name).unwrap();
+    let prepared = prepare(&problem, design, case.name).unwrap();
+    let p0 = &prepared.start.p;
+    let at = |how| {
+        let stage = integrated(&prepared.design, how).expect("an acceleration target");
+        rms(&stage.residuals(p0))
+    };
+    let (both, target_only) = (at(Integration::BothSides), at(Integration::TargetOnly));
+    eprintln!("at the truth: both sides {both:.3e} m, target only {target_only:.3e} m");
+    assert!(
+        target_only > 3e-3,
+        "the trapezoid's drift across the stick: {target_only} m"
+    );
+    assert!(
+        both < 0.15 * target_only,
+        "{both} m against {target_only} m"
+    );
+}

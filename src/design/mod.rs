@@ -8,6 +8,7 @@ pub mod determined;
 pub mod kinds;
 pub mod problem;
 pub mod report;
+mod staged;
 pub mod staging;
 pub mod warm_start;
 
@@ -206,83 +207,6 @@ fn start_point(design: &DesignProblem, p0: &[f64], i: usize) -> (Vec<f64>, Strin
         phase % std::f64::consts::TAU
     );
     (p, label)
-}
-
-/// One solve from p0: on a design with targets on rates, first the
-/// integrated targets ([`staging::integrated`]), then the design as posed
-/// from there; iterations, work and history count both stages.
-fn solve_staged(
-    design: &DesignProblem,
-    p0: &[f64],
-    settings: &Settings,
-    mut observer: impl Observer,
-) -> Outcome {
-    let Some(stage) = staging::integrated(design) else {
-        return optim::solve(design, p0, settings, observer);
-    };
-    let first_settings = Settings {
-        rms_tolerance: staging::integrated_tolerance(design, settings.rms_tolerance),
-        stagnation: staging::INTEGRATED_STAGE_STAGNATION,
-        max_iterations: settings
-            .max_iterations
-            .min(staging::INTEGRATED_STAGE_ITERATIONS),
-        ..*settings
-    };
-    let first = optim::solve(&stage, p0, &first_settings, Preliminary(&mut observer));
-    let second_settings = Settings {
-        max_iterations: settings
-            .max_iterations
-            .saturating_sub(first.iterations)
-            .max(1),
-        ..*settings
-    };
-    // The posed problem goes on from the integrated stage's answer, unless
-    // that is worse for it than the start.
-    let objective_initial = optim::half_norm2(&design.residuals(p0));
-    let staged = optim::half_norm2(&design.residuals(&first.p));
-    let from = if staged <= objective_initial || !objective_initial.is_finite() {
-        &first.p
-    } else {
-        p0
-    };
-    let offset = Offset(&mut observer, first.iterations);
-    let mut outcome = optim::solve(design, from, &second_settings, offset);
-    outcome.objective_initial = objective_initial;
-    outcome.work.residuals += 2;
-    outcome.after(first);
-    outcome
-}
-
-/// An observer seen through a later stage: iteration numbers continue.
-struct Offset<'a, O>(&'a mut O, usize);
-
-impl<O: Observer> Observer for Offset<'_, O> {
-    fn observe(&mut self, iteration: &optim::Iteration) {
-        let mut shifted = iteration.clone();
-        shifted.iteration += self.1;
-        self.0.observe(&shifted)
-    }
-
-    fn interrupted(&mut self) -> bool {
-        self.0.interrupted()
-    }
-}
-
-/// An observer seen through a staged solve's first stage: its iterations
-/// are marked [`optim::Stage::Preliminary`] (their RMS is the integrated
-/// targets', in their units).
-struct Preliminary<'a, O>(&'a mut O);
-
-impl<O: Observer> Observer for Preliminary<'_, O> {
-    fn observe(&mut self, iteration: &optim::Iteration) {
-        let mut marked = iteration.clone();
-        marked.stage = optim::Stage::Preliminary;
-        self.0.observe(&marked)
-    }
-
-    fn interrupted(&mut self) -> bool {
-        self.0.interrupted()
-    }
 }
 
 /// Solve from `count` starts, the first on this thread under the observer,

@@ -65,6 +65,20 @@ pub enum TargetKind {
         /// The target value, in the channel's SI unit.
         value: f64,
     },
+    /// An acceleration at given times, compared after the run's samples and
+    /// the target's are both integrated twice from the release over those
+    /// times ([`super::staging::Integration::BothSides`]): an integrated
+    /// stage's residuals, in the unit of the channel integrated to.
+    /// Integrating both sides alike makes the truth a zero of the residuals,
+    /// whatever the quadrature's own error.
+    Integrated {
+        /// The channel compared (a or d²θ/dt²).
+        channel: Channel,
+        /// Target times, s.
+        times: Vec<f64>,
+        /// Target values, in the channel's SI unit.
+        values: Vec<f64>,
+    },
     /// (ln R)' = Fr/Fv at angles: the static kinetic-shape target.
     Force {
         /// The angles compared, rad.
@@ -163,6 +177,9 @@ impl DesignProblem {
                 TargetKind::Series { channel, .. } | TargetKind::Final { channel, .. } => {
                     ErrorUnit::of(*channel)
                 }
+                TargetKind::Integrated { channel, .. } => {
+                    ErrorUnit::of(super::staging::integral_channel(*channel))
+                }
                 TargetKind::Force { .. } => ErrorUnit::ForceRatio,
             };
             (t.weight == 1.0).then_some(unit)
@@ -183,7 +200,8 @@ impl DesignProblem {
     /// first, the units of the channels they integrate to.
     pub fn stage_units(&self) -> StageUnits {
         let posed = self.error_unit();
-        let preliminary = super::staging::integrated(self).map_or(posed, |d| d.error_unit());
+        let both = super::staging::Integration::BothSides;
+        let preliminary = super::staging::integrated(self, both).map_or(posed, |d| d.error_unit());
         StageUnits { posed, preliminary }
     }
 
@@ -344,6 +362,24 @@ impl DesignProblem {
                         );
                     }
                 }
+                TargetKind::Integrated {
+                    channel,
+                    times,
+                    values,
+                } => {
+                    let rate: Vec<D> = times
+                        .iter()
+                        .zip(values)
+                        .map(|(t, v)| {
+                            channel_value(*channel, &dynamics, *shape, sample_at(*t)) - *v
+                        })
+                        .collect();
+                    // The integral is linear: ∬(run − target) = ∬run − ∬target.
+                    let twice = super::staging::from_release(times, &rate)
+                        .and_then(|once| super::staging::from_release(times, &once))
+                        .unwrap_or_else(|| vec![D::from(f64::NAN); times.len()]);
+                    out.extend(twice.into_iter().map(|r| r * w));
+                }
                 TargetKind::Final { channel, at, value } => {
                     let s = at.map_or(&run.end, sample_at);
                     out.push((channel_value(*channel, &dynamics, *shape, s) - *value) * w);
@@ -371,7 +407,9 @@ impl DesignProblem {
         self.targets
             .iter()
             .map(|t| match &t.kind {
-                TargetKind::Series { times, .. } => times.len(),
+                TargetKind::Series { times, .. } | TargetKind::Integrated { times, .. } => {
+                    times.len()
+                }
                 TargetKind::Final { .. } => 1,
                 TargetKind::Force { .. } => 0,
             })

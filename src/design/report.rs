@@ -52,6 +52,8 @@ pub fn scenario_series(
                 ));
                 at += times.len();
             }
+            // Only the integrated stage's own problem has these.
+            TargetKind::Integrated { times, .. } => at += times.len(),
             TargetKind::Final { .. } => at += 1,
             TargetKind::Force { .. } => {}
         }

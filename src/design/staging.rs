@@ -1,5 +1,5 @@
-//! A target on an acceleration, integrated twice: the homotopy that lets the
-//! solver reach targets on a and θ̈ as it reaches them on x and θ.
+//! A target on an acceleration: the homotopies that let the solver reach
+//! targets on a and θ̈ as it reaches them on x and θ.
 //!
 //! Why: a residual on a derivative of the motion reads the shape where the
 //! contact is at time t, θ(t; p). A change of shape that shifts θ(t) by δθ
@@ -11,19 +11,38 @@
 //! is smooth in p — each integration divides a harmonic of the error by its
 //! frequency — and the solver recovers it in a few iterations.
 //!
-//! So the design first fits the targets integrated from the release (the
-//! known start: θ(0) = θ₀, θ̇(0) = 0, x(0) = 0, v(0) = 0, trapezoidal rule
-//! over the target's own samples), then solves the problem as posed from
-//! there. The first stage only brings the start into the basin; the answer is
-//! the posed problem's, so the integration's error does not enter it.
+//! So a design first fits the targets integrated twice from the release (the
+//! known start: θ̇(0) = 0, v(0) = 0; trapezoidal rule over the target's own
+//! samples), in one of two ways ([`Integration`]), then the posed targets
+//! without the samples beside a jump ([`without_jumps`]), then the problem as
+//! posed. The earlier stages only bring the start into the basin; the answer
+//! is the posed problem's, so no stage's approximation enters it.
+//!
+//! Why two integrations: a wheel that sticks drops its acceleration from
+//! ~7 m/s² to 0 within one 8 ms sample, where the trapezoidal rule is first
+//! order. Integrating the target alone and comparing it with the run's x
+//! ([`Integration::TargetOnly`]) is smooth in p but fits a drift (3 mm RMS on
+//! a run that sticks at 0.23 s); integrating the run's sampled acceleration
+//! the same way ([`Integration::BothSides`]) makes the truth an exact zero
+//! but is rough where the run's events move across samples, so it is tried
+//! first and the other is the fallback (`design::solve_staged`).
+//!
+//! Why the jump-free stage: one sample on the wrong side of a stick is a
+//! ~7 m/s² residual whose Gauss–Newton model holds only within a fraction of
+//! a sample's time; without it the shape is fitted on the smooth samples,
+//! which then place the stick to within that fraction.
 
 use super::problem::{DesignProblem, Target, TargetKind};
 use crate::optim::Stagnation;
+use crate::scalar::Scalar;
 use crate::spec::design::Channel;
 
 /// Most iterations the integrated stage takes: it only has to bring the
 /// iterate near the answer; the posed problem is solved after it.
 pub const INTEGRATED_STAGE_ITERATIONS: usize = 20;
+
+/// Most iterations the stage without the samples beside a jump takes.
+pub const JUMP_FREE_STAGE_ITERATIONS: usize = 20;
 
 /// The integrated stage ends once two accepted steps in a row lower its
 /// objective by less than 5 %: it has fitted what the integration kept of the
@@ -33,6 +52,23 @@ pub const INTEGRATED_STAGE_STAGNATION: Stagnation = Stagnation {
     steps: 2,
     fraction: 0.05,
 };
+
+/// A second difference of an acceleration target above this fraction of its
+/// range marks a jump (a stick, a friction reversal): smooth rolling sampled
+/// at 120 Hz stays under 5 %, a stick is 30–50 %.
+const JUMP_FRACTION: f64 = 0.1;
+
+/// How an integrated stage compares an acceleration target.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Integration {
+    /// The run's sampled acceleration and the target, both integrated twice
+    /// over the target's times ([`TargetKind::Integrated`]): the truth is an
+    /// exact zero; rough in p where the run's events cross samples.
+    BothSides,
+    /// The target integrated twice, compared with the run's x or θ: smooth in
+    /// p, but fitted to the quadrature's drift across a stick.
+    TargetOnly,
+}
 
 /// The RMS tolerance of the integrated stage for a posed tolerance: a rate
 /// error ε held over the targets' RMS time τ moves its double integral by
@@ -46,18 +82,18 @@ pub fn integrated_tolerance(design: &DesignProblem, tolerance: f64) -> f64 {
 }
 
 /// The design with every series target on an acceleration (a, d²θ/dt²)
-/// replaced by the channel it integrates to (x or θ), or `None` when no target
-/// is on an acceleration or the start is not known well enough to integrate from (the
+/// integrated twice as `how` says, or `None` when no target is on an
+/// acceleration or the start is not known well enough to integrate from (the
 /// release angle designed, a moving release, or a target whose first sample
 /// is far from the release).
-pub fn integrated(design: &DesignProblem) -> Option<DesignProblem> {
+pub fn integrated(design: &DesignProblem, how: Integration) -> Option<DesignProblem> {
     if design.release_angle || design.problem.omega0 != 0.0 {
         return None;
     }
     let mut any = false;
     let mut targets = Vec::with_capacity(design.targets.len());
     for target in &design.targets {
-        match integrate_target(target, design.problem.theta0) {
+        match integrate_target(target, design.problem.theta0, how) {
             Some(Ok(t)) => {
                 any = true;
                 targets.push(t);
@@ -74,39 +110,128 @@ pub fn integrated(design: &DesignProblem) -> Option<DesignProblem> {
 
 /// An acceleration target integrated twice (`Some(Ok)`), one that cannot be
 /// (`Some(Err)`), or a target that is not on an acceleration (`None`).
-fn integrate_target(target: &Target, theta0: f64) -> Option<Result<Target, ()>> {
-    let TargetKind::Series {
-        channel,
-        times,
-        values,
-    } = &target.kind
-    else {
-        return None;
-    };
-    let (to, start) = match channel {
-        Channel::A => (Channel::X, 0.0),
-        Channel::ThetaDdot => (Channel::Theta, theta0),
-        _ => return None,
-    };
+fn integrate_target(target: &Target, theta0: f64, how: Integration) -> Option<Result<Target, ()>> {
+    let (channel, times, values) = acceleration_series(target)?;
+    let start = if channel == Channel::A { 0.0 } else { theta0 };
     let Some(rate) = from_release(times, values) else {
         return Some(Err(()));
     };
-    let integrated = from_release(times, &rate)?;
-    Some(Ok(Target {
-        kind: TargetKind::Series {
-            channel: to,
-            times: times.clone(),
-            values: integrated.iter().map(|v| start + v).collect(),
+    let kind = match how {
+        Integration::BothSides => TargetKind::Integrated {
+            channel,
+            times: times.to_vec(),
+            values: values.to_vec(),
         },
+        Integration::TargetOnly => TargetKind::Series {
+            channel: integral_channel(channel),
+            times: times.to_vec(),
+            values: from_release(times, &rate)?
+                .iter()
+                .map(|v| start + v)
+                .collect(),
+        },
+    };
+    Some(Ok(Target {
+        kind,
         weight: target.weight,
     }))
 }
 
+/// A series target's channel, times and values when it is on an
+/// acceleration (a, d²θ/dt²).
+fn acceleration_series(target: &Target) -> Option<(Channel, &[f64], &[f64])> {
+    match &target.kind {
+        TargetKind::Series {
+            channel: channel @ (Channel::A | Channel::ThetaDdot),
+            times,
+            values,
+        } => Some((*channel, times, values)),
+        _ => None,
+    }
+}
+
+/// The channel an acceleration integrates to twice (x for a, θ for
+/// d²θ/dt²): the unit of an integrated target's residuals.
+pub fn integral_channel(channel: Channel) -> Channel {
+    match channel {
+        Channel::A => Channel::X,
+        Channel::ThetaDdot => Channel::Theta,
+        other => other,
+    }
+}
+
+/// The design with each acceleration target's samples beside a jump left
+/// out (a sample whose second difference exceeds a tenth of the series'
+/// range, and its two neighbours), or `None` when no target has one.
+pub fn without_jumps(design: &DesignProblem) -> Option<DesignProblem> {
+    let mut any = false;
+    let targets = design
+        .targets
+        .iter()
+        .map(|target| match jump_free(target) {
+            Some(t) => {
+                any = true;
+                t
+            }
+            None => target.clone(),
+        })
+        .collect();
+    any.then(|| DesignProblem {
+        targets,
+        ..design.clone()
+    })
+}
+
+/// An acceleration target without the samples beside its jumps, or `None`
+/// when it is not on an acceleration or has no jump.
+fn jump_free(target: &Target) -> Option<Target> {
+    let (channel, times, values) = acceleration_series(target)?;
+    let keep = away_from_jumps(values);
+    if keep.iter().all(|k| *k) {
+        return None;
+    }
+    let pick = |xs: &[f64]| -> Vec<f64> {
+        xs.iter()
+            .zip(&keep)
+            .filter(|(_, k)| **k)
+            .map(|(x, _)| *x)
+            .collect()
+    };
+    Some(Target {
+        kind: TargetKind::Series {
+            channel,
+            times: pick(times),
+            values: pick(values),
+        },
+        weight: target.weight,
+    })
+}
+
+/// Per sample: false for a sample whose second difference exceeds
+/// [`JUMP_FRACTION`] of the series' range and for its two neighbours.
+fn away_from_jumps(values: &[f64]) -> Vec<bool> {
+    let (lo, hi) = values
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+            (l.min(*v), h.max(*v))
+        });
+    let limit = JUMP_FRACTION * (hi - lo);
+    let mut keep = vec![true; values.len()];
+    for k in 1..values.len().saturating_sub(1) {
+        if (values[k + 1] - 2.0 * values[k] + values[k - 1]).abs() > limit {
+            keep[k - 1..=k + 1].iter_mut().for_each(|x| *x = false);
+        }
+    }
+    keep
+}
+
 /// ∫₀ᵗ f at each sample time by the trapezoidal rule over the samples, from a
 /// value of 0 at the release (t = 0) and f(0) extrapolated linearly from the
-/// first two samples. `None` when the samples do not start near the release
-/// (the first later than twice the typical spacing) or are not increasing.
-fn from_release(times: &[f64], values: &[f64]) -> Option<Vec<f64>> {
+/// first two samples: linear in the values, so the same map integrates a
+/// target and a run's samples alike (on dual numbers too). `None` when the
+/// samples do not start near the release (the first later than twice the
+/// typical spacing) or are not increasing.
+pub(super) fn from_release<D: Scalar>(times: &[f64], values: &[D]) -> Option<Vec<D>> {
     if times.len() < 3 || times.len() != values.len() {
         return None;
     }
@@ -118,11 +243,11 @@ fn from_release(times: &[f64], values: &[f64]) -> Option<Vec<f64>> {
         return None;
     }
     let (t1, t2) = (times[0], times[1]);
-    let f0 = values[0] - (values[1] - values[0]) / (t2 - t1) * t1;
+    let f0 = values[0] - (values[1] - values[0]) * (t1 / (t2 - t1));
     let mut out = Vec::with_capacity(times.len());
-    let (mut t, mut f, mut sum) = (0.0, f0, 0.0);
+    let (mut t, mut f, mut sum) = (0.0, f0, D::from(0.0));
     for (&tk, &fk) in times.iter().zip(values) {
-        sum += 0.5 * (f + fk) * (tk - t);
+        sum += (f + fk) * (0.5 * (tk - t));
         out.push(sum);
         (t, f) = (tk, fk);
     }
@@ -156,6 +281,18 @@ mod tests {
         };
         let (coarse, fine) = (error(50), error(100));
         assert!(fine < 1e-4 && coarse / fine > 3.5, "{coarse} → {fine}");
+    }
+
+    #[test]
+    fn a_stick_is_left_out_with_its_neighbours_and_smooth_samples_are_kept() {
+        // Smooth rolling (a quadratic), then a stick: the acceleration falls to 0.
+        let mut a: Vec<f64> = (0..20).map(|k| 7.0 - 0.0075 * (k * k) as f64).collect();
+        a.extend([0.0; 10]);
+        let keep = away_from_jumps(&a);
+        let dropped: Vec<usize> = (0..a.len()).filter(|&k| !keep[k]).collect();
+        assert_eq!(dropped, vec![18, 19, 20, 21], "{a:?}");
+        let smooth: Vec<f64> = (0..30).map(|k| (0.2 * k as f64).sin()).collect();
+        assert!(away_from_jumps(&smooth).iter().all(|k| *k));
     }
 
     #[test]

@@ -122,6 +122,21 @@ pub fn cases() -> Vec<Case> {
             32,
             "x",
         ),
+        // Shapes no earlier case resembles, on which the wheel sticks within
+        // one sample (the acceleration falls from ~7 m/s² to 0): the cases
+        // the jump-free stage and the fallback integration are for.
+        closed(
+            "five-term a 16 (sticks)",
+            "0.118*exp(-0.339*cos(theta)+0.085*sin(theta)+0.010*cos(2*theta)+0.023*sin(2*theta)+0.016*cos(3*theta))",
+            16,
+            "a",
+        ),
+        closed(
+            "five-term theta_ddot 16 (sticks)",
+            "0.110*exp(-0.339*cos(theta)-0.062*sin(theta)-0.009*cos(2*theta)+0.038*sin(2*theta)+0.012*cos(3*theta))",
+            16,
+            "theta_ddot",
+        ),
     ];
     out.push(Case {
         theta0: 1.75,

@@ -1,0 +1,160 @@
+//! One solve of a design from one start: on targets on an acceleration, the
+//! paths through the stages of [`super::staging`], then the design as posed.
+
+use super::problem::DesignProblem;
+use super::rank;
+use super::staging::{self, Integration};
+use crate::optim::{self, LeastSquares, Observer, Outcome, Settings, SolveStop};
+
+/// One solve from p0. On a design with targets on an acceleration: the path
+/// through [`Integration::BothSides`] and, when that one ends short of the
+/// tolerance, the path through [`Integration::TargetOnly`] from p0 again,
+/// keeping the better outcome ([`rank`]); each path has the iteration cap,
+/// and iterations, work and history count both.
+pub(super) fn solve_staged(
+    design: &DesignProblem,
+    p0: &[f64],
+    settings: &Settings,
+    mut observer: impl Observer,
+) -> Outcome {
+    let Some(first) = solve_path(design, p0, settings, Integration::BothSides, &mut observer)
+    else {
+        return optim::solve(design, p0, settings, observer);
+    };
+    if !matches!(first.stop, SolveStop::Failed(_) | SolveStop::Interrupted)
+        && first.stop != SolveStop::TargetReached
+    {
+        let mut offset = Offset(&mut observer, first.iterations);
+        if let Some(second) = solve_path(design, p0, settings, Integration::TargetOnly, &mut offset)
+        {
+            return kept(first, second, settings.feasibility_tolerance);
+        }
+    }
+    first
+}
+
+/// The better of two paths' outcomes (the earlier on a tie), with the
+/// iterations, work and history of both, in the order they ran.
+fn kept(first: Outcome, second: Outcome, tolerance: f64) -> Outcome {
+    let mut both = second.clone();
+    both.after(first.clone());
+    let mut kept = if rank(&second, &first, tolerance).is_lt() {
+        second
+    } else {
+        first
+    };
+    kept.iterations = both.iterations;
+    kept.work = both.work;
+    kept.history = both.history;
+    kept
+}
+
+/// One path: the integrated stage (`how`), the stage without the samples
+/// beside a jump ([`staging::without_jumps`]), then the design as posed, each
+/// from the one before's answer unless that is worse for the posed problem
+/// than p0. `None` when the design has no target on an acceleration to
+/// integrate.
+fn solve_path(
+    design: &DesignProblem,
+    p0: &[f64],
+    settings: &Settings,
+    how: Integration,
+    observer: &mut impl Observer,
+) -> Option<Outcome> {
+    let integrated = staging::integrated(design, how)?;
+    let objective_initial = optim::half_norm2(&design.residuals(p0));
+    let mut from = p0.to_vec();
+    let mut done = Vec::new();
+    // Phase: the integrated targets.
+    let integrated_settings = Settings {
+        rms_tolerance: staging::integrated_tolerance(design, settings.rms_tolerance),
+        stagnation: staging::INTEGRATED_STAGE_STAGNATION,
+        max_iterations: settings
+            .max_iterations
+            .min(staging::INTEGRATED_STAGE_ITERATIONS),
+        ..*settings
+    };
+    let stage = optim::solve(
+        &integrated,
+        &from,
+        &integrated_settings,
+        Preliminary(&mut *observer),
+    );
+    go_on(design, objective_initial, &stage, &mut from);
+    done.push(stage);
+    // Phase: the posed targets without the samples beside a jump.
+    if let Some(jump_free) = staging::without_jumps(design) {
+        let used = iterations(&done);
+        let jump_free_settings = Settings {
+            max_iterations: remaining(settings, used).min(staging::JUMP_FREE_STAGE_ITERATIONS),
+            ..*settings
+        };
+        let offset = Offset(&mut *observer, used);
+        let stage = optim::solve(&jump_free, &from, &jump_free_settings, offset);
+        go_on(design, objective_initial, &stage, &mut from);
+        done.push(stage);
+    }
+    // Phase: the design as posed.
+    let used = iterations(&done);
+    let posed_settings = Settings {
+        max_iterations: remaining(settings, used),
+        ..*settings
+    };
+    let mut outcome = optim::solve(design, &from, &posed_settings, Offset(observer, used));
+    outcome.objective_initial = objective_initial;
+    outcome.work.residuals += 1 + done.len();
+    for stage in done.into_iter().rev() {
+        outcome.after(stage);
+    }
+    Some(outcome)
+}
+
+/// The next stage starts from this one's answer, unless that is worse for
+/// the posed problem than the start.
+fn go_on(design: &DesignProblem, objective_initial: f64, stage: &Outcome, from: &mut Vec<f64>) {
+    let staged = optim::half_norm2(&design.residuals(&stage.p));
+    if staged <= objective_initial || !objective_initial.is_finite() {
+        from.clone_from(&stage.p);
+    }
+}
+
+fn iterations(done: &[Outcome]) -> usize {
+    done.iter().map(|o| o.iterations).sum()
+}
+
+/// The iterations left of the cap after `used` (at least one).
+fn remaining(settings: &Settings, used: usize) -> usize {
+    settings.max_iterations.saturating_sub(used).max(1)
+}
+
+/// An observer seen through a later stage: iteration numbers continue.
+pub(super) struct Offset<'a, O>(pub &'a mut O, pub usize);
+
+impl<O: Observer> Observer for Offset<'_, O> {
+    fn observe(&mut self, iteration: &optim::Iteration) {
+        let mut shifted = iteration.clone();
+        shifted.iteration += self.1;
+        self.0.observe(&shifted)
+    }
+
+    fn interrupted(&mut self) -> bool {
+        self.0.interrupted()
+    }
+}
+
+/// An observer seen through a staged solve's first stage: its iterations
+/// are marked [`optim::Stage::Preliminary`] (their RMS is the integrated
+/// targets', in their units).
+struct Preliminary<'a, O>(&'a mut O);
+
+impl<O: Observer> Observer for Preliminary<'_, O> {
+    fn observe(&mut self, iteration: &optim::Iteration) {
+        let mut marked = iteration.clone();
+        marked.stage = optim::Stage::Preliminary;
+        self.0.observe(&marked)
+    }
+
+    fn interrupted(&mut self) -> bool {
+        self.0.interrupted()
+    }
+}
