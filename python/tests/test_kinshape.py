@@ -157,15 +157,29 @@ def test_a_design_stops_when_its_callback_raises_and_on_ctrl_c():
 
     with pytest.raises(Enough):
         kinshape.design(PROBLEMS / "gems_wheel.json", on_iteration=stop)
-    # Ctrl-C (SIGINT) arrives while the solver runs without the GIL; it is
-    # seen between iterations and raised as KeyboardInterrupt.
-    timer = threading.Timer(0.3, _thread.interrupt_main)
-    timer.start()
-    try:
-        with pytest.raises(KeyboardInterrupt):
+    # Ctrl-C (SIGINT) is seen between iterations and raised as
+    # KeyboardInterrupt: first delivered at a known point (during the second
+    # iteration's callback, which returns normally), then from another thread
+    # while the solver runs without the GIL. The timed one is a race with the
+    # machine's load (one CI run missed it), so it gets three tries.
+    def interrupt(info):
+        if info["iteration"] == 2:
+            _thread.interrupt_main()
+
+    with pytest.raises(KeyboardInterrupt):
+        kinshape.design(PROBLEMS / "gems_wheel.json", on_iteration=interrupt)
+    raised = 0
+    for _ in range(3):
+        timer = threading.Timer(0.3, _thread.interrupt_main)
+        timer.start()
+        try:
             kinshape.design(PROBLEMS / "gems_wheel.json")
-    finally:
-        timer.cancel()
+        except KeyboardInterrupt:
+            raised += 1
+            break
+        finally:
+            timer.cancel()
+    assert raised == 1, "Ctrl-C from another thread never stopped the design"
 
 
 def test_the_gil_is_released_while_a_design_runs():
