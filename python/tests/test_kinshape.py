@@ -8,6 +8,7 @@ import json
 import math
 import os
 import re
+import signal
 import subprocess
 import sys
 import threading
@@ -158,28 +159,32 @@ def test_a_design_stops_when_its_callback_raises_and_on_ctrl_c():
     with pytest.raises(Enough):
         kinshape.design(PROBLEMS / "gems_wheel.json", on_iteration=stop)
     # Ctrl-C (SIGINT) is seen between iterations and raised as
-    # KeyboardInterrupt: first delivered at a known point (during the second
-    # iteration's callback, which returns normally), then from another thread
-    # while the solver runs without the GIL. The timed one is a race with the
-    # machine's load (one CI run missed it), so it gets three tries.
+    # KeyboardInterrupt: delivered at a known point (during the second
+    # iteration's callback, which returns normally), and from another thread
+    # while the solver runs without the GIL. Python's own handler is put in
+    # place for the test: a shell starts a background job with SIGINT
+    # ignored, and then Python installs none and interrupt_main does nothing.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        _interrupts_stop_a_design()
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _interrupts_stop_a_design():
     def interrupt(info):
         if info["iteration"] == 2:
             _thread.interrupt_main()
 
     with pytest.raises(KeyboardInterrupt):
         kinshape.design(PROBLEMS / "gems_wheel.json", on_iteration=interrupt)
-    raised = 0
-    for _ in range(3):
-        timer = threading.Timer(0.3, _thread.interrupt_main)
-        timer.start()
-        try:
+    timer = threading.Timer(0.3, _thread.interrupt_main)
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
             kinshape.design(PROBLEMS / "gems_wheel.json")
-        except KeyboardInterrupt:
-            raised += 1
-            break
-        finally:
-            timer.cancel()
-    assert raised == 1, "Ctrl-C from another thread never stopped the design"
+    finally:
+        timer.cancel()
 
 
 def test_the_gil_is_released_while_a_design_runs():
