@@ -7,8 +7,8 @@ use super::staging::{self, Integration};
 use crate::optim::{self, LeastSquares, Observer, Outcome, Settings, SolveStop};
 
 /// One solve from p0. On a design with targets on an acceleration: the path
-/// through [`Integration::BothSides`] and, when that one ends short of the
-/// tolerance, the path through [`Integration::TargetOnly`] from p0 again,
+/// through [`Integration::BothSides`] and, when that one misses the
+/// tolerance ([`missed`]), the path through [`Integration::TargetOnly`] from p0 again,
 /// keeping the better outcome ([`rank`]); each path has the iteration cap,
 /// and iterations, work and history count both.
 pub(super) fn solve_staged(
@@ -21,9 +21,7 @@ pub(super) fn solve_staged(
     else {
         return optim::solve(design, p0, settings, observer);
     };
-    if !matches!(first.stop, SolveStop::Failed(_) | SolveStop::Interrupted)
-        && first.stop != SolveStop::TargetReached
-    {
+    if missed(&first.stop) {
         let mut offset = Offset(&mut observer, first.iterations);
         if let Some(second) = solve_path(design, p0, settings, Integration::TargetOnly, &mut offset)
         {
@@ -31,6 +29,22 @@ pub(super) fn solve_staged(
         }
     }
     first
+}
+
+/// A path that ended short of the tolerance for want of a better start: at
+/// the iteration cap, without descent, or at a stationary point or fixed
+/// point above the tolerance (measured: every first path the fallback
+/// rescued ended on one of these). Not a path that stagnated (the settings'
+/// own "good enough", such as the designer's exploring stop), reached the
+/// target, failed or was interrupted.
+fn missed(stop: &SolveStop) -> bool {
+    matches!(
+        stop,
+        SolveStop::MaxIterations
+            | SolveStop::NoDescent
+            | SolveStop::Stationary
+            | SolveStop::SmallStep
+    )
 }
 
 /// The better of two paths' outcomes (the earlier on a tie), with the
