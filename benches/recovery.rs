@@ -17,7 +17,7 @@ use recovery::{anchor_json, cases, recover, Case};
 use serde_json::Value;
 
 /// The cases solved by the anchor too: platform rig, closed, noise-free.
-const ANCHOR_CASES: [&str; 11] = [
+const ANCHOR_CASES: [&str; 15] = [
     "ks2 x 16",
     "ks2 x 32",
     "ks2 x 64",
@@ -29,6 +29,10 @@ const ANCHOR_CASES: [&str; 11] = [
     "ks2 x 16 from a circle",
     "trilobe x 16 from a circle",
     "five-term x 32 (creeps directly)",
+    "ks2 a 16",
+    "ks2 theta_ddot 16",
+    "five-term a 16 (sticks)",
+    "five-term theta_ddot 16 (sticks)",
 ];
 /// Solves per case behind the anchor's median time to the target.
 const ANCHOR_REPS: usize = 3;
@@ -171,7 +175,10 @@ fn side_by_side(timed: &[Timed], anchor: &[AnchorRecord]) {
         let ratio = a.seconds.map(|s| s / k.seconds);
         let fmt = |v: Option<f64>, f: &dyn Fn(f64) -> String| v.map_or("-".to_string(), f);
         let iters = a.iterations.map_or("-".to_string(), |i| i.to_string());
-        let ms = fmt(a.seconds, &|s| format!("{:.1}", s * 1e3));
+        let ms = match a.seconds {
+            Some(s) => format!("{:.1}", s * 1e3),
+            None => format!("not reached (ends at {:.3e})", a.rms_truth),
+        };
         let ratio = fmt(ratio, &|r| format!("{r:.1}×"));
         println!(
             "{:<30} {:>6} {:>9.1} {:>6} {:>9} {:>7} {:>11.2e} {:>9.1e}{}",

@@ -8,7 +8,7 @@ beside an independent solver's, measured in the same run.
 
 A problem file's fields (SI units, angles in rad): name; periodic (true);
 knots (ln R's knots, evenly over one turn); theta0, omega0 (the release);
-dt (the RK4 step); channel (x, v, theta or omega); times, values (the target,
+dt (the RK4 step); channel (x, v, a, theta, omega or theta_ddot); times, values (the target,
 noise included); truth_values (the noise-free target, optional); truth
 ({formula, from, to}, optional: only for the check of the forward model);
 p0 (the start, ln R at the knots); constraints ({r_min, r_max, convex,
@@ -21,7 +21,7 @@ Derived from recover_ks2.py, the CasADi + IPOPT anchor of the recover_ks2
 benchmark (docs/benchmark_recover_ks2.md), generalised from its hard-coded
 constants (16 knots, release at 4.9, an x target, the KS2 truth) to any
 periodic platform-rig problem: the knots, release angle, run, output times,
-channel (x, v, theta or omega), target values, start point, shape constraints,
+channel (x, v, a, theta, omega or theta_ddot), target values, start point, shape constraints,
 plate, quadrature, rig and tolerance all come from the file.
 
 Physics: the paper-literal platform model of "Two-Dimensional Kinetic Shape
@@ -56,7 +56,7 @@ import time
 import numpy as np
 
 TWO_PI = 2.0 * math.pi
-CHANNELS = ("x", "v", "theta", "omega")
+CHANNELS = ("x", "v", "a", "theta", "omega", "theta_ddot")
 
 
 class InputError(Exception):
@@ -226,8 +226,25 @@ def simulate(prob, shape, jo):
         w += h6 * (a1 + 2 * a2 + 2 * a3 + a4)
         x += h6 * (v1 + 2 * v2 + 2 * v3 + v4)
         if n in marks:
-            out.append({"x": x, "theta": th, "omega": w, "v": wdot_v(th, w)[1]}[prob.channel])
+            out.append(channel_at(prob, shape, wdot_v, th, w, x))
     return np.array(out)
+
+
+def channel_at(prob, shape, wdot_v, th, w, x):
+    """The channel at one state. a = (dv/dtheta) w + (dv/dw) w' with dv/dw =
+    -R sin psi and dv/dtheta by a central difference (the check's own route;
+    the graph differentiates exactly)."""
+    if prob.channel in ("x", "theta", "omega"):
+        return {"x": x, "theta": th, "omega": w}[prob.channel]
+    wdot, v = wdot_v(th, w)
+    if prob.channel == "v":
+        return v
+    if prob.channel == "theta_ddot":
+        return wdot
+    h = 1e-6
+    dv_dth = (wdot_v(th + h, w)[1] - wdot_v(th - h, w)[1]) / (2 * h)
+    r, rp = shape(th)
+    return dv_dth * w - r * math.sin(math.atan2(r, rp)) * wdot
 
 
 def spline_shape(prob, p):
@@ -340,8 +357,15 @@ def build_graph(ca, prob):
     row = {"theta": 0, "omega": 1, "x": 2}.get(prob.channel)
     if row is not None:
         return p, zs[row, :].T
-    speed = ca.Function("speed", [z, cs, jos], [rhs(z[0], z[1], cs, jos)[1]])
-    return p, speed.map(prob.nout)(zs, c, jo).T
+    wdot, v = rhs(z[0], z[1], cs, jos)
+    rate = {
+        "v": v,
+        "theta_ddot": wdot,
+        # a = dv/dt along the run: (dv/dtheta) w + (dv/dw) w'.
+        "a": ca.jacobian(v, z[0]) * z[1] + ca.jacobian(v, z[1]) * wdot,
+    }[prob.channel]
+    at = ca.Function("rate", [z, cs, jos], [rate])
+    return p, at.map(prob.nout)(zs, c, jo).T
 
 
 class TargetReached(Exception):
