@@ -45,12 +45,13 @@ pub const INTEGRATED_STAGE_ITERATIONS: usize = 20;
 pub const JUMP_FREE_STAGE_ITERATIONS: usize = 20;
 
 /// The integrated stage ends once two accepted steps in a row lower its
-/// objective by less than 5 %: it has fitted what the integration kept of the
-/// target (sampled rates integrate with an error of their own, largest across
-/// a friction reversal, which no shape should be fitted to).
+/// objective by less than 10 %: it only brings the start near, and where it
+/// creeps (its samples crossing the run's events) the later stages do
+/// better from where it is. Measured on 48 random sticking shapes at 16
+/// knots: 48 reach the tolerance at 10 %, 46 at 5 % (and 47 at 20 %).
 pub const INTEGRATED_STAGE_STAGNATION: Stagnation = Stagnation {
     steps: 2,
-    fraction: 0.05,
+    fraction: 0.1,
 };
 
 /// A second difference of an acceleration target above this fraction of its
