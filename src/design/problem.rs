@@ -347,6 +347,14 @@ impl DesignProblem {
                 .filter(|s| (s.t - t).abs() < 1e-9)
                 .unwrap_or(&run.end)
         };
+        // The run's channel minus the target at each of the target's times.
+        let differences = |channel: Channel, times: &[f64], values: &[f64]| -> Vec<D> {
+            times
+                .iter()
+                .zip(values)
+                .map(|(t, v)| channel_value(channel, &dynamics, *shape, sample_at(*t)) - *v)
+                .collect()
+        };
         let mut out = Vec::new();
         for target in &self.targets {
             let w = target.weight;
@@ -356,24 +364,15 @@ impl DesignProblem {
                     times,
                     values,
                 } => {
-                    for (t, v) in times.iter().zip(values) {
-                        out.push(
-                            (channel_value(*channel, &dynamics, *shape, sample_at(*t)) - *v) * w,
-                        );
-                    }
+                    let r = differences(*channel, times, values);
+                    out.extend(r.into_iter().map(|r| r * w));
                 }
                 TargetKind::Integrated {
                     channel,
                     times,
                     values,
                 } => {
-                    let rate: Vec<D> = times
-                        .iter()
-                        .zip(values)
-                        .map(|(t, v)| {
-                            channel_value(*channel, &dynamics, *shape, sample_at(*t)) - *v
-                        })
-                        .collect();
+                    let rate = differences(*channel, times, values);
                     // The integral is linear: ∬(run − target) = ∬run − ∬target.
                     let twice = super::staging::from_release(times, &rate)
                         .and_then(|once| super::staging::from_release(times, &once))

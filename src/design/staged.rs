@@ -8,7 +8,7 @@ use crate::optim::{self, LeastSquares, Observer, Outcome, Settings, SolveStop};
 
 /// One solve from p0. On a design with targets on an acceleration: the path
 /// through [`Integration::BothSides`] and, when that one misses the
-/// tolerance ([`missed`]), the path through [`Integration::TargetOnly`] from p0 again,
+/// tolerance ([`worth_a_second_path`]), the path through [`Integration::TargetOnly`] from p0 again,
 /// keeping the better outcome ([`rank`]); each path has the iteration cap,
 /// and iterations, work and history count both.
 pub(super) fn solve_staged(
@@ -21,7 +21,7 @@ pub(super) fn solve_staged(
     else {
         return optim::solve(design, p0, settings, observer);
     };
-    if missed(&first.stop) {
+    if worth_a_second_path(&first.stop) {
         let mut offset = Offset(&mut observer, first.iterations);
         if let Some(second) = solve_path(design, p0, settings, Integration::TargetOnly, &mut offset)
         {
@@ -37,7 +37,7 @@ pub(super) fn solve_staged(
 /// rescued ended on one of these). Not a path that stagnated (the settings'
 /// own "good enough", such as the designer's exploring stop), reached the
 /// target, failed or was interrupted.
-fn missed(stop: &SolveStop) -> bool {
+fn worth_a_second_path(stop: &SolveStop) -> bool {
     matches!(
         stop,
         SolveStop::MaxIterations
