@@ -28,8 +28,9 @@ fn every_small_recovery_problem_is_recovered() {
 }
 
 /// Targets on an acceleration are solved through an integrated stage first:
-/// its iterations are marked, and their RMS is of the integrated channel
-/// (x in m for an `a` target), so progress lines can say so.
+/// its iterations are marked with the number of integrations, and their RMS
+/// is of the integrated channel (v in m/s once, x in m twice, for an `a`
+/// target), so progress lines can say so.
 #[test]
 fn the_integrated_stage_is_marked_and_has_its_own_unit() {
     use kinshape::design::{prepare, solve_prepared, ErrorUnit};
@@ -46,7 +47,8 @@ fn the_integrated_stage_is_marked_and_has_its_own_unit() {
     let prepared = prepare(&problem, design, case.name).unwrap();
     let units = prepared.design.stage_units();
     assert_eq!(units.of(Stage::Posed), ErrorUnit::MetrePerSecond2);
-    assert_eq!(units.of(Stage::Preliminary), ErrorUnit::Metre);
+    assert_eq!(units.of(Stage::Preliminary(1)), ErrorUnit::MetrePerSecond);
+    assert_eq!(units.of(Stage::Preliminary(2)), ErrorUnit::Metre);
     let mut seen: Vec<(Stage, f64)> = Vec::new();
     solve_prepared(&prepared, |it: &Iteration| seen.push((it.stage, it.rms))).unwrap();
     let first_posed = seen
@@ -54,23 +56,29 @@ fn the_integrated_stage_is_marked_and_has_its_own_unit() {
         .position(|(s, _)| *s == Stage::Posed)
         .expect("the posed problem is solved after the stage");
     assert!(first_posed > 0, "the integrated stage comes first");
+    // The first path integrates once; this case needs no other path.
+    assert!(seen[..first_posed]
+        .iter()
+        .all(|(s, _)| *s == Stage::Preliminary(1)));
     assert!(seen[first_posed..].iter().all(|(s, _)| *s == Stage::Posed));
-    // The stage's RMS is millimetres of travel; the posed one's, m/s².
+    // The stage's RMS is centimetres per second of speed; the posed one's, m/s².
     let (_, stage_rms) = seen[first_posed - 1];
-    assert!(stage_rms < 0.01, "integrated stage RMS {stage_rms} m");
+    eprintln!("integrated stage ends at {stage_rms} m/s");
+    assert!(stage_rms < 0.05, "integrated stage RMS {stage_rms} m/s");
 }
 
 #[test]
 fn integrating_both_sides_leaves_the_spline_error_where_the_target_alone_drifts() {
     use kinshape::design::prepare;
-    use kinshape::design::staging::{integrated, Integration};
+    use kinshape::design::staging::{integrated, Integration, Order};
     use kinshape::optim::{rms, LeastSquares};
     use kinshape::problem::{Problem, ProblemSpec};
 
     // The wheel sticks within one sample. At the truth's values at the knots
-    // (an interpolating spline, not the truth itself: 0.58 mm of integrated
-    // error left) integrating the target alone adds the trapezoid's drift
-    // across the stick (7.4 mm).
+    // (an interpolating spline, not the truth itself) integrating both sides
+    // leaves the spline's error: 1.7 mm/s once, 0.58 mm twice. Integrating
+    // the target alone adds the trapezoid's drift across the stick: 17 mm/s
+    // once, 7.4 mm twice.
     let mut case = cases()
         .into_iter()
         .find(|c| c.name == "five-term a 16 (sticks)")
@@ -81,18 +89,21 @@ fn integrating_both_sides_leaves_the_spline_error_where_the_target_alone_drifts(
     let (problem, design) = Problem::with_design(spec, &std::env::temp_dir(), case.name).unwrap();
     let prepared = prepare(&problem, design, case.name).unwrap();
     let p0 = &prepared.start.p;
-    let at = |how| {
-        let stage = integrated(&prepared.design, how).expect("an acceleration target");
+    let at = |how, order| {
+        let stage = integrated(&prepared.design, how, order).expect("an acceleration target");
         rms(&stage.residuals(p0))
     };
-    let (both, target_only) = (at(Integration::BothSides), at(Integration::TargetOnly));
-    eprintln!("at the truth: both sides {both:.3e} m, target only {target_only:.3e} m");
-    assert!(
-        target_only > 3e-3,
-        "the trapezoid's drift across the stick: {target_only} m"
-    );
-    assert!(
-        both < 0.15 * target_only,
-        "{both} m against {target_only} m"
-    );
+    for (order, drift) in [(Order::Once, 1e-2), (Order::Twice, 3e-3)] {
+        let both = at(Integration::BothSides, order);
+        let target_only = at(Integration::TargetOnly, order);
+        eprintln!("{order:?} at the truth: both sides {both:.3e}, target only {target_only:.3e}");
+        assert!(
+            target_only > drift,
+            "{order:?}: the trapezoid's drift across the stick: {target_only}"
+        );
+        assert!(
+            both < 0.15 * target_only,
+            "{order:?}: {both} against {target_only}"
+        );
+    }
 }

@@ -477,7 +477,7 @@ impl Observer for PythonObserver {
                         .map_or(("weighted", 1.0), |u| display_unit(u.of(it.stage).as_str()));
                     let stage = match it.stage {
                         kinshape::optim::Stage::Posed => "posed",
-                        kinshape::optim::Stage::Preliminary => "integrated",
+                        kinshape::optim::Stage::Preliminary(_) => "integrated",
                     };
                     info.set_item("rms", it.rms * unit.1)?;
                     info.set_item("rms_unit", unit.0)?;

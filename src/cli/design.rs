@@ -124,7 +124,7 @@ pub(crate) fn run(args: DesignArgs) -> Result<()> {
 fn iteration_line(it: &crate::optim::Iteration, unit: &ErrorUnit) -> String {
     let what = match it.stage {
         Stage::Posed => "RMS error",
-        Stage::Preliminary => "RMS error (integrated targets)",
+        Stage::Preliminary(_) => "RMS error (integrated targets)",
     };
     format!(
         "iter {:>3}  objective {:.4e}  {what} {}  step {:.3e}  damping {:.2e}  violation {:.2e}{}{}{}",

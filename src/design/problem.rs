@@ -66,7 +66,7 @@ pub enum TargetKind {
         value: f64,
     },
     /// An acceleration at given times, compared after the run's samples and
-    /// the target's are both integrated twice from the release over those
+    /// the target's are both integrated (once or twice) from the release over those
     /// times ([`super::staging::Integration::BothSides`]): an integrated
     /// stage's residuals, in the unit of the channel integrated to.
     /// Integrating both sides alike makes the truth a zero of the residuals,
@@ -74,6 +74,8 @@ pub enum TargetKind {
     Integrated {
         /// The channel compared (a or d²θ/dt²).
         channel: Channel,
+        /// How many times both sides are integrated.
+        order: super::staging::Order,
         /// Target times, s.
         times: Vec<f64>,
         /// Target values, in the channel's SI unit.
@@ -101,7 +103,8 @@ pub struct Target {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct StageUnits {
     posed: ErrorUnit,
-    preliminary: ErrorUnit,
+    /// The integrated stage's unit, once and twice integrated.
+    integrated: [ErrorUnit; 2],
 }
 
 impl StageUnits {
@@ -109,7 +112,8 @@ impl StageUnits {
     pub fn of(&self, stage: crate::optim::Stage) -> ErrorUnit {
         match stage {
             crate::optim::Stage::Posed => self.posed,
-            crate::optim::Stage::Preliminary => self.preliminary,
+            crate::optim::Stage::Preliminary(1) => self.integrated[0],
+            crate::optim::Stage::Preliminary(_) => self.integrated[1],
         }
     }
 }
@@ -177,8 +181,8 @@ impl DesignProblem {
                 TargetKind::Series { channel, .. } | TargetKind::Final { channel, .. } => {
                     ErrorUnit::of(*channel)
                 }
-                TargetKind::Integrated { channel, .. } => {
-                    ErrorUnit::of(super::staging::integral_channel(*channel))
+                TargetKind::Integrated { channel, order, .. } => {
+                    ErrorUnit::of(order.channel(*channel))
                 }
                 TargetKind::Force { .. } => ErrorUnit::ForceRatio,
             };
@@ -199,10 +203,15 @@ impl DesignProblem {
     /// integrated stage that targets on an acceleration are solved through
     /// first, the units of the channels they integrate to.
     pub fn stage_units(&self) -> StageUnits {
+        use super::staging::{integrated, Integration, Order};
         let posed = self.error_unit();
-        let both = super::staging::Integration::BothSides;
-        let preliminary = super::staging::integrated(self, both).map_or(posed, |d| d.error_unit());
-        StageUnits { posed, preliminary }
+        let unit = |order| {
+            integrated(self, Integration::BothSides, order).map_or(posed, |d| d.error_unit())
+        };
+        StageUnits {
+            posed,
+            integrated: [unit(Order::Once), unit(Order::Twice)],
+        }
     }
 
     /// Number of knots.
@@ -369,15 +378,16 @@ impl DesignProblem {
                 }
                 TargetKind::Integrated {
                     channel,
+                    order,
                     times,
                     values,
                 } => {
                     let rate = differences(*channel, times, values);
-                    // The integral is linear: ∬(run − target) = ∬run − ∬target.
-                    let twice = super::staging::from_release(times, &rate)
-                        .and_then(|once| super::staging::from_release(times, &once))
+                    // The integral is linear: ∫(run − target) = ∫run − ∫target.
+                    let integral = order
+                        .integrate(times, &rate)
                         .unwrap_or_else(|| vec![D::from(f64::NAN); times.len()]);
-                    out.extend(twice.into_iter().map(|r| r * w));
+                    out.extend(integral.into_iter().map(|r| r * w));
                 }
                 TargetKind::Final { channel, at, value } => {
                     let s = at.map_or(&run.end, sample_at);

@@ -11,21 +11,22 @@
 //! is smooth in p — each integration divides a harmonic of the error by its
 //! frequency — and the solver recovers it in a few iterations.
 //!
-//! So a design first fits the targets integrated twice from the release (the
+//! So a design first fits the targets integrated from the release (the
 //! known start: θ̇(0) = 0, v(0) = 0; trapezoidal rule over the target's own
-//! samples), in one of two ways ([`Integration`]), then the posed targets
-//! without the samples beside a jump ([`without_jumps`]), then the problem as
-//! posed. The earlier stages only bring the start into the basin; the answer
-//! is the posed problem's, so no stage's approximation enters it.
+//! samples), once or twice ([`Order`]) and in one of two ways
+//! ([`Integration`]), then the posed targets without the samples beside a
+//! jump ([`without_jumps`]), then the problem as posed. The earlier stages
+//! only bring the start into the basin; the answer is the posed problem's,
+//! so no stage's approximation enters it.
 //!
-//! Why two integrations: a wheel that sticks drops its acceleration from
-//! ~7 m/s² to 0 within one 8 ms sample, where the trapezoidal rule is first
-//! order. Integrating the target alone and comparing it with the run's x
-//! ([`Integration::TargetOnly`]) is smooth in p but fits a drift (3 mm RMS on
-//! a run that sticks at 0.23 s); integrating the run's sampled acceleration
-//! the same way ([`Integration::BothSides`]) makes the truth an exact zero
-//! but is rough where the run's events move across samples, so it is tried
-//! first and the other is the fallback (`design::solve_staged`).
+//! Why two ways: a wheel that sticks drops its acceleration from ~7 m/s² to
+//! 0 within one 8 ms sample, where the trapezoidal rule is first order.
+//! Integrating the target alone and comparing it with the run's v or x
+//! ([`Integration::TargetOnly`]) is smooth in p but fits a drift;
+//! integrating the run's sampled acceleration the same way
+//! ([`Integration::BothSides`]) makes the truth an exact zero but is rough
+//! where the run's events move across samples. `design::staged` tries them
+//! in turn (`PATHS`: both sides once, the target alone once, then twice).
 //!
 //! Why the jump-free stage: one sample on the wrong side of a stick is a
 //! ~7 m/s² residual whose Gauss–Newton model holds only within a fraction of
@@ -59,6 +60,46 @@ pub const INTEGRATED_STAGE_STAGNATION: Stagnation = Stagnation {
 /// at 120 Hz stays under 5 %, a stick is 30–50 %.
 const JUMP_FRACTION: f64 = 0.1;
 
+/// How many times an integrated stage integrates an acceleration target.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Order {
+    /// To a rate: a to v, d²θ/dt² to ω.
+    Once,
+    /// To a position: a to x, d²θ/dt² to θ.
+    Twice,
+}
+
+impl Order {
+    /// The channel an acceleration integrates to.
+    pub fn channel(self, channel: Channel) -> Channel {
+        match (self, channel) {
+            (Order::Once, Channel::A) => Channel::V,
+            (Order::Once, Channel::ThetaDdot) => Channel::Omega,
+            (Order::Twice, Channel::A) => Channel::X,
+            (Order::Twice, Channel::ThetaDdot) => Channel::Theta,
+            (_, other) => other,
+        }
+    }
+
+    /// How many integrations: 1 or 2.
+    pub fn times(self) -> u8 {
+        match self {
+            Order::Once => 1,
+            Order::Twice => 2,
+        }
+    }
+
+    /// The samples integrated this many times from the release (the
+    /// trapezoidal rule, `from_release`).
+    pub fn integrate<D: Scalar>(self, times: &[f64], values: &[D]) -> Option<Vec<D>> {
+        let once = from_release(times, values)?;
+        match self {
+            Order::Once => Some(once),
+            Order::Twice => from_release(times, &once),
+        }
+    }
+}
+
 /// How an integrated stage compares an acceleration target.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Integration {
@@ -77,9 +118,12 @@ pub enum Integration {
 /// well inside its basin (the stage usually ends on stagnation first, at the
 /// integration's own error). It only decides when the stage hands over; the
 /// posed tolerance decides convergence.
-pub fn integrated_tolerance(design: &DesignProblem, tolerance: f64) -> f64 {
+pub fn integrated_tolerance(design: &DesignProblem, tolerance: f64, order: Order) -> f64 {
     let tau = crate::optim::rms(&design.times);
-    0.1 * tolerance * tau * tau / 2.0
+    match order {
+        Order::Once => 0.1 * tolerance * tau,
+        Order::Twice => 0.1 * tolerance * tau * tau / 2.0,
+    }
 }
 
 /// The design with every series target on an acceleration (a, d²θ/dt²)
@@ -87,14 +131,14 @@ pub fn integrated_tolerance(design: &DesignProblem, tolerance: f64) -> f64 {
 /// acceleration or the start is not known well enough to integrate from (the
 /// release angle designed, a moving release, or a target whose first sample
 /// is far from the release).
-pub fn integrated(design: &DesignProblem, how: Integration) -> Option<DesignProblem> {
+pub fn integrated(design: &DesignProblem, how: Integration, order: Order) -> Option<DesignProblem> {
     if design.release_angle || design.problem.omega0 != 0.0 {
         return None;
     }
     let mut any = false;
     let mut targets = Vec::with_capacity(design.targets.len());
     for target in &design.targets {
-        match integrate_target(target, design.problem.theta0, how) {
+        match integrate_target(target, design.problem.theta0, how, order) {
             Some(Ok(t)) => {
                 any = true;
                 targets.push(t);
@@ -111,25 +155,33 @@ pub fn integrated(design: &DesignProblem, how: Integration) -> Option<DesignProb
 
 /// An acceleration target integrated twice (`Some(Ok)`), one that cannot be
 /// (`Some(Err)`), or a target that is not on an acceleration (`None`).
-fn integrate_target(target: &Target, theta0: f64, how: Integration) -> Option<Result<Target, ()>> {
+fn integrate_target(
+    target: &Target,
+    theta0: f64,
+    how: Integration,
+    order: Order,
+) -> Option<Result<Target, ()>> {
     let (channel, times, values) = acceleration_series(target)?;
-    let start = if channel == Channel::A { 0.0 } else { theta0 };
-    let Some(rate) = from_release(times, values) else {
+    // Only θ starts elsewhere than 0 at the release (x, v and ω start at 0).
+    let start = if order.channel(channel) == Channel::Theta {
+        theta0
+    } else {
+        0.0
+    };
+    let Some(integral) = order.integrate(times, values) else {
         return Some(Err(()));
     };
     let kind = match how {
         Integration::BothSides => TargetKind::Integrated {
             channel,
+            order,
             times: times.to_vec(),
             values: values.to_vec(),
         },
         Integration::TargetOnly => TargetKind::Series {
-            channel: integral_channel(channel),
+            channel: order.channel(channel),
             times: times.to_vec(),
-            values: from_release(times, &rate)?
-                .iter()
-                .map(|v| start + v)
-                .collect(),
+            values: integral.iter().map(|v| start + v).collect(),
         },
     };
     Some(Ok(Target {
@@ -148,16 +200,6 @@ fn acceleration_series(target: &Target) -> Option<(Channel, &[f64], &[f64])> {
             values,
         } => Some((*channel, times, values)),
         _ => None,
-    }
-}
-
-/// The channel an acceleration integrates to twice (x for a, θ for
-/// d²θ/dt²): the unit of an integrated target's residuals.
-pub fn integral_channel(channel: Channel) -> Channel {
-    match channel {
-        Channel::A => Channel::X,
-        Channel::ThetaDdot => Channel::Theta,
-        other => other,
     }
 }
 

@@ -75,15 +75,16 @@ impl fmt::Display for SolveStop {
 
 /// Which problem an iteration worked on. A staged solve first solves an
 /// easier problem to bring the start near (the design's targets on an
-/// acceleration, integrated twice); its residuals, and so its RMS, are in
-/// that problem's units, not the posed one's.
+/// acceleration, integrated once or twice); its residuals, and so its RMS,
+/// are in that problem's units, not the posed one's.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Stage {
     /// The problem as posed.
     #[default]
     Posed,
-    /// An easier problem solved first.
-    Preliminary,
+    /// An easier problem solved first; the number is the caller's (a
+    /// design's: how many times its acceleration targets are integrated).
+    Preliminary(u8),
 }
 
 /// One iteration (linearisation), for progress lines and the history.

@@ -109,7 +109,7 @@ pub fn iteration_json(it: &Iteration, design: &DesignProblem, unit: ErrorUnit) -
         "rms_text": describe_error(it.rms, &unit),
         "stage": match it.stage {
             crate::optim::Stage::Posed => "posed",
-            crate::optim::Stage::Preliminary => "integrated",
+            crate::optim::Stage::Preliminary(_) => "integrated",
         },
         "violation": it.violation,
         "accepted": it.accepted,
