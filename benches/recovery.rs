@@ -60,7 +60,10 @@ fn suite() -> Vec<Timed> {
     let mut out = Vec::new();
     for case in &all {
         let first = recover(case);
-        let reps = if case.knots >= 64 { 1 } else { 3 };
+        // The median of five solves after the first (a warm-up), as the
+        // anchor's is of three: one solve on this shared machine can be
+        // half again as long. Cases of half a second or more are timed once.
+        let reps = if first.seconds < 0.5 { 5 } else { 1 };
         let times: Vec<f64> = (0..reps).map(|_| recover(case).seconds).collect();
         let s = &first.outcome.summary;
         let seconds = median(times);
