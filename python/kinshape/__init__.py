@@ -193,7 +193,7 @@ ITERATION_KEYS: Dict[str, str] = {
     "trials": "steps tried, damped retries included",
     "accelerated": "bool: the step carried geodesic acceleration",
     "qp": "bool: a QP was solved (a constraint was within reach)",
-    "stage": "'posed', or 'integrated' while targets on an acceleration are first fitted integrated twice (rms is then of x or θ, in mm or mrad)",
+    "stage": "'posed', or 'integrated' while targets on an acceleration are first fitted integrated (rms is then of v or ω, in mm/s or rad/s, or on the last path of x or θ, in mm or mrad)",
 }
 
 

@@ -103,11 +103,11 @@ impl Order {
 /// How an integrated stage compares an acceleration target.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Integration {
-    /// The run's sampled acceleration and the target, both integrated twice
+    /// The run's sampled acceleration and the target, both integrated
     /// over the target's times ([`TargetKind::Integrated`]): the truth is an
     /// exact zero; rough in p where the run's events cross samples.
     BothSides,
-    /// The target integrated twice, compared with the run's x or θ: smooth in
+    /// The target integrated, compared with the run's v, ω, x or θ: smooth in
     /// p, but fitted to the quadrature's drift across a stick.
     TargetOnly,
 }
@@ -127,7 +127,7 @@ pub fn integrated_tolerance(design: &DesignProblem, tolerance: f64, order: Order
 }
 
 /// The design with every series target on an acceleration (a, d²θ/dt²)
-/// integrated twice as `how` says, or `None` when no target is on an
+/// integrated `order` times as `how` says, or `None` when no target is on an
 /// acceleration or the start is not known well enough to integrate from (the
 /// release angle designed, a moving release, or a target whose first sample
 /// is far from the release).
@@ -153,7 +153,7 @@ pub fn integrated(design: &DesignProblem, how: Integration, order: Order) -> Opt
     })
 }
 
-/// An acceleration target integrated twice (`Some(Ok)`), one that cannot be
+/// An acceleration target integrated (`Some(Ok)`), one that cannot be
 /// (`Some(Err)`), or a target that is not on an acceleration (`None`).
 fn integrate_target(
     target: &Target,
