@@ -107,3 +107,32 @@ fn integrating_both_sides_leaves_the_spline_error_where_the_target_alone_drifts(
         );
     }
 }
+
+/// A window keeps the target samples up to its fraction of their span, and
+/// the design still evaluates on it (fewer residuals, the same run).
+#[test]
+fn a_horizon_window_keeps_the_early_samples() {
+    use kinshape::design::horizon::windowed;
+    use kinshape::design::prepare;
+    use kinshape::optim::LeastSquares;
+    use kinshape::problem::{Problem, ProblemSpec};
+
+    let case = cases()
+        .into_iter()
+        .find(|c| c.name == "five-term x 16 (creeps, then breaks away)")
+        .expect("the suite has the breakaway case");
+    let spec: ProblemSpec =
+        kinshape::io::parse_json(&common::recovery::problem_json(&case), case.name).unwrap();
+    let (problem, design) = Problem::with_design(spec, &std::env::temp_dir(), case.name).unwrap();
+    let prepared = prepare(&problem, design, case.name).unwrap();
+    let p0 = &prepared.start.p;
+    let full = prepared.design.residuals(p0);
+    assert_eq!(full.len(), 96);
+    let half = windowed(&prepared.design, 0.5).expect("a series target");
+    let r = half.residuals(p0);
+    // Samples at k/120 s for k = 1..96: up to 1/120 + 0.5·(0.8 − 1/120) s.
+    assert_eq!(r.len(), 48);
+    assert_eq!(&r[..], &full[..48], "the same run, the early samples");
+    let all = windowed(&prepared.design, 1.0).unwrap();
+    assert_eq!(all.residuals(p0), full);
+}

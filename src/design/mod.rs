@@ -5,6 +5,7 @@ pub mod build;
 mod continuation;
 pub mod designed;
 pub mod determined;
+pub mod horizon;
 pub mod kinds;
 pub mod problem;
 pub mod report;
@@ -209,6 +210,21 @@ fn start_point(design: &DesignProblem, p0: &[f64], i: usize) -> (Vec<f64>, Strin
     (p, label)
 }
 
+/// Solve from one start: directly (with the integrated stages for targets
+/// on an acceleration and the knot continuation for fine splines), then,
+/// if that missed its tolerance, along the horizon continuation
+/// ([`horizon`]), keeping the better.
+fn solve_one(
+    design: &DesignProblem,
+    p0: &[f64],
+    settings: &Settings,
+    mut observer: impl Observer,
+) -> Outcome {
+    let direct =
+        continuation::solve_continued(design, p0, settings, staged::Offset(&mut observer, 0));
+    horizon::after_a_miss(design, p0, settings, direct, observer)
+}
+
 /// Solve from `count` starts, the first on this thread under the observer,
 /// the others in parallel; keep the best feasible outcome (the least
 /// infeasible if none is), ties to the earlier start.
@@ -220,10 +236,7 @@ fn solve_from_starts(
     observer: impl Observer,
 ) -> (Outcome, Vec<StartReport>) {
     if count <= 1 {
-        return (
-            continuation::solve_continued(design, p0, settings, observer),
-            Vec::new(),
-        );
+        return (solve_one(design, p0, settings, observer), Vec::new());
     }
     let points: Vec<(Vec<f64>, String)> = (0..count).map(|i| start_point(design, p0, i)).collect();
     // The observer need not be Send: the first start stays on this thread
@@ -232,10 +245,10 @@ fn solve_from_starts(
         let rest = scope.spawn(|| {
             points[1..]
                 .par_iter()
-                .map(|(p, _)| continuation::solve_continued(design, p, settings, optim::Silent))
+                .map(|(p, _)| solve_one(design, p, settings, optim::Silent))
                 .collect::<Vec<Outcome>>()
         });
-        let first = continuation::solve_continued(design, &points[0].0, settings, observer);
+        let first = solve_one(design, &points[0].0, settings, observer);
         (first, rest.join())
     });
     let mut outcomes = vec![first];

@@ -131,6 +131,14 @@ pub fn cases() -> Vec<Case> {
             16,
             "a",
         ),
+        // The wheel creeps on static friction for 0.6 s, then breaks away:
+        // 4.6 mm after 27 iterations directly; the horizon continuation's case.
+        closed(
+            "five-term x 16 (creeps, then breaks away)",
+            "0.110*exp(-0.478*cos(theta)-0.374*sin(theta)+0.082*cos(2*theta)-0.061*sin(2*theta)-0.030*cos(3*theta))",
+            16,
+            "x",
+        ),
         closed(
             "five-term theta_ddot 16 (sticks)",
             "0.110*exp(-0.339*cos(theta)-0.062*sin(theta)-0.009*cos(2*theta)+0.038*sin(2*theta)+0.012*cos(3*theta))",
