@@ -15,7 +15,7 @@
 use super::problem::{DesignProblem, Target, TargetKind};
 use super::rank;
 use super::staged::{solve_staged, Offset};
-use crate::optim::{Observer, Outcome, Settings, SolveStop};
+use crate::optim::{rms, Observer, Outcome, Settings, SolveStop};
 
 /// The windows, as fractions of the targets' time span from their first
 /// sample: a window the current point already meets costs one simulation.
@@ -25,19 +25,30 @@ pub const WINDOWS: [f64; 5] = [0.25, 0.5, 0.625, 0.75, 0.875];
 /// the full design is solved after the last.
 pub const WINDOW_ITERATIONS: usize = 20;
 
+/// How far above its tolerance a solve stopped by the iteration cap must
+/// end for the windows to be tried: a capped solve may still be on its way
+/// (the designer's 8-iteration edits end so), while the capped misses the
+/// windows rescue end 9–20× above it.
+pub const FAR_ABOVE: f64 = 3.0;
+
 /// A direct solve that ended short of a positive tolerance for want of a
-/// better start (at the cap, without descent, or at a stationary or fixed
-/// point): not one that reached it, stagnated (the settings' own "good
-/// enough"), failed or was interrupted, and not a run to its own stop.
+/// better start: stalled (no damped step lowered the objective, or the
+/// steps became negligible, as the breakaway case ends) or at a local
+/// minimum anywhere above the tolerance, or at the iteration cap
+/// [`FAR_ABOVE`] it. Not one that reached it, stagnated (the settings' own
+/// "good enough"), failed or was interrupted, and not a run to its own stop.
+/// A noisy target's own minimum (near the noise, above a tolerance set
+/// below it) is tried again too: the windows find it again, at up to five
+/// windows' cost.
 pub fn worth_a_horizon(outcome: &Outcome, settings: &Settings) -> bool {
-    settings.rms_tolerance > 0.0
-        && matches!(
-            outcome.stop,
-            SolveStop::MaxIterations
-                | SolveStop::NoDescent
-                | SolveStop::Stationary
-                | SolveStop::SmallStep
-        )
+    let tolerance = settings.rms_tolerance;
+    let far = rms(&outcome.residuals) > FAR_ABOVE * tolerance;
+    tolerance > 0.0
+        && match outcome.stop {
+            SolveStop::NoDescent | SolveStop::SmallStep | SolveStop::Stationary => true,
+            SolveStop::MaxIterations => far,
+            _ => false,
+        }
 }
 
 /// The design with every series target cut to the samples up to
