@@ -31,21 +31,21 @@ pub const WINDOW_ITERATIONS: usize = 20;
 /// windows rescue end 9–20× above it.
 pub const FAR_ABOVE: f64 = 3.0;
 
-/// A direct solve that ended short of a positive tolerance for want of a
-/// better start: stalled (no damped step lowered the objective, or the
-/// steps became negligible, as the breakaway case ends) or at a local
-/// minimum anywhere above the tolerance, or at the iteration cap
-/// [`FAR_ABOVE`] it. Not one that reached it, stagnated (the settings' own
-/// "good enough"), failed or was interrupted, and not a run to its own stop.
-/// A noisy target's own minimum (near the noise, above a tolerance set
-/// below it) is tried again too: the windows find it again, at up to five
-/// windows' cost.
+/// A direct solve that stalled short of a positive tolerance: no damped
+/// step lowered the objective, or the steps became negligible, at a point
+/// that is not first-order stationary (the breakaway case ends so), or it
+/// reached the iteration cap [`FAR_ABOVE`] the tolerance. Not a local
+/// minimum ([`SolveStop::Stationary`]: a noisy target's own minimum, or a
+/// constrained one such as the shipped crutch tip's and GEMS wheel's, which
+/// the windows only find again at six times the iterations), a stagnation
+/// (the settings' own "good enough"), a failure or an interrupt, and not a
+/// run to its own stop.
 pub fn worth_a_horizon(outcome: &Outcome, settings: &Settings) -> bool {
     let tolerance = settings.rms_tolerance;
     let far = rms(&outcome.residuals) > FAR_ABOVE * tolerance;
     tolerance > 0.0
         && match outcome.stop {
-            SolveStop::NoDescent | SolveStop::SmallStep | SolveStop::Stationary => true,
+            SolveStop::NoDescent | SolveStop::SmallStep => true,
             SolveStop::MaxIterations => far,
             _ => false,
         }
