@@ -49,11 +49,16 @@ fn each_load_case_is_simulated_once_after_the_solve_and_never_while_writing() {
     // trajectory.csv's.
     assert_eq!(simulations_after_the_solve(&nominal, 1), (1, 0));
     // Two load cases, neither the problem's own load: one run each, and
-    // one under the problem's load for trajectory.csv.
-    let cases = nominal.replace(
-        "\"quadrature_points\": 4",
-        "\"quadrature_points\": 4, \"scenarios\": [{\"name\": \"light\", \"fv\": 100.0}, {\"name\": \"heavy\", \"fv\": 140.0}]",
-    );
+    // one under the problem's load for trajectory.csv. Run to the solver's
+    // own stop: no shape meets both loads to 0.5 mm, and a design that
+    // stalls short of a positive tolerance goes on along the horizon
+    // continuation, which a bare solve does not.
+    let cases = nominal
+        .replace(
+            "\"quadrature_points\": 4",
+            "\"quadrature_points\": 4, \"scenarios\": [{\"name\": \"light\", \"fv\": 100.0}, {\"name\": \"heavy\", \"fv\": 140.0}]",
+        )
+        .replace("\"rms_tolerance\": 0.0005", "\"rms_tolerance\": 0.0");
     assert_ne!(cases, nominal);
     assert_eq!(simulations_after_the_solve(&cases, 2), (3, 0));
 }
