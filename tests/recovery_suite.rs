@@ -33,18 +33,14 @@ fn every_small_recovery_problem_is_recovered() {
 /// target), so progress lines can say so.
 #[test]
 fn the_integrated_stage_is_marked_and_has_its_own_unit() {
-    use kinshape::design::{prepare, solve_prepared, ErrorUnit};
+    use kinshape::design::{solve_prepared, ErrorUnit};
     use kinshape::optim::{Iteration, Stage};
-    use kinshape::problem::{Problem, ProblemSpec};
 
     let case = cases()
         .into_iter()
         .find(|c| c.name == "ks2 a 16")
         .expect("the suite has ks2 a 16");
-    let spec: ProblemSpec =
-        kinshape::io::parse_json(&common::recovery::problem_json(&case), case.name).unwrap();
-    let (problem, design) = Problem::with_design(spec, &std::env::temp_dir(), case.name).unwrap();
-    let prepared = prepare(&problem, design, case.name).unwrap();
+    let prepared = common::recovery::prepared(&case);
     let units = prepared.design.stage_units();
     assert_eq!(units.of(Stage::Posed), ErrorUnit::MetrePerSecond2);
     assert_eq!(units.of(Stage::Preliminary(1)), ErrorUnit::MetrePerSecond);
@@ -69,10 +65,8 @@ fn the_integrated_stage_is_marked_and_has_its_own_unit() {
 
 #[test]
 fn integrating_both_sides_leaves_the_spline_error_where_the_target_alone_drifts() {
-    use kinshape::design::prepare;
     use kinshape::design::staging::{integrated, Integration, Order};
     use kinshape::optim::{rms, LeastSquares};
-    use kinshape::problem::{Problem, ProblemSpec};
 
     // The wheel sticks within one sample. At the truth's values at the knots
     // (an interpolating spline, not the truth itself) integrating both sides
@@ -84,10 +78,7 @@ fn integrating_both_sides_leaves_the_spline_error_where_the_target_alone_drifts(
         .find(|c| c.name == "five-term a 16 (sticks)")
         .expect("the suite has the sticking case");
     case.start = case.truth;
-    let spec: ProblemSpec =
-        kinshape::io::parse_json(&common::recovery::problem_json(&case), case.name).unwrap();
-    let (problem, design) = Problem::with_design(spec, &std::env::temp_dir(), case.name).unwrap();
-    let prepared = prepare(&problem, design, case.name).unwrap();
+    let prepared = common::recovery::prepared(&case);
     let p0 = &prepared.start.p;
     let at = |how, order| {
         let stage = integrated(&prepared.design, how, order).expect("an acceleration target");
@@ -113,18 +104,13 @@ fn integrating_both_sides_leaves_the_spline_error_where_the_target_alone_drifts(
 #[test]
 fn a_horizon_window_keeps_the_early_samples() {
     use kinshape::design::horizon::windowed;
-    use kinshape::design::prepare;
     use kinshape::optim::LeastSquares;
-    use kinshape::problem::{Problem, ProblemSpec};
 
     let case = cases()
         .into_iter()
         .find(|c| c.name == "five-term x 16 (creeps, then breaks away)")
         .expect("the suite has the breakaway case");
-    let spec: ProblemSpec =
-        kinshape::io::parse_json(&common::recovery::problem_json(&case), case.name).unwrap();
-    let (problem, design) = Problem::with_design(spec, &std::env::temp_dir(), case.name).unwrap();
-    let prepared = prepare(&problem, design, case.name).unwrap();
+    let prepared = common::recovery::prepared(&case);
     let p0 = &prepared.start.p;
     let full = prepared.design.residuals(p0);
     assert_eq!(full.len(), 96);

@@ -9,8 +9,8 @@
 //! the run, and the iterates creep (a five-term shape at 16, 32 and 64
 //! knots: 4.2–4.6 mm after 27–56 iterations). The early samples alone are
 //! met at once; a window that ends just after the breakaway begins places
-//! it; the full target then takes a few steps (5 iterations at 16 knots,
-//! 8 at 32, 12 at 64, to 0.16–0.30 mm).
+//! it; the full target then takes a few steps (5, 8 and 6 iterations after
+//! the direct solve's at 16, 32 and 64 knots, to 0.30, 0.18 and 0.42 mm).
 
 use super::problem::{DesignProblem, Target, TargetKind};
 use super::rank;

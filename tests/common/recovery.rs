@@ -5,7 +5,9 @@
 //! noise). Shared by tests/recovery_suite.rs and benches/recovery.rs.
 #![allow(dead_code)]
 
-use kinshape::design::{prepare, solve_prepared, DesignOutcome, DesignProblem, TargetKind};
+use kinshape::design::{
+    prepare, solve_prepared, DesignOutcome, DesignProblem, Prepared, TargetKind,
+};
 use kinshape::optim::{rms, LeastSquares, Silent};
 use kinshape::problem::{Problem, ProblemSpec};
 
@@ -317,12 +319,17 @@ fn add_noise(design: &mut DesignProblem, sigma: f64) {
     }
 }
 
-/// Build, perturb by the case's noise, solve, and judge against the truth.
-pub fn recover(case: &Case) -> Recovery {
+/// A case's problem file parsed, built and prepared for solving (no noise).
+pub fn prepared(case: &Case) -> Prepared {
     let dir = std::env::temp_dir();
     let spec: ProblemSpec = kinshape::io::parse_json(&problem_json(case), case.name).unwrap();
     let (problem, design) = Problem::with_design(spec, &dir, case.name).unwrap();
-    let mut prepared = prepare(&problem, design, case.name).unwrap();
+    prepare(&problem, design, case.name).unwrap()
+}
+
+/// Build, perturb by the case's noise, solve, and judge against the truth.
+pub fn recover(case: &Case) -> Recovery {
+    let mut prepared = prepared(case);
     let clean = prepared.design.clone();
     if case.noise > 0.0 {
         add_noise(&mut prepared.design, case.noise);
