@@ -55,15 +55,17 @@ fn default_eps() -> f64 {
     0.01
 }
 
-/// Validated friction.
+/// Validated friction. The three coefficients of eq 20 are on a scalar
+/// (`f64` as validated; a dual number when a tolerance analysis
+/// differentiates a run with respect to them, [`Friction::lift`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Friction {
+pub struct Friction<D = f64> {
     /// μ_s, static.
-    pub mu_s: f64,
+    pub mu_s: D,
     /// μ_k, kinetic (and eq 20's viscous coefficient).
-    pub mu_k: f64,
+    pub mu_k: D,
     /// C_f, Stribeck decay rate, s/m.
-    pub c_f: f64,
+    pub c_f: D,
     /// How sign(v) is handled.
     pub treatment: Treatment,
     /// Smoothing velocity for `smooth`, m/s.
@@ -123,6 +125,21 @@ impl FrictionSpec {
 }
 
 impl Friction {
+    /// The same friction with its coefficients on another scalar (their
+    /// derivative parts zero): what a run on dual numbers takes.
+    pub fn lift<E: Scalar>(&self) -> Friction<E> {
+        Friction {
+            mu_s: E::from(self.mu_s),
+            mu_k: E::from(self.mu_k),
+            c_f: E::from(self.c_f),
+            treatment: self.treatment,
+            eps: self.eps,
+            normal_force: self.normal_force,
+            viscous: self.viscous,
+            rolling_arm: self.rolling_arm,
+        }
+    }
+
     /// No friction at all.
     pub fn none() -> Self {
         Friction {
@@ -136,12 +153,14 @@ impl Friction {
             rolling_arm: 0.0,
         }
     }
+}
 
+impl<D: Scalar> Friction<D> {
     /// The magnitude part μ_k + (μ_s − μ_k) e^{−C_f|v|}. In a slip phase
     /// (`direction` = s) |v| is s·v where v is exactly 0 (a phase starting
     /// from rest), so the derivative parts a dual v carries there follow the
     /// phase's direction, not the sign bit of a zero; the value is the same.
-    fn stribeck<D: Scalar>(&self, v: D, direction: Option<f64>) -> D {
+    fn stribeck(&self, v: D, direction: Option<f64>) -> D {
         let speed = match direction {
             Some(s) if v.re() == 0.0 => v * s,
             _ => v.abs(),
@@ -152,7 +171,7 @@ impl Friction {
     /// sign(v) as the treatment has it: `direction` = ±1 during a slip
     /// phase, or None for the treatment's own (tanh for smooth, sign(0) = 0
     /// for paper).
-    fn sign<D: Scalar>(&self, v: D, direction: Option<f64>) -> D {
+    fn sign(&self, v: D, direction: Option<f64>) -> D {
         match direction {
             Some(s) => D::from(s),
             None => match self.treatment {
@@ -165,25 +184,23 @@ impl Friction {
     /// μ(v) (eq 20, or with its own viscous coefficient μ_v), with sign(v)
     /// fixed by `direction` during a slip phase, or else the treatment's own
     /// (tanh(v/ε) for smooth, sign(0) = 0 for paper).
-    pub fn mu<D: Scalar>(&self, v: D, direction: Option<f64>) -> D {
+    pub fn mu(&self, v: D, direction: Option<f64>) -> D {
         self.mu_with_sign(v, self.sign(v, direction), direction)
     }
 
     /// μ(v) for a sign(v) already worked out.
-    fn mu_with_sign<D: Scalar>(&self, v: D, sign: D, direction: Option<f64>) -> D {
-        sign * self.stribeck(v, direction) + v * self.viscous.unwrap_or(self.mu_k)
+    fn mu_with_sign(&self, v: D, sign: D, direction: Option<f64>) -> D {
+        let viscous = match self.viscous {
+            Some(mu_v) => v * mu_v,
+            None => v * self.mu_k,
+        };
+        sign * self.stribeck(v, direction) + viscous
     }
 
     /// The generalised friction force on the rotation q: −N(μ(v)·dx/dq +
     /// e·sign v), the sliding friction through the lever dx/dq and the
     /// rolling resistance torque directly.
-    pub fn generalised_force<D: Scalar>(
-        &self,
-        v: D,
-        direction: Option<f64>,
-        normal: D,
-        lever: D,
-    ) -> D {
+    pub fn generalised_force(&self, v: D, direction: Option<f64>, normal: D, lever: D) -> D {
         // One sign for both terms (under smooth friction it is a tanh).
         let sign = self.sign(v, direction);
         let sliding = self.mu_with_sign(v, sign, direction) * normal * lever;
@@ -197,19 +214,19 @@ impl Friction {
     /// The generalised force of a resistance that follows only the sign of
     /// the motion, −sign(v)·N·arm: the rail friction on the carrier, whose
     /// arm μ_r|dy_O/dq| the model supplies (sign as the treatment has it).
-    pub fn signed_force<D: Scalar>(&self, v: D, direction: Option<f64>, normal: D, arm: D) -> D {
+    pub fn signed_force(&self, v: D, direction: Option<f64>, normal: D, arm: D) -> D {
         -(self.sign(v, direction) * normal * arm)
     }
 
     /// The most resistance friction can offer at rest: N(μ_s|dx/dq| + e).
-    pub fn static_limit<D: Scalar>(&self, normal: D, lever: D) -> D {
+    pub fn static_limit(&self, normal: D, lever: D) -> D {
         normal.abs() * (lever.abs() * self.mu_s + self.rolling_arm)
     }
 
     /// Whether there is any friction.
     pub fn is_active(&self) -> bool {
-        self.mu_s > 0.0
-            || self.mu_k > 0.0
+        self.mu_s.re() > 0.0
+            || self.mu_k.re() > 0.0
             || self.rolling_arm > 0.0
             || self.viscous.is_some_and(|v| v > 0.0)
     }

@@ -172,12 +172,7 @@ impl Problem {
         crate::plate::MassProperties<f64>,
     ) {
         let plate = crate::plate::properties::<f64>(shape, &self.plate, &self.quadrature);
-        let parts = crate::model::ModelParts {
-            shape,
-            plate,
-            setup: &self.setup,
-            options: self.options,
-        };
+        let parts = crate::model::ModelParts::new(shape, plate, &self.setup, self.options);
         (crate::model::build(kind, parts), plate)
     }
 

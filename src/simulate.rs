@@ -25,8 +25,8 @@ const MAX_PHASES: usize = 100_000;
 pub struct Dynamics<'a, D> {
     /// The equations of motion.
     pub model: &'a dyn Model<D>,
-    /// Friction, if any.
-    pub friction: Option<Friction>,
+    /// Friction, if any, its coefficients on the run's scalar.
+    pub friction: Option<Friction<D>>,
     /// sign(v) held during a stick–slip phase (None: the treatment's own).
     pub direction: Option<f64>,
     /// Integrate the work of the loads and of friction too (states 4 and 5).
@@ -368,7 +368,7 @@ impl<'a, D: Scalar> Events<'a, D> {
 pub fn simulate<D: Scalar>(
     model: &dyn Model<D>,
     shape: &dyn Shape<D>,
-    friction: Option<Friction>,
+    friction: Option<Friction<D>>,
     y0: Vec<D>,
     settings: &RunSettings,
 ) -> Run<D> {
@@ -387,7 +387,7 @@ pub fn simulate<D: Scalar>(
 struct Phases<'r, D> {
     model: &'r dyn Model<D>,
     events: Events<'r, D>,
-    friction: Option<Friction>,
+    friction: Option<Friction<D>>,
     stick_slip: bool,
     settings: &'r RunSettings,
     outputs: &'r [f64],
@@ -423,7 +423,7 @@ pub fn simulations_started() -> usize {
 pub fn simulate_at<D: Scalar>(
     model: &dyn Model<D>,
     shape: &dyn Shape<D>,
-    friction: Option<Friction>,
+    friction: Option<Friction<D>>,
     y0: Vec<D>,
     settings: &RunSettings,
     outputs: &[f64],
@@ -579,7 +579,7 @@ fn start_at_shifted_time<D: Scalar>(system: &Dynamics<'_, D>, t: f64, y: &mut [D
 /// at rest and static friction holds.
 fn start_direction<D: Scalar>(
     model: &dyn Model<D>,
-    friction: Friction,
+    friction: Friction<D>,
     t: f64,
     y: &[D],
     speed: f64,
@@ -600,7 +600,7 @@ fn start_direction<D: Scalar>(
 }
 
 /// Drive at rest and the static-friction limit N(μ_s|dx/dq| + e).
-fn stiction<D: Scalar>(model: &dyn Model<D>, friction: Friction, t: f64, theta: D) -> (D, D) {
+fn stiction<D: Scalar>(model: &dyn Model<D>, friction: Friction<D>, t: f64, theta: D) -> (D, D) {
     let f = model.forces(D::from(t), theta, D::zero());
     let limit = friction.static_limit(f.normal, f.lever);
     // The rail's share at rest: μ_r N_c |dy_O/dq| (the dynamic part of the
@@ -616,7 +616,7 @@ fn stiction<D: Scalar>(model: &dyn Model<D>, friction: Friction, t: f64, theta: 
 /// [`break_away_shift`]) or the run ends (None).
 fn wait_while_stuck<D: Scalar>(
     model: &dyn Model<D>,
-    friction: Friction,
+    friction: Friction<D>,
     run: &mut Run<D>,
     outputs: &[f64],
     duration: f64,

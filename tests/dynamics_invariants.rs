@@ -81,17 +81,9 @@ fn run<D: Scalar>(
     s: &RunSettings,
 ) -> Run<D> {
     let plate = uniform_properties::<D>(shape, 633.0, 0.0159, &PlateQuadrature::default());
-    let m = model::build(
-        kind,
-        ModelParts {
-            shape,
-            plate,
-            setup,
-            options,
-        },
-    );
+    let m = model::build(kind, ModelParts::new(shape, plate, setup, options));
     let y0 = initial_state(m.as_ref(), D::from(theta0), D::from(omega0));
-    simulate(m.as_ref(), shape, setup.friction, y0, s)
+    simulate(m.as_ref(), shape, setup.friction.map(|f| f.lift()), y0, s)
 }
 
 /// Max |T + V − W − (T + V)₀| over the samples, and the largest energy scale.
@@ -103,15 +95,7 @@ fn energy_drift(
     r: &Run<f64>,
 ) -> (f64, f64) {
     let plate = uniform_properties::<f64>(shape, 633.0, 0.0159, &PlateQuadrature::default());
-    let m = model::build(
-        kind,
-        ModelParts {
-            shape,
-            plate,
-            setup,
-            options,
-        },
-    );
+    let m = model::build(kind, ModelParts::new(shape, plate, setup, options));
     let e = |y: &[f64]| {
         let en = m.energies(y[0], y[1]);
         en.kinetic + en.potential - y[3] - y[4]
@@ -275,21 +259,11 @@ fn log_spiral_models_differ_only_by_the_half_m_prime_term() {
     };
     let exact = model::build(
         ModelKind::Exact,
-        ModelParts {
-            shape: &spiral,
-            plate,
-            setup: &setup,
-            options: exact_opts,
-        },
+        ModelParts::new(&spiral, plate, &setup, exact_opts),
     );
     let paper = model::build(
         ModelKind::Paper,
-        ModelParts {
-            shape: &spiral,
-            plate,
-            setup: &setup,
-            options: paper_opts,
-        },
+        ModelParts::new(&spiral, plate, &setup, paper_opts),
     );
     for theta in [1.0, 2.5, 4.0, 5.5] {
         let r = Shape::<f64>::radius(&spiral, theta);
@@ -733,15 +707,15 @@ fn contact_load_on_a_circle_is_the_static_weight() {
     let plate = uniform_properties::<f64>(&shape, 633.0, 0.0159, &PlateQuadrature::default());
     let m = model::build(
         ModelKind::Exact,
-        ModelParts {
-            shape: &shape,
+        ModelParts::new(
+            &shape,
             plate,
-            setup: &setup,
-            options: ModelOptions {
+            &setup,
+            ModelOptions {
                 contact_load: true,
                 ..ModelOptions::default()
             },
-        },
+        ),
     );
     for (theta, rate) in [(0.3, 0.0), (2.0, 3.0), (5.0, -7.0)] {
         let f = m.forces(0.0, theta, rate);
@@ -755,12 +729,7 @@ fn contact_load_on_a_circle_is_the_static_weight() {
     // Off by default: no dynamic load at all, N = Fv.
     let off = model::build(
         ModelKind::Exact,
-        ModelParts {
-            shape: &shape,
-            plate,
-            setup: &setup,
-            options: ModelOptions::default(),
-        },
+        ModelParts::new(&shape, plate, &setup, ModelOptions::default()),
     );
     let f = off.forces(0.0, 1.0, 2.0);
     assert!(f.load.is_none() && f.normal == 120.0);
@@ -782,12 +751,7 @@ fn dynamic_contact_load_is_the_vertical_momentum_balance() {
     let plate = uniform_properties::<f64>(&shape, 633.0, 0.0159, &PlateQuadrature::default());
     let m = model::build(
         ModelKind::Exact,
-        ModelParts {
-            shape: &shape,
-            plate,
-            setup: &setup,
-            options,
-        },
+        ModelParts::new(&shape, plate, &setup, options),
     );
     let r = run::<f64>(
         ModelKind::Exact,

@@ -250,12 +250,7 @@ impl DesignProblem {
         shape: &'a LogSpline<D>,
     ) -> (MassProperties<D>, Box<dyn Model<D> + 'a>) {
         let plate = self.plate_properties(shape);
-        let parts = ModelParts {
-            shape,
-            plate,
-            setup,
-            options: self.problem.options,
-        };
+        let parts = ModelParts::new(shape, plate, setup, self.problem.options);
         (plate, model::build(self.problem.model, parts))
     }
 
@@ -278,7 +273,7 @@ impl DesignProblem {
         let run = simulate_at(
             model.as_ref(),
             shape,
-            setup.friction,
+            setup.friction.map(|f| f.lift()),
             y0,
             &self.settings(),
             &self.times,
@@ -345,7 +340,7 @@ impl DesignProblem {
         }
         let dynamics = Dynamics {
             model: model.as_ref(),
-            friction: setup.friction,
+            friction: setup.friction.map(|f| f.lift()),
             direction: None,
             energy: true,
         };

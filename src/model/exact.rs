@@ -28,11 +28,11 @@ pub struct ExactModel<'a, D> {
     /// Mass whose weight counts.
     weighed_mass: D,
     /// Carried masses by kind, kg.
-    both: f64,
-    horizontal: f64,
-    vertical: f64,
+    both: D,
+    horizontal: D,
+    vertical: D,
     /// Carried weight pressing on the shape, kg.
-    carried_weight: f64,
+    carried_weight: D,
 }
 
 /// Kinematics at θ: axle velocity per φ̇, centroid velocity per φ̇, and their θ-derivatives.
@@ -63,15 +63,15 @@ impl<'a, D: Scalar> ExactModel<'a, D> {
                 PlateMass::Axle => (plate.inertia_axle, plate.mass, [zero, zero], plate.mass),
                 PlateMass::None => (plate.inertia_axle, zero, [zero, zero], zero),
             };
-        let setup = parts.setup;
-        let (both, wb) = setup.carried(Moves::Both);
-        let (horizontal, wh) = setup.carried(Moves::Horizontal);
-        let (vertical, wv) = setup.carried(Moves::Vertical);
+        let (setup, values) = (parts.setup, &parts.parameters);
+        let (both, wb) = values.carried(setup, Moves::Both);
+        let (horizontal, wh) = values.carried(setup, Moves::Horizontal);
+        let (vertical, wv) = values.carried(setup, Moves::Vertical);
         let vertical = vertical
-            + if let Rig::Platform { applied_mass, .. } = setup.rig {
-                applied_mass
+            + if let Rig::Platform { .. } = setup.rig {
+                values.applied_mass
             } else {
-                0.0
+                zero
             };
         ExactModel {
             parts,
@@ -114,8 +114,8 @@ impl<'a, D: Scalar> ExactModel<'a, D> {
     fn mass(&self, m: &Motion<D>) -> (D, D) {
         let dot = |a: [D; 2], b: [D; 2]| a[0] * b[0] + a[1] * b[1];
         let platform = match self.parts.setup.rig {
-            Rig::Platform { platform_mass, .. } => platform_mass,
-            Rig::Ground => 0.0,
+            Rig::Platform { .. } => self.parts.parameters.platform_mass,
+            Rig::Ground => D::zero(),
         };
         let (p, dp) = (m.c.support, m.c.support_rate);
         let (ax, ay) = (m.axle, m.axle_rate);
@@ -146,9 +146,8 @@ impl<'a, D: Scalar> ExactModel<'a, D> {
 
     /// Generalised force of the applied loads, Q = F·dO/dφ.
     fn applied_force(&self, t: D, theta: D, m: &Motion<D>) -> D {
-        let setup = self.parts.setup;
-        let (fh, fv) = super::applied(setup, t, theta);
-        let force = match setup.body_angle {
+        let (fh, fv) = super::applied(&self.parts, t, theta);
+        let force = match self.parts.setup.body_angle {
             // The load pushes the axle along a body-fixed direction; world angle β + φ, travel x flipped.
             Some(beta) => {
                 let (s, c) = (m.c.phi() + beta).sin_cos();
@@ -191,7 +190,7 @@ impl<'a, D: Scalar> ExactModel<'a, D> {
     /// The platform's weight on the track, N (0 on the ground).
     fn platform_weight(&self) -> D {
         match self.parts.setup.rig {
-            Rig::Platform { platform_mass, .. } => D::from(platform_mass * GRAVITY),
+            Rig::Platform { .. } => self.parts.parameters.platform_mass * GRAVITY,
             Rig::Ground => D::zero(),
         }
     }
@@ -205,7 +204,7 @@ impl<D: Scalar> Model<D> for ExactModel<'_, D> {
         let to_phi = -m.c.kappa;
         let applied = self.applied_force(t, theta, &m);
         let drive = applied - potential_theta / to_phi - mass_theta / to_phi * rate * rate * 0.5;
-        let fv = self.parts.setup.fv.eval(theta, t);
+        let fv = self.parts.setup.fv.eval(theta, t) * self.parts.parameters.load_scale;
         let load = self.dynamic_load(fv, &m, rate);
         let normal = match (load, self.parts.setup.friction.and_then(|f| f.normal_force)) {
             (Some(l), _) if self.parts.options.contact_load => l.contact + self.platform_weight(),

@@ -198,8 +198,84 @@ pub struct ModelParts<'a, D> {
     pub plate: MassProperties<D>,
     /// The rig, loads, carried masses and friction.
     pub setup: &'a Setup,
+    /// The setup's masses and load scale on the run's scalar: the values
+    /// the model computes with (the setup's own, [`Parameters::of`], unless
+    /// a tolerance analysis perturbs or differentiates them).
+    pub parameters: Parameters<D>,
     /// Model options (the carrier's inertia, …).
     pub options: ModelOptions,
+}
+
+impl<'a, D: Scalar> ModelParts<'a, D> {
+    /// The parts of a model of `setup` with the setup's own masses and loads.
+    pub fn new(
+        shape: &'a dyn Shape<D>,
+        plate: MassProperties<D>,
+        setup: &'a Setup,
+        options: ModelOptions,
+    ) -> Self {
+        ModelParts {
+            shape,
+            plate,
+            setup,
+            parameters: Parameters::of(setup),
+            options,
+        }
+    }
+}
+
+/// The scalar parameters of a setup that a model computes with, on the
+/// run's scalar (docs/physics.md §3): the rig's masses, every carried mass
+/// and a factor on the applied loads. The setup's own values lifted
+/// ([`Parameters::of`]) reproduce the setup exactly; a tolerance analysis
+/// perturbs them per sample, or seeds their derivative parts to
+/// differentiate a run with respect to them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Parameters<D> {
+    /// The platform's mass, kg (platform rig; 0 on the ground).
+    pub platform_mass: D,
+    /// The mass moving with the rig's carrier, kg (platform rig; 0 on the ground).
+    pub applied_mass: D,
+    /// Each carried mass, kg, in the order of [`Setup::carried`].
+    pub carried: Vec<D>,
+    /// A factor on every applied load (fv and fh): 1 as written.
+    pub load_scale: D,
+}
+
+impl<D: Scalar> Parameters<D> {
+    /// The setup's own values.
+    pub fn of(setup: &Setup) -> Self {
+        let (platform_mass, applied_mass) = match setup.rig {
+            Rig::Platform {
+                platform_mass,
+                applied_mass,
+                ..
+            } => (platform_mass, applied_mass),
+            Rig::Ground => (0.0, 0.0),
+        };
+        Parameters {
+            platform_mass: D::from(platform_mass),
+            applied_mass: D::from(applied_mass),
+            carried: setup.carried.iter().map(|m| D::from(m.mass)).collect(),
+            load_scale: D::one(),
+        }
+    }
+
+    /// Total carried mass of one kind, and the part whose weight acts on
+    /// the shape, kg: [`Setup::carried`] with these masses.
+    pub fn carried(&self, setup: &Setup, moves: Moves) -> (D, D) {
+        setup
+            .carried
+            .iter()
+            .zip(&self.carried)
+            .filter(|(m, _)| m.moves == moves)
+            .fold((D::zero(), D::zero()), |(all, w), (m, mass)| {
+                (
+                    all + *mass,
+                    w + if m.weight_on_shape { *mass } else { D::zero() },
+                )
+            })
+    }
 }
 
 /// Build a model of the given kind.
@@ -213,9 +289,14 @@ pub fn build<'a, D: Scalar + 'a>(
     }
 }
 
-/// Applied force along travel and down, N, at (θ, t): (Fh, Fv).
-pub(crate) fn applied<D: Scalar>(setup: &Setup, t: D, theta: D) -> (D, D) {
-    let fv = setup.fv.eval(theta, t);
-    let fh = setup.fh.as_ref().map_or(D::zero(), |l| l.eval(theta, t));
+/// Applied force along travel and down, N, at (θ, t): (Fh, Fv), each
+/// times the parameters' load scale.
+pub(crate) fn applied<D: Scalar>(parts: &ModelParts<'_, D>, t: D, theta: D) -> (D, D) {
+    let (setup, scale) = (parts.setup, parts.parameters.load_scale);
+    let fv = setup.fv.eval(theta, t) * scale;
+    let fh = setup
+        .fh
+        .as_ref()
+        .map_or(D::zero(), |l| l.eval(theta, t) * scale);
     (fh, fv)
 }

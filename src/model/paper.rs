@@ -29,7 +29,7 @@ impl<'a, D: Scalar> PaperModel<'a, D> {
     /// J(θ) of eq 7/30 (ground) or eq 19 (platform), from R, the support
     /// distance R sin ψ and the contact offset R cos ψ.
     fn inertia(&self, r: D, support: D, offset: D) -> D {
-        let setup = self.parts.setup;
+        let (setup, values) = (self.parts.setup, &self.parts.parameters);
         let j_o = self.parts.plate.inertia_axle;
         let (r2, p2, o2) = (r * r, support * support, offset * offset);
         match setup.rig {
@@ -38,18 +38,14 @@ impl<'a, D: Scalar> PaperModel<'a, D> {
                     PlateMass::None => D::zero(),
                     _ => self.parts.plate.mass,
                 };
-                let (both, _) = setup.carried(Moves::Both);
-                let (horizontal, _) = setup.carried(Moves::Horizontal);
-                let (vertical, _) = setup.carried(Moves::Vertical);
+                let (both, _) = values.carried(setup, Moves::Both);
+                let (horizontal, _) = values.carried(setup, Moves::Horizontal);
+                let (vertical, _) = values.carried(setup, Moves::Vertical);
                 j_o + (plate + both) * r2 + p2 * horizontal + o2 * vertical
             }
-            Rig::Platform {
-                platform_mass,
-                applied_mass,
-                ..
-            } => {
+            Rig::Platform { .. } => {
                 let carrier = if self.parts.options.carrier_inertia {
-                    o2 * applied_mass
+                    o2 * values.applied_mass
                 } else {
                     D::zero()
                 };
@@ -57,7 +53,7 @@ impl<'a, D: Scalar> PaperModel<'a, D> {
                     PlateMass::None => D::zero(),
                     _ => self.parts.plate.mass * o2,
                 };
-                j_o + p2 * platform_mass + carrier + plate
+                j_o + p2 * values.platform_mass + carrier + plate
             }
         }
     }
@@ -67,7 +63,7 @@ impl<D: Scalar> Model<D> for PaperModel<'_, D> {
     fn forces(&self, t: D, theta: D, rate: D) -> Forces<D> {
         let c = contact(self.parts.shape, theta);
         let setup = self.parts.setup;
-        let (fh, fv) = applied(setup, t, theta);
+        let (fh, fv) = applied(&self.parts, t, theta);
         // Moments about the contact: Fv R cos ψ (eq 12) and Fh R sin ψ (eq 16).
         let moment = fv * c.offset + fh * c.support;
         let drive = if self.parts.options.eq17_literal {
@@ -104,7 +100,7 @@ impl<D: Scalar> Model<D> for PaperModel<'_, D> {
         let s = arc_rate(&radius);
         let (support, offset) = (a * a / s, a * b / s);
         let setup = self.parts.setup;
-        let (fh, fv) = applied(setup, t, theta);
+        let (fh, fv) = applied(&self.parts, t, theta);
         let moment = fv * offset + fh * support;
         MotionTerms {
             theta_rate: -rate,
