@@ -52,6 +52,7 @@ pub mod signal;
 pub mod simulate;
 pub mod spec;
 pub mod trajectory;
+pub mod uncertainty;
 
 pub use error::{Error, Result};
 pub use scalar::Scalar;

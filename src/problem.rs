@@ -109,6 +109,10 @@ pub struct ProblemSpec {
     /// Inverse design: see [`crate::spec::DesignSpec`].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub design: Option<crate::spec::DesignSpec>,
+    /// What the built shape's rig, load and cut may differ by: see
+    /// [`crate::spec::UncertaintySpec`] (`kinshape tolerance`, robust design).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncertainty: Option<crate::spec::UncertaintySpec>,
     /// Settings for `kinshape export --problem` (axle, hub, kerf…, mm).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub export: Option<crate::export::ExportSpec>,
@@ -158,6 +162,8 @@ pub struct Problem {
     /// `quadrature_points`) once designed, so every mass printed for one
     /// problem is the same number.
     pub quadrature: crate::plate::PlateQuadrature,
+    /// The uncertain inputs, validated (None: the file has no section).
+    pub uncertainty: Option<crate::uncertainty::Uncertainty>,
 }
 
 impl Problem {
@@ -247,6 +253,18 @@ impl Problem {
         let treatment = setup.friction.map(|f| f.treatment);
         let method = method(spec.integrator.as_ref(), treatment).map_err(within)?;
         check_steps(method, spec.duration).map_err(within)?;
+        let nominal = crate::uncertainty::Nominal {
+            setup: &setup,
+            plate: &plate,
+            theta0: spec.start.theta,
+            base,
+        };
+        let uncertainty = spec
+            .uncertainty
+            .as_ref()
+            .map(|u| u.build(&nominal))
+            .transpose()
+            .map_err(|e| e.within(origin, "uncertainty"))?;
         Ok(Problem {
             name: spec.name.clone().unwrap_or_else(|| origin.to_string()),
             shape,
@@ -263,6 +281,7 @@ impl Problem {
             base: base.to_path_buf(),
             origin: origin.to_string(),
             quadrature: crate::plate::PlateQuadrature::default(),
+            uncertainty,
         })
     }
 }

@@ -319,6 +319,7 @@ fn engage(
         base: std::path::PathBuf::from("."),
         origin: format!("wheel {}", wheel.name),
         quadrature: Default::default(),
+        uncertainty: None,
     };
     Ok(run_problem(&problem, None)?.rows)
 }

@@ -165,7 +165,9 @@ const LAYERS: [&[&str]; 14] = [
     &["geometry", "spec"],
     &["plate"],
     &["model", "inspect", "export"],
-    &["simulate"],
+    // The uncertain inputs sit beside the simulation: they change a run's
+    // setup, plate and shape, and the validated problem holds them.
+    &["simulate", "uncertainty"],
     &["problem"],
     &["trajectory"],
     &["report"],

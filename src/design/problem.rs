@@ -12,6 +12,7 @@ use num_dual::DualSVec64;
 use rayon::prelude::*;
 
 use super::kinds::{ConstraintKind, ErrorUnit};
+use crate::friction::Friction;
 use crate::model::{self, Model, ModelParts, Setup};
 use crate::numeric::spline::{SampledBasis, SplineBasis};
 use crate::optim::{Constraints, Group, LeastSquares, Settings};
@@ -24,6 +25,7 @@ use crate::simulate::{
 };
 use crate::spec::design::{Channel, ConstraintSpec};
 use crate::trajectory::channel_value;
+use crate::uncertainty::Realisation;
 
 /// Directions per dual pass: two passes of 8 for the common 16 knots run in
 /// parallel on two cores.
@@ -121,12 +123,15 @@ impl StageUnits {
 /// One scenario's forward evaluation at a point: the shape, the plate's
 /// mass properties, the model built from them and its run.
 pub struct Evaluation<'a, D: Scalar> {
-    /// The shape, ln R over the knots.
-    pub shape: &'a LogSpline<D>,
+    /// The shape (ln R over the knots, or any shape a tolerance analysis
+    /// runs, as cut).
+    pub shape: &'a dyn Shape<D>,
     /// The plate's mass properties (by the problem's quadrature).
     pub plate: MassProperties<D>,
     /// The model of the scenario's setup for this shape and plate.
     pub model: Box<dyn Model<D> + 'a>,
+    /// The friction the run had (the setup's, or a sample's).
+    pub friction: Option<Friction<D>>,
     /// The run, sampled at the target times.
     pub run: Run<D>,
 }
@@ -243,37 +248,63 @@ impl DesignProblem {
         }
     }
 
-    /// The plate's mass properties and the model of `setup` for `shape`.
+    /// The plate's mass properties and the model of `setup` for `shape`,
+    /// with a sample's changes of the masses, loads and plate (none:
+    /// [`Realisation::nominal`]).
     fn model<'a, D: Scalar>(
         &self,
         setup: &'a Setup,
-        shape: &'a LogSpline<D>,
+        shape: &'a dyn Shape<D>,
+        inputs: &Realisation<D>,
     ) -> (MassProperties<D>, Box<dyn Model<D> + 'a>) {
-        let plate = self.plate_properties(shape);
-        let parts = ModelParts::new(shape, plate, setup, self.problem.options);
+        let plate = inputs.plate(self.plate_of(shape), &self.problem.plate);
+        let parts = ModelParts {
+            shape,
+            plate,
+            setup,
+            parameters: inputs.parameters(setup),
+            options: self.problem.options,
+        };
         (plate, model::build(self.problem.model, parts))
     }
 
     /// One scenario's forward evaluation at parameters p for `shape`
-    /// (`self.shape(p)`): the plate's mass properties, the model and its
-    /// run sampled at the target times, each built once.
+    /// (`self.shape(p)`), as the problem is written: the plate's mass
+    /// properties, the model and its run sampled at the target times.
     pub fn evaluate<'a, D: Scalar>(
         &self,
         setup: &'a Setup,
         shape: &'a LogSpline<D>,
         p: &[D],
     ) -> Evaluation<'a, D> {
-        let (plate, model) = self.model(setup, shape);
+        let nominal = Realisation::nominal().lift();
+        self.evaluate_realised(setup, shape, self.release(p), &nominal)
+    }
+
+    /// One scenario's forward evaluation of `shape` released at `release`
+    /// (`self.shape(p)` and `self.release(p)` in a design) under a sample's
+    /// changes: the plate's mass properties, the model and its run sampled
+    /// at the target times, each built once. The cut's errors are the
+    /// caller's to apply to the shape ([`Realisation::cut`]).
+    pub fn evaluate_realised<'a, D: Scalar>(
+        &self,
+        setup: &'a Setup,
+        shape: &'a dyn Shape<D>,
+        release: D,
+        inputs: &Realisation<D>,
+    ) -> Evaluation<'a, D> {
+        let (plate, model) = self.model(setup, shape, inputs);
+        let friction = inputs.friction(setup.friction);
         let mut y0 = initial_state(
             model.as_ref(),
-            self.release(p),
+            inputs.release(release),
             D::from(self.problem.omega0),
         );
         y0.truncate(crate::simulate::MOTION_STATE);
         let run = simulate_at(
             model.as_ref(),
             shape,
-            setup.friction.map(|f| f.lift()),
+            friction,
             y0,
             &self.settings(),
             &self.times,
@@ -282,6 +313,7 @@ impl DesignProblem {
             shape,
             plate,
             model,
+            friction,
             run,
         }
     }
@@ -293,7 +325,7 @@ impl DesignProblem {
     /// ([`DesignedRuns`](super::designed::DesignedRuns)).
     pub fn designed_run(&self, setup: &Setup, p: &[f64]) -> Run<f64> {
         let shape = self.shape(p);
-        let (_, model) = self.model(setup, &shape);
+        let (_, model) = self.model(setup, &shape, &Realisation::nominal());
         let y0 = initial_state(model.as_ref(), self.release(p), self.problem.omega0);
         let settings = self.settings();
         let outputs = with_times(output_times(&settings), &self.times);
@@ -310,6 +342,12 @@ impl DesignProblem {
     /// The plate's mass properties for a shape, by the problem's quadrature
     /// (the one every reported mass uses).
     pub fn plate_properties<D: Scalar>(&self, shape: &LogSpline<D>) -> MassProperties<D> {
+        self.plate_of(shape)
+    }
+
+    /// The plate's mass properties for any shape (one a tolerance analysis
+    /// runs, as cut), by the problem's quadrature.
+    pub fn plate_of<D: Scalar>(&self, shape: &dyn Shape<D>) -> MassProperties<D> {
         properties::<D>(shape, &self.problem.plate, &self.problem.quadrature)
     }
 
@@ -320,13 +358,17 @@ impl DesignProblem {
         }
         let shape = self.shape(p);
         let evaluation = self.evaluate(setup, &shape, p);
-        self.target_residuals(setup, &evaluation)
+        self.target_residuals(&evaluation)
     }
 
     /// The series and final targets' residuals from one evaluation.
-    fn target_residuals<D: Scalar>(&self, setup: &Setup, evaluation: &Evaluation<D>) -> Vec<D> {
+    pub fn target_residuals<D: Scalar>(&self, evaluation: &Evaluation<D>) -> Vec<D> {
         let Evaluation {
-            shape, model, run, ..
+            shape,
+            model,
+            run,
+            friction,
+            ..
         } = evaluation;
         if matches!(
             run.stop,
@@ -340,7 +382,7 @@ impl DesignProblem {
         }
         let dynamics = Dynamics {
             model: model.as_ref(),
-            friction: setup.friction.map(|f| f.lift()),
+            friction: *friction,
             direction: None,
             energy: true,
         };

@@ -3,12 +3,14 @@
 //! [`Shape`] is the one seam every model uses. It is generic over the scalar
 //! so that the same shape serves plain runs and dual-number gradients.
 
+mod cut;
 mod file;
 mod formula;
 mod ks;
 mod log_spline;
 mod spec;
 
+pub use cut::{Cut, Waviness};
 pub use file::{
     read_shape_file, shape_file_json, shape_samples, ShapeFile, SHAPE_FORMAT, SHAPE_SAMPLES,
 };

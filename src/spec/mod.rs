@@ -4,5 +4,7 @@
 //! imports the other's module.
 
 pub mod design;
+pub mod uncertainty;
 
 pub use design::DesignSpec;
+pub use uncertainty::UncertaintySpec;
