@@ -12,6 +12,7 @@ mod ride;
 mod serve;
 mod shape;
 mod simulate;
+mod tolerance;
 
 use clap::{Parser, Subcommand};
 
@@ -59,6 +60,7 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     Reproduce(reproduce::ReproduceArgs),
     Design(design::DesignArgs),
+    Tolerance(tolerance::ToleranceArgs),
     Export(export::ExportArgs),
     Fit(fit::FitArgs),
     /// Write the synthetic example measurement files (problems/data/)
@@ -137,6 +139,7 @@ fn clap_one_line(rendered: &str) -> String {
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Shape(args) => shape::run(args),
+        Command::Tolerance(args) => tolerance::run(args),
         Command::Info(args) => info::run(args),
         Command::Simulate(args) => simulate::run(args),
         Command::Reproduce(args) => reproduce::run(args),

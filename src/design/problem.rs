@@ -21,7 +21,7 @@ use crate::problem::Problem;
 use crate::scalar::Scalar;
 use crate::shape::{LogSpline, Shape};
 use crate::simulate::{
-    initial_state, output_times, simulate_at, Dynamics, Run, RunSettings, Sample, StopReason,
+    initial_state, output_times, simulate_at, Dynamics, Run, RunSettings, StopReason,
 };
 use crate::spec::design::{Channel, ConstraintSpec};
 use crate::trajectory::channel_value;
@@ -134,6 +134,43 @@ pub struct Evaluation<'a, D: Scalar> {
     pub friction: Option<Friction<D>>,
     /// The run, sampled at the target times.
     pub run: Run<D>,
+}
+
+impl<D: Scalar> Evaluation<'_, D> {
+    /// Whether the run is one the model could roll to its end (not into a
+    /// hollow, a NaN, a vanishing step or endless stick–slip).
+    pub fn rolls(&self) -> bool {
+        !matches!(
+            self.run.stop,
+            StopReason::NonConvex { .. }
+                | StopReason::NonFinite { .. }
+                | StopReason::StepTooSmall { .. }
+                | StopReason::Chatter
+        )
+    }
+
+    /// `channel` at time `t` (one of the target times the run was sampled
+    /// at; a time past the run's end reads its end), or at the end (None).
+    pub fn channel_at(&self, channel: Channel, t: Option<f64>) -> D {
+        let run = &self.run;
+        let sample = match t {
+            None => &run.end,
+            Some(t) => {
+                let i = run.samples.partition_point(|s| s.t < t - 1e-9);
+                run.samples
+                    .get(i)
+                    .filter(|s| (s.t - t).abs() < 1e-9)
+                    .unwrap_or(&run.end)
+            }
+        };
+        let dynamics = Dynamics {
+            model: self.model.as_ref(),
+            friction: self.friction,
+            direction: None,
+            energy: true,
+        };
+        channel_value(channel, &dynamics, self.shape, sample)
+    }
 }
 
 /// The assembled design problem.
@@ -363,42 +400,16 @@ impl DesignProblem {
 
     /// The series and final targets' residuals from one evaluation.
     pub fn target_residuals<D: Scalar>(&self, evaluation: &Evaluation<D>) -> Vec<D> {
-        let Evaluation {
-            shape,
-            model,
-            run,
-            friction,
-            ..
-        } = evaluation;
-        if matches!(
-            run.stop,
-            StopReason::NonConvex { .. }
-                | StopReason::NonFinite { .. }
-                | StopReason::StepTooSmall { .. }
-                | StopReason::Chatter
-        ) {
+        if !evaluation.rolls() {
             // Not a shape the model can roll: no residuals, so the solver rejects the step.
             return vec![D::from(f64::NAN); self.residual_count()];
         }
-        let dynamics = Dynamics {
-            model: model.as_ref(),
-            friction: *friction,
-            direction: None,
-            energy: true,
-        };
-        let sample_at = |t: f64| -> &Sample<D> {
-            let i = run.samples.partition_point(|s| s.t < t - 1e-9);
-            run.samples
-                .get(i)
-                .filter(|s| (s.t - t).abs() < 1e-9)
-                .unwrap_or(&run.end)
-        };
         // The run's channel minus the target at each of the target's times.
         let differences = |channel: Channel, times: &[f64], values: &[f64]| -> Vec<D> {
             times
                 .iter()
                 .zip(values)
-                .map(|(t, v)| channel_value(channel, &dynamics, *shape, sample_at(*t)) - *v)
+                .map(|(t, v)| evaluation.channel_at(channel, Some(*t)) - *v)
                 .collect()
         };
         let mut out = Vec::new();
@@ -427,13 +438,28 @@ impl DesignProblem {
                     out.extend(integral.into_iter().map(|r| r * w));
                 }
                 TargetKind::Final { channel, at, value } => {
-                    let s = at.map_or(&run.end, sample_at);
-                    out.push((channel_value(*channel, &dynamics, *shape, s) - *value) * w);
+                    out.push((evaluation.channel_at(*channel, *at) - *value) * w);
                 }
                 TargetKind::Force { .. } => {}
             }
         }
         out
+    }
+
+    /// One load case's run of `shape` released at `release` under a
+    /// sample's changes, the cut's errors applied to the shape, and `f` of
+    /// its evaluation ([`Self::evaluate_realised`]).
+    pub fn with_realised<D: Scalar, R>(
+        &self,
+        setup: &Setup,
+        shape: &dyn Shape<D>,
+        release: D,
+        inputs: &Realisation<D>,
+        f: impl FnOnce(&Evaluation<D>) -> R,
+    ) -> R {
+        inputs.with_cut(shape, |cut| {
+            f(&self.evaluate_realised(setup, cut, release, inputs))
+        })
     }
 
     /// One load case's residuals, read from the solver's residuals `all`

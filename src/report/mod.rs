@@ -5,4 +5,5 @@
 pub mod cohort;
 pub mod html;
 pub mod plots;
+pub mod spread;
 pub mod write;

@@ -16,7 +16,7 @@ pub struct Series<'a> {
     pub dashed: bool,
 }
 
-const COLOURS: [RGBColor; 6] = [
+pub(super) const COLOURS: [RGBColor; 6] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
@@ -25,7 +25,7 @@ const COLOURS: [RGBColor; 6] = [
     RGBColor(0, 0, 0),
 ];
 
-fn bounds<'a>(values: impl Iterator<Item = &'a f64>) -> (f64, f64) {
+pub(super) fn bounds<'a>(values: impl Iterator<Item = &'a f64>) -> (f64, f64) {
     let (lo, hi) = values
         .filter(|v| v.is_finite())
         .fold((f64::MAX, f64::MIN), |(lo, hi), v| (lo.min(*v), hi.max(*v)));
@@ -46,9 +46,9 @@ pub struct Band {
 
 /// Font sizes in px of the plot, drawn at 1:1 in the report's column: readable
 /// on a laptop screen and when printed (tick labels ≈ 9 pt on A4).
-const CAPTION_PX: u32 = 22;
-const AXIS_LABEL_PX: u32 = 18;
-const TICK_PX: u32 = 16;
+pub(super) const CAPTION_PX: u32 = 22;
+pub(super) const AXIS_LABEL_PX: u32 = 18;
+pub(super) const TICK_PX: u32 = 16;
 const LEGEND_PX: u32 = 16;
 
 /// Most points drawn per curve: a long run's plot stays a few hundred kB
@@ -98,14 +98,14 @@ pub fn line_plot(title: &str, x_label: &str, y_label: &str, series: &[Series]) -
 /// The plot's size in px: as wide as the report's column, so it is drawn
 /// at 1:1 there (the page scales it down on a narrow screen).
 pub const PLOT_WIDTH: u32 = 1060;
-const PLOT_HEIGHT: u32 = 440;
+pub(super) const PLOT_HEIGHT: u32 = 440;
 /// One legend line's height and the swatch's length, px.
-const LEGEND_LINE_PX: u32 = 26;
+pub(super) const LEGEND_LINE_PX: u32 = 26;
 const SWATCH_PX: i32 = 32;
 
 /// What a legend entry shows beside its label.
 #[derive(Clone, Copy)]
-enum Swatch {
+pub(super) enum Swatch {
     Line { colour: RGBColor, dashed: bool },
     Band,
 }
@@ -113,7 +113,7 @@ enum Swatch {
 /// Legend entries laid out left to right below the chart, wrapping at the
 /// plot's width: (label, swatch, x, line). Widths are estimated from the
 /// label's length (0.52 em a character), which the SVG's sans-serif stays under.
-fn legend_layout<'a>(entries: &[(&'a str, Swatch)]) -> Vec<(&'a str, Swatch, i32, u32)> {
+pub(super) fn legend_layout<'a>(entries: &[(&'a str, Swatch)]) -> Vec<(&'a str, Swatch, i32, u32)> {
     let (mut x, mut line) = (12i32, 0u32);
     let mut out = Vec::new();
     for (label, swatch) in entries {
@@ -130,7 +130,7 @@ fn legend_layout<'a>(entries: &[(&'a str, Swatch)]) -> Vec<(&'a str, Swatch, i32
 }
 
 /// Draw the legend `layout` on `area` (below the chart, outside the data).
-fn draw_legend<DB: DrawingBackend>(
+pub(super) fn draw_legend<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
     layout: &[(&str, Swatch, i32, u32)],
     shade: RGBAColor,

@@ -51,6 +51,10 @@ pub struct DesignSpec {
     /// Gauss–Legendre points per knot interval for the plate's J_O.
     #[serde(default = "default_points")]
     pub quadrature_points: usize,
+    /// The objective over the problem's uncertain inputs (its `uncertainty`
+    /// section): `nominal` (the default) designs for the problem as written.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncertainty: Option<super::uncertainty::RobustSpec>,
 }
 
 fn default_points() -> usize {
