@@ -51,7 +51,6 @@ pub mod shape;
 pub mod signal;
 pub mod simulate;
 pub mod spec;
-pub mod tolerance;
 pub mod trajectory;
 pub mod uncertainty;
 

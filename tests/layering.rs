@@ -150,7 +150,7 @@ fn the_reader_sees_imports_and_groups() {
 /// designer's server, the applications, the report, runs and channels, the
 /// validated problem, the simulation, the models, and below them the
 /// solver, the schema and the numerical pieces.
-const LAYERS: [&[&str]; 15] = [
+const LAYERS: [&[&str]; 14] = [
     &["scalar", "error", "optim", "signal"],
     &[
         "io",
@@ -172,8 +172,6 @@ const LAYERS: [&[&str]; 15] = [
     &["trajectory"],
     &["report"],
     &["design", "fit", "ride", "examples"],
-    // A tolerance analysis runs a design's targets and load cases.
-    &["tolerance"],
     // The reproduction's cross-validation calibrates with `fit`.
     &["reproduce"],
     // The batch and the designer's server are front ends the command line starts.

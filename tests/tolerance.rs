@@ -4,8 +4,8 @@
 
 use std::path::Path;
 
+use kinshape::design::tolerance::{analyse, jacobians, Subject};
 use kinshape::problem::{Problem, ProblemSpec};
-use kinshape::tolerance::{analyse, jacobians, Subject};
 use serde_json::{json, Value};
 
 fn problems() -> std::path::PathBuf {

@@ -5,12 +5,12 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
+use crate::design::tolerance::write::{display_unit, swing_text, write_tolerance};
+use crate::design::tolerance::{analyse, Subject, ToleranceReport};
 use crate::error::{Error, Result};
 use crate::output::Output;
 use crate::problem::{Problem, ProblemSpec};
 use crate::spec::UncertaintySpec;
-use crate::tolerance::write::{display_unit, swing_text, write_tolerance};
-use crate::tolerance::{analyse, Subject, ToleranceReport};
 
 const AFTER: &str = "The problem file needs an `uncertainty` section (or --from-fit): the inputs that a
 built shape's rig, load and cut may differ by, each a problem field with a distribution of its

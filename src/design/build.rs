@@ -76,7 +76,7 @@ pub fn build_design(
     check_samples(spec, origin)?;
     let constraint_angles = evenly(range, spec.constraints.samples);
     check_constraints(spec, range.periodic, (from, to)).map_err(|e| at(e, "constraints"))?;
-    let settings = check_solver(spec).map_err(|e| e.within(origin, "design"))?;
+    let mut settings = check_solver(spec).map_err(|e| e.within(origin, "design"))?;
     let points = spec.quadrature_points.clamp(1, 32);
     let dynamic = targets
         .iter()
@@ -91,7 +91,13 @@ pub fn build_design(
         .iter()
         .map(|f| f.theta)
         .collect();
+    let robust = super::robust::robust(problem, spec.uncertainty.as_ref(), scenarios.len())
+        .map_err(|e| at(e, "uncertainty"))?;
+    if robust.is_some() && spec.solver.stagnation.is_default() {
+        settings.stagnation = super::robust::STAGNATION;
+    }
     let design = DesignProblem {
+        robust,
         problem: own,
         basis: basis.clone(),
         scenarios,

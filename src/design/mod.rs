@@ -9,8 +9,10 @@ pub mod horizon;
 pub mod kinds;
 pub mod problem;
 pub mod report;
+pub mod robust;
 mod staged;
 pub mod staging;
+pub mod tolerance;
 pub mod warm_start;
 
 pub use crate::spec::DesignSpec;
@@ -167,6 +169,15 @@ pub struct DesignSummary {
     pub starts: Vec<StartReport>,
     /// Which part of the shape the targets determine, and what fixed the rest.
     pub determined: Determined,
+    /// A robust design's objective: its measure, samples, and the measure's
+    /// and the nominal RMS at the result (`rms_error` is the measure's).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub robust: Option<robust::RobustReport>,
+    /// The designed shape under a fresh set of the problem's uncertain
+    /// inputs (when it has an uncertainty section): quantiles of the RMS
+    /// error and the three strongest inputs.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub as_built: Option<tolerance::AsBuilt>,
 }
 
 /// One start of a multi-start solve.
@@ -222,6 +233,11 @@ fn solve_one(
 ) -> Outcome {
     let direct =
         continuation::solve_continued(design, p0, settings, staged::Offset(&mut observer, 0));
+    if design.robust.is_some() {
+        // A sampled measure has no tolerance within reach to rescue: the
+        // horizon windows would only spend the samples' runs again.
+        return direct;
+    }
     horizon::after_a_miss(design, p0, settings, direct, observer)
 }
 
@@ -319,8 +335,14 @@ pub struct DesignOutcome {
     pub shape_spec: ShapeSpec,
     /// The solver's outcome: its history, work and stop reason.
     pub result: Outcome,
+    /// The residuals of the problem as written at the solution, laid out as
+    /// [`DesignProblem::case_residuals`] reads them: the solver's own, or,
+    /// for a robust design, a run of each load case with no input changed.
+    pub nominal_residuals: Vec<f64>,
     /// The designed shape's runs, each made once after the solve.
     pub runs: DesignedRuns,
+    /// The designed shape under a fresh set of the uncertain inputs.
+    pub as_built: Option<tolerance::Analysis>,
 }
 
 impl DesignProblem {
@@ -577,17 +599,94 @@ pub fn run_design(
     let (result, starts) = solve_from_starts(design, &p0, &settings, design.starts, observer);
     let wall_s = clock.elapsed().as_secs_f64();
     // Each load case simulated once more, at the solution; nothing after
-    // this simulates again.
+    // this simulates again (but a robust design's nominal residuals and the
+    // as-built check, which run the shape under other inputs).
     let runs = DesignedRuns::simulate(design, &result.p);
-    let determined = determined::determined(design, &runs.cases, Some(&result.jacobian));
+    let nominal_residuals = match &design.robust {
+        Some(_) => design.nominal().residuals(&result.p),
+        None => result.residuals.clone(),
+    };
+    let shape_spec = design.shape_spec(&result.p);
+    let shape = AnyShape::Spline(LogSpline::new(
+        design.basis.clone(),
+        result.p[..design.knots()].to_vec(),
+    ));
+    let as_built = as_built(design, &shape, &result.p)?;
+    let context = SummaryContext {
+        settings: &settings,
+        start,
+        objectives,
+        starts,
+        wall_s,
+        runs: &runs,
+        nominal_residuals: &nominal_residuals,
+        as_built: as_built.as_ref().map(|a| &a.report),
+    };
+    let summary = summarise(design, &result, context);
+    Ok(DesignOutcome {
+        summary,
+        p: result.p.clone(),
+        shape,
+        shape_spec,
+        result,
+        nominal_residuals,
+        runs,
+        as_built,
+    })
+}
+
+/// The designed shape under a fresh set of the problem's uncertain inputs
+/// (set 1: not the samples a robust objective was optimised on), when the
+/// problem has an uncertainty section.
+fn as_built(
+    design: &DesignProblem,
+    shape: &AnyShape,
+    p: &[f64],
+) -> Result<Option<tolerance::Analysis>> {
+    let Some(uncertainty) = design.problem.uncertainty.clone() else {
+        return Ok(None);
+    };
+    let subject = tolerance::Subject::of_design(
+        design.nominal(),
+        shape.clone(),
+        design.release(p),
+        uncertainty,
+    );
+    tolerance::analyse(&subject, 1, &|| {}).map(Some)
+}
+
+/// What the summary is made from besides the design and the solver's outcome.
+struct SummaryContext<'a> {
+    settings: &'a Settings,
+    start: &'a str,
+    objectives: StartObjectives,
+    starts: Vec<StartReport>,
+    wall_s: f64,
+    runs: &'a DesignedRuns,
+    nominal_residuals: &'a [f64],
+    as_built: Option<&'a tolerance::ToleranceReport>,
+}
+
+/// The summary of a solved design (summary.json).
+fn summarise(design: &DesignProblem, result: &Outcome, c: SummaryContext) -> DesignSummary {
+    let settings = c.settings;
+    let determined = determined::determined(design, &c.runs.cases, Some(&result.jacobian));
     let plate_mass_kg = design.plate_properties(&design.shape(&result.p)).mass;
-    let constraints = design.reports(&result, plate_mass_kg);
+    let constraints = design.reports(result, plate_mass_kg);
     let constraints_ok = constraints.iter().all(|c| c.ok);
+    // A robust design's error is its measure's (what the solver minimised).
     let rms_error = residual_rms(&result.residuals);
+    let robust = design.robust.as_ref().map(|r| {
+        r.report(
+            rms_error,
+            residual_rms(c.nominal_residuals),
+            design.scenarios.len(),
+        )
+    });
     let converged = result.converged(settings.feasibility_tolerance);
     let target_met = rms_error <= settings.rms_tolerance && constraints_ok;
     let stop_message = describe_stop(
-        &result,
+        result,
         &constraints,
         rms_error,
         settings.rms_tolerance,
@@ -600,15 +699,11 @@ pub fn run_design(
         .map(|(i, s)| ScenarioReport {
             name: s.name.clone(),
             weight: s.weight,
-            rms_error: residual_rms(&design.case_residuals(&result.residuals, i)),
+            rms_error: residual_rms(&design.case_residuals(c.nominal_residuals, i)),
         })
         .collect();
-    let shape_spec = design.shape_spec(&result.p);
-    let shape = AnyShape::Spline(LogSpline::new(
-        design.basis.clone(),
-        result.p[..design.knots()].to_vec(),
-    ));
-    let summary = DesignSummary {
+    let starts = c.starts;
+    DesignSummary {
         name: design.problem.name.clone(),
         converged,
         target_met,
@@ -617,21 +712,21 @@ pub fn run_design(
         rms_error,
         rms_tolerance: settings.rms_tolerance,
         rms_unit: design.error_unit(),
-        objective_initial: objectives.shape.unwrap_or(result.objective_initial),
-        objective_warm_start: objectives.warm_start,
+        objective_initial: c.objectives.shape.unwrap_or(result.objective_initial),
+        objective_warm_start: c.objectives.warm_start,
         objective_start: result.objective_initial,
         objective_final: result.objective,
         // The start the kept result came from (a multi-start may keep a perturbation).
         start: match starts.iter().position(|s| s.kept) {
-            Some(k) if k > 0 => format!("{start}, perturbed as {}", starts[k].label),
-            _ => start.to_string(),
+            Some(k) if k > 0 => format!("{}, perturbed as {}", c.start, starts[k].label),
+            _ => c.start.to_string(),
         },
         iterations: result.iterations,
-        forward_sims: result.work.residuals + runs.evaluations(),
+        forward_sims: result.work.residuals + c.runs.evaluations(),
         jacobians: result.work.jacobians,
         qps: result.work.qps,
         stationarity: result.stationarity,
-        wall_s,
+        wall_s: c.wall_s,
         knots: design.knots(),
         periodic: design.basis.period().is_some(),
         release_angle: design.release_angle.then(|| design.release(&result.p)),
@@ -641,15 +736,9 @@ pub fn run_design(
         scenarios,
         starts,
         determined,
-    };
-    Ok(DesignOutcome {
-        summary,
-        p: result.p.clone(),
-        shape,
-        shape_spec,
-        result,
-        runs,
-    })
+        robust,
+        as_built: c.as_built.map(tolerance::AsBuilt::of),
+    }
 }
 
 impl DesignProblem {

@@ -211,6 +211,9 @@ pub struct DesignProblem {
     pub sampled: Arc<SampledBasis>,
     /// S at the fixed radii's angles.
     pub fixed: Arc<SampledBasis>,
+    /// A robust objective over the problem's uncertain inputs (None: the
+    /// problem as written).
+    pub robust: Option<super::robust::Robust>,
 }
 
 impl DesignProblem {
@@ -503,8 +506,12 @@ impl DesignProblem {
         out
     }
 
-    /// All residuals for scalar parameters, scenarios weighted by √weight.
+    /// All residuals for scalar parameters, scenarios weighted by √weight
+    /// (every sample's, each times √ its weight, for a robust objective).
     pub fn residuals_generic<D: Scalar>(&self, p: &[D]) -> Vec<D> {
+        if let Some(robust) = &self.robust {
+            return self.robust_residuals(robust, p);
+        }
         let per: Vec<Vec<D>> = self
             .scenarios
             .par_iter()
@@ -518,6 +525,51 @@ impl DesignProblem {
         let mut out: Vec<D> = per.into_iter().flatten().collect();
         out.extend(self.force_residuals(p));
         out
+    }
+
+    /// The robust objective's residuals: each sample's block (every load
+    /// case, times √weight) times √(N w_s), the weights from the samples'
+    /// losses at p ([`super::robust`]); then the static residuals.
+    fn robust_residuals<D: Scalar>(&self, robust: &super::robust::Robust, p: &[D]) -> Vec<D> {
+        let cases = self.scenarios.len();
+        let shape = self.shape(p);
+        let release = self.release(p);
+        let blocks: Vec<Vec<D>> = (0..robust.samples.len() * cases)
+            .into_par_iter()
+            .map(|k| {
+                let (sample, case) = (&robust.samples[k / cases], &self.scenarios[k % cases]);
+                let inputs = sample.lift::<D>();
+                let w = case.weight.sqrt();
+                self.with_realised(&case.setup, &shape, release, &inputs, |e| {
+                    self.target_residuals(e)
+                        .into_iter()
+                        .map(|r| r * w)
+                        .collect()
+                })
+            })
+            .collect();
+        let losses: Vec<f64> = blocks
+            .chunks(cases)
+            .map(|b| 0.5 * b.iter().flatten().map(|r| r.re() * r.re()).sum::<f64>())
+            .collect();
+        let weights = robust.weights(&losses);
+        let n = weights.len() as f64;
+        let mut out: Vec<D> = Vec::with_capacity(blocks.iter().map(Vec::len).sum());
+        for (sample, w) in blocks.chunks(cases).zip(&weights) {
+            let scale = (w * n).sqrt();
+            out.extend(sample.iter().flatten().map(|r| *r * scale));
+        }
+        out.extend(self.force_residuals(p));
+        out
+    }
+
+    /// This design for the problem as written (its robust objective left
+    /// out): what the report's per-case errors and curves are of.
+    pub fn nominal(&self) -> DesignProblem {
+        DesignProblem {
+            robust: None,
+            ..self.clone()
+        }
     }
 
     /// Constraint values (g ≥ 0, h = 0), with their exact Jacobian rows when

@@ -26,7 +26,7 @@ pub fn scenario_series(
     outcome: &DesignOutcome,
     case: usize,
 ) -> Vec<SeriesPlot> {
-    let r = design.case_residuals(&outcome.result.residuals, case);
+    let r = design.case_residuals(&outcome.nominal_residuals, case);
     let mut at = 0;
     let mut out = Vec::new();
     for target in &design.targets {
@@ -271,12 +271,62 @@ fn making_table(design: &DesignProblem, outcome: &DesignOutcome) -> Vec<(String,
     if let Some(a) = s.release_angle {
         t.push(("release at".into(), format!("θ = {a:.3} rad")));
     }
+    if let Some(r) = &s.robust {
+        t.push((
+            "designed for".into(),
+            format!(
+                "{} over {} samples of the uncertain inputs: RMS {} (the problem as written: {})",
+                r.measure,
+                r.samples,
+                describe_error(r.rms, &s.rms_unit),
+                describe_error(r.nominal_rms, &s.rms_unit)
+            ),
+        ));
+    }
+    if let Some(a) = &s.as_built {
+        t.push(("as built".into(), as_built_text(a)));
+    }
     t.push((
         "to cut it".into(),
         "shape.json in this folder: kinshape export shape.json --dxf wheel.dxf (or --svg, --stl)"
             .into(),
     ));
     t
+}
+
+/// The as-built line of the maker's table: the RMS quantiles over the
+/// fresh samples and the strongest inputs.
+fn as_built_text(a: &super::tolerance::AsBuilt) -> String {
+    let unit = &a.rms_unit;
+    let q = a
+        .rms_quantiles
+        .map_or("no sample could be run".to_string(), |q| {
+            format!(
+                "RMS error median {}, p90 {}, p95 {}",
+                describe_error(q.p50, unit),
+                describe_error(q.p90, unit),
+                describe_error(q.p95, unit)
+            )
+        });
+    let strongest: Vec<String> = a
+        .strongest
+        .iter()
+        .map(|s| {
+            format!(
+                "{} ± {} ({})",
+                s.field,
+                super::tolerance::write::swing_text(s.swing, &s.swing_unit),
+                describe_error(s.rms_change.abs().max(s.rms_change_minus.abs()), unit)
+            )
+        })
+        .collect();
+    format!(
+        "{q} over {} fresh samples ({} failed, {} stopped otherwise); strongest inputs: {}",
+        a.samples,
+        a.failed_samples,
+        a.differently_stopped,
+        strongest.join(", ")
+    )
 }
 
 /// The legend label of the start the solver began from.
@@ -482,6 +532,29 @@ pub fn designed_problem(
     problem
 }
 
+/// The designed shape as built (a fresh sample set of the problem's
+/// uncertain inputs): the band of its motion and the tornado of its inputs.
+fn as_built_figures(outcome: &DesignOutcome) -> Result<Vec<Figure>> {
+    let Some(analysis) = &outcome.as_built else {
+        return Ok(Vec::new());
+    };
+    let report = &analysis.report;
+    let mut out = Vec::new();
+    if let Some(svg) = super::tolerance::write::band_svg(report)? {
+        out.push(Figure::new(
+            "as_built.svg",
+            format!("As built: the designed shape's runs over {} fresh samples of the problem's uncertain inputs, p5–p95 shaded, against the target.", report.samples),
+            svg,
+        ));
+    }
+    out.push(Figure::new(
+        "as_built_tornado.svg",
+        "As built: each uncertain input's first-order effect on the RMS error, at its low end (blue) and high end (red), largest first.",
+        super::tolerance::write::tornado_svg(report)?,
+    ));
+    Ok(out)
+}
+
 /// Add every output of a design run to `output`; returns the designed
 /// shape's run under the problem's own load (for trajectory.csv and the
 /// report: the run the design made after its solve, not simulated again),
@@ -516,6 +589,7 @@ pub fn write_design(
         ),
         crate::report::write::reaction_plot(&[("designed", &outcome.shape)], &load, &bands)?,
     ));
+    figures.extend(as_built_figures(outcome)?);
     let mut table = design_table(&outcome.summary);
     table.extend(
         crate::report::write::summary_table(&trajectory.summary)

@@ -85,6 +85,30 @@ impl Subject {
         Ok(subject)
     }
 
+    /// A solved design's shape under the problem's uncertain inputs
+    /// (`design` for the problem as written: no robust objective).
+    pub fn of_design(
+        design: DesignProblem,
+        shape: AnyShape,
+        release: f64,
+        uncertainty: Uncertainty,
+    ) -> Subject {
+        let band_case = design
+            .scenarios
+            .iter()
+            .position(|s| s.problem_load)
+            .unwrap_or(0);
+        Subject {
+            end_channels: end_channels(&design),
+            design,
+            shape,
+            release,
+            uncertainty,
+            against: Against::Targets,
+            band_case,
+        }
+    }
+
     /// The centre of the inputs' distribution as changes: none, or a
     /// calibration's estimates.
     pub fn centre(&self) -> Realisation<f64> {

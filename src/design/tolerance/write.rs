@@ -99,7 +99,8 @@ fn unit_tag(unit: &str) -> String {
     unit.replace('/', "_").replace('²', "2").replace('³', "3")
 }
 
-fn band_svg(report: &ToleranceReport) -> Result<Option<String>> {
+/// The target with the samples' p5–p95 band (None without a series target).
+pub fn band_svg(report: &ToleranceReport) -> Result<Option<String>> {
     let Some(band) = &report.band else {
         return Ok(None);
     };
@@ -149,7 +150,8 @@ fn band_svg(report: &ToleranceReport) -> Result<Option<String>> {
     Ok(Some(svg))
 }
 
-fn tornado_svg(report: &ToleranceReport) -> Result<String> {
+/// Each input's first-order effect on the RMS error, largest first.
+pub fn tornado_svg(report: &ToleranceReport) -> Result<String> {
     let (k, unit) = display_unit(report.rms_unit);
     let mut ranked: Vec<_> = report.sensitivities.iter().collect();
     ranked.sort_by_key(|s| s.rank);

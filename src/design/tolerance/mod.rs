@@ -95,6 +95,45 @@ pub struct ToleranceReport {
     pub wall_s: f64,
 }
 
+/// What a design's summary says of its shape as built (summary.json
+/// `as_built`): the Monte-Carlo quantiles on a fresh sample set and the
+/// three inputs that move the RMS error most.
+#[derive(Debug, Clone, Serialize)]
+pub struct AsBuilt {
+    /// Samples drawn (a set apart from a robust objective's own).
+    pub samples: usize,
+    /// Samples whose run could not be made.
+    pub failed_samples: usize,
+    /// Samples that stopped otherwise than the nominal run.
+    pub differently_stopped: usize,
+    /// The RMS error with no input changed, in `rms_unit`.
+    pub nominal_rms: f64,
+    /// Quantiles of the samples' RMS errors, in `rms_unit`.
+    pub rms_quantiles: Option<Quantiles>,
+    /// The unit.
+    pub rms_unit: ErrorUnit,
+    /// The three strongest inputs, strongest first.
+    pub strongest: Vec<Sensitivity>,
+}
+
+impl AsBuilt {
+    /// From an analysis' report.
+    pub fn of(r: &ToleranceReport) -> AsBuilt {
+        let mut strongest: Vec<Sensitivity> = r.sensitivities.clone();
+        strongest.sort_by_key(|s| s.rank);
+        strongest.truncate(3);
+        AsBuilt {
+            samples: r.samples,
+            failed_samples: r.failed_samples,
+            differently_stopped: r.differently_stopped,
+            nominal_rms: r.nominal_rms,
+            rms_quantiles: r.rms_quantiles,
+            rms_unit: r.rms_unit,
+            strongest,
+        }
+    }
+}
+
 /// A finished analysis: the report and each sample's result (tolerance.csv).
 pub struct Analysis {
     /// What tolerance.json holds.
