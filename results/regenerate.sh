@@ -31,4 +31,23 @@ json.dump(p, open(f"results/fit/ks2_{sys.argv[1]}_problem.json", "w"), indent=1)
 PY
   $k fit results/fit/ks2_${tr}_problem.json --measured problems/paper_data/fig8_ks2.csv --time-column t_s --column x_measured_m --params mu_s,mu_k,c_f > results/fit/ks2_$tr.txt
 done
+# Will it work as built? Each shipped design with an uncertainty section,
+# designed for the problem as written and for the samples' mean, both
+# checked on a fresh sample set (results/robust/README.md); and the tolerance
+# analysis of the shipped robust wheel and of its nominal twin.
+rm -rf results/robust results/tolerance
+mkdir -p results/robust results/tolerance
+$k design problems/gems_robust.json -o results/robust/gems_robust_mean > results/robust/gems_robust_mean.log 2>&1
+$k design problems/gems_robust.json --objective nominal -o results/robust/gems_robust_nominal > results/robust/gems_robust_nominal.log 2>&1
+for n in gems_default gems_wheel crutch_tip board_back_design bench_recover_ks2; do
+  for o in nominal mean; do
+    $k design problems/robust/$n.json --objective $o -o results/robust/${n}_$o > results/robust/${n}_$o.log 2>&1
+    # The table reads summary.json; the shape and its as-built band are kept to look at.
+    find results/robust/${n}_$o -type f ! -name summary.json ! -name shape.json ! -name as_built.svg -delete
+  done
+done
+python3 results/robust_table.py results/robust > results/robust/README.md
+for o in mean nominal; do
+  $k tolerance problems/gems_robust.json --shape results/robust/gems_robust_$o/shape.json -o results/tolerance/gems_robust_$o > results/tolerance/gems_robust_$o.log
+done
 echo "results regenerated"

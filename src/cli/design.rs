@@ -11,6 +11,7 @@ use crate::optim::Stage;
 use crate::output::Output;
 use crate::problem::{read_problem_and_design, Problem, ProblemSpec};
 use crate::spec::design::DesignSpec;
+use crate::spec::uncertainty::{Objective, RobustSpec};
 
 const AFTER: &str =
     "The problem file is a simulate problem with a `design` section (see the README): design
@@ -33,11 +34,21 @@ stationary, small_step, stagnated, no_descent, max_iterations, interrupted, fail
 Writes DIR/shape.json (usable by info, simulate and export), DIR/trajectory.csv,
 DIR/summary.json, and plots of target against achieved.
 
+With an `uncertainty` section in the problem (see `kinshape tolerance --help`), every design
+reports its shape as built (summary.json `as_built`: the RMS error's quantiles over a fresh
+sample set and the three inputs that matter most, as_built.svg), and `design.uncertainty`
+chooses what is designed for: {\"objective\": \"nominal\"} (default: the problem as written),
+\"mean\" (the samples' mean squared error), \"quantile\" with \"level\" (CVaR: the mean of the
+worst 1 − level of the samples) or \"worst\"; \"samples\" (default 32) are drawn once and fixed
+through the solve. --objective overrides it.
+
 Without a file it runs the built-in example, a GEMS-like shoe wheel (problems/gems_default.json).
 
 Examples:
   kinshape design                                   # the built-in example → out/design
-  kinshape design problems/bench_recover_ks2.json -o out/bench";
+  kinshape design problems/bench_recover_ks2.json -o out/bench
+  kinshape design problems/gems_robust.json -o out/gems-robust        # designed for the range
+  kinshape design problems/gems_robust.json --objective nominal -o out/gems-nominal";
 
 /// The built-in default problem.
 pub const DEFAULT_PROBLEM: &str = include_str!("../../problems/gems_default.json");
@@ -54,9 +65,54 @@ pub struct DesignArgs {
     /// Print the summary as JSON
     #[arg(long)]
     json: bool,
+    /// Override the design's objective over the problem's uncertain inputs
+    /// (design.uncertainty.objective): nominal designs for the problem as
+    /// written, mean / quantile / worst over samples of its uncertainty section
+    #[arg(long, value_enum)]
+    objective: Option<ObjectiveArg>,
     /// Write into an output folder that already has files
     #[arg(long)]
     force: bool,
+}
+
+/// Objective names on the command line.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum ObjectiveArg {
+    Nominal,
+    Mean,
+    Quantile,
+    Worst,
+}
+
+impl From<ObjectiveArg> for Objective {
+    fn from(o: ObjectiveArg) -> Self {
+        match o {
+            ObjectiveArg::Nominal => Objective::Nominal,
+            ObjectiveArg::Mean => Objective::Mean,
+            ObjectiveArg::Quantile => Objective::Quantile,
+            ObjectiveArg::Worst => Objective::Worst,
+        }
+    }
+}
+
+/// The design section with --objective applied.
+fn with_objective(
+    design: Option<DesignSpec>,
+    objective: Option<ObjectiveArg>,
+) -> Option<DesignSpec> {
+    let (Some(mut design), Some(objective)) = (design.clone(), objective) else {
+        return design;
+    };
+    let robust = design.uncertainty.get_or_insert(RobustSpec {
+        objective: Objective::Nominal,
+        level: None,
+        samples: None,
+    });
+    robust.objective = objective.into();
+    if robust.objective != Objective::Quantile {
+        robust.level = None;
+    }
+    Some(design)
 }
 
 /// The problem, its design section as written, and where it came from.
@@ -77,6 +133,7 @@ fn load(args: &DesignArgs) -> Result<(Problem, Option<DesignSpec>, String)> {
 
 pub(crate) fn run(args: DesignArgs) -> Result<()> {
     let (problem, design, origin) = load(&args)?;
+    let design = with_objective(design, args.objective);
     let mut output = Output::folder(&args.output, args.force)?;
     let bar = ProgressBar::new(0);
     bar.set_style(
@@ -135,6 +192,31 @@ fn iteration_line(it: &crate::optim::Iteration, unit: &ErrorUnit) -> String {
     )
 }
 
+/// The shape as built: the fresh samples' RMS quantiles and the inputs that matter.
+fn print_as_built(a: &crate::design::tolerance::AsBuilt) {
+    let unit = &a.rms_unit;
+    match &a.rms_quantiles {
+        Some(q) => println!(
+            "  as built    over {} fresh samples: RMS error median {}, p90 {}, p95 {} ({} failed, {} stopped otherwise)",
+            a.samples,
+            describe_error(q.p50, unit),
+            describe_error(q.p90, unit),
+            describe_error(q.p95, unit),
+            a.failed_samples,
+            a.differently_stopped
+        ),
+        None => println!("  as built    none of {} fresh samples could be run", a.samples),
+    }
+    for s in &a.strongest {
+        println!(
+            "  input       {} ± {} moves the RMS error by {}",
+            s.field,
+            crate::design::tolerance::write::swing_text(s.swing, &s.swing_unit),
+            describe_error(s.rms_change.abs().max(s.rms_change_minus.abs()), unit)
+        );
+    }
+}
+
 /// The summary as the terminal shows it: the stop, the start, the result,
 /// each constraint, load case and start, and what the targets shaped.
 fn print_summary(s: &DesignSummary) {
@@ -183,6 +265,18 @@ fn print_summary(s: &DesignSummary) {
             if st.feasible { "" } else { ", infeasible" },
             if st.kept { "  ← kept" } else { "" }
         );
+    }
+    if let Some(r) = &s.robust {
+        println!(
+            "  robust      {} over {} samples: RMS {}; the problem as written {}",
+            r.measure,
+            r.samples,
+            describe_error(r.rms, &s.rms_unit),
+            describe_error(r.nominal_rms, &s.rms_unit)
+        );
+    }
+    if let Some(a) = &s.as_built {
+        print_as_built(a);
     }
     let d = &s.determined;
     for w in &d.swept {

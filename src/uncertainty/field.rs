@@ -184,6 +184,22 @@ impl Field {
     }
 }
 
+impl Field {
+    /// The nearest physical value to `value` (see [`Field::admits`]): 0
+    /// for a coefficient below it, a gram or a micrometre above 0 for a
+    /// mass, a plate dimension or a load scale.
+    pub fn clamp(self, value: f64) -> f64 {
+        match self {
+            Field::MuS | Field::MuK | Field::CF => value.max(0.0),
+            Field::AppliedMass | Field::PlatformMass | Field::AxleMass | Field::Carried(_) => {
+                value.max(1e-3)
+            }
+            Field::PlateDensity | Field::PlateThickness | Field::LoadScale => value.max(1e-6),
+            Field::StartTheta | Field::CutOffset | Field::CutWaviness => value,
+        }
+    }
+}
+
 impl std::fmt::Display for Field {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(&self.name())

@@ -97,6 +97,7 @@ pub(super) fn inputs(
             relative: false,
             nominal: value,
             shift: estimate.value - value,
+            clamped: true,
         });
         kept.push(i);
     }

@@ -94,6 +94,11 @@ pub struct Input {
     /// Where the distribution is centred, as a change from `nominal`: 0,
     /// or a calibration's estimate minus the problem's value.
     pub shift: f64,
+    /// Whether a sample outside the field's physical domain is moved onto
+    /// its edge (a calibration's normal approximation, whose estimate may sit
+    /// on a bound the fit kept, e.g. μ_k = 0) rather than refused (a
+    /// distribution the file gives, whose range must stay physical).
+    pub clamped: bool,
 }
 
 impl Input {
@@ -284,6 +289,7 @@ fn input(spec: &InputSpec, field: Field, index: usize, nominal: &Nominal) -> Res
         relative: spec.relative,
         nominal: value,
         shift: 0.0,
+        clamped: false,
     })
 }
 

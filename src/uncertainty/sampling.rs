@@ -18,6 +18,8 @@ pub struct Sample {
     pub changes: Vec<f64>,
     /// The radius error's coefficients, m.
     pub waviness: Option<Waviness<f64>>,
+    /// Whether a calibration's input was moved onto its physical edge.
+    pub clamped: bool,
 }
 
 /// The standard normal distribution's quantile at u ∈ (0, 1).
@@ -69,6 +71,7 @@ impl Uncertainty {
                 *change = input.shift + input.law.std() * x;
             }
         }
+        let clamped = self.clamp_to_domain(&mut changes);
         let waviness = self.waviness.as_ref().map(|w| Waviness {
             coefficients: w
                 .variances
@@ -77,7 +80,39 @@ impl Uncertainty {
                 .map(|(v, u)| v.sqrt() * standard_normal_quantile(*u))
                 .collect(),
         });
-        Sample { changes, waviness }
+        Sample {
+            changes,
+            waviness,
+            clamped,
+        }
+    }
+
+    /// Move each clamped input's value onto its physical edge, and a
+    /// calibrated μ_k above a calibrated μ_s down to it; whether any moved.
+    fn clamp_to_domain(&self, changes: &mut [f64]) -> bool {
+        let mut moved = false;
+        for (input, change) in self.inputs.iter().zip(changes.iter_mut()) {
+            if input.clamped {
+                let value = input.value(*change);
+                let edge = input.field.clamp(value);
+                if edge != value {
+                    *change = edge - input.nominal;
+                    moved = true;
+                }
+            }
+        }
+        let at = |f: super::Field| self.inputs.iter().position(|i| i.field == f && i.clamped);
+        if let (Some(s), Some(k)) = (at(super::Field::MuS), at(super::Field::MuK)) {
+            let (mu_s, mu_k) = (
+                self.inputs[s].value(changes[s]),
+                self.inputs[k].value(changes[k]),
+            );
+            if mu_k > mu_s {
+                changes[k] = mu_s - self.inputs[k].nominal;
+                moved = true;
+            }
+        }
+        moved
     }
 }
 

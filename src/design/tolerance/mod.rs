@@ -71,6 +71,9 @@ pub struct ToleranceReport {
     /// Samples whose run stopped otherwise than the nominal one (stuck,
     /// reversed or another stop).
     pub differently_stopped: usize,
+    /// Samples with a calibration's input moved onto its physical edge
+    /// (its normal approximation reached past a bound the fit kept).
+    pub clamped_samples: usize,
     /// How the nominal run stopped.
     pub nominal_stop: String,
     /// The end channel the sensitivities' `end_change` is of, and its unit.
@@ -183,6 +186,7 @@ pub fn analyse(subject: &Subject, set: u64, done: &(dyn Fn() + Sync)) -> Result<
         failed_samples: failed,
         failures: failures(&results),
         differently_stopped: differently,
+        clamped_samples: results.iter().filter(|r| r.sample.clamped).count(),
         nominal_stop: centre.signature.as_ref().map_or("", |s| s.stop).to_string(),
         end_channel: end_channel.name().into(),
         end_unit: end_channel.unit().into(),

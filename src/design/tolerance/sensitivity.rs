@@ -86,7 +86,7 @@ pub struct Sensitivity {
     /// The change it is quoted for: one σ or the half-width, in the field's
     /// unit (a fraction of the value when `relative`); for the waviness its σ, m.
     pub swing: f64,
-    /// The unit of `swing` (`1` for a fraction).
+    /// The unit of `swing` (`fraction` for a fraction of the field's value).
     pub swing_unit: String,
     /// The RMS error at +swing minus the nominal RMS, in the analysis'
     /// `rms_unit` (for the waviness: the expected RMS under it minus the nominal).
@@ -120,7 +120,7 @@ pub fn sensitivities(subject: &Subject, j: &Jacobians) -> Vec<Sensitivity> {
                 field: input.field.name(),
                 swing,
                 swing_unit: if input.relative {
-                    "1".into()
+                    "fraction".into()
                 } else {
                     input.field.unit().into()
                 },

@@ -170,12 +170,23 @@ pub fn tornado_svg(report: &ToleranceReport) -> Result<String> {
     )
 }
 
-/// A swing as a person reads it: a fraction as %, metres as mm.
+/// A swing as a person reads it: a fraction of the value as %, metres as
+/// mm, a ratio bare, four significant digits.
 pub fn swing_text(swing: f64, unit: &str) -> String {
+    let four = |v: f64| {
+        let digits = (3 - v.abs().max(1e-300).log10().floor() as i32).clamp(0, 12) as usize;
+        let text = format!("{v:.digits$}");
+        if text.contains('.') {
+            text.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            text
+        }
+    };
     match unit {
-        "1" => format!("{:.3} %", swing * 100.0).replace(".000 %", " %"),
-        "m" => format!("{:.3} mm", swing * 1e3),
-        u => format!("{} {u}", crate::error::short_number(swing)),
+        "fraction" => format!("{} %", four(swing * 100.0)),
+        "m" => format!("{} mm", four(swing * 1e3)),
+        "1" => four(swing),
+        u => format!("{} {u}", four(swing)),
     }
 }
 
