@@ -2,6 +2,7 @@
 //! equations, compared with its reported numbers and its digitised figures.
 //! `report.rs` writes the outcome (tables, plots, README).
 
+pub mod carried;
 pub mod cross;
 pub mod cross_report;
 pub mod inverse;

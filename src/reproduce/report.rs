@@ -304,6 +304,7 @@ pub fn write_reproduction(
         overlay(output, case, &fig, &list)?;
     }
     write_cross_validation(output, &mut md, cross.0, cross.1)?;
+    super::carried::write_carried(output, &mut md, cross.0, cross.1[0])?;
     super::rig_report::write_rig(output, &mut md, rig, cross.1)?;
     let board: Vec<&Outcome> = outcomes
         .iter()

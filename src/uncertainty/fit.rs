@@ -49,9 +49,18 @@ fn field_of(name: &str) -> Result<Option<Field>> {
     }))
 }
 
-/// Append the calibration's parameters to `inputs` (normal, centred on the
-/// estimates, each with its standard error) and return their correlation's
-/// Cholesky factor.
+/// A calibration's parameters: names (as `fit` calls them), estimates
+/// with standard errors in that order, and their correlation.
+pub struct Calibration<'a> {
+    /// Parameter names, in the order of `estimates` and `correlation`.
+    pub order: &'a [String],
+    /// (value, standard error) of each.
+    pub estimates: Vec<(f64, f64)>,
+    /// Their correlation matrix.
+    pub correlation: &'a [Vec<f64>],
+}
+
+/// Append the calibration in `path` to `inputs` (see [`calibrated`]).
 pub(super) fn inputs(
     path: &Path,
     nominal: &Nominal,
@@ -59,22 +68,51 @@ pub(super) fn inputs(
 ) -> Result<Correlated> {
     let origin = path.display().to_string();
     let fit: FitFile = crate::io::read_json(path)?;
+    let estimates = fit
+        .order
+        .iter()
+        .map(|name| {
+            fit.params
+                .get(name)
+                .map(|e| (e.value, e.std))
+                .ok_or_else(|| {
+                    Error::input(
+                        &origin,
+                        "params",
+                        format!("expected an estimate of {name}, listed in order"),
+                    )
+                })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let calibration = Calibration {
+        order: &fit.order,
+        estimates,
+        correlation: &fit.correlation,
+    };
+    calibrated(&calibration, nominal, inputs).map_err(|e| e.within(&origin, ""))
+}
+
+/// Append a calibration's parameters to `inputs` (normal, centred on the
+/// estimates, each with its standard error, moved onto their physical edge
+/// where they reach past it) and return their correlation's Cholesky factor.
+pub(super) fn calibrated(
+    fit: &Calibration,
+    nominal: &Nominal,
+    inputs: &mut Vec<Input>,
+) -> Result<Correlated> {
     let start = inputs.len();
     let mut kept = Vec::new();
     for (i, name) in fit.order.iter().enumerate() {
-        let Some(field) = field_of(name).map_err(|e| e.within(&origin, "order"))? else {
+        let Some(field) = field_of(name).map_err(|e| e.within("", "order"))? else {
             continue;
         };
-        let estimate = fit.params.get(name).ok_or_else(|| {
-            Error::input(
-                &origin,
-                "params",
-                format!("expected an estimate of {name}, listed in order"),
-            )
-        })?;
-        if !(estimate.value.is_finite() && estimate.std.is_finite() && estimate.std >= 0.0) {
-            return Err(Error::input(
-                &origin,
+        let (estimate, std) = fit
+            .estimates
+            .get(i)
+            .copied()
+            .unwrap_or((f64::NAN, f64::NAN));
+        if !(estimate.is_finite() && std.is_finite() && std >= 0.0) {
+            return Err(field_error(
                 format!("params.{name}"),
                 "expected a finite value and standard error ≥ 0",
             ));
@@ -91,27 +129,23 @@ pub(super) fn inputs(
         inputs.push(Input {
             field,
             source: format!("from_fit ({name})"),
-            law: Law::Normal {
-                sigma: estimate.std,
-            },
+            law: Law::Normal { sigma: std },
             relative: false,
             nominal: value,
-            shift: estimate.value - value,
+            shift: estimate - value,
             clamped: true,
         });
         kept.push(i);
     }
     if kept.is_empty() {
-        return Err(Error::input(
-            &origin,
+        return Err(field_error(
             "order",
             "expected at least one fitted rig parameter",
         ));
     }
     let n = fit.order.len();
     if fit.correlation.len() != n || fit.correlation.iter().any(|row| row.len() != n) {
-        return Err(Error::input(
-            &origin,
+        return Err(field_error(
             "correlation",
             format!("expected a {n} × {n} matrix (one row per parameter in order)"),
         ));
@@ -128,7 +162,7 @@ pub(super) fn inputs(
             m.cholesky().map(|c| c.l())
         })
         .ok_or_else(|| {
-            Error::input(&origin, "correlation", "expected a correlation matrix (symmetric, positive semi-definite, ones on the diagonal)")
+            field_error("correlation", "expected a correlation matrix (symmetric, positive semi-definite, ones on the diagonal)")
         })?;
     Ok(Correlated { start, factor })
 }

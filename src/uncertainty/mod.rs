@@ -19,6 +19,7 @@ mod sampling;
 mod waviness;
 
 pub use field::Field;
+pub use fit::Calibration;
 pub use realise::{Change, Realisation};
 pub use sampling::Sample;
 pub use waviness::WavinessLaw;
@@ -205,6 +206,28 @@ impl UncertaintySpec {
         section.check_dimensions()?;
         section.check_domain(nominal)?;
         Ok(section)
+    }
+}
+
+impl Uncertainty {
+    /// A calibration's parameters alone as the uncertainty of a problem
+    /// (`nominal`), `samples` Latin-hypercube samples from `seed`.
+    pub fn of_calibration(
+        calibration: &Calibration,
+        nominal: &Nominal,
+        samples: usize,
+        seed: u64,
+    ) -> Result<Uncertainty> {
+        let mut inputs = Vec::new();
+        let correlated = fit::calibrated(calibration, nominal, &mut inputs)?;
+        Ok(Uncertainty {
+            inputs,
+            waviness: None,
+            correlated: Some(correlated),
+            samples,
+            seed,
+            sampling: Sampling::Lhs,
+        })
     }
 }
 
