@@ -70,8 +70,11 @@ impl WorkingSet {
             (dual, projected)
         };
         let curvature = projected.norm_squared();
-        // A normal within rounding of the working normals' span adds nothing.
-        let curvature = if curvature > 1e-20 * scaled.norm_squared() {
+        // A normal within rounding of the working normals' span adds nothing;
+        // n working normals span the whole space (a row added to them would
+        // be dependent, however rounding makes it look).
+        let spans = self.scaled.len() >= scaled.len();
+        let curvature = if !spans && curvature > 1e-20 * scaled.norm_squared() {
             curvature
         } else {
             0.0
@@ -414,6 +417,39 @@ mod tests {
         assert_eq!(step.ineq_multipliers[0].0, 1);
         assert!((step.ineq_multipliers[0].1 - t).abs() < 1e-12);
         assert_kkt(&s, &c, &step, 1e-10);
+    }
+
+    #[test]
+    fn a_working_set_that_spans_the_space_takes_no_further_row() {
+        // Two nearly parallel working normals in 2-D span the plane: a third
+        // normal depends on them, though rounding in the ill-conditioned
+        // projection leaves a residual (a row so added would make the working
+        // set larger than the space, and its QR fail).
+        let mut set = WorkingSet::default();
+        let lower = DMatrix::identity(2, 2);
+        set.push(
+            WorkingRow::Inequality(0),
+            DVector::from_vec(vec![1.0, 0.0]),
+            1.0,
+        );
+        set.push(
+            WorkingRow::Inequality(1),
+            DVector::from_vec(vec![1.0, 3e-13]),
+            1.0,
+        );
+        let dir = set
+            .directions(&lower, &DVector::from_vec(vec![0.3, 0.7]))
+            .expect("finite");
+        assert_eq!(dir.curvature, 0.0);
+        // And a solve whose last row depends on two active ones ends at its KKT point.
+        let s = system(DMatrix::identity(2, 2), &[0.0, 0.0]);
+        let c = rows(
+            vec![-1.0, -1.0, -2.000_000_1e-3],
+            DMatrix::from_row_slice(3, 2, &[1.0, 0.0, 0.0, 1.0, 1e-3, 1e-3]),
+            2,
+        );
+        let step = dual_active_set_qp(&s, &c, 1e-9).expect("solves");
+        assert_kkt(&s, &c, &step, 1e-9);
     }
 
     #[test]
