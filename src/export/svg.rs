@@ -10,8 +10,14 @@ const MARGIN: f64 = 15.0;
 /// Length of the scale bar, mm.
 pub const SCALE_BAR_MM: f64 = 50.0;
 
+/// Text as XML character data: markup escaped, and control characters
+/// (no XML 1.0 document may hold U+0000 … U+001F but tab and line breaks)
+/// replaced by spaces, as the DXF writer does.
 fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
+    s.chars()
+        .map(|c| if c.is_control() { ' ' } else { c })
+        .collect::<String>()
+        .replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
         .replace('"', "&quot;")
@@ -162,4 +168,15 @@ fn scale_bar(svg: &mut String, bar_y: f64) {
         MARGIN + SCALE_BAR_MM + 3.0,
         bar_y + 1.0
     );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn control_characters_become_spaces_and_markup_is_escaped() {
+        assert_eq!(escape("a\u{0}b\u{7}c\nd"), "a b c d");
+        assert_eq!(escape("<x & \"y\">"), "&lt;x &amp; &quot;y&quot;&gt;");
+    }
 }
