@@ -311,17 +311,22 @@ impl Problem {
     /// and angle `theta`: if a load is not finite near there (a NaN window
     /// too narrow for validation's grid), the bad input it is, naming the
     /// load; `None` when the loads are finite and the failure is numerical.
+    /// Near is within 2 ms at `theta`, and within 2e-4 rad at `t`: an
+    /// adaptive step that shrinks to nothing at a NaN region's edge stops
+    /// just short of it in angle as well as in time.
     pub fn load_fault_near(&self, theta: f64, t: f64) -> Option<Error> {
         for (field, load) in loads(&self.setup) {
             let field = format!("setup.{field}");
             for k in -200..=200 {
                 let at = (t + 1e-5 * k as f64).clamp(0.0, self.duration);
-                let f: f64 = load.eval(theta, at);
-                if !f.is_finite() {
-                    return Some(field_error(
-                        field,
-                        format!("expected a finite force in N over the run; it is {f} at t = {at:.6} s (θ = {theta:.4} rad)"),
-                    ).within(&self.origin, ""));
+                for (theta, at) in [(theta, at), (theta + 1e-6 * k as f64, t)] {
+                    let f: f64 = load.eval(theta, at);
+                    if !f.is_finite() {
+                        return Some(field_error(
+                            field,
+                            format!("expected a finite force in N over the run; it is {f} at t = {at:.6} s (θ = {theta:.4} rad)"),
+                        ).within(&self.origin, ""));
+                    }
                 }
             }
         }
