@@ -38,6 +38,8 @@ pub const MAX_CONSTRAINT_WORK: usize = 524_288;
 pub const MAX_JACOBIAN_ENTRIES: usize = 20_000_000;
 /// Largest target weight, and largest |value| of a target (SI units).
 pub const MAX_WEIGHT: f64 = 1e6;
+/// Largest length a radius constraint may name, m (r_min, r_max, min_curvature_radius).
+pub const MAX_CONSTRAINT_LENGTH: f64 = 1000.0;
 /// Largest |value| of a target, in its channel's SI unit.
 pub const MAX_TARGET_VALUE: f64 = 1e6;
 
@@ -149,7 +151,7 @@ fn designed_range(problem: &Problem, spec: &DesignSpec, origin: &str) -> Result<
     } else {
         domain.to
     });
-    check_knots(spec, periodic, from, to).map_err(|e| e.within(origin, "design."))?;
+    check_knots(spec, periodic, from, to).map_err(|e| e.within(origin, "design"))?;
     Ok(DesignedRange { periodic, from, to })
 }
 
@@ -262,6 +264,22 @@ fn check_constraints(spec: &DesignSpec, periodic: bool, (from, to): (f64, f64)) 
     positive(c.r_max, "r_max")?;
     positive(c.min_curvature_radius, "min_curvature_radius")?;
     positive(c.max_mass, "max_mass")?;
+    // Reported in mm: a length past this would be no number there.
+    for (v, name) in [
+        (c.r_min, "r_min"),
+        (c.r_max, "r_max"),
+        (c.min_curvature_radius, "min_curvature_radius"),
+    ] {
+        if let Some(x) = v.filter(|x| *x > MAX_CONSTRAINT_LENGTH) {
+            return Err(field_error(
+                name,
+                format!(
+                    "expected at most {MAX_CONSTRAINT_LENGTH} m, got {} m",
+                    crate::error::short_number(x)
+                ),
+            ));
+        }
+    }
     if let (Some(a), Some(b)) = (c.r_min, c.r_max) {
         if a >= b {
             return Err(field_error(
