@@ -20,6 +20,7 @@
 #![warn(missing_docs)]
 
 pub mod batch;
+pub mod cancel;
 #[cfg(feature = "cli")]
 pub mod cli;
 pub mod design;

@@ -151,7 +151,7 @@ fn the_reader_sees_imports_and_groups() {
 /// validated problem, the simulation, the models, and below them the
 /// solver, the schema and the numerical pieces.
 const LAYERS: [&[&str]; 14] = [
-    &["scalar", "error", "optim", "signal"],
+    &["scalar", "error", "optim", "signal", "cancel"],
     &[
         "io",
         "output",

@@ -379,6 +379,8 @@ fn scenarios(problem: &Problem, spec: &DesignSpec) -> Result<Vec<Scenario>> {
         .iter()
         .enumerate()
         .map(|(i, s)| {
+            // 10 000 cases take seconds to check: work nobody waits for stops here.
+            crate::cancel::check();
             if !(s.weight.is_finite() && s.weight > 0.0) {
                 return Err(field_error(
                     format!("scenarios[{i}].weight"),

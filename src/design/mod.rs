@@ -241,12 +241,16 @@ fn solve_from_starts(
     let points: Vec<(Vec<f64>, String)> = (0..count).map(|i| start_point(design, p0, i)).collect();
     // The observer need not be Send: the first start stays on this thread
     // while one helper thread runs the others on rayon's pool.
+    // The helper works under this thread's cancellation flag and pool.
+    let carried = crate::cancel::carry();
     let (first, rest) = std::thread::scope(|scope| {
         let rest = scope.spawn(|| {
-            points[1..]
-                .par_iter()
-                .map(|(p, _)| solve_one(design, p, settings, optim::Silent))
-                .collect::<Vec<Outcome>>()
+            carried.run(|| {
+                points[1..]
+                    .par_iter()
+                    .map(|(p, _)| solve_one(design, p, settings, optim::Silent))
+                    .collect::<Vec<Outcome>>()
+            })
         });
         let first = solve_one(design, &points[0].0, settings, observer);
         (first, rest.join())

@@ -120,6 +120,8 @@ pub fn integrate<D: Scalar, K: Copy>(
     let mut stepper = Stepper::new(sys, method, t0, y0, t_end);
     let mut watch = Watch::new(events, t0, stepper.state());
     let stop = loop {
+        // Work nobody waits for stops here (see `crate::cancel`).
+        crate::cancel::check();
         match stepper.step() {
             StepOutcome::Stepped => {}
             StepOutcome::AtStop => break Stop::End,
