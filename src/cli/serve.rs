@@ -15,7 +15,9 @@ and the problem JSON (`kinshape design` on it gives the page's shape).
 Safe by default: it listens on 127.0.0.1 only; the Host and Origin of every request must be
 this server's; the API wants the token in the printed URL (new at every launch); bodies over
 2 MiB get 413; at most one running design per browser tab and --max-solves solves at once;
-no call reads or writes a file of the machine.
+no call reads or writes a file of the machine. Clients that misbehave are cut off: request
+heads must arrive within 10 s, bodies within 20 s, a stalled answer is dropped after 20 s, at
+most 1024 connections at once (docs/designer-api.md has every limit).
 
 Examples:
   kinshape serve                       # http://127.0.0.1:8150/?token=…
@@ -49,6 +51,9 @@ pub(crate) fn run(args: ServeArgs) -> Result<()> {
         }
         config.max_solves = n;
     }
+    let solves = config.max_solves;
+    // Bind first: an address this machine does not have fails before any word of it.
+    let server = Server::start(config)?;
     if ip.is_unspecified() {
         eprintln!(
             "warning: listening on every address of this machine; it answers only requests \
@@ -60,13 +65,13 @@ pub(crate) fn run(args: ServeArgs) -> Result<()> {
              has the URL's token can run designs here (the traffic is not encrypted)"
         );
     }
-    let solves = config.max_solves;
-    let server = Server::start(config)?;
     println!("kinshape designer: {}", server.url());
     println!(
-        "  listening on {}; {solves} solve(s) at once; bodies up to {} bytes; Ctrl-C to stop",
+        "  listening on {}; {solves} solve(s) at once; bodies up to {} bytes; at most {} \
+         connections; Ctrl-C to stop",
         server.addr(),
-        MAX_BODY_BYTES
+        MAX_BODY_BYTES,
+        server.connections()
     );
     if args.open {
         open_browser(&server.url());

@@ -72,10 +72,72 @@ fn parse_body<T: serde::de::DeserializeOwned>(text: &str, origin: &str) -> Resul
 }
 
 /// A problem body validated as the command line validates a problem file,
-/// with its design section as written.
+/// with its design section as written, and within the designer's bound on
+/// a run's samples.
 pub fn parse_problem(text: &str) -> Result<(Problem, Option<crate::spec::DesignSpec>)> {
     let spec: ProblemSpec = parse_body(text, PROBLEM_ORIGIN)?;
-    Problem::with_design(spec, Path::new(""), PROBLEM_ORIGIN)
+    let parsed = Problem::with_design(spec, Path::new(""), PROBLEM_ORIGIN)?;
+    let samples = parsed.0.duration * parsed.0.output_rate;
+    if samples > MAX_RUN_SAMPLES {
+        return Err(Error::input(
+            PROBLEM_ORIGIN,
+            "output_rate",
+            format!(
+                "expected at most {MAX_RUN_SAMPLES:e} samples (duration × output_rate) in the \
+                 designer, got {}",
+                crate::error::short_number(samples)
+            ),
+        ));
+    }
+    Ok(parsed)
+}
+
+/// Most samples of a run the designer answers with (duration ×
+/// output_rate): a run's answer is some 140 bytes a sample, so 14 MB at most
+/// (the command line takes 1e6).
+pub const MAX_RUN_SAMPLES: f64 = 1e5;
+
+/// The largest design the designer takes, knot·s: knots × duration (s) ×
+/// load cases × starts. The work of each iteration grows with each factor
+/// (recover_ks2 is 12.8; 64 knots over 31 s, or 16 knots over 0.8 s under
+/// 156 load cases, are at the bound); the command line takes any.
+pub const MAX_DESIGN_SIZE: f64 = 2000.0;
+
+/// Refuse a design larger than [`MAX_DESIGN_SIZE`] before any work, naming
+/// the factor that is furthest above its shipped problems' size.
+fn check_design_size(problem: &Problem, design: &crate::spec::DesignSpec) -> Result<()> {
+    // A knot count out of range gets the design's own message.
+    if design.knots > crate::design::build::MAX_KNOTS {
+        return Ok(());
+    }
+    let cases = design.scenarios.len().max(1);
+    let starts = design.solver.starts.max(1);
+    let size = design.knots as f64 * problem.duration * cases as f64 * starts as f64;
+    if size <= MAX_DESIGN_SIZE {
+        return Ok(());
+    }
+    let factors = [
+        (design.knots as f64 / 16.0, "design.knots"),
+        (problem.duration / 1.0, "duration"),
+        (cases as f64 / 4.0, "design.scenarios"),
+        (starts as f64 / 4.0, "design.solver.starts"),
+    ];
+    let field = factors
+        .iter()
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .map_or("design.knots", |f| f.1);
+    Err(Error::input(
+        PROBLEM_ORIGIN,
+        field,
+        format!(
+            "expected a design of at most {MAX_DESIGN_SIZE} knot·s in the designer (knots × \
+             duration × load cases × starts), got {} knots × {} s × {cases} × {starts} = {} \
+             (the command line takes it)",
+            design.knots,
+            crate::error::short_number(problem.duration),
+            crate::error::short_number(size)
+        ),
+    ))
 }
 
 /// Most solver iterations a design through the API may ask for: a solve
@@ -87,16 +149,20 @@ pub const MAX_ITERATIONS: usize = 1000;
 /// any solving (so the status can still be 400).
 pub fn prepare_design(text: &str) -> Result<Prepared> {
     let (problem, design) = parse_problem(text)?;
-    let prepared = prepare(&problem, design, PROBLEM_ORIGIN)?;
-    let asked = prepared.spec.solver.max_iterations;
-    if asked > MAX_ITERATIONS {
-        return Err(Error::input(
-            PROBLEM_ORIGIN,
-            "design.solver.max_iterations",
-            format!("expected at most {MAX_ITERATIONS} iterations in the designer, got {asked}"),
-        ));
+    if let Some(design) = &design {
+        let asked = design.solver.max_iterations;
+        if asked > MAX_ITERATIONS {
+            return Err(Error::input(
+                PROBLEM_ORIGIN,
+                "design.solver.max_iterations",
+                format!(
+                    "expected at most {MAX_ITERATIONS} iterations in the designer, got {asked}"
+                ),
+            ));
+        }
+        check_design_size(&problem, design)?;
     }
-    Ok(prepared)
+    prepare(&problem, design, PROBLEM_ORIGIN)
 }
 
 /// One solver iteration as the progress stream sends it, with the

@@ -13,29 +13,54 @@
 //!
 //! Safe by default: loopback only unless told otherwise, Host and Origin
 //! checked on every request, a fresh token per launch required by the API,
-//! a body cap (413), a global cap on concurrent solves, and no call that
-//! reads or writes a path of the machine.
+//! and no call that reads or writes a path of the machine. Hardened against
+//! clients that misbehave, with or without the token (hyper's HTTP/1.1 on
+//! tokio; the limits are in docs/designer-api.md): a connection cap, a
+//! time limit on every request head, body and stalled write, a head size
+//! cap, a body cap (413) checked before any byte of the body is read, a
+//! budget for the bodies held at once, a cap on the requests computing or
+//! waiting at once, a global cap on concurrent solves, a bound on the
+//! problem a design or simulation may pose, and every solve stopped within
+//! a step when nobody waits for it any more (`crate::cancel`).
 
 pub mod api;
 pub mod assets;
+mod body;
 pub mod guard;
 pub mod http;
 pub mod jobs;
+mod net;
+mod work;
 
 use std::net::SocketAddr;
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
 use crate::error::{Error, Result};
 use guard::Guard;
 use jobs::Jobs;
+pub use net::{CONNECTION_BUFFER, MAX_HEADERS, MAX_HEADER_BYTES};
 
 /// Largest request body accepted, bytes (a bigger one gets 413): 2 MiB, room
 /// for a problem with some 50 000 target samples.
 pub const MAX_BODY_BYTES: usize = 2 << 20;
-/// Requests answered at once; more get 503 at once.
-pub const MAX_HANDLERS: usize = 64;
+/// Request bodies held at once, all requests together, bytes: past it a
+/// request gets 503 (32 bodies at the cap).
+pub const BODY_BUDGET: usize = 64 << 20;
+/// Requests computing or waiting for a solve slot at once; more get 503.
+pub const MAX_QUEUED: usize = 64;
+/// Connections open at once (fewer if the file descriptor limit, raised to
+/// its hard limit at start, leaves less room); past it new connections
+/// wait to be accepted.
+pub const MAX_CONNECTIONS: usize = 1024;
+/// How long a request's head may take to arrive, and how long a kept-alive
+/// connection may stay idle between requests.
+pub const HEADER_TIMEOUT: Duration = Duration::from_secs(10);
+/// How long a request's body may take to arrive (408 after).
+pub const BODY_TIMEOUT: Duration = Duration::from_secs(20);
+/// How long a response may make no progress (a client that reads nothing)
+/// before its connection is dropped.
+pub const WRITE_STALL: Duration = Duration::from_secs(20);
 /// How long a design or simulation waits for a solve slot before 503.
 pub const SOLVE_WAIT: Duration = Duration::from_secs(30);
 
@@ -44,22 +69,38 @@ pub const SOLVE_WAIT: Duration = Duration::from_secs(30);
 pub struct Config {
     /// Where to listen (port 0: any free port).
     pub addr: SocketAddr,
-    /// Solves (designs and simulations) at once, all clients together.
+    /// Solves (designs, simulations, exports) at once, all clients together.
     pub max_solves: usize,
+    /// Threads of each solve's pool.
+    pub solve_threads: usize,
     /// The body cap, bytes.
     pub max_body: usize,
     /// How long a solve waits for a slot.
     pub solve_wait: Duration,
+    /// Connections open at once.
+    pub max_connections: usize,
+    /// Time for a request head (and a kept-alive connection's idle wait).
+    pub header_timeout: Duration,
+    /// Time for a request body.
+    pub body_timeout: Duration,
+    /// Time a response may make no progress.
+    pub write_stall: Duration,
 }
 
 impl Config {
-    /// Defaults at `addr`: one solve per core, the documented body cap.
+    /// Defaults at `addr`: one solve per core, the documented limits.
     pub fn at(addr: SocketAddr) -> Config {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
         Config {
             addr,
-            max_solves: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            max_solves: cores,
+            solve_threads: cores,
             max_body: MAX_BODY_BYTES,
             solve_wait: SOLVE_WAIT,
+            max_connections: MAX_CONNECTIONS,
+            header_timeout: HEADER_TIMEOUT,
+            body_timeout: BODY_TIMEOUT,
+            write_stall: WRITE_STALL,
         }
     }
 }
@@ -71,47 +112,68 @@ pub struct State {
     /// Host, Origin and token checks.
     pub guard: Guard,
     /// The solve slots and each client's running design.
-    pub jobs: Jobs,
+    pub jobs: Arc<Jobs>,
+    /// The request bodies held at once, bytes ([`BODY_BUDGET`]).
+    pub bodies: Arc<tokio::sync::Semaphore>,
+    /// Requests computing or waiting for a slot ([`MAX_QUEUED`]).
+    pub queued: Arc<tokio::sync::Semaphore>,
 }
 
 /// A running server.
 pub struct Server {
-    http: Arc<tiny_http::Server>,
+    runtime: Option<tokio::runtime::Runtime>,
+    accept: Option<tokio::task::JoinHandle<()>>,
     addr: SocketAddr,
     token: String,
-    accept: Option<std::thread::JoinHandle<()>>,
+    connections: usize,
 }
 
 impl Server {
-    /// Bind and start answering (on a thread of its own).
+    /// Bind and start answering (on threads of its own). Binding comes
+    /// first: an address this machine does not have fails here.
     pub fn start(config: Config) -> Result<Server> {
-        let http = listen(config.addr).map_err(|message| Error::Io {
+        let could_not = |message: String| Error::Io {
             path: config.addr.to_string(),
             message: format!("could not listen: {message}"),
-        })?;
-        let addr = http
-            .server_addr()
-            .to_ip()
-            .ok_or_else(|| Error::Numerical("the server has no IP address".into()))?;
+        };
+        let listener = net::bind(config.addr).map_err(|e| could_not(e.to_string()))?;
+        let addr = listener
+            .local_addr()
+            .map_err(|e| could_not(e.to_string()))?;
         let token = guard::new_token().map_err(|e| Error::Io {
             path: "the operating system's random source".into(),
             message: e.to_string(),
         })?;
+        let limits = net::Limits {
+            connections: net::connection_cap(config.max_connections),
+            header_timeout: config.header_timeout,
+            write_stall: config.write_stall,
+        };
+        let runtime = tokio::runtime::Builder::new_multi_thread()
+            .worker_threads(2)
+            .max_blocking_threads(MAX_QUEUED + 8)
+            .thread_name("kinshape-serve")
+            .enable_io()
+            .enable_time()
+            .build()
+            .map_err(|e| could_not(e.to_string()))?;
         let state = Arc::new(State {
             guard: Guard::new(addr, token.clone()),
-            jobs: Jobs::new(config.max_solves),
+            jobs: Arc::new(Jobs::new(config.max_solves)),
+            bodies: Arc::new(tokio::sync::Semaphore::new(BODY_BUDGET)),
+            queued: Arc::new(tokio::sync::Semaphore::new(MAX_QUEUED)),
             config,
         });
-        let http = Arc::new(http);
         let accept = {
-            let http = Arc::clone(&http);
-            std::thread::spawn(move || accept_loop(&http, state))
+            let _inside = runtime.enter();
+            runtime.spawn(net::accept_loop(listener, state, limits))
         };
         Ok(Server {
-            http,
+            runtime: Some(runtime),
+            accept: Some(accept),
             addr,
             token,
-            accept: Some(accept),
+            connections: limits.connections,
         })
     }
 
@@ -123,6 +185,11 @@ impl Server {
     /// This launch's API token.
     pub fn token(&self) -> &str {
         &self.token
+    }
+
+    /// Connections it accepts at once (the cap, within the descriptor limit).
+    pub fn connections(&self) -> usize {
+        self.connections
     }
 
     /// The page's URL, token included.
@@ -137,56 +204,18 @@ impl Server {
 
     /// Answer requests until the process ends.
     pub fn wait(mut self) {
-        if let Some(accept) = self.accept.take() {
-            let _ = accept.join();
+        if let (Some(runtime), Some(accept)) = (self.runtime.as_ref(), self.accept.take()) {
+            let _ = runtime.block_on(accept);
         }
     }
 }
 
 impl Drop for Server {
-    /// Stop accepting (requests being answered finish on their threads).
+    /// Stop accepting and drop every connection (a solve whose request is
+    /// dropped stops at its next step).
     fn drop(&mut self) {
-        self.http.unblock();
-        if let Some(accept) = self.accept.take() {
-            let _ = accept.join();
-        }
-    }
-}
-
-/// A listener whose connections send at once: tiny_http writes through a
-/// 1 KiB buffer, and with Nagle's algorithm each piece after the first of a
-/// response (or each event of a stream) would wait for the client's delayed
-/// ACK, ~40 ms. Accepted sockets inherit TCP_NODELAY from the listener.
-fn listen(addr: SocketAddr) -> std::result::Result<tiny_http::Server, String> {
-    let listener = std::net::TcpListener::bind(addr).map_err(|e| e.to_string())?;
-    socket2::SockRef::from(&listener)
-        .set_tcp_nodelay(true)
-        .map_err(|e| e.to_string())?;
-    tiny_http::Server::from_listener(listener, None).map_err(|e| e.to_string())
-}
-
-/// Hand each request to a thread of its own, at most [`MAX_HANDLERS`] at once.
-fn accept_loop(http: &tiny_http::Server, state: Arc<State>) {
-    let active = Arc::new(AtomicUsize::new(0));
-    for request in http.incoming_requests() {
-        if active.fetch_add(1, Ordering::SeqCst) >= MAX_HANDLERS {
-            active.fetch_sub(1, Ordering::SeqCst);
-            let _ = request.respond(http::json_reply(
-                503,
-                &serde_json::json!({"error": "too many requests at once"}),
-            ));
-            continue;
-        }
-        let (state, done) = (Arc::clone(&state), Arc::clone(&active));
-        let spawned = std::thread::Builder::new()
-            .name("kinshape-serve".into())
-            .spawn(move || {
-                http::handle(request, &state);
-                done.fetch_sub(1, Ordering::SeqCst);
-            });
-        if spawned.is_err() {
-            // No thread to be had: the request is dropped (its connection closes).
-            active.fetch_sub(1, Ordering::SeqCst);
+        if let Some(runtime) = self.runtime.take() {
+            runtime.shutdown_background();
         }
     }
 }

@@ -47,4 +47,6 @@ pub fn simpson(f: impl Fn(f64) -> f64, a: f64, b: f64, n: usize) -> f64 {
 pub fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs().max(1e-300)
 }
+#[cfg(feature = "serve")]
+pub mod http;
 pub mod recovery;
