@@ -41,6 +41,7 @@ impl DesignedRuns {
         let cases: Vec<Run<f64>> = design
             .scenarios
             .par_iter()
+            .panic_fuse() // a cancelled solve (`crate::cancel`) skips the cases left
             .map(|s| design.designed_run(&s.setup, p))
             .collect();
         let own_load = match design.scenarios.iter().position(|s| s.problem_load) {

@@ -248,6 +248,7 @@ fn solve_from_starts(
             carried.run(|| {
                 points[1..]
                     .par_iter()
+                    .panic_fuse() // a cancelled solve skips the starts left
                     .map(|(p, _)| solve_one(design, p, settings, optim::Silent))
                     .collect::<Vec<Outcome>>()
             })

@@ -445,6 +445,7 @@ impl DesignProblem {
         let per: Vec<Vec<D>> = self
             .scenarios
             .par_iter()
+            .panic_fuse() // a cancelled solve (`crate::cancel`) skips the cases left
             .map(|s| {
                 self.scenario_residuals(&s.setup, p)
                     .into_iter()
@@ -616,7 +617,11 @@ impl DesignProblem {
     ) -> (Vec<f64>, DMatrix<f64>) {
         let n = p.len();
         let starts: Vec<usize> = (0..n).step_by(CHUNK).collect();
-        let passes: Vec<Vec<Dual>> = starts.par_iter().map(|&s| f(&self.seeded(p, s))).collect();
+        let passes: Vec<Vec<Dual>> = starts
+            .par_iter()
+            .panic_fuse() // a cancelled solve (`crate::cancel`) skips the passes left
+            .map(|&s| f(&self.seeded(p, s)))
+            .collect();
         let m = passes.first().map_or(0, Vec::len);
         let values = passes
             .first()
