@@ -70,6 +70,31 @@ fn every_bad_input_in_the_corpus_gets_a_clear_one_line_error_and_no_output() {
     assert!(checked >= 50, "corpus of {checked} cases");
 }
 
+#[test]
+fn a_curvature_radius_no_shape_can_meet_is_a_reported_stop_not_a_panic() {
+    // gems_default asks R ≤ 60 mm: a 1 m curvature radius everywhere cannot
+    // hold, and the QP's working set once outgrew the space (exit 101).
+    let dir = scratch("curvature");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/gems_default.json");
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    v["design"]["constraints"]["min_curvature_radius"] = 1.0.into();
+    std::fs::write(dir.join("p.json"), v.to_string()).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_kinshape"))
+        .args(["design", "p.json", "-o", "out"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("out/summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["converged"], false);
+    assert_eq!(summary["target_met"], false);
+}
+
 /// The shipped design problem: nested sections on many lines.
 fn multi_line_problem() -> String {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/bench_recover_ks2.json");

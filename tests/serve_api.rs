@@ -7,7 +7,9 @@ mod common;
 
 use std::time::Duration;
 
-use common::http::{events, long_recover, post, request, server, stream_in_thread, RECOVER};
+use common::http::{
+    cli_design_shape, events, long_recover, post, request, server, stream_in_thread, RECOVER,
+};
 use serde_json::Value;
 
 #[test]
@@ -408,23 +410,7 @@ fn the_downloaded_problem_reproduces_the_page_shape_with_the_cli() {
     let body = problem.to_string();
     let page = post(&s, "/api/design", "", &body).json();
     assert!(page["summary"]["rms_error"].is_number(), "{page}");
-    let dir = std::env::temp_dir().join(format!("kinshape-serve-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    std::fs::write(dir.join("problem.json"), &body).unwrap();
-    let status = std::process::Command::new(env!("CARGO_BIN_EXE_kinshape"))
-        .args(["design", "problem.json", "-o", "out", "--json"])
-        .current_dir(&dir)
-        .output()
-        .unwrap();
-    assert!(
-        status.status.success(),
-        "{}",
-        String::from_utf8_lossy(&status.stderr)
-    );
-    let cli: Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("out/shape.json")).unwrap())
-            .unwrap();
+    let cli = cli_design_shape(&body, "serve");
     assert_eq!(cli["definition"], page["shape"]["definition"]);
     assert_eq!(cli["samples"], page["shape"]["samples"]);
-    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -216,6 +216,28 @@ fn idle_and_half_sent_connections_are_closed() {
     assert_alive(&s);
 }
 
+#[test]
+fn connections_past_the_cap_wait_their_turn_and_the_server_goes_on() {
+    let s = server(|c| {
+        c.max_connections = 20;
+        c.header_timeout = Duration::from_millis(500);
+    });
+    assert_eq!(s.connections(), 20);
+    let addr = s.addr();
+    // Twice the cap, idle: the kernel queues those past it.
+    let _idle: Vec<TcpStream> = (0..40).map(|_| connect(addr, 10)).collect();
+    let clock = Instant::now();
+    let page = request(addr, &format!("GET / HTTP/1.1\r\nHost: {addr}"), b"");
+    assert_eq!(page.status, 200);
+    // Answered once the idle ones ahead of it have timed out (two rounds).
+    assert!(
+        clock.elapsed() < Duration::from_secs(5),
+        "{:?}",
+        clock.elapsed()
+    );
+    assert_alive(&s);
+}
+
 /// recover_ks2 run forward for `samples` output samples (some 140 bytes each in the answer).
 fn big_simulation(samples: f64) -> String {
     let mut v: Value = serde_json::from_str(RECOVER).unwrap();

@@ -164,3 +164,24 @@ pub fn stream_in_thread(
         events(&request(addr, &head, body.as_bytes()).body)
     })
 }
+
+/// The shape.json `kinshape design` writes for `problem` (in a scratch
+/// folder named after `tag`).
+pub fn cli_design_shape(problem: &str, tag: &str) -> Value {
+    let dir = std::env::temp_dir().join(format!("kinshape-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("problem.json"), problem).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_kinshape"))
+        .args(["design", "problem.json", "-o", "out", "--json"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let shape = std::fs::read_to_string(dir.join("out/shape.json")).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+    serde_json::from_str(&shape).unwrap()
+}
