@@ -494,6 +494,9 @@ fn bad_headers_and_inputs_get_clear_refusals() {
         field(&with(&["design", "scenarios"], Value::Array(cases))),
         "design.scenarios"
     );
+    let mut dense: Value = serde_json::from_str(RECOVER).unwrap();
+    dense["design"]["targets"][0]["times"]["step"] = json!(1e-5);
+    assert_eq!(field(&dense.to_string()), "design.targets");
     assert!(clock.elapsed() < Duration::from_secs(10));
     let r = post(&s, "/api/simulate", "", &big_simulation(3.6e5));
     assert_eq!(r.status, 400);

@@ -10,7 +10,8 @@ use serde_json::{json, Value};
 
 use crate::design::report::{designed_problem, scenario_series};
 use crate::design::{
-    describe_error, prepare, solve_prepared, DesignOutcome, DesignProblem, ErrorUnit, Prepared,
+    build_design, choose_start, describe_error, solve_prepared, DesignOutcome, DesignProblem,
+    ErrorUnit, Prepared,
 };
 use crate::error::{Error, Result};
 use crate::export::{export_files, ExportPaths, ExportSettings};
@@ -146,24 +147,45 @@ fn check_design_size(problem: &Problem, design: &crate::spec::DesignSpec) -> Res
 pub const MAX_ITERATIONS: usize = 1000;
 
 /// A problem body ready to solve: every input error is found here, before
-/// any solving (so the status can still be 400).
+/// any solving (so the status can still be 400), and the designer's bounds
+/// on the work before any work: the iterations, the design's size, then
+/// (once the targets are built) their residuals.
 pub fn prepare_design(text: &str) -> Result<Prepared> {
     let (problem, design) = parse_problem(text)?;
-    if let Some(design) = &design {
-        let asked = design.solver.max_iterations;
-        if asked > MAX_ITERATIONS {
-            return Err(Error::input(
-                PROBLEM_ORIGIN,
-                "design.solver.max_iterations",
-                format!(
-                    "expected at most {MAX_ITERATIONS} iterations in the designer, got {asked}"
-                ),
-            ));
-        }
-        check_design_size(&problem, design)?;
+    let spec = design
+        .ok_or_else(|| Error::input(PROBLEM_ORIGIN, "design", "expected a design section"))?;
+    let asked = spec.solver.max_iterations;
+    if asked > MAX_ITERATIONS {
+        return Err(Error::input(
+            PROBLEM_ORIGIN,
+            "design.solver.max_iterations",
+            format!("expected at most {MAX_ITERATIONS} iterations in the designer, got {asked}"),
+        ));
     }
-    prepare(&problem, design, PROBLEM_ORIGIN)
+    check_design_size(&problem, &spec)?;
+    let (design, p0) = build_design(&problem, &spec, PROBLEM_ORIGIN)?;
+    let residuals = design.residual_count() * design.scenarios.len().max(1);
+    if residuals > MAX_DESIGN_RESIDUALS {
+        return Err(Error::input(
+            PROBLEM_ORIGIN,
+            "design.targets",
+            format!(
+                "expected at most {MAX_DESIGN_RESIDUALS} residuals (target samples × load cases) \
+                 in the designer, got {residuals} (the command line takes them)"
+            ),
+        ));
+    }
+    let start = choose_start(&design, &spec, p0);
+    Ok(Prepared {
+        design,
+        spec,
+        start,
+    })
 }
+
+/// Most residuals (target samples × load cases) of a design in the
+/// designer: they size its Jacobian and the answer's target series.
+pub const MAX_DESIGN_RESIDUALS: usize = 20_000;
 
 /// One solver iteration as the progress stream sends it, with the
 /// iterate's outline when its parameters are the design's own.
