@@ -328,7 +328,10 @@ fn run_design(
     let ending = computed(state, &flag, || {
         // Validation builds the design problem (and may simulate for a warm
         // start), so it too runs in the slot; it ends before any event is sent.
-        let prepared = match api::prepare_design(&received.text) {
+        let prepared = api::prepare_design(&received.text);
+        // The body's share of the budget goes back before the solve.
+        drop(received);
+        let prepared = match prepared {
             Ok(p) => p,
             Err(e) => return Ending::Failed(library_error(&e)),
         };
@@ -358,7 +361,6 @@ fn run_design(
             Err(e) => Ending::Failed(library_error(&e)),
         }
     });
-    drop(received);
     let ending = match ending {
         Ok(ending) => ending,
         Err(Stopped::Cancelled) => Ending::Cancelled,
