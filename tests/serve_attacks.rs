@@ -238,6 +238,42 @@ fn connections_past_the_cap_wait_their_turn_and_the_server_goes_on() {
     assert_alive(&s);
 }
 
+#[test]
+fn under_a_low_descriptor_limit_the_cap_follows_it_and_every_client_is_served() {
+    // The command line's server in a shell whose descriptor limit is 100.
+    let mut child = std::process::Command::new("sh")
+        .args(["-c", "ulimit -n 100 && exec \"$0\" serve --port 0"])
+        .arg(env!("CARGO_BIN_EXE_kinshape"))
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut lines = std::io::BufRead::lines(std::io::BufReader::new(child.stdout.take().unwrap()));
+    let url = lines.next().unwrap().unwrap();
+    let limits = lines.next().unwrap().unwrap();
+    assert!(limits.contains("at most 36 connections"), "{limits}");
+    let host = url
+        .split("http://")
+        .nth(1)
+        .unwrap()
+        .split('/')
+        .next()
+        .unwrap();
+    let addr: SocketAddr = host.parse().unwrap();
+    // 200 clients at once, each asking for the page: served in turns.
+    let clients: Vec<_> = (0..200)
+        .map(|_| {
+            std::thread::spawn(move || {
+                request(addr, &format!("GET /app.js HTTP/1.1\r\nHost: {addr}"), b"").status
+            })
+        })
+        .collect();
+    let statuses: Vec<u16> = clients.into_iter().map(|c| c.join().unwrap()).collect();
+    assert!(statuses.iter().all(|s| *s == 200), "{statuses:?}");
+    assert!(child.try_wait().unwrap().is_none(), "the server exited");
+    let _ = child.kill();
+    let _ = child.wait();
+}
+
 /// recover_ks2 run forward for `samples` output samples (some 140 bytes each in the answer).
 fn big_simulation(samples: f64) -> String {
     let mut v: Value = serde_json::from_str(RECOVER).unwrap();
