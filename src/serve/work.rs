@@ -323,8 +323,11 @@ fn run_design(
             }
         };
     timing.queued = lap(&mut clock);
-    let mut begin = Some(begin);
-    let mut events: Option<Events> = None;
+    let mut answer = Answer {
+        begin: Some(begin),
+        events: None,
+        running,
+    };
     let ending = computed(state, &flag, || {
         // Validation builds the design problem (and may simulate for a warm
         // start), so it too runs in the slot; it ends before any event is sent.
@@ -337,59 +340,78 @@ fn run_design(
         };
         timing.prepare = lap(&mut clock);
         if order.streamed {
-            let (sender, receiver) = mpsc::channel(EVENT_QUEUE);
-            let hold: Hold = Box::new(Arc::clone(&running));
-            if let Some(begin) = begin.take() {
-                let _ = begin.send(Begin::Stream(receiver, hold));
-            }
-            let stream = events.insert(Events {
-                sender,
-                flag: flag.clone(),
-                stall: state.config.write_stall,
-            });
-            let start = json!({
-                "max_iterations": prepared.spec.solver.max_iterations,
-                "knots": prepared.design.knots(),
-                "rms_unit": prepared.design.error_unit().as_str(),
-            });
-            stream.send("start", &start);
+            answer.stream(state, &flag, &prepared);
         }
-        let mut observer = Progress::new(events.as_ref(), &prepared, &ticket);
+        let mut observer = Progress::new(answer.events.as_ref(), &prepared, &ticket);
         match solve_timed(&prepared, &mut observer, &mut timing) {
             Ok(Designed::Done(v)) => Ending::Done(v),
             Ok(Designed::Cancelled) => Ending::Cancelled,
             Err(e) => Ending::Failed(library_error(&e)),
         }
     });
-    let ending = match ending {
+    answer.end(match ending {
         Ok(ending) => ending,
         Err(Stopped::Cancelled) => Ending::Cancelled,
         Err(Stopped::Failed(reply)) => Ending::Failed(reply),
-    };
-    match (begin, events) {
-        (Some(begin), _) => {
-            let reply = match ending {
-                Ending::Done(v) => Reply::json(200, &v),
-                Ending::Cancelled => refused(Refused::Superseded),
-                Ending::Failed(reply) => reply,
-            };
-            let _ = begin.send(Begin::Reply(reply, Some(Box::new(running))));
+    });
+}
+
+/// How a design answers: not begun (a reply to send), or a stream begun.
+struct Answer {
+    begin: Option<oneshot::Sender<Begin>>,
+    events: Option<Events>,
+    /// The design's turn and slot, held until the answer has been sent.
+    running: Arc<dyn std::any::Any + Send + Sync>,
+}
+
+impl Answer {
+    /// Begin the event stream, with its `start` event.
+    fn stream(&mut self, state: &State, flag: &Cancel, prepared: &crate::design::Prepared) {
+        let (sender, receiver) = mpsc::channel(EVENT_QUEUE);
+        let hold: Hold = Box::new(Arc::clone(&self.running));
+        if let Some(begin) = self.begin.take() {
+            let _ = begin.send(Begin::Stream(receiver, hold));
         }
-        (None, Some(stream)) => {
-            let (event, data) = match ending {
-                Ending::Done(v) => ("result", v),
-                Ending::Cancelled => (
-                    "cancelled",
-                    json!({"error": "superseded by a newer design from this client"}),
-                ),
-                Ending::Failed(reply) => (
-                    "error",
-                    json!({"status": reply.status(), "body": reply.body_json()}),
-                ),
-            };
-            stream.send_last(event, &data);
+        let stream = self.events.insert(Events {
+            sender,
+            flag: flag.clone(),
+            stall: state.config.write_stall,
+        });
+        let start = json!({
+            "max_iterations": prepared.spec.solver.max_iterations,
+            "knots": prepared.design.knots(),
+            "rms_unit": prepared.design.error_unit().as_str(),
+        });
+        stream.send("start", &start);
+    }
+
+    /// The reply, or the stream's last event.
+    fn end(self, ending: Ending) {
+        match (self.begin, self.events) {
+            (Some(begin), _) => {
+                let reply = match ending {
+                    Ending::Done(v) => Reply::json(200, &v),
+                    Ending::Cancelled => refused(Refused::Superseded),
+                    Ending::Failed(reply) => reply,
+                };
+                let _ = begin.send(Begin::Reply(reply, Some(Box::new(self.running))));
+            }
+            (None, Some(stream)) => {
+                let (event, data) = match ending {
+                    Ending::Done(v) => ("result", v),
+                    Ending::Cancelled => (
+                        "cancelled",
+                        json!({"error": "superseded by a newer design from this client"}),
+                    ),
+                    Ending::Failed(reply) => (
+                        "error",
+                        json!({"status": reply.status(), "body": reply.body_json()}),
+                    ),
+                };
+                stream.send_last(event, &data);
+            }
+            (None, None) => {}
         }
-        (None, None) => {}
     }
 }
 
