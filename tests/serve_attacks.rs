@@ -239,6 +239,45 @@ fn connections_past_the_cap_wait_their_turn_and_the_server_goes_on() {
 }
 
 #[test]
+fn a_server_whose_output_was_closed_goes_on_serving() {
+    // A free port, then the server with its stdout closed before it prints.
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_kinshape"))
+        .args(["serve", "--port", &port.to_string()])
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let addr: SocketAddr = format!("127.0.0.1:{port}").parse().unwrap();
+    let clock = Instant::now();
+    while TcpStream::connect(addr).is_err() {
+        assert!(clock.elapsed() < Duration::from_secs(10), "never listened");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // Well past its printing, which once panicked on the broken pipe (exit
+    // 101 some 0.1–0.5 s after it listened, its backtrace written first).
+    let mut alive = true;
+    while alive && clock.elapsed() < Duration::from_secs(3) {
+        std::thread::sleep(Duration::from_millis(50));
+        alive = child.try_wait().unwrap().is_none();
+    }
+    let page = TcpStream::connect(addr).ok().and_then(|mut c| {
+        c.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+        let get = format!("GET / HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n\r\n");
+        c.write_all(get.as_bytes()).ok()?;
+        reply_of(&mut c)
+    });
+    let _ = child.kill();
+    let _ = child.wait();
+    assert_eq!(page.map(|r| r.status), Some(200));
+    assert!(alive, "the server exited");
+}
+
+#[test]
 fn under_a_low_descriptor_limit_the_cap_follows_it_and_every_client_is_served() {
     // The command line's server in a shell whose descriptor limit is 100.
     let mut child = std::process::Command::new("sh")

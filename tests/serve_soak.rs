@@ -48,9 +48,10 @@ fn launch() -> Served {
         .spawn()
         .unwrap();
     let mut first = String::new();
-    BufReader::new(child.stdout.take().unwrap())
-        .read_line(&mut first)
-        .unwrap();
+    let mut stdout = BufReader::new(child.stdout.take().unwrap());
+    stdout.read_line(&mut first).unwrap();
+    // The rest of what it prints is read (and dropped) as it comes.
+    std::thread::spawn(move || std::io::copy(&mut stdout, &mut std::io::sink()));
     // "kinshape designer: http://127.0.0.1:PORT/?token=TOKEN"
     let url = first.trim().rsplit(' ').next().unwrap().to_string();
     let rest = url.strip_prefix("http://").unwrap();

@@ -1,5 +1,6 @@
 //! `kinshape serve`: the designer in the browser.
 
+use std::io::Write;
 use std::net::{IpAddr, Ipv4Addr, SocketAddr};
 
 use clap::Args;
@@ -65,14 +66,19 @@ pub(crate) fn run(args: ServeArgs) -> Result<()> {
              has the URL's token can run designs here (the traffic is not encrypted)"
         );
     }
-    println!("kinshape designer: {}", server.url());
-    println!(
+    // Written, not printed: a server whose stdout was closed (`| head -1`)
+    // goes on serving rather than dying on the broken pipe.
+    let mut out = std::io::stdout();
+    let _ = writeln!(out, "kinshape designer: {}", server.url());
+    let _ = writeln!(
+        out,
         "  listening on {}; {solves} solve(s) at once; bodies up to {} bytes; at most {} \
          connections; Ctrl-C to stop",
         server.addr(),
         MAX_BODY_BYTES,
         server.connections()
     );
+    let _ = out.flush();
     if args.open {
         open_browser(&server.url());
     }
