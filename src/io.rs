@@ -16,11 +16,11 @@ mod locate;
 /// Largest input file read, in bytes (a problem file is a few kB).
 pub const MAX_INPUT_BYTES: u64 = 256 * 1024 * 1024;
 
-/// Read a whole text file: regular files only (a device, FIFO or folder is
-/// refused before it is opened, so `/dev/zero` cannot fill memory and a FIFO
-/// cannot block), at most [`MAX_INPUT_BYTES`] (also enforced while reading,
-/// should the file grow), UTF-8, a leading byte-order mark dropped.
-pub fn read_text(path: &Path) -> Result<String> {
+/// Read a whole file's bytes: regular files only (a device, FIFO or folder
+/// is refused before it is opened, so `/dev/zero` cannot fill memory and a
+/// FIFO cannot block), at most [`MAX_INPUT_BYTES`] (also enforced while
+/// reading, should the file grow).
+pub fn read_bytes(path: &Path) -> Result<Vec<u8>> {
     use std::io::Read as _;
     let origin = path.display().to_string();
     let meta = fs::metadata(path).map_err(|e| Error::io(path.display(), &e))?;
@@ -49,6 +49,13 @@ pub fn read_text(path: &Path) -> Result<String> {
     if bytes.len() as u64 > MAX_INPUT_BYTES {
         return Err(too_big());
     }
+    Ok(bytes)
+}
+
+/// Read a whole text file as [`read_bytes`] does: UTF-8, a leading
+/// byte-order mark dropped.
+pub fn read_text(path: &Path) -> Result<String> {
+    let bytes = read_bytes(path)?;
     let text = String::from_utf8(bytes).map_err(|e| {
         Error::input(
             path.display().to_string(),

@@ -41,6 +41,7 @@ pub mod optim;
 pub mod output;
 pub mod plate;
 pub mod problem;
+pub mod recording;
 pub mod report;
 pub mod reproduce;
 pub mod ride;

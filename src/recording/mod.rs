@@ -1,0 +1,364 @@
+//! Force-plate recordings as labs keep them: C3D files (analog force-plate
+//! channels with their scales, offsets and units, several plates, gait
+//! events) and OpenSim `.mot`/`.sto` ground reactions, read into vertical
+//! ground-reaction forces on a uniform time grid; and the processing a
+//! recording gets before its stances are found and designed over (an
+//! optional zero-phase low-pass, resampling to the design's rate).
+//!
+//! The C3D reader follows the format's specification (c3d.org, "The C3D
+//! File Format User Guide") itself rather than a crate: see [`c3d`] for why.
+//!
+//! **Bounds.** A file is read whole only when it is a regular file of at
+//! most [`crate::io::MAX_INPUT_BYTES`]; every count in it (frames, channels,
+//! parameter sizes) is checked against the bytes actually there before
+//! anything is allocated, so time and memory are linear in the file's size.
+
+pub mod c3d;
+pub mod c3d_write;
+pub mod mot;
+
+use std::path::Path;
+
+use crate::error::{field_error, Error, Result};
+
+/// How a recording is stored, by its file name's extension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// A CSV with a header (`t` s and force columns), the default.
+    Csv,
+    /// A C3D file (`.c3d`).
+    C3d,
+    /// An OpenSim motion or storage file (`.mot`, `.sto`).
+    Mot,
+}
+
+impl Format {
+    /// The format of `path`: `.c3d` → C3D, `.mot`/`.sto` → OpenSim, anything else CSV.
+    pub fn of(path: &Path) -> Format {
+        let ext = path
+            .extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase())
+            .unwrap_or_default();
+        match ext.as_str() {
+            "c3d" => Format::C3d,
+            "mot" | "sto" => Format::Mot,
+            _ => Format::Csv,
+        }
+    }
+
+    /// Its name in messages.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Format::Csv => "csv",
+            Format::C3d => "c3d",
+            Format::Mot => "mot",
+        }
+    }
+}
+
+/// A foot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Side {
+    /// The left foot.
+    Left,
+    /// The right foot.
+    Right,
+}
+
+impl Side {
+    /// `left`/`right` in any case (a C3D event context is `Left`, a manifest's side `left`).
+    pub fn parse(text: &str) -> Option<Side> {
+        match text.trim().to_ascii_lowercase().as_str() {
+            "left" => Some(Side::Left),
+            "right" => Some(Side::Right),
+            _ => None,
+        }
+    }
+
+    /// `Left` or `Right`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Side::Left => "Left",
+            Side::Right => "Right",
+        }
+    }
+}
+
+/// What a gait event marks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EventKind {
+    /// The foot meets the ground ("Foot Strike").
+    FootStrike,
+    /// The foot leaves it ("Foot Off").
+    FootOff,
+}
+
+/// A gait event: a foot strike or foot off of one side at a time, s.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GaitEvent {
+    /// When, s (on the recording's time axis).
+    pub time_s: f64,
+    /// Whose foot.
+    pub side: Side,
+    /// Strike or off.
+    pub kind: EventKind,
+}
+
+/// One vertical ground-reaction signal: a force plate's or a column's, N.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ForceSignal {
+    /// How the file names it: `plate 2`, `1_ground_force_vy`.
+    pub name: String,
+    /// Vertical ground reaction on the foot, N, positive up, one per time.
+    pub fv: Vec<f64>,
+}
+
+/// A recording's vertical ground reactions on one uniform time axis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ForceRecording {
+    /// The file's format.
+    pub format: Format,
+    /// Sample times, s, uniform.
+    pub t: Vec<f64>,
+    /// Samples per second, Hz.
+    pub rate_hz: f64,
+    /// Each plate's (C3D) or force column's (.mot) vertical force.
+    pub signals: Vec<ForceSignal>,
+    /// The file's gait events (C3D), in time order; empty when it has none.
+    pub events: Vec<GaitEvent>,
+}
+
+/// Which of a recording's signals a load or a stance reads.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Signal {
+    /// Every signal summed: the whole vertical ground reaction.
+    Total,
+    /// The k-th signal, 1-based (a C3D force plate).
+    Plate(usize),
+    /// The signal of this name (a .mot column).
+    Column(String),
+}
+
+impl ForceRecording {
+    /// The samples of `which`, N. Errors name `field` (`plate`, `force_column`).
+    pub fn signal(&self, which: &Signal) -> Result<Vec<f64>> {
+        let names = || {
+            self.signals
+                .iter()
+                .map(|s| s.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        match which {
+            Signal::Total => {
+                let mut sum = vec![0.0; self.t.len()];
+                for s in &self.signals {
+                    sum.iter_mut().zip(&s.fv).for_each(|(a, b)| *a += b);
+                }
+                Ok(sum)
+            }
+            Signal::Plate(k) => match k.checked_sub(1).and_then(|i| self.signals.get(i)) {
+                Some(s) => Ok(s.fv.clone()),
+                None => Err(field_error(
+                    "plate",
+                    format!(
+                        "no force plate {k}: the recording has {} ({}); expected 1–{}",
+                        self.signals.len(),
+                        names(),
+                        self.signals.len()
+                    ),
+                )),
+            },
+            Signal::Column(name) => match self.signals.iter().find(|s| s.name == *name) {
+                Some(s) => Ok(s.fv.clone()),
+                None => Err(field_error(
+                    "force_column",
+                    format!(
+                        "no vertical force column '{name}'; the recording has {}",
+                        names()
+                    ),
+                )),
+            },
+        }
+    }
+}
+
+/// Read a C3D or OpenSim recording (by extension); errors name the file.
+pub fn read_force_recording(path: &Path) -> Result<ForceRecording> {
+    let origin = path.display().to_string();
+    let within = |e: Error| e.within(&origin, "");
+    match Format::of(path) {
+        Format::C3d => {
+            let bytes = crate::io::read_bytes(path)?;
+            c3d::read(&bytes).map_err(within)
+        }
+        Format::Mot => {
+            let text = crate::io::read_text(path)?;
+            mot::read(&text).map_err(within)
+        }
+        Format::Csv => Err(Error::input(
+            origin,
+            "",
+            "expected a C3D (.c3d) or OpenSim (.mot, .sto) recording",
+        )),
+    }
+}
+
+/// What a recording gets before its stances are found: an optional
+/// zero-phase low-pass, then resampling down to a rate.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Processing {
+    /// Cutoff of the zero-phase fourth-order Butterworth, Hz.
+    pub lowpass_hz: Option<f64>,
+    /// Resample to this rate, Hz, when the recording is faster (never up:
+    /// a load is interpolated linearly between samples anyway).
+    pub rate_hz: Option<f64>,
+}
+
+/// Largest spread of a "uniform" recording's steps, relative to the mean step.
+const UNIFORM_TOLERANCE: f64 = 1e-3;
+
+impl Processing {
+    /// Whether it changes anything.
+    pub fn is_none(&self) -> bool {
+        self.lowpass_hz.is_none() && self.rate_hz.is_none()
+    }
+
+    /// Check the settings: a cutoff > 0 Hz, a rate > 0 Hz. Errors name
+    /// `lowpass_hz` or `rate_hz`.
+    pub fn validate(&self) -> Result<()> {
+        if let Some(f) = self.lowpass_hz {
+            if !(f.is_finite() && f > 0.0) {
+                return Err(field_error(
+                    "lowpass_hz",
+                    format!("expected a cutoff > 0 Hz, got {f}"),
+                ));
+            }
+        }
+        if let Some(r) = self.rate_hz {
+            if !(r.is_finite() && r > 0.0) {
+                return Err(field_error(
+                    "rate_hz",
+                    format!("expected a rate > 0 Hz, got {r}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Apply to samples (t s increasing, f N): the low-pass needs uniform
+    /// steps and a cutoff below half the rate.
+    pub fn apply(&self, t: Vec<f64>, f: Vec<f64>) -> Result<(Vec<f64>, Vec<f64>)> {
+        self.validate()?;
+        if self.is_none() || t.len() < 2 {
+            return Ok((t, f));
+        }
+        let rate = uniform_rate(&t)?;
+        let f = match self.lowpass_hz {
+            Some(cutoff) if cutoff >= 0.5 * rate => {
+                return Err(field_error(
+                    "lowpass_hz",
+                    format!(
+                        "a cutoff of {cutoff} Hz is not below half the recording's {rate:.6} Hz: expected less than {:.6} Hz",
+                        0.5 * rate
+                    ),
+                ))
+            }
+            Some(cutoff) => crate::signal::butterworth4_filtfilt(&f, cutoff, rate),
+            None => f,
+        };
+        match self.rate_hz {
+            Some(target) if target < rate * (1.0 - 1e-9) => {
+                Ok(crate::signal::resample(&t, &f, 1.0 / target))
+            }
+            _ => Ok((t, f)),
+        }
+    }
+}
+
+/// The rate of uniformly spaced times, Hz; an error (naming `lowpass_hz`) otherwise.
+fn uniform_rate(t: &[f64]) -> Result<f64> {
+    let n = t.len() - 1;
+    let step = (t[n] - t[0]) / n as f64;
+    let worst = t
+        .windows(2)
+        .map(|w| ((w[1] - w[0]) - step).abs())
+        .fold(0.0, f64::max);
+    if step.is_nan() || step <= 0.0 || worst > UNIFORM_TOLERANCE * step {
+        return Err(field_error(
+            "lowpass_hz",
+            format!(
+                "the low-pass needs uniformly spaced samples; the steps vary by up to {worst:.3e} s around {step:.3e} s"
+            ),
+        ));
+    }
+    Ok(1.0 / step)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn formats_follow_the_extension_and_signals_are_chosen_by_plate_or_name() {
+        assert_eq!(Format::of(Path::new("a/walk.C3D")), Format::C3d);
+        assert_eq!(Format::of(Path::new("grf.sto")), Format::Mot);
+        assert_eq!(Format::of(Path::new("walk.csv")), Format::Csv);
+        let r = ForceRecording {
+            format: Format::C3d,
+            t: vec![0.0, 0.01],
+            rate_hz: 100.0,
+            signals: vec![
+                ForceSignal {
+                    name: "plate 1".into(),
+                    fv: vec![1.0, 2.0],
+                },
+                ForceSignal {
+                    name: "plate 2".into(),
+                    fv: vec![10.0, 20.0],
+                },
+            ],
+            events: vec![],
+        };
+        assert_eq!(r.signal(&Signal::Total).unwrap(), vec![11.0, 22.0]);
+        assert_eq!(r.signal(&Signal::Plate(2)).unwrap(), vec![10.0, 20.0]);
+        let e = r.signal(&Signal::Plate(3)).unwrap_err().to_string();
+        assert!(e.contains("plate") && e.contains("expected 1–2"), "{e}");
+        assert!(r.signal(&Signal::Column("x".into())).is_err());
+    }
+
+    #[test]
+    fn processing_resamples_down_only_and_needs_uniform_steps_to_filter() {
+        let t: Vec<f64> = (0..=1000).map(|k| k as f64 / 1000.0).collect();
+        let f: Vec<f64> = t.iter().map(|x| 100.0 * x).collect();
+        let p = Processing {
+            lowpass_hz: None,
+            rate_hz: Some(100.0),
+        };
+        let (t2, f2) = p.apply(t.clone(), f.clone()).unwrap();
+        assert_eq!(t2.len(), 101);
+        assert!((f2[50] - 50.0).abs() < 1e-9);
+        let up = Processing {
+            rate_hz: Some(5000.0),
+            ..p
+        };
+        assert_eq!(up.apply(t.clone(), f.clone()).unwrap().0.len(), 1001);
+        let mut bent = t.clone();
+        bent[500] += 4e-4;
+        let filter = Processing {
+            lowpass_hz: Some(20.0),
+            rate_hz: None,
+        };
+        let e = filter.apply(bent, f.clone()).unwrap_err().to_string();
+        assert!(e.contains("uniformly spaced"), "{e}");
+        let nyquist = Processing {
+            lowpass_hz: Some(600.0),
+            rate_hz: None,
+        };
+        assert!(nyquist
+            .apply(t, f)
+            .unwrap_err()
+            .to_string()
+            .contains("half"));
+    }
+}
