@@ -16,7 +16,7 @@ fn main() {
     let work = root.join("target/bench-cohort");
     let _ = std::fs::remove_dir_all(&work);
     let mut out = Output::folder(&work.join("cohort"), false).unwrap();
-    kinshape::examples::write_cohort(&mut out, 20).unwrap();
+    kinshape::examples::write_cohort(&mut out, 20, kinshape::recording::Format::Csv).unwrap();
     out.publish().unwrap();
     let manifest = read_manifest(&work.join("cohort/manifest.csv")).unwrap();
     let template = std::fs::read_to_string(root.join("problems/gems_cohort.json")).unwrap();

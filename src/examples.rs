@@ -152,11 +152,23 @@ pub fn cohort(n: usize, seed: u64) -> Vec<Person> {
         .collect()
 }
 
+/// One side of a synthetic walk: 100 Hz samples (forces to 0.1 N, the
+/// files' resolution) and each stance's (start s, duration s).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Walk {
+    /// Times, s.
+    pub t: Vec<f64>,
+    /// Vertical ground reaction, N.
+    pub fv: Vec<f64>,
+    /// Each stance's start and duration, s.
+    pub stances: Vec<(f64, f64)>,
+}
+
 /// A continuous force-plate recording of one side of `person` walking:
 /// 100 Hz, 0.3 s of standing off the plate, then `steps` stances (0.6 s
 /// ± 3 %, 1.1 s cycle) with ±5 N noise; on a paretic side the peaks are 20 %
 /// lower and the stance 15 % longer.
-pub fn walk_csv(person: &Person, side: &str, steps: usize, noise: &mut Noise) -> String {
+pub fn walk(person: &Person, side: &str, steps: usize, noise: &mut Noise) -> Walk {
     let paretic = person.paretic == Some(side);
     let (load, stretch) = if paretic { (0.8, 1.15) } else { (1.0, 1.0) };
     let mut stances = Vec::new();
@@ -167,24 +179,130 @@ pub fn walk_csv(person: &Person, side: &str, steps: usize, noise: &mut Noise) ->
         at += 1.1 * stretch;
     }
     let total = at + 0.2;
-    let mut out = String::from("t,fv\n");
+    let (mut t, mut fv) = (Vec::new(), Vec::new());
     for k in 0..=(total * 100.0).round() as usize {
-        let t = k as f64 / 100.0;
+        let time = k as f64 / 100.0;
         let f: f64 = stances
             .iter()
-            .map(|(s, d)| load * stance_force(person.body_mass_kg, t - s, *d))
+            .map(|(s, d)| load * stance_force(person.body_mass_kg, time - s, *d))
             .sum();
         let f = (f + 5.0 * (2.0 * noise.uniform() - 1.0)).max(0.0);
+        t.push(time);
+        // The value a CSV reader gets back, so every format holds the same numbers.
+        fv.push(format!("{f:.1}").parse().unwrap_or(f));
+    }
+    Walk { t, fv, stances }
+}
+
+/// [`walk`] as a CSV of `t` s and `fv` N.
+pub fn walk_csv(person: &Person, side: &str, steps: usize, noise: &mut Noise) -> String {
+    csv_of(&walk(person, side, steps, noise))
+}
+
+fn csv_of(w: &Walk) -> String {
+    let mut out = String::from("t,fv\n");
+    for (t, f) in w.t.iter().zip(&w.fv) {
         let _ = writeln!(out, "{t:.2},{f:.1}");
     }
     out
 }
 
-/// Add a cohort of `n` people to `output`: `recordings/<id>-<side>.csv`
-/// (four steps each) and `manifest.csv` (id, side, body_mass_kg, recording,
-/// speed_m_s, ramp_s, paretic: yes on a hemiparetic person's paretic side,
-/// which asks for 80 % of the speed).
-pub fn write_cohort(output: &mut Output, n: usize) -> Result<Vec<String>> {
+/// How much later the right foot's walk starts in a two-foot file, in
+/// 10 ms samples: half a cycle, so the feet alternate as in walking.
+const RIGHT_DELAY: usize = 55;
+
+/// Both sides' walks on one time axis, the right foot's [`RIGHT_DELAY`]
+/// later (the shorter padded with 0 N).
+fn both(left: &Walk, right: &Walk) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let n = left.t.len().max(right.t.len() + RIGHT_DELAY);
+    let t: Vec<f64> = (0..n).map(|k| k as f64 / 100.0).collect();
+    let mut fl = left.fv.clone();
+    fl.resize(n, 0.0);
+    let mut fr = vec![0.0; RIGHT_DELAY];
+    fr.extend(&right.fv);
+    fr.resize(n, 0.0);
+    (t, fl, fr)
+}
+
+/// A person's walk as a C3D file: an instrumented split-belt treadmill,
+/// plate 1 under the left foot and plate 2 under the right (type 2, six
+/// channels each, Fz scaled by 0.5 N per unit, z down as AMTI's), 100 Hz,
+/// with a Foot Strike and a Foot Off event per stance (context Left/Right);
+/// the right foot half a cycle after the left.
+pub fn walk_c3d(left: &Walk, right: &Walk) -> Vec<u8> {
+    use crate::recording::c3d_write::{c3d_bytes, level_plate, C3dSpec, Channel, Event};
+    use crate::recording::{EventKind, Side};
+    let (_, fl, fr) = both(left, right);
+    let mut channels = Vec::new();
+    for (p, f) in [fl, fr].iter().enumerate() {
+        for (j, name) in ["Fx", "Fy", "Fz", "Mx", "My", "Mz"].iter().enumerate() {
+            channels.push(Channel {
+                label: format!("{name}{}", p + 1),
+                unit: if j < 3 { "N" } else { "Nmm" }.into(),
+                scale: if j == 2 { 0.5 } else { 1.0 },
+                offset: 0,
+                values: if j == 2 {
+                    f.clone()
+                } else {
+                    vec![0.0; f.len()]
+                },
+            });
+        }
+    }
+    let mut events = Vec::new();
+    let delay = RIGHT_DELAY as f64 / 100.0;
+    for (side, w, shift) in [(Side::Left, left, 0.0), (Side::Right, right, delay)] {
+        for &(s, d) in &w.stances {
+            let s = s + shift;
+            events.push(Event {
+                time_s: s,
+                side: Some(side),
+                kind: EventKind::FootStrike,
+            });
+            events.push(Event {
+                time_s: s + d,
+                side: Some(side),
+                kind: EventKind::FootOff,
+            });
+        }
+    }
+    events.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
+    c3d_bytes(&C3dSpec {
+        frame_rate: 100.0,
+        per_frame: 1,
+        gen_scale: 1.0,
+        channels,
+        plates: vec![
+            level_plate([1, 2, 3, 4, 5, 6], (0.0, 500.0), (0.0, 1600.0)),
+            level_plate([7, 8, 9, 10, 11, 12], (500.0, 1000.0), (0.0, 1600.0)),
+        ],
+        events,
+    })
+}
+
+/// A person's walk as an OpenSim ground-reaction file: `ground_force_vy`
+/// the right foot's, `1_ground_force_vy` the left's (OpenSim's examples).
+pub fn walk_mot(name: &str, left: &Walk, right: &Walk) -> String {
+    let (t, fl, fr) = both(left, right);
+    crate::recording::mot::mot_text(
+        name,
+        &t,
+        &[("ground_force_vy", &fr), ("1_ground_force_vy", &fl)],
+    )
+}
+
+/// Add a cohort of `n` people to `output`: recordings (four steps each
+/// side) and `manifest.csv` (id, side, body_mass_kg, recording, speed_m_s,
+/// ramp_s, paretic: yes on a hemiparetic person's paretic side, which asks
+/// for 80 % of the speed). As CSV: `recordings/<id>-<side>.csv`; as C3D or
+/// .mot: one `recordings/<id>.c3d` / `.mot` per person with both feet,
+/// the same samples (the right foot's half a cycle later).
+pub fn write_cohort(
+    output: &mut Output,
+    n: usize,
+    format: crate::recording::Format,
+) -> Result<Vec<String>> {
+    use crate::recording::Format;
     if !(1..=MAX_COHORT).contains(&n) {
         return Err(crate::error::field_error(
             "cohort",
@@ -194,10 +312,34 @@ pub fn write_cohort(output: &mut Output, n: usize) -> Result<Vec<String>> {
     let mut noise = Noise::new(20161208 + n as u64);
     let mut manifest = String::from("id,side,body_mass_kg,recording,speed_m_s,ramp_s,paretic\n");
     for person in cohort(n, 1729) {
-        for side in ["left", "right"] {
-            let file = format!("recordings/{}-{side}.csv", person.id);
-            output.add(&file, walk_csv(&person, side, 4, &mut noise));
-            let paretic = person.paretic == Some(side);
+        let walks = [
+            ("left", walk(&person, "left", 4, &mut noise)),
+            ("right", walk(&person, "right", 4, &mut noise)),
+        ];
+        let shared = match format {
+            Format::Csv => None,
+            Format::C3d => Some((
+                format!("recordings/{}.c3d", person.id),
+                walk_c3d(&walks[0].1, &walks[1].1),
+            )),
+            Format::Mot => Some((
+                format!("recordings/{}.mot", person.id),
+                walk_mot(&person.id, &walks[0].1, &walks[1].1).into_bytes(),
+            )),
+        };
+        if let Some((file, bytes)) = &shared {
+            output.add(file, bytes.clone());
+        }
+        for (side, w) in &walks {
+            let file = match &shared {
+                Some((file, _)) => file.clone(),
+                None => {
+                    let file = format!("recordings/{}-{side}.csv", person.id);
+                    output.add(&file, csv_of(w));
+                    file
+                }
+            };
+            let paretic = person.paretic == Some(*side);
             let speed = if paretic {
                 0.8 * person.speed_m_s
             } else {
@@ -213,8 +355,9 @@ pub fn write_cohort(output: &mut Output, n: usize) -> Result<Vec<String>> {
         }
     }
     output.add("manifest.csv", manifest);
+    let files = if format == Format::Csv { 2 * n } else { n };
     Ok(vec![
         "manifest.csv".into(),
-        format!("recordings/ ({} files)", 2 * n),
+        format!("recordings/ ({files} files)"),
     ])
 }

@@ -27,7 +27,9 @@ pub enum LoadSpec {
     Csv(CsvLoadSpec),
 }
 
-/// A load read from a CSV file with a header row.
+/// A load read from a recording: a CSV file with a header row, or (by the
+/// extension) a C3D file's force plates or an OpenSim `.mot`/`.sto` file's
+/// ground reactions ([`crate::recording`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CsvLoadSpec {
@@ -36,7 +38,9 @@ pub struct CsvLoadSpec {
     /// The column of times, s (default `t`).
     #[serde(default = "default_time_column")]
     pub time_column: String,
-    /// The column of forces, N.
+    /// The column of forces, N. In a C3D file `fv`, the vertical ground
+    /// reaction; in a .mot file a column (`1_ground_force_vy`) or `fv`, all
+    /// vertical columns summed.
     pub force_column: String,
     /// Multiplies every value (e.g. a sign, or N per unit).
     #[serde(default = "one")]
@@ -44,6 +48,81 @@ pub struct CsvLoadSpec {
     /// Seconds subtracted from the file's times: the run's t = 0 is the file's `time_offset`.
     #[serde(default)]
     pub time_offset: f64,
+    /// A C3D file's force plate, 1-based (default: every plate summed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plate: Option<usize>,
+    /// Zero-phase fourth-order Butterworth low-pass first, Hz.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lowpass_hz: Option<f64>,
+    /// Resample to this rate, Hz, when the recording is faster.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rate_hz: Option<f64>,
+}
+
+impl CsvLoadSpec {
+    /// What is read from the file, for telling two loads of one file apart:
+    /// the columns, the plate and the processing.
+    pub fn source_key(&self) -> String {
+        format!(
+            "{} {} {:?} {:?} {:?}",
+            self.time_column, self.force_column, self.plate, self.lowpass_hz, self.rate_hz
+        )
+    }
+
+    /// The processing asked for.
+    pub fn processing(&self) -> crate::recording::Processing {
+        crate::recording::Processing {
+            lowpass_hz: self.lowpass_hz,
+            rate_hz: self.rate_hz,
+        }
+    }
+}
+
+/// The (t s, F N) samples a load spec names in the file at `path`: a CSV's
+/// two columns, a C3D file's vertical reaction (of `plate`, or every
+/// plate's), a .mot file's column; low-passed and resampled as asked.
+/// Errors name the file and the field (`plate`, `force_column`, …).
+pub fn read_load_series(spec: &CsvLoadSpec, path: &Path) -> Result<(Vec<f64>, Vec<f64>)> {
+    use crate::recording::{read_force_recording, Format, Signal};
+    let origin = path.display().to_string();
+    let format = Format::of(path);
+    let (t, f) = match format {
+        Format::Csv => {
+            if spec.plate.is_some() {
+                return Err(Error::input(
+                    &origin,
+                    "plate",
+                    "a plate is chosen in a C3D recording; this is a CSV file",
+                ));
+            }
+            read_two_columns(path, &spec.time_column, &spec.force_column)?
+        }
+        Format::C3d | Format::Mot => {
+            let recording = read_force_recording(path)?;
+            let which = match (format, spec.plate, spec.force_column.as_str()) {
+                (Format::C3d, Some(k), "fv") => Signal::Plate(k),
+                (_, None, "fv") => Signal::Total,
+                (Format::Mot, None, column) => Signal::Column(column.to_string()),
+                (Format::Mot, Some(_), _) => {
+                    return Err(Error::input(&origin, "plate", "a plate is chosen in a C3D recording; this is an OpenSim file: name its force_column"))
+                }
+                (_, _, other) => {
+                    return Err(Error::input(
+                        &origin,
+                        "force_column",
+                        format!("'{other}': a C3D recording's force is the vertical ground reaction, force_column \"fv\" (with \"plate\" for one plate)"),
+                    ))
+                }
+            };
+            let f = recording
+                .signal(&which)
+                .map_err(|e| e.within(&origin, ""))?;
+            (recording.t, f)
+        }
+    };
+    spec.processing()
+        .apply(t, f)
+        .map_err(|e| e.within(&origin, ""))
 }
 
 fn default_time_column() -> String {
@@ -128,8 +207,8 @@ impl LoadSpec {
 
 fn read_series(spec: &CsvLoadSpec, base: &Path) -> Result<Load> {
     let path = base.join(&spec.csv);
-    let (t, f) = read_two_columns(&path, &spec.time_column, &spec.force_column)
-        .map_err(|e| e.within(&path.display().to_string(), ""))?;
+    let (t, f) =
+        read_load_series(spec, &path).map_err(|e| e.within(&path.display().to_string(), ""))?;
     if !spec.scale.is_finite() {
         return Err(field_error("scale", "expected a finite number"));
     }
@@ -248,6 +327,9 @@ mod tests {
             force_column: "fv".into(),
             scale: 2.0,
             time_offset: 1.0,
+            plate: None,
+            lowpass_hz: None,
+            rate_hz: None,
         });
         let load = spec.build(&dir).unwrap();
         // The run's t = 0.5 s is the file's 1.5 s: (100 + 300)/2 × 2.

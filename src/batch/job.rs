@@ -3,9 +3,11 @@
 use std::path::{Path, PathBuf};
 
 use super::manifest::{Manifest, ManifestRow};
-use super::template::{fill, json_escape};
+use super::steps::{csv_steps, recording_steps, row_options, LoadSource, RecordingNote, Steps};
+use super::template::{design_rate_hz, fill, json_escape};
 use crate::error::{Error, Result};
-use crate::gait::{stances, Dropped, Segmentation, Stance, StanceSettings};
+use crate::gait::{Dropped, Segmentation, Stance, StanceSettings};
+use crate::recording::Format;
 use crate::report::cohort::Person;
 
 /// Most stances one row designs over (or, with `per_step`, designs one
@@ -29,6 +31,10 @@ pub struct Job {
     pub hash: String,
     /// The stances it designs over, in time order (for error messages).
     pub stances: Vec<Stance>,
+    /// Where each stance's load is read from, in the same order.
+    pub sources: Vec<LoadSource>,
+    /// How a C3D or .mot recording was read (for row.json).
+    pub note: Option<RecordingNote>,
     /// Stances kept and dropped, as a line for the table.
     pub described: String,
     /// Who it is for.
@@ -54,6 +60,32 @@ pub fn person_of(row: &ManifestRow) -> Person {
     }
 }
 
+/// The row's cells that must be numbers are: `body_mass_kg` and
+/// `speed_m_s` (shown in the table) when given, and every column the
+/// template uses as a number. Errors name the line and column.
+fn check_numbers(row: &ManifestRow, template: &str, origin: &str) -> Result<()> {
+    let numeric = super::template::numeric_placeholders(template);
+    for (column, value) in row.cells() {
+        let shown = matches!(column, "body_mass_kg" | "speed_m_s") && !value.is_empty();
+        if !(shown || numeric.iter().any(|n| n == column)) {
+            continue;
+        }
+        if !value.parse::<f64>().is_ok_and(f64::is_finite) {
+            let unit = match column {
+                "body_mass_kg" => " (kg)",
+                "speed_m_s" => " (m/s)",
+                _ => "",
+            };
+            return Err(Error::input(
+                origin,
+                format!("line {} column {column}", row.line),
+                format!("expected a number{unit}, got '{}'", value.escape_debug()),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// FNV-1a, 64 bits: a hash that is the same on every machine and version.
 pub(crate) fn fnv1a(parts: &[&[u8]]) -> String {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
@@ -71,19 +103,61 @@ pub fn recording_of(row: &ManifestRow, manifest: &Manifest) -> PathBuf {
     manifest.base().join(row.get("recording").unwrap_or(""))
 }
 
-/// The stances of the recording (read and parsed once), at most
-/// [`MAX_STANCES`] kept; with its bytes for the hash.
+/// The row's steps in its recording (read and parsed once), at most
+/// [`MAX_STANCES`] kept; with the recording's bytes for the hash. An error
+/// in the file names the file; one in a row's cell (`plate`, `side`,
+/// `lowpass_hz`, `force_column`) names the manifest's line and column.
 fn segment(
     recording: &Path,
+    row: &ManifestRow,
+    template: &str,
     settings: &StanceSettings,
-    in_row: &dyn Fn(Error) -> Error,
-) -> Result<(Vec<u8>, Segmentation)> {
-    let text = crate::io::read_text(recording).map_err(in_row)?;
+    manifest: &str,
+) -> Result<(Vec<u8>, Steps)> {
+    let at = |column: &str| format!("line {} column {column}", row.line);
     let origin = recording.display().to_string();
-    let (t, fv) =
-        crate::load::parse_two_columns(&text, &origin, "t", "fv", false).map_err(in_row)?;
-    let mut seg = stances(&t, &fv, settings);
+    let in_row = |e: Error| match e {
+        Error::Input(i) if i.origin.is_empty() && CELLS.contains(&i.field.as_str()) => {
+            Error::input(manifest, at(&i.field), format!("{} ({origin})", i.message))
+        }
+        e => Error::input(manifest, at("recording"), e.within(&origin, "").to_string()),
+    };
+    let opts = row_options(row, manifest)?;
+    let bytes = crate::io::read_bytes(recording).map_err(in_row)?;
+    let format = Format::of(recording);
+    let mut steps = match format {
+        Format::Csv => {
+            let text = std::str::from_utf8(&bytes).map_err(|e| {
+                in_row(crate::error::field_error(
+                    "",
+                    format!("expected UTF-8 text; byte {} is not", e.valid_up_to()),
+                ))
+            })?;
+            let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+            let (t, fv) =
+                crate::load::parse_two_columns(text, &origin, "t", "fv", false).map_err(in_row)?;
+            csv_steps(t, fv, &opts, settings).map_err(in_row)?
+        }
+        _ => {
+            let read = crate::recording::read_force_bytes(&bytes, format)
+                .map_err(|e| in_row(e.within(&origin, "")))?;
+            let side = row.get("side").unwrap_or("");
+            let rate = design_rate_hz(template, row);
+            recording_steps(&read, side, &opts, rate, settings).map_err(in_row)?
+        }
+    };
+    cap(&mut steps);
+    Ok((bytes, steps))
+}
+
+/// Manifest cells a recording's reading may refuse.
+const CELLS: [&str; 4] = ["plate", "side", "lowpass_hz", "force_column"];
+
+/// Keep the first [`MAX_STANCES`] stances; the rest are dropped with why.
+fn cap(steps: &mut Steps) {
+    let seg = &mut steps.seg;
     if seg.kept.len() > MAX_STANCES {
+        steps.sources.truncate(MAX_STANCES);
         for s in seg.kept.drain(MAX_STANCES..) {
             seg.dropped.push(Dropped {
                 start_s: s.start_s,
@@ -93,12 +167,15 @@ fn segment(
         }
         seg.dropped.sort_by(|a, b| a.start_s.total_cmp(&b.start_s));
     }
-    Ok((text.into_bytes(), seg))
 }
 
-/// The table's words for a segmentation: how many kept, and each dropped one with why.
-fn describe(seg: &Segmentation) -> String {
+/// The table's words for a segmentation: how many kept, and each dropped
+/// one with why; a low-pass cutoff, when the recording was filtered.
+fn describe(seg: &Segmentation, lowpass_hz: Option<f64>) -> String {
     let mut text = format!("{} kept", seg.kept.len());
+    if let Some(f) = lowpass_hz {
+        text += &format!(" (low-pass {f} Hz)");
+    }
     if !seg.dropped.is_empty() {
         let shown: Vec<String> = seg
             .dropped
@@ -133,11 +210,11 @@ pub fn jobs(
     per_step: bool,
 ) -> Result<Vec<Job>> {
     let origin = manifest.path.display().to_string();
+    check_numbers(row, template, &origin)?;
     let recording = recording_of(row, manifest);
     let at = format!("line {} column recording", row.line);
-    // A recording that cannot be read names the manifest's line and column.
-    let in_row = |e: Error| Error::input(&origin, &at, e.to_string());
-    let (bytes, seg) = segment(&recording, settings, &in_row)?;
+    let (bytes, steps) = segment(&recording, row, template, settings, &origin)?;
+    let seg = &steps.seg;
     if seg.kept.is_empty() {
         return Err(Error::input(
             &origin,
@@ -154,18 +231,28 @@ pub fn jobs(
         ));
     }
     let absolute = std::fs::canonicalize(&recording).unwrap_or(recording.clone());
-    let described = describe(&seg);
-    let groups: Vec<(String, Vec<Stance>)> = if per_step {
+    let described = describe(seg, steps.sources.first().and_then(|s| s.lowpass_hz));
+    type Group = (String, Vec<Stance>, Vec<LoadSource>);
+    let groups: Vec<Group> = if per_step {
         seg.kept
             .iter()
+            .zip(&steps.sources)
             .enumerate()
-            .map(|(k, s)| (format!("{}-step{}", row.key(), k + 1), vec![*s]))
+            .map(|(k, (s, src))| {
+                (
+                    format!("{}-step{}", row.key(), k + 1),
+                    vec![*s],
+                    vec![src.clone()],
+                )
+            })
             .collect()
     } else {
-        vec![(row.key(), seg.kept.clone())]
+        vec![(row.key(), seg.kept.clone(), steps.sources.clone())]
     };
-    let jobs = groups.into_iter().map(|(name, kept)| {
-        let text = fill(template, &|name| derived(name, &kept, &absolute, row));
+    let jobs = groups.into_iter().map(|(name, kept, sources)| {
+        let text = fill(template, &|name| {
+            derived(name, &kept, &sources, &absolute, row)
+        });
         let mut others: Vec<Vec<u8>> = Vec::new();
         for file in input_files(&text, base, &absolute) {
             others.push(file.display().to_string().into_bytes());
@@ -179,6 +266,8 @@ pub fn jobs(
             hash: fnv1a(&refs),
             problem_json: text,
             stances: kept,
+            sources,
+            note: steps.note.clone(),
             described: described.clone(),
             person: person_of(row),
         }
@@ -237,7 +326,13 @@ pub fn input_files(problem_json: &str, base: &Path, recording: &Path) -> Vec<Pat
 
 /// The value of placeholder `name` for a job over `kept` (JSON text): a
 /// derived one, else the row's cell.
-fn derived(name: &str, kept: &[Stance], recording: &Path, row: &ManifestRow) -> Option<String> {
+fn derived(
+    name: &str,
+    kept: &[Stance],
+    sources: &[LoadSource],
+    recording: &Path,
+    row: &ManifestRow,
+) -> Option<String> {
     let shortest = kept
         .iter()
         .map(Stance::duration)
@@ -246,10 +341,16 @@ fn derived(name: &str, kept: &[Stance], recording: &Path, row: &ManifestRow) -> 
         "scenarios" => {
             let cases: Vec<serde_json::Value> = kept
                 .iter()
-                .map(|s| {
+                .zip(sources)
+                .map(|(s, src)| {
+                    let mut fv = serde_json::json!({"csv": recording.display().to_string(), "time_offset": s.start_s});
+                    if let (Ok(serde_json::Value::Object(more)), Some(map)) = (serde_json::to_value(src), fv.as_object_mut()) {
+                        map.extend(more);
+                    }
+                    let on = src.plate.map_or(String::new(), |k| format!(" on plate {k}"));
                     serde_json::json!({
-                        "name": format!("step at {:.2}–{:.2} s", s.start_s, s.end_s),
-                        "fv": {"csv": recording.display().to_string(), "force_column": "fv", "time_offset": s.start_s},
+                        "name": format!("step at {:.2}–{:.2} s{on}", s.start_s, s.end_s),
+                        "fv": fv,
                         "weight": 1.0,
                     })
                 })

@@ -38,6 +38,7 @@ mod manifest;
 mod merge;
 mod names;
 mod row;
+mod steps;
 mod template;
 
 pub use cohort::{pairs, run_cohort, BatchInfo, CohortInputs, CohortRun, CohortSettings, INFO};

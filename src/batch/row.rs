@@ -17,6 +17,9 @@ struct StoredRow {
     /// Every file the row wrote into its folder.
     #[serde(default)]
     files: Vec<String>,
+    /// How a C3D or .mot recording was read: rates, low-pass cutoff, plates.
+    #[serde(default, skip_deserializing, skip_serializing_if = "Option::is_none")]
+    recording: Option<super::steps::RecordingNote>,
 }
 
 /// The stored result of a previous run of `job` in `folder`, if its inputs
@@ -177,6 +180,7 @@ fn design_job(
     let stored = StoredRow {
         result: result.clone(),
         files,
+        recording: job.note.clone(),
     };
     output.add("row.json", crate::io::to_json_pretty(&stored)?);
     output.publish()?;

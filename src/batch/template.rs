@@ -25,6 +25,29 @@ pub fn placeholders(template: &str) -> Vec<String> {
     out
 }
 
+/// The placeholders a template uses as JSON values outside any string
+/// (`"mass": {{body_mass_kg}}`): their cells must be numbers.
+pub fn numeric_placeholders(template: &str) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    let (mut in_string, mut escaped) = (false, false);
+    let mut spans = spans(template).peekable();
+    for (i, c) in template.char_indices() {
+        if spans.peek().is_some_and(|(at, _)| *at == i) {
+            let (_, name) = spans.next().unwrap_or((0, ""));
+            if !in_string && !out.iter().any(|n| n == name) {
+                out.push(name.to_string());
+            }
+        }
+        match (in_string, escaped, c) {
+            (true, true, _) => escaped = false,
+            (true, false, '\\') => escaped = true,
+            (_, false, '"') => in_string = !in_string,
+            _ => {}
+        }
+    }
+    out
+}
+
 /// Every `{{…}}` of a template: its byte offset and the text inside.
 fn spans(template: &str) -> impl Iterator<Item = (usize, &str)> {
     let mut at = 0;
@@ -83,8 +106,16 @@ pub fn check_template(template: &str, origin: &str, manifest: &Manifest) -> Resu
             ));
         }
     }
-    let first = manifest.rows.first();
-    let sample = fill(template, &|name| {
+    let sample = sample(template, manifest.rows.first());
+    let origin = format!("{origin} (filled with the manifest's first row)");
+    crate::io::parse_json::<crate::problem::ProblemSpec>(&sample, &origin)?;
+    Ok(())
+}
+
+/// The template filled with a row's cells (or 0) and sample derived values
+/// (no stances): a problem to check, or to read settings from.
+fn sample(template: &str, row: Option<&super::manifest::ManifestRow>) -> String {
+    fill(template, &|name| {
         Some(match name {
             "scenarios" => "[]".to_string(),
             "stance_count" => "1".into(),
@@ -92,12 +123,17 @@ pub fn check_template(template: &str, origin: &str, manifest: &Manifest) -> Resu
             "stance_s" => "0.6".into(),
             "target_end_s" => "0.58".into(),
             "recording" => "recording.csv".into(),
-            column => json_escape(first.and_then(|r| r.get(column)).unwrap_or("0")),
+            column => json_escape(row.and_then(|r| r.get(column)).unwrap_or("0")),
         })
-    });
-    let origin = format!("{origin} (filled with the manifest's first row)");
-    crate::io::parse_json::<crate::problem::ProblemSpec>(&sample, &origin)?;
-    Ok(())
+    })
+}
+
+/// The design's integration rate for `row`, Hz: 1/`integrator.dt` of the
+/// template filled with the row, when it integrates with a fixed step.
+pub fn design_rate_hz(template: &str, row: &super::manifest::ManifestRow) -> Option<f64> {
+    let value: serde_json::Value = serde_json::from_str(&sample(template, Some(row))).ok()?;
+    let dt = value.get("integrator")?.get("dt")?.as_f64()?;
+    (dt.is_finite() && dt > 0.0).then(|| 1.0 / dt)
 }
 
 /// Text safe inside a JSON string.

@@ -17,10 +17,15 @@ Examples:
   kinshape example-data -o my_data                 # a new folder
   kinshape example-data -o problems/data --force   # regenerate the shipped files
   kinshape example-data --cohort 40 -o cohort       # 40 people × 2 sides for kinshape batch
+  kinshape example-data --cohort 40 --format c3d -o cohort-c3d   # the same walks as C3D files
 
 The cohort (--cohort N): masses 50–110 kg, target belt speeds 0.20–0.30 m/s, one person in three
 hemiparetic (that side: peaks 20 % lower, stance 15 % longer, 80 % of the speed); each recording
-is 100 Hz, 0.3 s off the plate then four steps (0.6 s stance ± 3 %, 1.1 s cycle), ±5 N noise.";
+is 100 Hz, 0.3 s off the plate then four steps (0.6 s stance ± 3 %, 1.1 s cycle), ±5 N noise.
+--format c3d writes one recordings/<id>.c3d per person instead: an instrumented split-belt
+treadmill, force plate 1 under the left foot and 2 under the right (type 2, Fz at 0.5 N per unit),
+with Foot Strike/Foot Off events (context Left/Right); --format mot one recordings/<id>.mot
+(ground_force_vy the right foot's, 1_ground_force_vy the left's). The samples are the CSV's.";
 
 /// Write the example measurement files.
 #[derive(Debug, Args)]
@@ -36,16 +41,39 @@ pub struct ExampleArgs {
     /// recording per person and side) for `kinshape batch`
     #[arg(long, value_name = "N")]
     cohort: Option<usize>,
+    /// The cohort's recordings as CSV files (one per person and side), C3D
+    /// files (two force plates, gait events) or OpenSim .mot files (one
+    /// per person)
+    #[arg(long, value_enum, default_value = "csv", requires = "cohort")]
+    format: CohortFormat,
     /// Write into an output folder that already has files (the shipped
     /// problems/data holds them: regenerating it needs --force)
     #[arg(long)]
     force: bool,
 }
 
+/// A cohort recording's format.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum CohortFormat {
+    Csv,
+    C3d,
+    Mot,
+}
+
+impl From<CohortFormat> for crate::recording::Format {
+    fn from(f: CohortFormat) -> Self {
+        match f {
+            CohortFormat::Csv => crate::recording::Format::Csv,
+            CohortFormat::C3d => crate::recording::Format::C3d,
+            CohortFormat::Mot => crate::recording::Format::Mot,
+        }
+    }
+}
+
 pub(crate) fn run(args: ExampleArgs) -> Result<()> {
     let mut output = Output::folder(&args.output, args.force)?;
     let names = match args.cohort {
-        Some(n) => crate::examples::write_cohort(&mut output, n)
+        Some(n) => crate::examples::write_cohort(&mut output, n, args.format.into())
             .map_err(|e| super::with_flags(e, &["cohort"]))?,
         None => crate::examples::write_examples(&mut output, &args.problems)?,
     };

@@ -8,7 +8,7 @@ use super::kinds::ConstraintKind;
 use super::problem::{DesignProblem, Scenario, Target, TargetKind};
 use crate::error::{field_error, Error, Result};
 use crate::expr::Expr;
-use crate::load::{read_two_columns, Load, LoadSpec};
+use crate::load::{read_load_series, Load, LoadSpec};
 use crate::model::LoadCase;
 use crate::numeric::spline::{SampledBasis, SplineBasis};
 use crate::optim::Settings;
@@ -394,7 +394,7 @@ fn scenarios(problem: &Problem, spec: &DesignSpec) -> Result<Vec<Scenario>> {
         .collect()
 }
 
-/// A CSV load file and the columns read from it: (path, time column, force column).
+/// A load file and what is read from it: (path, time column, [`crate::load::CsvLoadSpec::source_key`]).
 type SeriesKey = (PathBuf, String, String);
 /// A file's time and force columns, shared by the scenarios that name it.
 type Columns = Arc<(Vec<f64>, Vec<f64>)>;
@@ -412,11 +412,11 @@ impl SeriesFiles {
             return spec.build(&problem.base);
         };
         let path = problem.base.join(&c.csv);
-        let key = (path.clone(), c.time_column.clone(), c.force_column.clone());
+        let key = (path.clone(), c.time_column.clone(), c.source_key());
         let columns = match self.read.get(&key) {
             Some(columns) => columns.clone(),
             None => {
-                let read = read_two_columns(&path, &c.time_column, &c.force_column)
+                let read = read_load_series(c, &path)
                     .map_err(|e| e.within(&path.display().to_string(), ""))?;
                 let columns = Arc::new(read);
                 self.read.insert(key, columns.clone());

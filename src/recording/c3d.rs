@@ -766,7 +766,9 @@ pub fn read(bytes: &[u8]) -> Result<ForceRecording> {
                     e.insert(channel(bytes, &layout, &analog, c)?)
                 }
             };
-            fv.iter_mut().zip(values.iter()).for_each(|(f, v)| *f += w * v);
+            fv.iter_mut()
+                .zip(values.iter())
+                .for_each(|(f, v)| *f += w * v);
         }
         signals.push(ForceSignal {
             name: format!("plate {}", i + 1),

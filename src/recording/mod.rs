@@ -19,7 +19,7 @@ pub mod mot;
 
 use std::path::Path;
 
-use crate::error::{field_error, Error, Result};
+use crate::error::{field_error, Result};
 
 /// How a recording is stored, by its file name's extension.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -185,19 +185,23 @@ impl ForceRecording {
 
 /// Read a C3D or OpenSim recording (by extension); errors name the file.
 pub fn read_force_recording(path: &Path) -> Result<ForceRecording> {
-    let origin = path.display().to_string();
-    let within = |e: Error| e.within(&origin, "");
-    match Format::of(path) {
-        Format::C3d => {
-            let bytes = crate::io::read_bytes(path)?;
-            c3d::read(&bytes).map_err(within)
-        }
-        Format::Mot => {
-            let text = crate::io::read_text(path)?;
-            mot::read(&text).map_err(within)
-        }
-        Format::Csv => Err(Error::input(
-            origin,
+    let bytes = crate::io::read_bytes(path)?;
+    read_force_bytes(&bytes, Format::of(path))
+        .map_err(|e| e.within(&path.display().to_string(), ""))
+}
+
+/// [`read_force_recording`] of a file's bytes; errors name no file.
+pub fn read_force_bytes(bytes: &[u8], format: Format) -> Result<ForceRecording> {
+    match format {
+        Format::C3d => c3d::read(bytes),
+        Format::Mot => match std::str::from_utf8(bytes) {
+            Ok(text) => mot::read(text.strip_prefix('\u{feff}').unwrap_or(text)),
+            Err(e) => Err(field_error(
+                "",
+                format!("expected UTF-8 text; byte {} is not", e.valid_up_to()),
+            )),
+        },
+        Format::Csv => Err(field_error(
             "",
             "expected a C3D (.c3d) or OpenSim (.mot, .sto) recording",
         )),

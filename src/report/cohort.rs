@@ -59,8 +59,10 @@ pub struct Person {
     /// The side: left or right.
     pub side: String,
     /// Body mass, kg.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub body_mass_kg: Option<f64>,
     /// Walking speed asked for, m/s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub speed_m_s: Option<f64>,
     /// Whether this is the paretic side of a hemiparetic person.
     pub paretic: bool,
