@@ -150,7 +150,7 @@ fn the_reader_sees_imports_and_groups() {
 /// designer's server, the applications, the report, runs and channels, the
 /// validated problem, the simulation, the models, and below them the
 /// solver, the schema and the numerical pieces.
-const LAYERS: [&[&str]; 14] = [
+const LAYERS: [&[&str]; 15] = [
     &["scalar", "error", "optim", "signal"],
     &[
         "io",
@@ -161,6 +161,8 @@ const LAYERS: [&[&str]; 14] = [
         "gait",
         "friction",
     ],
+    // Force-plate files (C3D, .mot) read for loads and the batch.
+    &["recording"],
     &["load", "shape"],
     &["geometry", "spec"],
     &["plate"],

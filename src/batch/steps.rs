@@ -262,7 +262,7 @@ fn signal_without_events(
             .ok_or_else(|| {
                 crate::error::field_error(
                     "force_column",
-                    format!("the recording has {} ; expected a force_column column naming this side's (or r_/l_ prefixed columns, or ground_force_vy right and 1_ground_force_vy left)", names.join(", ")),
+                    format!("the recording has {}; expected a force_column column naming this side's (or r_/l_ prefixed columns, or ground_force_vy right and 1_ground_force_vy left)", names.join(", ")),
                 )
             });
     }
