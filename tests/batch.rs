@@ -802,3 +802,58 @@ fn every_mass_a_design_prints_is_the_same_number() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_cell_that_must_be_a_number_fails_its_row_naming_the_line_and_column() {
+    let dir = scratch("numbers");
+    let manifest = cohort(&dir, 1);
+    let text = std::fs::read_to_string(&manifest).unwrap();
+    let bad = text.replacen(",85,", ",<script>alert(1)</script>,", 1);
+    assert_ne!(bad, text, "the cohort's first row has 85 kg");
+    std::fs::write(&manifest, bad).unwrap();
+    let out = dir.join("out");
+    let run = batch(&manifest, &out, &[]);
+    assert_eq!(
+        run.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let rows = rows_of(&out);
+    assert_eq!(rows[0]["status"], "failed");
+    let error = &rows[0]["error"];
+    assert!(
+        error.contains(
+            "line 2 column body_mass_kg: expected a number (kg), got '<script>alert(1)</script>'"
+        ),
+        "{error}"
+    );
+    assert_eq!(rows[1]["status"], "designed", "{}", rows[1]["error"]);
+    // A column the template uses as a number (outside any string) is checked too.
+    let template = dir.join("template.json");
+    let own = std::fs::read_to_string(root().join("problems/gems_cohort.json"))
+        .unwrap()
+        .replace("\"mass\": 1.2", "\"mass\": {{ramp_s}}");
+    std::fs::write(&template, own).unwrap();
+    // The second row only: the template is checked with the first row's cells.
+    let text = std::fs::read_to_string(&manifest).unwrap();
+    let (head, last) = text.trim_end().rsplit_once('\n').unwrap();
+    let text = format!("{head}\n{}\n", last.replace(",0.08,", ",soon,"));
+    std::fs::write(&manifest, text).unwrap();
+    let run = kinshape(&[
+        "batch",
+        &s(&manifest),
+        "--template",
+        &s(&template),
+        "-o",
+        &s(&dir.join("out2")),
+    ]);
+    assert_eq!(run.status.code(), Some(3));
+    let rows = rows_of(&dir.join("out2"));
+    assert!(
+        rows[1]["error"].contains("line 3 column ramp_s: expected a number, got 'soon'"),
+        "{}",
+        rows[1]["error"]
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

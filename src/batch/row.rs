@@ -17,6 +17,9 @@ struct StoredRow {
     /// Every file the row wrote into its folder.
     #[serde(default)]
     files: Vec<String>,
+    /// The stances designed over: start and end, s, and peak load, N.
+    #[serde(default, skip_deserializing)]
+    steps: Vec<crate::gait::Stance>,
     /// How a C3D or .mot recording was read: rates, low-pass cutoff, plates.
     #[serde(default, skip_deserializing, skip_serializing_if = "Option::is_none")]
     recording: Option<super::steps::RecordingNote>,
@@ -180,6 +183,7 @@ fn design_job(
     let stored = StoredRow {
         result: result.clone(),
         files,
+        steps: job.stances.clone(),
         recording: job.note.clone(),
     };
     output.add("row.json", crate::io::to_json_pretty(&stored)?);

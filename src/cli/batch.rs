@@ -14,8 +14,13 @@ use crate::error::{Error, Result};
 use crate::gait::StanceSettings;
 
 const AFTER: &str =
-    "A manifest is a CSV with a header: id, side and recording (a CSV of t s and fv N, a whole
-walk on a force plate, relative to the manifest) are required; every column is a placeholder
+    "A manifest is a CSV with a header: id, side and recording (a whole walk on force plates,
+relative to the manifest: a CSV of t s and fv N, a C3D file or an OpenSim .mot/.sto file) are
+required. A C3D row takes its steps from the file's Foot Strike/Foot Off events of its side
+(left/right), each on the plate its foot loads most, or from its plate column; a .mot row from
+its force_column or its side's ground_force_vy column; lowpass_hz low-passes the recording
+(zero-phase 4th-order Butterworth); a C3D or .mot recording faster than 1/integrator.dt is
+resampled to it. Every column is a placeholder
 {{column}} in the template (optional body_mass_kg, speed_m_s and paretic (yes/no) are also shown
 in index.html). Ids and sides are letters, digits, _ - . (not starting with .); at most 100000
 rows; no column twice or named like a derived placeholder. The batch finds each recording's

@@ -450,6 +450,17 @@ fn read_analog(layout: &Layout, params: &Params) -> Result<Analog> {
         ));
     }
     let format = params.strings("ANALOG", "FORMAT")?.unwrap_or_default();
+    let unsigned = format
+        .first()
+        .is_some_and(|f| f.eq_ignore_ascii_case("UNSIGNED"));
+    // OFFSET is signed, or unsigned with FORMAT UNSIGNED (the spec; ezc3d
+    // reads |OFFSET| instead, which agrees wherever offsets are ≥ 0).
+    let mut offsets = numbers("OFFSET")?.unwrap_or_default();
+    if unsigned {
+        offsets
+            .iter_mut()
+            .for_each(|o| *o = f64::from(*o as i16 as u16));
+    }
     Ok(Analog {
         channels,
         per_frame,
@@ -458,14 +469,12 @@ fn read_analog(layout: &Layout, params: &Params) -> Result<Analog> {
             .joined("ANALOG", "LABELS", Params::strings)?
             .unwrap_or_default(),
         scales: numbers("SCALE")?.unwrap_or_default(),
-        offsets: numbers("OFFSET")?.unwrap_or_default(),
+        offsets,
         units: params
             .joined("ANALOG", "UNITS", Params::strings)?
             .unwrap_or_default(),
         gen_scale,
-        unsigned: format
-            .first()
-            .is_some_and(|f| f.eq_ignore_ascii_case("UNSIGNED")),
+        unsigned,
     })
 }
 
