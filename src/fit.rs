@@ -621,6 +621,10 @@ pub struct FitReport {
     pub correlation: Vec<Vec<f64>>,
     /// Parameter names in the order of `correlation`'s rows.
     pub order: Vec<String>,
+    /// Model − measured at each measured time, at the fitted values (not
+    /// printed: the fitted curve of a drawing is the measurement plus these).
+    #[serde(skip)]
+    pub residuals: Vec<f64>,
 }
 
 /// Fit and report.
@@ -695,6 +699,7 @@ pub fn fit(fp: &FitProblem, max_iterations: usize) -> Result<FitReport> {
         singular_values,
         correlation,
         order: fp.params.iter().map(|p| p.name().to_string()).collect(),
+        residuals: result.residuals.clone(),
     })
 }
 

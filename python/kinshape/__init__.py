@@ -298,8 +298,8 @@ def fit(
         raise _refuse_type("fit", "channel", f"expected x, v, a or theta, got {_type_name(channel)}")
     if not _is_real(max_iterations) or int(max_iterations) != max_iterations or max_iterations < 0:
         raise _refuse_type("fit", "max_iterations", f"expected a whole number ≥ 0, got {max_iterations!r}")
-    report = json.loads(_native.fit(text, base, origin, tt, mm, channel, names, int(max_iterations)))
-    return FitResult(report, mm)
+    report_json, residuals = _native.fit(text, base, origin, tt, mm, channel, names, int(max_iterations))
+    return FitResult(json.loads(report_json), mm, residuals, tt, channel)
 
 
 def export(shape: Shape, **settings: Any) -> int:

@@ -10,6 +10,7 @@ from typing import Any, Dict, List, Mapping, Optional, Tuple
 
 import numpy as np
 
+from . import _display
 from . import _kinshape as _native
 from ._checks import FloatArray
 from ._shape import Shape
@@ -150,6 +151,36 @@ class Run:
         s = self.summary
         return f"<kinshape.Run {s.get('name')!r}: {len(self)} samples, x_end {s.get('x_end', float('nan')):.4f} m, {s.get('stop_message')}>"
 
+    def _curves(self) -> List[Tuple[str, Any]]:
+        return [("x", 1000.0 * self.x)]
+
+    def _repr_html_(self) -> str:
+        """x(t) and the run's key numbers (Jupyter shows it)."""
+        s = self.summary
+        rows = [
+            ("samples", f"{len(self)}"),
+            ("duration", f"{float(self.t[-1]) if len(self) else 0.0:.3f} s"),
+            ("x at the end", f"{1000.0 * float(self.x[-1]) if len(self) else 0.0:.2f} mm"),
+            ("stop", str(s.get("stop_message", ""))),
+        ]
+        plot = _display.series_svg(self.t, self._curves(), "t (s)", "x (mm)")
+        return _display.card(f"kinshape.Run {s.get('name', '')}", [plot], rows)
+
+    def plot(self, ax: Any = None) -> Any:
+        """Draw x(t) (mm against s) on a matplotlib axis (a new figure's by default).
+
+        Returns
+        -------
+        matplotlib.axes.Axes
+
+        Raises
+        ------
+        ImportError
+            matplotlib is not installed (``_repr_html_`` needs nothing).
+        """
+        (a,) = _display.axes(ax, 1)
+        return _display.plot_series(a, self.t, self._curves(), "t (s)", "x (mm)")
+
 
 def _stop(summary: Mapping[str, Any]) -> Tuple[str, str]:
     """(stop code, stop message) of a summary: its ``stop`` and
@@ -215,7 +246,7 @@ class Design(OptimizeResult):
     run: Run
     summary: Dict[str, Any]
 
-    def __init__(self, summary_json: str, shape: Any, run_summary: str, flat: FloatArray, html: bytes):
+    def __init__(self, summary_json: str, shape: Any, run_summary: str, flat: FloatArray, html: bytes, targets_json: str = "[]"):
         super().__init__()
         summary: Dict[str, Any] = json.loads(summary_json)
         designed = Shape(shape)
@@ -237,6 +268,65 @@ class Design(OptimizeResult):
         self.run = Run(run_summary, flat)
         self.summary = summary
         object.__setattr__(self, "_html", bytes(html))
+        object.__setattr__(self, "_targets", json.loads(targets_json))
+
+    def _target_plot(self) -> Optional[Tuple[Any, List[Tuple[str, Any]], str]]:
+        """The first series target: t, (label, values) curves, the axis label."""
+        if not self._targets:
+            return None
+        first = self._targets[0]
+        k, unit = _display.shown_unit(first["unit"])
+        scaled = lambda values: [None if v is None else k * v for v in values]  # noqa: E731
+        curves = [("target", scaled(first["target"]))]
+        several = len(first["achieved"]) > 1
+        for case in first["achieved"]:
+            curves.append((f"achieved, {case['case']}" if several else "achieved", scaled(case["value"])))
+        return first["t"], curves, f"{first['channel']} ({unit})"
+
+    def _rows(self) -> List[Tuple[str, str]]:
+        k, unit = _display.shown_unit(self.rms_unit)
+        s = self.summary
+        rows = [
+            ("converged", f"{self.success} ({self.status})"),
+            ("RMS error", f"{k * self.rms_error:.3f} {unit}"),
+            ("iterations", f"{self.nit} ({self.nfev} simulations)"),
+            ("knots", f"{len(self.x)}"),
+        ]
+        if len(self.x):
+            rows.append(("R at the knots", f"{1000 * float(self.x.min()):.2f} – {1000 * float(self.x.max()):.2f} mm"))
+        if "plate_mass_kg" in s:
+            rows.append(("plate mass", f"{float(s['plate_mass_kg']):.3f} kg"))
+        rows.append(("stop", self.message))
+        return rows
+
+    def _repr_html_(self) -> str:
+        """The designed outline to scale, the target against the achieved
+        motion, and the key numbers (Jupyter shows it)."""
+        drawings = [_display.outline_svg(self.shape, label="designed outline")]
+        target = self._target_plot()
+        if target is not None:
+            drawings.append(_display.series_svg(target[0], target[1], "t (s)", target[2]))
+        return _display.card(f"kinshape.Design {self.summary.get('name', '')}", drawings, self._rows())
+
+    def plot(self, ax: Any = None) -> Any:
+        """Draw the designed outline and the target against the achieved
+        motion on two matplotlib axes (``ax``: a pair; default a new figure's).
+
+        Returns
+        -------
+        list of matplotlib.axes.Axes
+
+        Raises
+        ------
+        ImportError
+            matplotlib is not installed (``_repr_html_`` needs nothing).
+        """
+        a, b = _display.axes(ax, 2)
+        _display.plot_outline(a, self.shape, "designed outline")
+        target = self._target_plot()
+        if target is not None:
+            _display.plot_series(b, target[0], target[1], "t (s)", target[2])
+        return [a, b]
 
 
 class FitResult(OptimizeResult):
@@ -306,7 +396,14 @@ class FitResult(OptimizeResult):
     order: List[str]
     summary: Dict[str, Any]
 
-    def __init__(self, report: Dict[str, Any], measured: FloatArray):
+    def __init__(
+        self,
+        report: Dict[str, Any],
+        measured: FloatArray,
+        residuals: Optional[FloatArray] = None,
+        t: Optional[FloatArray] = None,
+        channel: str = "x",
+    ):
         super().__init__()
         summary = json.loads(json.dumps(report))
         self.update(report)
@@ -336,3 +433,55 @@ class FitResult(OptimizeResult):
         self.fun = 0.5 * float(report["samples"]) * rms * rms
         self.nit = int(report["iterations"])
         self.summary = summary
+        fitted = None if residuals is None else measured + np.asarray(residuals, dtype=float)
+        object.__setattr__(self, "_curve", (t, measured, fitted, channel))
+
+    def _channel_unit(self) -> Tuple[float, str]:
+        unit = {"x": "m", "v": "m/s", "a": "m/s²", "theta": "rad"}.get(self._curve[3], "")
+        return _display.shown_unit(unit)
+
+    def _plot_data(self) -> Optional[Tuple[Any, List[Tuple[str, Any]], str]]:
+        t, measured, fitted, channel = self._curve
+        if t is None or fitted is None:
+            return None
+        k, unit = self._channel_unit()
+        return t, [("measured", k * measured), ("fitted", k * fitted)], f"{channel} ({unit})"
+
+    def _rows(self) -> List[Tuple[str, str]]:
+        k, unit = self._channel_unit()
+        rows = []
+        for name in self.order:
+            p = self.params[name]
+            std = p.get("std")
+            rows.append((name, f"{p['value']:.6g}" + ("" if std is None else f" ± {std:.2g}")))
+        rows += [
+            ("RMS residual", f"{k * self.rms_residual:.4g} {unit}"),
+            ("converged", f"{self.success} ({self.status})"),
+            ("iterations", f"{self.nit}"),
+        ]
+        return rows
+
+    def _repr_html_(self) -> str:
+        """The measured channel against the fitted model's, and the
+        estimates with their standard errors (Jupyter shows it)."""
+        data = self._plot_data()
+        drawings = [] if data is None else [_display.series_svg(data[0], data[1], "t (s)", data[2])]
+        return _display.card("kinshape.FitResult", drawings, self._rows())
+
+    def plot(self, ax: Any = None) -> Any:
+        """Draw the measured channel against the fitted one on a matplotlib axis.
+
+        Returns
+        -------
+        matplotlib.axes.Axes
+
+        Raises
+        ------
+        ImportError
+            matplotlib is not installed (``_repr_html_`` needs nothing).
+        """
+        (a,) = _display.axes(ax, 1)
+        data = self._plot_data()
+        if data is not None:
+            _display.plot_series(a, data[0], data[1], "t (s)", data[2])
+        return a

@@ -6,9 +6,12 @@ from __future__ import annotations
 import json
 import math
 import os
-from typing import Any, Dict, Mapping, Optional, Tuple, overload
+from typing import Any, Dict, List, Mapping, Optional, Tuple, overload
+
+import numpy as np
 
 
+from . import _display
 from . import _kinshape as _native
 from ._checks import ArrayLike, FloatArray, PathLike, _is_real, _numbers, _output_path, _plain, _real, _refuse, _refuse_type, _type_name
 
@@ -126,8 +129,11 @@ class Shape:
         >>> round(disc.r(1.0), 12)
         0.05
         """
-        t, _, _ = _numbers(theta, "Shape.from_spline", "theta")
-        rr, _, _ = _numbers(r, "Shape.from_spline", "r")
+        t, t_shape, _ = _numbers(theta, "Shape.from_spline", "theta")
+        rr, r_shape, _ = _numbers(r, "Shape.from_spline", "r")
+        for name, got in (("theta", t_shape), ("r", r_shape)):
+            if len(got) != 1:
+                raise _refuse("Shape.from_spline", name, f"expected a 1-D array of knots, got shape {tuple(got)}")
         spec = {"spline": {"theta": t.tolist(), "r": rr.tolist(), "periodic": bool(periodic)}}
         return cls._from_spec(spec, "Shape.from_spline")
 
@@ -544,3 +550,39 @@ class Shape:
     def __repr__(self) -> str:
         a, b, closed = self.domain
         return f"<kinshape.Shape θ {a:.3f}–{b:.3f} rad{' closed' if closed else ''}>"
+
+    def _rows(self) -> List[Tuple[str, str]]:
+        """Key numbers with units, for a notebook's card."""
+        a, b, closed = self.domain
+        r = 1000.0 * np.asarray(self.r(np.linspace(a, b, 721)))
+        return [
+            ("θ range", f"{a:.3f} – {b:.3f} rad" + (" (closed)" if closed else " (open: closed through the axle)")),
+            ("R range", f"{float(r.min()):.2f} – {float(r.max()):.2f} mm"),
+        ]
+
+    def _repr_svg_(self) -> str:
+        """The outline to scale, as SVG (Jupyter shows it)."""
+        return _display.outline_svg(self)
+
+    def _repr_html_(self) -> str:
+        """The outline to scale and its key numbers (Jupyter shows it)."""
+        return _display.card("kinshape.Shape", [_display.outline_svg(self)], self._rows())
+
+    def plot(self, ax: Any = None) -> Any:
+        """Draw the outline to scale on a matplotlib axis (a new figure's by default).
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes, optional
+
+        Returns
+        -------
+        matplotlib.axes.Axes
+
+        Raises
+        ------
+        ImportError
+            matplotlib is not installed (``_repr_html_`` needs nothing).
+        """
+        (a,) = _display.axes(ax, 1)
+        return _display.plot_outline(a, self)

@@ -523,7 +523,14 @@ fn design<'py>(
     base: String,
     origin: String,
     on_iteration: Option<Py<PyAny>>,
-) -> PyResult<(String, PyShape, String, Bound<'py, PyArray1<f64>>, Vec<u8>)> {
+) -> PyResult<(
+    String,
+    PyShape,
+    String,
+    Bound<'py, PyArray1<f64>>,
+    Vec<u8>,
+    String,
+)> {
     let mut observer = PythonObserver {
         callback: on_iteration,
         units: None,
@@ -545,6 +552,7 @@ fn design<'py>(
         let (design, outcome) = (&designed.prepared.design, &designed.outcome);
         let run = &designed.trajectory;
         let html = files.take("report.html").unwrap_or_default();
+        let targets = target_json(design, outcome);
         Ok((
             kinshape::io::to_json_pretty(&outcome.summary)?,
             PyShape {
@@ -555,19 +563,48 @@ fn design<'py>(
             kinshape::io::to_json_pretty(&run.summary)?,
             flat_rows(&run.rows),
             html,
+            targets,
         ))
     });
     if let Some(e) = observer.failure.take() {
         return Err(e);
     }
-    let (summary, shape, run_summary, rows, html) = result?;
+    let (summary, shape, run_summary, rows, html, targets) = result?;
     Ok((
         summary,
         shape,
         run_summary,
         PyArray1::from_vec(py, rows),
         html,
+        targets,
     ))
+}
+
+/// Each series target against every load case's achieved values, as JSON:
+/// `[{"channel", "unit", "t", "target", "achieved": [{"case", "value"}]}]`
+/// (SI; non-finite values, which a failed case may hold, as null).
+fn target_json(
+    design: &kinshape::design::DesignProblem,
+    outcome: &kinshape::design::DesignOutcome,
+) -> String {
+    let finite = |v: f64| v.is_finite().then_some(v);
+    let curves = kinshape::design::report::target_curves(design, outcome);
+    let list: Vec<serde_json::Value> = curves
+        .iter()
+        .map(|c| {
+            serde_json::json!({
+                "channel": c.channel.name(),
+                "unit": c.channel.unit(),
+                "t": c.target.iter().map(|p| p.0).collect::<Vec<_>>(),
+                "target": c.target.iter().map(|p| finite(p.1)).collect::<Vec<_>>(),
+                "achieved": c.achieved.iter().map(|(case, points)| serde_json::json!({
+                    "case": case,
+                    "value": points.iter().map(|p| finite(p.1)).collect::<Vec<_>>(),
+                })).collect::<Vec<_>>(),
+            })
+        })
+        .collect();
+    serde_json::Value::Array(list).to_string()
 }
 
 /// The unit the command line prints an RMS error in (`describe_error`), and
@@ -595,23 +632,24 @@ impl Observer for ObserverRef<'_> {
     }
 }
 
-/// Fit parameters to a measured channel: the report as JSON.
+/// Fit parameters to a measured channel: the report as JSON, and the
+/// residuals (model − measured) at the measured times.
 #[pyfunction]
 #[pyo3(signature = (problem_json, base, origin, t, values, channel, params, max_iterations=60))]
 #[allow(clippy::too_many_arguments)]
-fn fit(
-    py: Python<'_>,
+fn fit<'py>(
+    py: Python<'py>,
     problem_json: String,
     base: String,
     origin: String,
-    t: PyReadonlyArray1<'_, f64>,
-    values: PyReadonlyArray1<'_, f64>,
+    t: PyReadonlyArray1<'py, f64>,
+    values: PyReadonlyArray1<'py, f64>,
     channel: String,
     params: Vec<String>,
     max_iterations: usize,
-) -> PyResult<String> {
+) -> PyResult<(String, Bound<'py, PyArray1<f64>>)> {
     let (t, values) = (t.as_slice()?.to_vec(), values.as_slice()?.to_vec());
-    detached(py, move || {
+    let (report, residuals) = detached(py, move || {
         let problem = problem_from(&problem_json, &base, &origin)?;
         let params = params
             .iter()
@@ -622,8 +660,10 @@ fn fit(
             .collect::<kinshape::Result<Vec<_>>>()?;
         let measured = Measured::of_channel(t, values, &channel)?;
         let fp = FitProblem::new(problem, &params, measured)?;
-        kinshape::io::to_json_pretty(&fit_problem(&fp, max_iterations)?)
-    })
+        let report = fit_problem(&fp, max_iterations)?;
+        Ok((kinshape::io::to_json_pretty(&report)?, report.residuals))
+    })?;
+    Ok((report, PyArray1::from_vec(py, residuals)))
 }
 
 #[pymodule]

@@ -25,12 +25,13 @@ PROBLEMS = ROOT / "problems"
 
 
 def cli():
-    """The command-line binary built by `cargo build --release` (or test)."""
-    for profile in ("release", "debug"):
-        exe = ROOT / "target" / profile / "kinshape"
-        if exe.exists():
-            return str(exe)
-    pytest.fail("no kinshape binary under target/: run cargo build --release first")
+    """The command-line binary built by `cargo build --release` or `cargo
+    test`, the newer of the two (a stale release build is not tested)."""
+    built = [ROOT / "target" / p / "kinshape" for p in ("release", "debug")]
+    built = [exe for exe in built if exe.exists()]
+    if not built:
+        pytest.fail("no kinshape binary under target/: run cargo build --release first")
+    return str(max(built, key=lambda exe: exe.stat().st_mtime))
 
 
 def read_trajectory(path):
