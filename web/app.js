@@ -380,8 +380,16 @@ function drawTarget(result) {
   const target = state.problem.design.targets[k].samples;
   $("target-label").textContent = series.label;
   const pts = (values) => target.t.map((t, i) => [t, values[i]]);
-  const all = target.value.concat(series.achieved.map((p) => p[1]));
+  // As built (a problem with an uncertainty section): the samples' p5–p95 band, behind the curves.
+  const band = result.band && result.band.channel === series.channel ? result.band : null;
+  const all = target.value.concat(series.achieved.map((p) => p[1]))
+    .concat(band ? band.p5.concat(band.p95).filter(Number.isFinite) : []);
   const f = frame(svg, target.t, all, "t (s)", series.label);
+  if (band) {
+    const edge = band.t.map((t, i) => [t, band.p5[i]]).concat(band.t.map((t, i) => [t, band.p95[i]]).reverse());
+    el("path", { d: path(edge.filter((p) => Number.isFinite(p[1])), f) + "Z", class: "band" }, svg);
+  }
+  $("band-label").textContent = band ? `; shaded: p5–p95 as built over ${band.samples} samples of the uncertain inputs` : "";
   line(svg, series.achieved, f, "achieved");
   const targetLine = line(svg, pts(target.value), f, "target");
   const controls = controlIndices(target.t.length);

@@ -537,6 +537,7 @@ impl DesignProblem {
         let release = self.release(p);
         let blocks: Vec<Vec<D>> = (0..robust.samples.len() * cases)
             .into_par_iter()
+            .panic_fuse() // a cancelled solve (`crate::cancel`) skips the samples left
             .map(|k| {
                 let (sample, case) = (&robust.samples[k / cases], &self.scenarios[k % cases]);
                 let inputs = sample.lift::<D>();

@@ -111,7 +111,14 @@ fn check_design_size(problem: &Problem, design: &crate::spec::DesignSpec) -> Res
     if design.knots > crate::design::build::MAX_KNOTS {
         return Ok(());
     }
-    let cases = design.scenarios.len().max(1);
+    // A robust objective runs every load case for each of its samples.
+    let samples = design
+        .uncertainty
+        .filter(|u| u.objective != crate::spec::uncertainty::Objective::Nominal)
+        .map_or(1, |u| {
+            u.samples.unwrap_or(crate::design::robust::DEFAULT_SAMPLES)
+        });
+    let cases = design.scenarios.len().max(1) * samples;
     let starts = design.solver.starts.max(1);
     let size = design.knots as f64 * problem.duration * cases as f64 * starts as f64;
     if size <= MAX_DESIGN_SIZE {
@@ -120,7 +127,14 @@ fn check_design_size(problem: &Problem, design: &crate::spec::DesignSpec) -> Res
     let factors = [
         (design.knots as f64 / 16.0, "design.knots"),
         (problem.duration / 1.0, "duration"),
-        (cases as f64 / 4.0, "design.scenarios"),
+        (
+            cases as f64 / 4.0,
+            if samples > 1 {
+                "design.uncertainty.samples"
+            } else {
+                "design.scenarios"
+            },
+        ),
         (starts as f64 / 4.0, "design.solver.starts"),
     ];
     let field = factors
@@ -132,7 +146,7 @@ fn check_design_size(problem: &Problem, design: &crate::spec::DesignSpec) -> Res
         field,
         format!(
             "expected a design of at most {MAX_DESIGN_SIZE} knot·s in the designer (knots × \
-             duration × load cases × starts), got {} knots × {} s × {cases} × {starts} = {} \
+             duration × load cases × robust samples × starts), got {} knots × {} s × {cases} × {starts} = {} \
              (the command line takes it)",
             design.knots,
             crate::error::short_number(problem.duration),
@@ -305,10 +319,24 @@ pub fn design_response(prepared: &Prepared, outcome: &DesignOutcome) -> Result<V
             })
         })
         .collect();
+    // The shape as built, when the problem has an uncertainty section: the
+    // first target's p5–p95 band over the fresh samples (design frame, as
+    // the targets' achieved values).
+    let band = outcome
+        .as_built
+        .as_ref()
+        .and_then(|a| a.report.band.as_ref())
+        .map(|b| {
+            json!({
+                "channel": b.channel, "t": b.t, "p5": b.p5, "p50": b.p50, "p95": b.p95,
+                "samples": outcome.as_built.as_ref().map_or(0, |a| a.report.samples),
+            })
+        });
     Ok(json!({
         "summary": outcome.summary,
         "shape": shape,
         "targets": targets,
+        "band": band,
         "trajectory": columns(&run.rows),
         "simulation": run.summary,
     }))

@@ -2,7 +2,7 @@
 //! works offline, with no build step (plain HTML, JavaScript and CSS in web/).
 
 /// The shipped problems the page can start from, keyed by file name.
-pub const PROBLEMS: [(&str, &str); 4] = [
+pub const PROBLEMS: [(&str, &str); 5] = [
     (
         "gems_default.json",
         include_str!("../../problems/gems_default.json"),
@@ -18,6 +18,10 @@ pub const PROBLEMS: [(&str, &str); 4] = [
     (
         "board_back_design.json",
         include_str!("../../problems/board_back_design.json"),
+    ),
+    (
+        "robust/gems_default.json",
+        include_str!("../../problems/robust/gems_default.json"),
     ),
 ];
 

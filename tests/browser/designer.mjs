@@ -145,6 +145,16 @@ async function functional(page, url) {
     assert(solver.stagnation && solver.stagnation.steps === 2 && solver.max_iterations <= 8,
       `the re-design's exploring settings are in the problem sent: ${JSON.stringify(solver)}`);
   });
+  await check("a problem with an uncertainty section shows its band as built", async () => {
+    await page.selectOption("#preset", "robust/gems_default.json");
+    await page.waitForFunction(() => window.kinshape.result && window.kinshape.result.band, null, { timeout: 240000 });
+    assert(await page.$("#target-plot path.band"), "the p5–p95 band is drawn behind the target");
+    const label = await page.textContent("#band-label");
+    assert(/p5–p95 as built over \d+ samples/.test(label), `the caption says what is shaded: '${label}'`);
+    await page.selectOption("#preset", "gems_default.json");
+    await page.waitForFunction(() => window.kinshape.result && !window.kinshape.result.band, null, { timeout: 120000 });
+    assert(!(await page.$("#target-plot path.band")), "no band without an uncertainty section");
+  });
   await check("r_min above r_max shows the field error beside r_min", async () => {
     await page.fill("#r_min", "90");
     await page.dispatchEvent("#r_min", "change");

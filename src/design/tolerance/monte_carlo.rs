@@ -77,6 +77,7 @@ pub fn run_samples(
 ) -> Vec<SampleResult> {
     samples
         .into_par_iter()
+        .panic_fuse() // a cancelled analysis (`crate::cancel`) skips the samples left
         .map(|sample| {
             let run: SampleRun<f64> = subject.run_sample(&subject.uncertainty.realise(&sample));
             done();

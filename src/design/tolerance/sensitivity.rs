@@ -34,6 +34,7 @@ pub fn jacobians(subject: &Subject) -> Jacobians {
         .step_by(CHUNK)
         .collect::<Vec<_>>()
         .into_par_iter()
+        .panic_fuse() // a cancelled analysis (`crate::cancel`) skips the passes left
         .map(|start| {
             let seed = |j: usize, value: f64| {
                 let d = Dual::from_re(value);
