@@ -193,3 +193,46 @@ fn bad_sections_are_refused_naming_the_field() {
         assert_eq!(e.exit_code(), 2);
     }
 }
+
+#[test]
+fn the_command_line_refuses_a_bad_section_with_exit_2_and_writes_nothing() {
+    let dir = std::env::temp_dir().join(format!("kinshape-tolerance-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(problems().join("paper_ks1.json")).unwrap();
+    let mut v: Value = serde_json::from_str(&text).unwrap();
+    v["uncertainty"] = json!({"inputs": [{"field": "setup.friction.mu_k", "distribution": "normal", "sigma": -1}]});
+    let problem = dir.join("bad.json");
+    std::fs::write(&problem, v.to_string()).unwrap();
+    let out = dir.join("out");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_kinshape"))
+        .args([
+            "tolerance",
+            problem.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("bad.json") && stderr.contains("uncertainty.inputs[0].sigma"),
+        "{stderr}"
+    );
+    assert!(!out.exists(), "nothing written");
+    // Without a section at all: the field is named too.
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_kinshape"))
+        .args([
+            "tolerance",
+            problems().join("paper_ks1.json").to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&run.stderr).contains("uncertainty"));
+    assert!(!out.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -51,7 +51,7 @@ from ._checks import (
     _refuse_type,
     _type_name,
 )
-from ._results import Design, FitResult, OptimizeResult, Run
+from ._results import Design, FitResult, OptimizeResult, Run, Tolerance
 from ._shape import TAU, Shape
 from .errors import KinshapeError, KinshapeTypeError
 
@@ -63,8 +63,10 @@ __all__ = [
     "Design",
     "FitResult",
     "OptimizeResult",
+    "Tolerance",
     "simulate",
     "design",
+    "tolerance",
     "fit",
     "export",
     "report",
@@ -235,6 +237,47 @@ def design(problem: ProblemLike, on_iteration: Optional[Callable[[Dict[str, Any]
     if on_iteration is not None and not callable(on_iteration):
         raise _refuse_type("design", "on_iteration", f"expected a function of one dict, got {_type_name(on_iteration)}")
     return Design(*_native.design(text, base, origin, on_iteration))
+
+
+def tolerance(problem: ProblemLike, shape: Optional[Shape] = None) -> Tolerance:
+    """How far a shape as built moves from its target under the problem's
+    ``uncertainty`` section, as ``kinshape tolerance`` does.
+
+    Parameters
+    ----------
+    problem : dict, str or os.PathLike
+        As for :func:`simulate`, with an ``uncertainty`` section (inputs
+        with distributions, or ``from_fit``). With a ``design`` section the
+        error is against its targets; without one, against the nominal run.
+    shape : Shape, optional
+        The shape to analyse (e.g. ``kinshape.design(...).shape``); default
+        the problem's own.
+
+    Returns
+    -------
+    Tolerance
+        ``.rms_quantiles``, ``.rms`` (per sample), ``.sensitivities``
+        (ranked), ``.band`` (NumPy arrays), ``.failed_samples``,
+        ``.differently_stopped``.
+
+    Raises
+    ------
+    KinshapeError
+        No uncertainty section, or a bad one, with ``.origin`` and ``.field``
+        (``"uncertainty.inputs[0].half_width"``).
+
+    Examples
+    --------
+    >>> t = kinshape.tolerance("problems/robust/bench_recover_ks2.json")
+    >>> t.samples, t.sensitivities[0]["rank"], bool(t.rms_quantiles["p5"] <= t.rms_quantiles["p95"])
+    (64, 1, True)
+    """
+    text, base, origin = _problem(problem)
+    if shape is not None and not isinstance(shape, Shape):
+        raise _refuse_type("tolerance", "shape", f"expected a kinshape.Shape, got {_type_name(shape)}")
+    native = shape._native if shape is not None else None
+    report_json, rms = _native.tolerance(text, base, origin, native, None)
+    return Tolerance(report_json, rms)
 
 
 def fit(

@@ -485,3 +485,101 @@ class FitResult(OptimizeResult):
         if data is not None:
             _display.plot_series(a, data[0], data[1], "t (s)", data[2])
         return a
+
+
+class Tolerance:
+    """How far a shape as built moves from its target (:func:`kinshape.tolerance`).
+
+    Attributes
+    ----------
+    rms_quantiles : dict
+        ``p5``, ``p50``, ``p90``, ``p95`` of the samples' RMS errors, in ``rms_unit`` (SI).
+    rms_unit : str
+        ``"m"`` for travel targets, the targets' SI unit otherwise.
+    nominal_rms : float
+        The RMS error with no input changed.
+    rms : numpy.ndarray
+        Each sample's RMS error (NaN where its run could not be made).
+    samples, failed_samples, differently_stopped : int
+        Samples drawn; samples that could not be run (counted, never
+        dropped); samples that stopped otherwise than the nominal run.
+    sensitivities : list of dict
+        Each input's first-order effect: ``field``, ``swing`` (one σ or the
+        half-width, ``swing_unit``), ``rms_change`` (at +swing),
+        ``rms_change_minus``, ``end_change``, ``rank`` (1: the strongest).
+    band : dict of numpy.ndarray or None
+        The first target channel over time: ``t`` (s), ``target``,
+        ``nominal``, ``p5``, ``p50``, ``p95`` (SI), and ``channel``, ``unit``.
+    report : dict
+        Everything ``tolerance.json`` holds.
+    """
+
+    def __init__(self, report_json: str, rms: FloatArray):
+        report: Dict[str, Any] = json.loads(report_json)
+        self.report = report
+        self.rms_quantiles: Optional[Dict[str, float]] = report["rms_quantiles"]
+        self.rms_unit = str(report["rms_unit"])
+        self.nominal_rms = float(report["nominal_rms"])
+        self.rms = np.asarray(rms, dtype=float)
+        self.samples = int(report["samples"])
+        self.failed_samples = int(report["failed_samples"])
+        self.differently_stopped = int(report["differently_stopped"])
+        self.sensitivities: List[Dict[str, Any]] = sorted(report["sensitivities"], key=lambda s: s["rank"])
+        band = report.get("band")
+        self.band: Optional[Dict[str, Any]] = None
+        if band is not None:
+            arrays = {k: np.asarray([np.nan if v is None else v for v in band[k]], dtype=float) for k in ("t", "target", "nominal", "p5", "p50", "p95")}
+            self.band = {"channel": band["channel"], "unit": band["unit"], **arrays}
+
+    def _rows(self) -> List[Tuple[str, str]]:
+        k, unit = _display.shown_unit(self.rms_unit)
+        q = self.rms_quantiles
+        rows = [("nominal RMS error", f"{k * self.nominal_rms:.3f} {unit}")]
+        if q is not None:
+            rows.append(("RMS error p50 / p90 / p95", f"{k * q['p50']:.3f} / {k * q['p90']:.3f} / {k * q['p95']:.3f} {unit}"))
+        rows.append(("samples", f"{self.samples} ({self.failed_samples} failed, {self.differently_stopped} stopped otherwise)"))
+        for s in self.sensitivities[:3]:
+            swing = f"{100 * s['swing']:.3g} %" if s["swing_unit"] == "fraction" else f"{s['swing']:.4g} {s['swing_unit']}"
+            worst = max(abs(s["rms_change"]), abs(s["rms_change_minus"]))
+            rows.append((f"{s['rank']}. {s['field']} ± {swing}", f"moves the RMS error by {k * worst:.3f} {unit}"))
+        return rows
+
+    def _band_plot(self) -> Optional[Tuple[Any, List[Tuple[str, Any]], str]]:
+        if self.band is None:
+            return None
+        b = self.band
+        k, unit = _display.shown_unit(b["unit"])
+        curves = [(name, k * b[key]) for name, key in (("target", "target"), ("p5", "p5"), ("median", "p50"), ("p95", "p95"))]
+        return b["t"], curves, f"{b['channel']} ({unit})"
+
+    def _repr_html_(self) -> str:
+        """The band of the target channel across the samples and the key
+        numbers with units (Jupyter shows it)."""
+        drawings = []
+        band = self._band_plot()
+        if band is not None:
+            drawings.append(_display.series_svg(band[0], band[1], "t (s)", band[2]))
+        return _display.card(f"kinshape.Tolerance {self.report.get('name', '')}", drawings, self._rows())
+
+    def plot(self, ax: Any = None) -> Any:
+        """Draw the band of the target channel (p5, median, p95 against the
+        target) on a matplotlib axis (default a new figure's).
+
+        Returns
+        -------
+        matplotlib.axes.Axes
+
+        Raises
+        ------
+        ImportError
+            matplotlib is not installed (``_repr_html_`` needs nothing).
+        """
+        (a,) = _display.axes(ax, 1)
+        band = self._band_plot()
+        if band is not None:
+            _display.plot_series(a, band[0], band[1], "t (s)", band[2])
+        return a
+
+    def __repr__(self) -> str:
+        q = self.rms_quantiles or {}
+        return f"Tolerance(samples={self.samples}, p90={q.get('p90')!r} {self.rms_unit}, failed={self.failed_samples})"

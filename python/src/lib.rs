@@ -386,6 +386,43 @@ fn simulate<'py>(
     Ok((summary, PyArray1::from_vec(py, rows)))
 }
 
+/// A tolerance analysis, as `kinshape tolerance`: (tolerance.json's text,
+/// each sample's RMS error, NaN where its run could not be made).
+/// `shape` is a shape the analysis runs instead of the problem's;
+/// `report` names a report.html to write.
+#[pyfunction]
+#[pyo3(signature = (problem_json, base, origin, shape=None, report=None))]
+fn tolerance<'py>(
+    py: Python<'py>,
+    problem_json: String,
+    base: String,
+    origin: String,
+    shape: Option<PyRef<'py, PyShape>>,
+    report: Option<PathBuf>,
+) -> PyResult<(String, Bound<'py, PyArray1<f64>>)> {
+    let shape = shape.map(|s| s.shape.clone());
+    let (text, rms) = detached(py, move || {
+        let spec: ProblemSpec = kinshape::io::parse_json(&problem_json, &origin)?;
+        let (problem, design) = Problem::with_design(spec, Path::new(&base), &origin)?;
+        let subject =
+            kinshape::design::tolerance::Subject::new(&problem, design.as_ref(), shape, &origin)?;
+        let analysis = kinshape::design::tolerance::analyse(&subject, 0, &|| {})?;
+        if let Some(path) = report {
+            refuse_special(&path)?;
+            let mut files = Output::files();
+            kinshape::design::tolerance::write::write_tolerance(&mut files, &subject, &analysis)?;
+            publish_one(&mut files, "report.html", &path)?;
+        }
+        let rms: Vec<f64> = analysis
+            .results
+            .iter()
+            .map(|r| r.rms.unwrap_or(f64::NAN))
+            .collect();
+        Ok((kinshape::io::to_json_pretty(&analysis.report)?, rms))
+    })?;
+    Ok((text, PyArray1::from_vec(py, rms)))
+}
+
 /// Write one file of a command's set to `path`.
 fn publish_one(files: &mut Output, name: &str, path: &Path) -> kinshape::Result<()> {
     let bytes = files
@@ -675,6 +712,7 @@ fn _kinshape(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(design, m)?)?;
     m.add_function(wrap_pyfunction!(fit, m)?)?;
+    m.add_function(wrap_pyfunction!(tolerance, m)?)?;
     m.add_function(wrap_pyfunction!(write_file, m)?)?;
     m.add_function(wrap_pyfunction!(read_json, m)?)?;
     m.add_function(wrap_pyfunction!(export_defaults, m)?)?;
