@@ -127,100 +127,137 @@ fn floats(v: Vec<f32>) -> Value {
     Value::Float(v, vec![n])
 }
 
-/// The file's bytes.
+/// The file's bytes: the header, the parameter section, the analog frames.
 pub fn c3d_bytes(spec: &C3dSpec) -> Vec<u8> {
     let samples = spec.channels.first().map_or(0, |c| c.values.len());
     let frames = samples / spec.per_frame.max(1);
-    let n = spec.channels.len();
     let mut s = Section {
         bytes: vec![1, 80, 0, 84],
     };
-    let (point, analog, plate, event) = (1i8, 2i8, 3i8, 4i8);
-    s.group(point, "POINT");
-    s.param(point, "USED", ints(vec![0]));
-    s.param(point, "RATE", floats(vec![spec.frame_rate as f32]));
-    s.param(point, "FRAMES", ints(vec![frames as u16 as i16]));
-    s.param(point, "SCALE", floats(vec![-1.0]));
-    s.param(point, "Y_SCREEN", Value::Text(vec!["+Z".into()]));
-    s.group(analog, "ANALOG");
-    s.param(analog, "USED", ints(vec![n as i16]));
-    let rate = spec.frame_rate * spec.per_frame as f64;
-    s.param(analog, "RATE", floats(vec![rate as f32]));
-    s.param(analog, "GEN_SCALE", floats(vec![spec.gen_scale as f32]));
-    s.param(
-        analog,
-        "LABELS",
-        Value::Text(spec.channels.iter().map(|c| c.label.clone()).collect()),
-    );
-    s.param(
-        analog,
-        "UNITS",
-        Value::Text(spec.channels.iter().map(|c| c.unit.clone()).collect()),
-    );
-    s.param(
-        analog,
-        "SCALE",
-        floats(spec.channels.iter().map(|c| c.scale as f32).collect()),
-    );
-    s.param(
-        analog,
-        "OFFSET",
-        ints(spec.channels.iter().map(|c| c.offset).collect()),
-    );
-    s.group(plate, "FORCE_PLATFORM");
-    let m = spec.plates.len() as u8;
-    s.param(plate, "USED", ints(vec![m as i16]));
-    s.param(
-        plate,
-        "TYPE",
-        ints(spec.plates.iter().map(|p| p.kind).collect()),
-    );
-    s.param(plate, "ZERO", ints(vec![1, 0]));
-    let channels = spec.plates.iter().flat_map(|p| p.channels).collect();
-    s.param(plate, "CHANNEL", Value::Int(channels, vec![6, m]));
-    let corners = spec
-        .plates
-        .iter()
-        .flat_map(|p| p.corners.into_iter().flatten())
-        .collect();
-    s.param(plate, "CORNERS", Value::Float(corners, vec![3, 4, m]));
-    let origins = spec.plates.iter().flat_map(|p| p.origin).collect();
-    s.param(plate, "ORIGIN", Value::Float(origins, vec![3, m]));
-    if !spec.events.is_empty() {
-        let e = spec.events.len() as u8;
-        s.group(event, "EVENT");
-        s.param(event, "USED", ints(vec![e as i16]));
-        let times = spec
-            .events
-            .iter()
-            .flat_map(|ev| {
-                let minutes = (ev.time_s / 60.0).floor();
-                [minutes as f32, (ev.time_s - 60.0 * minutes) as f32]
-            })
-            .collect();
-        s.param(event, "TIMES", Value::Float(times, vec![2, e]));
-        let label = |k: EventKind| match k {
-            EventKind::FootStrike => "Foot Strike",
-            EventKind::FootOff => "Foot Off",
-        };
-        s.param(
-            event,
-            "LABELS",
-            Value::Text(spec.events.iter().map(|ev| label(ev.kind).into()).collect()),
-        );
-        let context = |ev: &Event| ev.side.map_or(String::new(), |s| s.as_str().to_string());
-        s.param(
-            event,
-            "CONTEXTS",
-            Value::Text(spec.events.iter().map(context).collect()),
-        );
-    }
+    point_and_analog(&mut s, spec, frames);
+    plates(&mut s, spec);
+    events(&mut s, spec);
     // The last record ends the section (offset 0), then blocks are padded.
     s.bytes.extend([0, 0, 0, 0]);
     let param_blocks = s.bytes.len().div_ceil(512);
     s.bytes.resize(param_blocks * 512, 0);
     s.bytes[2] = param_blocks as u8;
-    let data_block = 2 + param_blocks;
+    let mut out = header(spec, frames, 2 + param_blocks);
+    out.extend(s.bytes);
+    for k in 0..frames * spec.per_frame {
+        for c in &spec.channels {
+            let raw = c.values[k] / (c.scale * spec.gen_scale) + f64::from(c.offset);
+            out.extend((raw as f32).to_le_bytes());
+        }
+    }
+    out.resize(out.len().div_ceil(512) * 512, 0);
+    out
+}
+
+const POINT: i8 = 1;
+const ANALOG: i8 = 2;
+const PLATE: i8 = 3;
+const EVENT: i8 = 4;
+
+/// The POINT group (no markers) and the ANALOG group: rates, labels,
+/// units, scales and offsets.
+fn point_and_analog(s: &mut Section, spec: &C3dSpec, frames: usize) {
+    let n = spec.channels.len();
+    s.group(POINT, "POINT");
+    s.param(POINT, "USED", ints(vec![0]));
+    s.param(POINT, "RATE", floats(vec![spec.frame_rate as f32]));
+    s.param(POINT, "FRAMES", ints(vec![frames as u16 as i16]));
+    s.param(POINT, "SCALE", floats(vec![-1.0]));
+    s.param(POINT, "Y_SCREEN", Value::Text(vec!["+Z".into()]));
+    s.group(ANALOG, "ANALOG");
+    s.param(ANALOG, "USED", ints(vec![n as i16]));
+    let rate = spec.frame_rate * spec.per_frame as f64;
+    s.param(ANALOG, "RATE", floats(vec![rate as f32]));
+    s.param(ANALOG, "GEN_SCALE", floats(vec![spec.gen_scale as f32]));
+    s.param(
+        ANALOG,
+        "LABELS",
+        Value::Text(spec.channels.iter().map(|c| c.label.clone()).collect()),
+    );
+    s.param(
+        ANALOG,
+        "UNITS",
+        Value::Text(spec.channels.iter().map(|c| c.unit.clone()).collect()),
+    );
+    s.param(
+        ANALOG,
+        "SCALE",
+        floats(spec.channels.iter().map(|c| c.scale as f32).collect()),
+    );
+    s.param(
+        ANALOG,
+        "OFFSET",
+        ints(spec.channels.iter().map(|c| c.offset).collect()),
+    );
+}
+
+/// The FORCE_PLATFORM group: each plate's type, channels, corners and origin.
+fn plates(s: &mut Section, spec: &C3dSpec) {
+    s.group(PLATE, "FORCE_PLATFORM");
+    let m = spec.plates.len() as u8;
+    s.param(PLATE, "USED", ints(vec![m as i16]));
+    s.param(
+        PLATE,
+        "TYPE",
+        ints(spec.plates.iter().map(|p| p.kind).collect()),
+    );
+    s.param(PLATE, "ZERO", ints(vec![1, 0]));
+    let channels = spec.plates.iter().flat_map(|p| p.channels).collect();
+    s.param(PLATE, "CHANNEL", Value::Int(channels, vec![6, m]));
+    let corners = spec
+        .plates
+        .iter()
+        .flat_map(|p| p.corners.into_iter().flatten())
+        .collect();
+    s.param(PLATE, "CORNERS", Value::Float(corners, vec![3, 4, m]));
+    let origins = spec.plates.iter().flat_map(|p| p.origin).collect();
+    s.param(PLATE, "ORIGIN", Value::Float(origins, vec![3, m]));
+}
+
+/// The EVENT group, when there are events: times (minutes, seconds),
+/// labels and contexts.
+fn events(s: &mut Section, spec: &C3dSpec) {
+    if spec.events.is_empty() {
+        return;
+    }
+    let e = spec.events.len() as u8;
+    s.group(EVENT, "EVENT");
+    s.param(EVENT, "USED", ints(vec![e as i16]));
+    let times = spec
+        .events
+        .iter()
+        .flat_map(|ev| {
+            let minutes = (ev.time_s / 60.0).floor();
+            [minutes as f32, (ev.time_s - 60.0 * minutes) as f32]
+        })
+        .collect();
+    s.param(EVENT, "TIMES", Value::Float(times, vec![2, e]));
+    let label = |k: EventKind| match k {
+        EventKind::FootStrike => "Foot Strike",
+        EventKind::FootOff => "Foot Off",
+    };
+    s.param(
+        EVENT,
+        "LABELS",
+        Value::Text(spec.events.iter().map(|ev| label(ev.kind).into()).collect()),
+    );
+    let context = |ev: &Event| ev.side.map_or(String::new(), |s| s.as_str().to_string());
+    s.param(
+        EVENT,
+        "CONTEXTS",
+        Value::Text(spec.events.iter().map(context).collect()),
+    );
+}
+
+/// The 512-byte header: parameter block 2, the data's first block, the
+/// analog samples per frame and the frame rate (Intel byte order).
+fn header(spec: &C3dSpec, frames: usize, data_block: usize) -> Vec<u8> {
+    let n = spec.channels.len();
     let mut header = vec![0u8; 512];
     header[0] = 2;
     header[1] = 80;
@@ -233,16 +270,7 @@ pub fn c3d_bytes(spec: &C3dSpec) -> Vec<u8> {
     word(&mut header, 8, data_block as u16);
     word(&mut header, 9, spec.per_frame as u16);
     header[20..24].copy_from_slice(&(spec.frame_rate as f32).to_le_bytes());
-    let mut out = header;
-    out.extend(s.bytes);
-    for k in 0..frames * spec.per_frame {
-        for c in &spec.channels {
-            let raw = c.values[k] / (c.scale * spec.gen_scale) + f64::from(c.offset);
-            out.extend((raw as f32).to_le_bytes());
-        }
-    }
-    out.resize(out.len().div_ceil(512) * 512, 0);
-    out
+    header
 }
 
 /// A level force plate at `x0`–`x1`, `y0`–`y1` mm whose z axis points down

@@ -72,6 +72,32 @@ pub fn read(text: &str) -> Result<ForceRecording> {
         .map(|(i, l)| (i + 1, l))
         .filter(|(_, l)| !l.trim().is_empty());
     let header = read_header(&mut lines)?;
+    let (names, wanted) = read_names(&mut lines, &header)?;
+    let (t, columns) = read_rows(lines, &header, &names, &wanted)?;
+    let rate_hz = (t.len() - 1) as f64 / (t[t.len() - 1] - t[0]);
+    let signals = wanted
+        .iter()
+        .zip(columns)
+        .map(|(&i, fv)| ForceSignal {
+            name: names[i].to_string(),
+            fv,
+        })
+        .collect();
+    Ok(ForceRecording {
+        format: Format::Mot,
+        t,
+        rate_hz,
+        signals,
+        events: Vec::new(),
+    })
+}
+
+/// The row of column names after `endheader` (time first, as many as the
+/// header's nColumns) and the vertical ground reactions' indices among them.
+fn read_names<'a>(
+    lines: &mut impl Iterator<Item = (usize, &'a str)>,
+    header: &Header,
+) -> Result<(Vec<&'a str>, Vec<usize>)> {
     let (names_line, names) = lines
         .next()
         .map(|(n, l)| (n, l.split_whitespace().collect::<Vec<_>>()))
@@ -106,6 +132,17 @@ pub fn read(text: &str) -> Result<ForceRecording> {
             format!("no vertical ground-reaction column: expected one named like ground_force_vy, 1_ground_force_vy or r_ground_force_vy; the file has {}", names.join(", ")),
         ));
     }
+    Ok((names, wanted))
+}
+
+/// The table: increasing times and the `wanted` columns, as many rows as
+/// the header's nRows (at least two), every cell a finite number.
+fn read_rows<'a>(
+    lines: impl Iterator<Item = (usize, &'a str)>,
+    header: &Header,
+    names: &[&str],
+    wanted: &[usize],
+) -> Result<(Vec<f64>, Vec<Vec<f64>>)> {
     let mut t: Vec<f64> = Vec::new();
     let mut columns: Vec<Vec<f64>> = vec![Vec::new(); wanted.len()];
     for (n, line) in lines {
@@ -146,7 +183,7 @@ pub fn read(text: &str) -> Result<ForceRecording> {
             ));
         }
         t.push(time);
-        for (column, &i) in columns.iter_mut().zip(&wanted) {
+        for (column, &i) in columns.iter_mut().zip(wanted) {
             column.push(number(i)?);
         }
     }
@@ -165,22 +202,7 @@ pub fn read(text: &str) -> Result<ForceRecording> {
             format!("expected at least two rows, got {}", t.len()),
         ));
     }
-    let rate_hz = (t.len() - 1) as f64 / (t[t.len() - 1] - t[0]);
-    let signals = wanted
-        .iter()
-        .zip(columns)
-        .map(|(&i, fv)| ForceSignal {
-            name: names[i].to_string(),
-            fv,
-        })
-        .collect();
-    Ok(ForceRecording {
-        format: Format::Mot,
-        t,
-        rate_hz,
-        signals,
-        events: Vec::new(),
-    })
+    Ok((t, columns))
 }
 
 /// The column of `side`'s vertical force among `names`: `r_`/`l_` prefixed
