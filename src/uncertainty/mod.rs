@@ -232,7 +232,7 @@ impl Uncertainty {
 }
 
 /// One scalar input validated: its field's value in the problem, its law
-/// with a non-negative finite width (relative widths resolved below 1).
+/// with a non-negative finite width (relative widths below 1).
 fn input(spec: &InputSpec, field: Field, index: usize, nominal: &Nominal) -> Result<Input> {
     let value = field
         .nominal(nominal.setup, nominal.plate, nominal.theta0)
@@ -243,6 +243,40 @@ fn input(spec: &InputSpec, field: Field, index: usize, nominal: &Nominal) -> Res
             "only cut.waviness takes a correlation length",
         ));
     }
+    let law = law(spec)?;
+    if spec.relative && value == 0.0 {
+        return Err(field_error(
+            "relative",
+            format!(
+                "{field} is 0 in the problem: give its width in {} instead",
+                field.unit()
+            ),
+        ));
+    }
+    if field == Field::CutOffset && law.swing() > MAX_CUT_ERROR {
+        return Err(field_error(
+            law_width_name(law),
+            format!(
+                "expected a cut offset of at most {MAX_CUT_ERROR} m, got {}",
+                crate::error::short_number(law.swing())
+            ),
+        ));
+    }
+    Ok(Input {
+        field,
+        source: format!("inputs[{index}]"),
+        law,
+        relative: spec.relative,
+        nominal: value,
+        shift: 0.0,
+        clamped: false,
+    })
+}
+
+/// The distribution as written: `uniform` with a half-width or `normal`
+/// with a σ (and not the other's width), each finite and ≥ 0, below 1
+/// when relative.
+fn law(spec: &InputSpec) -> Result<Law> {
     let width = |v: Option<f64>, name: &str| -> Result<f64> {
         let v =
             v.ok_or_else(|| field_error(name, format!("expected {name} for this distribution")))?;
@@ -287,33 +321,7 @@ fn input(spec: &InputSpec, field: Field, index: usize, nominal: &Nominal) -> Res
             format!("a {} distribution does not take {}", law_name(law), other.0),
         ));
     }
-    if spec.relative && value == 0.0 {
-        return Err(field_error(
-            "relative",
-            format!(
-                "{field} is 0 in the problem: give its width in {} instead",
-                field.unit()
-            ),
-        ));
-    }
-    if field == Field::CutOffset && law.swing() > MAX_CUT_ERROR {
-        return Err(field_error(
-            law_width_name(law),
-            format!(
-                "expected a cut offset of at most {MAX_CUT_ERROR} m, got {}",
-                crate::error::short_number(law.swing())
-            ),
-        ));
-    }
-    Ok(Input {
-        field,
-        source: format!("inputs[{index}]"),
-        law,
-        relative: spec.relative,
-        nominal: value,
-        shift: 0.0,
-        clamped: false,
-    })
+    Ok(law)
 }
 
 fn law_name(law: Law) -> &'static str {
