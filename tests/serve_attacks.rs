@@ -434,19 +434,53 @@ fn queued_ms(reply: &Reply) -> f64 {
     reply.json()["timing"]["queued_ms"].as_f64().unwrap()
 }
 
+/// Sends a streamed request, tells `started` once the `start` event has come
+/// (the solve's first simulation begins right after it), then reads the rest.
+fn stream_after_start(
+    addr: SocketAddr,
+    head: &str,
+    body: &[u8],
+    started: std::sync::mpsc::Sender<()>,
+) -> Reply {
+    let mut stream = connect(addr, 120);
+    let text = format!(
+        "{head}\r\nContent-Length: {}\r\nConnection: close\r\n\r\n",
+        body.len()
+    );
+    stream.write_all(text.as_bytes()).unwrap();
+    stream.write_all(body).unwrap();
+    let mut raw = Vec::new();
+    let mut buf = [0u8; 4096];
+    let mut told = false;
+    loop {
+        match stream.read(&mut buf) {
+            Ok(0) | Err(_) => break,
+            Ok(n) => raw.extend_from_slice(&buf[..n]),
+        }
+        if !told && raw.windows(12).any(|w| w == b"event: start") {
+            told = started.send(()).is_ok();
+        }
+    }
+    parse_reply(&raw)
+}
+
 #[test]
 fn a_superseded_design_stops_inside_its_simulation() {
     let s = server(|_| {});
     let (addr, token) = (s.addr(), s.token().to_string());
     let long = long_simulations();
+    let (started, has_started) = std::sync::mpsc::channel();
     let first = std::thread::spawn(move || {
         let head = format!(
             "POST /api/design HTTP/1.1\r\nHost: {addr}\r\nX-Kinshape-Token: {token}\r\nX-Kinshape-Client: tab\r\nAccept: text/event-stream"
         );
-        events(&request(addr, &head, long.as_bytes()).body)
+        events(&stream_after_start(addr, &head, long.as_bytes(), started).body)
     });
-    // Well inside the first iteration's seconds-long simulations.
-    std::thread::sleep(Duration::from_millis(1500));
+    // Inside the first simulation on duals (64 knots over 30 s), however fast
+    // the machine: the newer edit is sent as soon as the solve has begun.
+    has_started
+        .recv_timeout(Duration::from_secs(60))
+        .expect("the first design's start event");
     let newer = post(
         &s,
         "/api/design",
