@@ -202,7 +202,7 @@ fn call<D: Scalar>(f: Func, args: &[Node], values: &[D]) -> D {
         Func::Asin => a.asin(),
         Func::Acos => a.acos(),
         Func::Atan => a.atan(),
-        Func::Atan2 => a.atan2(second()),
+        Func::Atan2 => crate::scalar::atan2(a, second()),
         Func::Sinh => a.sinh(),
         Func::Cosh => a.cosh(),
         Func::Tanh => a.tanh(),

@@ -9,7 +9,7 @@ use crate::shape::Radius;
 /// Polar tangential angle ψ = atan2(R, R') ∈ (0, π) (paper eq 11), between
 /// the radius vector and the tangent.
 pub fn psi<D: Scalar>(r: &Radius<D>) -> D {
-    r.r.atan2(r.dr)
+    crate::scalar::atan2(r.r, r.dr)
 }
 
 /// ds/dθ = √(R² + R'²).

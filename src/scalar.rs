@@ -33,10 +33,75 @@ pub fn tanh<D: Scalar>(x: D) -> D {
     (-e + 1.0) / (e + 1.0) * sign
 }
 
+/// Below this |x|/|y| [`atan2`] takes the complementary form.
+const ATAN2_SWITCH: f64 = 1e-8;
+
+/// atan2(y, x) with derivative parts that exist wherever (x, y) ≠ 0.
+///
+/// num-dual's own takes the derivatives of atan(y/x), which is 0·∞ = NaN at
+/// x = 0 exactly: the polar tangential angle ψ = atan2(R, R') (eq 11) of a
+/// circle, R' = 0, where ψ = π/2 and ∂ψ = −∂R'/R. There, and where |x| is
+/// below 1e-8·|y| (`ATAN2_SWITCH`), this is sign(y)·π/2 − atan(x/y), the same
+/// function; elsewhere it is num-dual's, bit for bit. The value is always
+/// f64's atan2 of the real parts.
+#[inline]
+pub fn atan2<D: Scalar>(y: D, x: D) -> D {
+    let (yr, xr) = (y.re(), x.re());
+    let value = yr.atan2(xr);
+    if D::NDERIV == 0 || xr.abs() > ATAN2_SWITCH * yr.abs() {
+        return y.atan2(x);
+    }
+    if yr == 0.0 {
+        // (0, 0): no derivative exists; the value alone.
+        return D::from(value);
+    }
+    let complement = -(x / y).atan();
+    complement + (value - complement.re())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use num_dual::{Dual2_64, Dual64};
+
+    #[test]
+    fn atan2_has_derivatives_where_x_is_zero() {
+        // ∂atan2(y, x) = (x ∂y − y ∂x)/(x² + y²); second order along x:
+        // ∂²/∂x² = 2xy/(x² + y²)².
+        for (y, x) in [
+            (0.1, 0.0),
+            (0.1, -0.0),
+            (-0.3, 0.0),
+            (0.1, 1e-12),
+            (2.0, 0.5),
+            (0.2, -3.0),
+        ] {
+            let f = atan2(Dual64::from(y), Dual64::from(x).derivative());
+            assert_eq!(f.re, f64::atan2(y, x), "value at ({y}, {x})");
+            let d = -y / (x * x + y * y);
+            assert!(
+                (f.eps - d).abs() < 1e-12 * d.abs().max(1.0),
+                "∂x at ({y}, {x}): {}",
+                f.eps
+            );
+            let g = atan2(Dual64::from(y).derivative(), Dual64::from(x));
+            let dy = x / (x * x + y * y);
+            assert!(
+                (g.eps - dy).abs() < 1e-12 * dy.abs().max(1.0),
+                "∂y at ({y}, {x})"
+            );
+            let h = atan2(Dual2_64::from(y), Dual2_64::from(x).derivative());
+            let d2 = 2.0 * x * y / (x * x + y * y).powi(2);
+            assert!(
+                (h.v2 - d2).abs() < 1e-10 * d2.abs().max(1.0),
+                "∂²x at ({y}, {x}): {}",
+                h.v2
+            );
+        }
+        // Away from x = 0 it is the library's own, bit for bit.
+        let (y, x) = (Dual64::from(0.3).derivative(), Dual64::from(0.2));
+        assert_eq!(atan2(y, x), y.atan2(x));
+    }
 
     #[test]
     fn tanh_matches_the_library_with_derivatives() {

@@ -68,6 +68,27 @@ fn benchmark_jacobian_matches_finite_differences() {
     check(&design, &wobbled);
 }
 
+/// A perfect circle on the exact model: ψ = atan2(R, R') at R' = 0 has a
+/// derivative (−∂R'/R), which num-dual's atan2 (through R/R') gave as NaN,
+/// so a circle start ended at iteration 0.
+#[test]
+fn a_circle_on_the_exact_model_has_a_finite_jacobian() {
+    let (mut problem, design) = read_problem_and_design(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/bench_recover_ks2.json"),
+    )
+    .unwrap();
+    problem.model = kinshape::model::ModelKind::Exact;
+    let (design, p0) = build_design(&problem, &design.unwrap(), "circle").unwrap();
+    let circle = vec![0.1f64.ln(); p0.len()];
+    let (_, jac) = design.jacobian(&circle);
+    assert!(jac.iter().all(|v| v.is_finite()));
+    assert!(
+        jac.iter().any(|v| *v != 0.0),
+        "the motion depends on the shape"
+    );
+    check(&design, &circle);
+}
+
 /// Every constraint kind (bounds, convexity, tool radius, plate mass, fixed
 /// radii) and the release angle as a variable: exact rows against central
 /// differences, and the values without the Jacobian equal to those with it.

@@ -27,7 +27,7 @@ impl<D: Scalar> Contact<D> {
     /// Polar tangential angle ψ = atan2(R, R') (eq 11); computed on demand
     /// since the paper model never needs it.
     pub fn psi(&self) -> D {
-        self.radius.r.atan2(self.radius.dr)
+        crate::scalar::atan2(self.radius.r, self.radius.dr)
     }
 
     /// Body rotation implied by a horizontal tangent, φ = −(θ + ψ).
