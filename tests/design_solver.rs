@@ -262,3 +262,46 @@ fn constraints_are_reported_in_physical_units_with_their_limits() {
         );
     }
 }
+
+/// recover_ks2 under stick–slip from a circle: static friction holds the
+/// circle at the release (no drive at all), so every residual's derivative
+/// is zero there. The design starts from a tilted circle that rolls instead;
+/// when the constraints allow no start that rolls (r_max 0.12 m leaves
+/// tilts too shallow to beat μ_s = 0.35), it stops at once and says why.
+#[test]
+fn a_start_held_at_the_release_is_tilted_or_refused_with_its_reason() {
+    let path = problems().join("bench_recover_ks2.json");
+    let text = std::fs::read_to_string(path)
+        .unwrap()
+        .replace("0.127*exp(-0.30*cos(theta))", "0.10+0*theta")
+        .replace("\"smooth\"", "\"stick_slip\"");
+    let (problem, design) = from_json(&text);
+    let prepared = prepare(&problem, design.clone(), "test").unwrap();
+    assert!(
+        prepared.start.label.contains("does not leave the release")
+            && prepared.start.label.contains("tilted"),
+        "{}",
+        prepared.start.label
+    );
+    let out = solve_prepared(&prepared, kinshape::optim::Silent).unwrap();
+    assert!(out.summary.iterations > 0, "{}", out.summary.stop_message);
+    assert!(
+        out.summary.objective_final < 0.01 * out.summary.objective_initial,
+        "{}",
+        out.summary.stop_message
+    );
+
+    let tight = text.replace("\"r_max\": 0.40", "\"r_max\": 0.12");
+    assert_ne!(tight, text);
+    let out = solve(&from_json(&tight));
+    let s = &out.summary;
+    assert_eq!((s.iterations, s.stop.as_str()), (0, "insensitive"));
+    assert!(!s.converged);
+    assert!(
+        s.stop_message
+            .starts_with("the start does not leave the release: at θ₀ = 4.900 rad"),
+        "{}",
+        s.stop_message
+    );
+    assert!(s.stop_message.contains("; try "), "{}", s.stop_message);
+}

@@ -27,8 +27,8 @@ solver only where that fails). x is positive in the direction the shape travels 
 decreases.
 
 summary.json (and --json) says why the solver stopped as `stop`, a code (target_reached,
-stationary, small_step, stagnated, no_descent, max_iterations, interrupted, failed), and
-`stop_message`, the same in words: the two keys simulate, fit and batch use too.
+stationary, small_step, stagnated, no_descent, insensitive, max_iterations, interrupted,
+failed), and `stop_message`, the same in words: the two keys simulate, fit and batch use too.
 
 Writes DIR/shape.json (usable by info, simulate and export), DIR/trajectory.csv,
 DIR/summary.json, and plots of target against achieved.

@@ -1,6 +1,7 @@
 //! Inverse design: the shape that makes a target motion, under manufacturing
 //! constraints (ln R spline → forward model on duals → Gauss–Newton SQP).
 
+mod admissible;
 pub mod build;
 mod continuation;
 pub mod designed;
@@ -473,7 +474,8 @@ pub fn prepare(
     let spec = design
         .ok_or_else(|| crate::error::Error::input(origin, "design", "expected a design section"))?;
     let (design, p0) = build_design(problem, &spec, origin)?;
-    let start = choose_start(&design, &spec, p0);
+    let start = admissible::rolling_start(&design, choose_start(&design, &spec, p0));
+    admissible::refuse_hollow(&design, &start, origin)?;
     Ok(Prepared {
         design,
         spec,
@@ -588,6 +590,9 @@ pub fn run_design(
     let target_met = rms_error <= settings.rms_tolerance && constraints_ok;
     let stop_message = describe_stop(
         &result,
+        (result.stop == SolveStop::Insensitive)
+            .then(|| admissible::held_words(design, &result.p))
+            .flatten(),
         &constraints,
         rms_error,
         settings.rms_tolerance,
@@ -664,6 +669,7 @@ impl DesignProblem {
 
 fn describe_stop(
     result: &Outcome,
+    words: Option<String>,
     constraints: &[ConstraintReport],
     rms: f64,
     tolerance: f64,
@@ -692,7 +698,8 @@ fn describe_stop(
     } else {
         format!("RMS error {rms_text} (target {tol_text} not met)")
     };
-    format!("{}: {against}{bound}", result.stop)
+    let words = words.unwrap_or_else(|| result.stop.to_string());
+    format!("{words}: {against}{bound}")
 }
 
 /// An RMS target error as a person reads it: mm for travel, degrees beside

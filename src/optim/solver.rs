@@ -298,6 +298,10 @@ impl Solver<'_> {
         if self.target_met(at) {
             return Some(SolveStop::TargetReached);
         }
+        if state.iteration == 0 && at.objective > 0.0 && at.jacobian.iter().all(|v| *v == 0.0) {
+            // Its gradient is zero too, but this is no local minimum.
+            return Some(SolveStop::Insensitive);
+        }
         match &state.last {
             Some(Progress::Failed(e)) => return Some(SolveStop::Failed(format!("QP: {e}"))),
             Some(Progress::NoDescent) => return Some(SolveStop::NoDescent),

@@ -23,6 +23,10 @@ pub enum SolveStop {
     Stagnated,
     /// No damped step from the current point lowered the merit function.
     NoDescent,
+    /// The residuals do not depend on the parameters at the start (their
+    /// Jacobian is zero there while they are not): no step can be found,
+    /// and the point is no minimum of the problem, only of its model.
+    Insensitive,
     /// The iteration cap was reached.
     MaxIterations,
     /// Stopped by the caller's observer (an interrupt) between iterations.
@@ -51,6 +55,7 @@ impl SolveStop {
             SolveStop::SmallStep => "small_step",
             SolveStop::Stagnated => "stagnated",
             SolveStop::NoDescent => "no_descent",
+            SolveStop::Insensitive => "insensitive",
             SolveStop::MaxIterations => "max_iterations",
             SolveStop::Interrupted => "interrupted",
             SolveStop::Failed(_) => "failed",
@@ -66,6 +71,10 @@ impl fmt::Display for SolveStop {
             SolveStop::SmallStep => write!(f, "local minimum (steps became negligible)"),
             SolveStop::Stagnated => write!(f, "stagnated (steps stopped improving the objective)"),
             SolveStop::NoDescent => write!(f, "no damped step lowered the objective"),
+            SolveStop::Insensitive => write!(
+                f,
+                "the residuals do not depend on the parameters at the start (zero Jacobian)"
+            ),
             SolveStop::MaxIterations => write!(f, "iteration cap reached"),
             SolveStop::Interrupted => write!(f, "interrupted"),
             SolveStop::Failed(e) => write!(f, "failed: {e}"),
