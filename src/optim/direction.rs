@@ -30,9 +30,27 @@ pub(super) struct Direction {
     pub system: DampedSystem,
     /// The λ this step was made with (raised to fit the step cap).
     pub damping: f64,
+    /// A fraction of another direction's step (a backtrack): tried as it
+    /// is, without the geodesic acceleration.
+    pub backtrack: Option<f64>,
 }
 
 impl Direction {
+    /// This direction's step shortened to `alpha` of it: still within every
+    /// linearised row met at the current point (g + G(αd) = (1 − α)g +
+    /// α(g + Gd)), and still the model's descent.
+    pub(super) fn shortened(&self, alpha: f64) -> Self {
+        Direction {
+            v: self.v.iter().map(|v| v * alpha).collect(),
+            ineq_multipliers: self.ineq_multipliers.clone(),
+            eq_multipliers: self.eq_multipliers.clone(),
+            qp: self.qp,
+            system: self.system.clone(),
+            damping: self.damping,
+            backtrack: Some(alpha),
+        }
+    }
+
     /// A QP step that is already exact (the active-set solve, or a polished one).
     fn exact(step: QpStep, system: DampedSystem, damping: f64) -> Self {
         Direction {
@@ -42,6 +60,7 @@ impl Direction {
             qp: true,
             system,
             damping,
+            backtrack: None,
         }
     }
 
@@ -89,6 +108,7 @@ impl Solver<'_> {
                 qp: false,
                 system,
                 damping,
+                backtrack: None,
             });
         }
         let clock = Instant::now();

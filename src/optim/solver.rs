@@ -88,6 +88,10 @@ pub(super) fn norm(v: &[f64]) -> f64 {
 /// descent, which do not count as converged).
 pub(super) const SMALL_STEP_DAMPING: f64 = 1.0;
 
+/// How many times a rejected first step is halved before the damping is
+/// raised instead: α = ½ … 1/64 of it (see [`Solver::step`]).
+pub(super) const BACKTRACKS: i32 = 6;
+
 /// The damped model at one linearisation, and its first step.
 pub(super) struct Model {
     /// JᵀJ + C (C: the constraints' curvature).
@@ -329,8 +333,16 @@ impl Solver<'_> {
         (state.iteration >= self.settings.max_iterations).then_some(SolveStop::MaxIterations)
     }
 
-    /// Phase: damped trials from the current model until one lowers the
-    /// merit (Nielsen: λ grows after each rejection), then accept it.
+    /// Phase: trials from the current model until one lowers the merit,
+    /// then accept it. A rejected first step is first backtracked, halved
+    /// up to [`BACKTRACKS`] times along itself (a line search, as IPOPT's);
+    /// then λ grows after each rejection (Nielsen). Why both: where the
+    /// model holds only over a fraction of its step, the first direction
+    /// cut short lowers the objective by far more than the damped ones
+    /// (measured on a narrow-arc five-term wheel at 64 knots: 27 % at ⅛ of
+    /// the first step where the damped step accepted after five rejections
+    /// gave 4 %), and λ, left where it was, does not climb and fall again
+    /// by 30× at every iteration.
     fn step(&mut self, state: &mut State) -> Iteration {
         let Some(model) = state.model.take() else {
             let why = "no model at the current point".to_string();
@@ -338,6 +350,7 @@ impl Solver<'_> {
         };
         let mut next = model.first;
         let mut trials = 0;
+        let mut backtracks: Vec<Direction> = Vec::new();
         loop {
             let dir = match next {
                 Ok(dir) => dir,
@@ -351,6 +364,17 @@ impl Solver<'_> {
                 let tried = Tried::accepted(&trial, &dir);
                 let progress = self.accept(state, trial, &dir);
                 return self.conclude(state, progress, Some(tried), trials);
+            }
+            if trials == 1 {
+                // Made only now the first step failed; popped longest first.
+                backtracks = (1..=BACKTRACKS)
+                    .rev()
+                    .map(|k| dir.shortened(0.5f64.powi(k)))
+                    .collect();
+            }
+            if let Some(shorter) = backtracks.pop() {
+                next = Ok(shorter);
+                continue;
             }
             state.damping.reject();
             if trials >= self.settings.max_trials {

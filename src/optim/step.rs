@@ -11,6 +11,7 @@ use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 use super::Constraints;
 
 /// The damped model at one point: H = JᵀJ + λ·metric, gradient Jᵀr.
+#[derive(Clone)]
 pub struct DampedSystem {
     /// Jᵀr.
     pub gradient: DVector<f64>,

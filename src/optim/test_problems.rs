@@ -214,3 +214,45 @@ fn settings_made_by_struct_update_are_validated_by_solve() {
         other => panic!("expected a settings failure, got {other}"),
     }
 }
+
+/// r = sin(3p): from p = 0.4 the Gauss–Newton step, −tan(1.2)/3 = −0.86,
+/// lands where |r| is larger (0.98 against 0.93); half of it lands near the
+/// root. The first trial is rejected and the second is that half, at the
+/// same λ: the step is halved before the damping grows.
+struct Sine;
+
+impl LeastSquares for Sine {
+    fn dim(&self) -> usize {
+        1
+    }
+    fn residuals(&self, p: &[f64]) -> Vec<f64> {
+        vec![(3.0 * p[0]).sin()]
+    }
+    fn jacobian(&self, p: &[f64]) -> (Vec<f64>, DMatrix<f64>) {
+        (
+            self.residuals(p),
+            DMatrix::from_element(1, 1, 3.0 * (3.0 * p[0]).cos()),
+        )
+    }
+}
+
+#[test]
+fn a_rejected_first_step_is_halved_before_the_damping_grows() {
+    let s = Settings::builder()
+        .initial_damping(1e-12)
+        .geodesic_acceleration(false)
+        .build()
+        .unwrap();
+    let out = solve(&Sine, &[0.4], &s, Silent);
+    assert!(out.stop.is_converged(), "{}", out.stop);
+    assert!(out.p[0].abs() < 1e-8, "the root at 0: {}", out.p[0]);
+    let first = &out.history[0];
+    assert_eq!(first.trials, 2, "the full step, then half of it");
+    let gauss_newton = (1.2f64).tan() / 3.0;
+    assert!(
+        (first.step - 0.5 * gauss_newton).abs() < 1e-6,
+        "{}",
+        first.step
+    );
+    assert!(first.damping <= 1e-12, "λ not raised: {}", first.damping);
+}

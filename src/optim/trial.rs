@@ -105,7 +105,7 @@ impl Solver<'_> {
             model_r: DVector::from_column_slice(&at.r) + &at.jacobian * &v,
             accelerated: false,
         };
-        if !self.settings.geodesic_acceleration || dir.qp {
+        if !self.settings.geodesic_acceleration || dir.qp || dir.backtrack.is_some() {
             return Some(planned);
         }
         let (a, r_vv) = self.acceleration(state, dir)?;
