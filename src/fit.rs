@@ -118,6 +118,14 @@ impl Parameter {
         matches!(self, Parameter::TimeOffset | Parameter::XOffset)
     }
 
+    /// Kept at or above 0 while fitting (see `FitProblem::constraints`).
+    fn is_non_negative(self) -> bool {
+        !matches!(
+            self,
+            Parameter::FvOffset | Parameter::ReleaseAngle | Parameter::Scale
+        ) && !self.is_measurement()
+    }
+
     /// A mass, kept above 1 g while fitting.
     fn is_mass(self) -> bool {
         matches!(
@@ -475,13 +483,16 @@ impl LeastSquares for FitProblem {
         let p = self.physical(q);
         let problem = self.apply(&p);
         let nan = || vec![f64::NAN; self.measured.t.len()];
-        let Ok(run) = trajectory::run(&problem, None, Frame::Travel) else {
-            return nan();
-        };
         let (tau, delta) = (
             self.offset(&p, Parameter::TimeOffset),
             self.offset(&p, Parameter::XOffset),
         );
+        // Sampled at the measured times themselves: read between output
+        // samples, the residuals would kink in τ at every output time.
+        let at: Vec<f64> = self.measured.t.iter().map(|t| t + tau).collect();
+        let Ok(run) = trajectory::run_sampled_at(&problem, None, Frame::Travel, &at) else {
+            return nan();
+        };
         // Only the measured channel at the measured times: no rows, no summary.
         let channel = self.measured.channel;
         self.measured
@@ -535,7 +546,7 @@ impl LeastSquares for FitProblem {
                 down[j] = -k;
                 rows.push((q[j] * k - SCALE_BOUNDS.0, up));
                 rows.push((SCALE_BOUNDS.1 - q[j] * k, down));
-            } else if *param != Parameter::FvOffset && !param.is_measurement() {
+            } else if param.is_non_negative() {
                 let floor = if param.is_mass() { 1e-3 } else { 0.0 };
                 rows.push((q[j] * k - floor, up));
             }
@@ -650,7 +661,20 @@ pub fn fit(fp: &FitProblem, max_iterations: usize) -> Result<FitReport> {
         info.pseudo_inverse(1e-14)
             .unwrap_or_else(|_| DMatrix::zeros(n, n))
     }) * sigma2;
-    let p = fp.physical(&result.p);
+    // A coefficient at its bound of 0 may sit a rounding below it (the
+    // solver's feasibility tolerance): reported as 0, not −0.000000.
+    let p: Vec<f64> = fp
+        .physical(&result.p)
+        .into_iter()
+        .zip(&fp.params)
+        .map(|(v, param)| {
+            if param.is_non_negative() {
+                v.max(0.0)
+            } else {
+                v
+            }
+        })
+        .collect();
     let params = fp
         .params
         .iter()

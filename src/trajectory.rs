@@ -8,7 +8,9 @@ use crate::model::{Model, ModelKind};
 use crate::problem::Problem;
 use crate::scalar::Scalar;
 use crate::shape::Shape;
-use crate::simulate::{initial_state, output_times, simulate, Dynamics, Run, Sample, StopReason};
+use crate::simulate::{
+    initial_state, output_times, simulate_at, Dynamics, Run, Sample, StopReason,
+};
 use crate::spec::design::Channel;
 
 /// One output row (SI units; see the README for the columns).
@@ -219,12 +221,35 @@ pub struct Trajectory<'a> {
 /// Simulate a problem with its own model or `kind`, x counted in `frame`.
 /// A run that blows up where a load is not finite is refused, naming the load.
 pub fn run(problem: &Problem, kind: Option<ModelKind>, frame: Frame) -> Result<Trajectory<'_>> {
+    run_sampled_at(problem, kind, frame, &[])
+}
+
+/// [`run`], sampled at `times` too (s, increasing; those outside the run's
+/// duration are left out), so that [`Trajectory::at`] reads each of them
+/// exactly (the integrator's dense output) instead of interpolating
+/// linearly between output samples: a fit whose time offset moves the
+/// measured times then sees residuals smooth in that offset, where linear
+/// interpolation puts a kink at every output time.
+pub fn run_sampled_at<'p>(
+    problem: &'p Problem,
+    kind: Option<ModelKind>,
+    frame: Frame,
+    times: &[f64],
+) -> Result<Trajectory<'p>> {
     let kind = kind.unwrap_or(problem.model);
     let shape: &dyn Shape<f64> = &problem.shape;
     let (model, plate) = problem.model_for(shape, kind);
     let settings = problem.run_settings(problem.duration);
     let y0 = initial_state(model.as_ref(), problem.theta0, problem.omega0);
-    let run = simulate(model.as_ref(), shape, problem.setup.friction, y0, &settings);
+    let mut outputs = output_times(&settings);
+    if !times.is_empty() {
+        let within = |t: &&f64| **t >= 0.0 && **t <= settings.duration;
+        outputs.extend(times.iter().filter(within));
+        outputs.sort_by(f64::total_cmp);
+        outputs.dedup_by(|a, b| (*a - *b).abs() <= 1e-12);
+    }
+    let friction = problem.setup.friction;
+    let run = simulate_at(model.as_ref(), shape, friction, y0, &settings, &outputs);
     Trajectory::new(problem, kind, (model, plate), run, frame)
 }
 

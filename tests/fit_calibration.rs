@@ -71,3 +71,45 @@ fn fit_recovers_friction_within_its_reported_uncertainty() {
         );
     }
 }
+
+/// The fit reads the model at each measured time shifted by τ exactly (the
+/// run is sampled there), not by linear interpolation between its output
+/// samples, which makes the residuals kink in τ at every output time. Data
+/// made from the same run at t + τ are met to rounding, where interpolating
+/// a 120 Hz run between its samples is off by ~10 µm.
+#[test]
+fn residuals_read_the_run_at_the_shifted_measured_times() {
+    use kinshape::optim::LeastSquares;
+    use kinshape::spec::design::Channel;
+    use kinshape::trajectory::{run, run_sampled_at, Frame};
+
+    let truth = problem(TRUTH);
+    let tau = 0.0037;
+    let t: Vec<f64> = (1..60).map(|k| 0.0131 * k as f64).collect();
+    let shifted: Vec<f64> = t.iter().map(|t| t + tau).collect();
+    let exact = run_sampled_at(&truth, None, Frame::Travel, &shifted).unwrap();
+    let value: Vec<f64> = shifted.iter().map(|s| exact.at(*s, Channel::X)).collect();
+    let measured = Measured {
+        t: t.clone(),
+        value: value.clone(),
+        channel: Channel::X,
+    };
+    let fp = FitProblem::new(truth.clone(), &[Parameter::TimeOffset], measured)
+        .unwrap()
+        .start_at(Parameter::TimeOffset, tau);
+    let worst = fp
+        .residuals(&[1.0])
+        .iter()
+        .fold(0.0f64, |a, r| a.max(r.abs()));
+    assert!(worst < 1e-12, "the exact run at t + τ: {worst:e} m");
+    let plain = run(&truth, None, Frame::Travel).unwrap();
+    let interpolated = shifted
+        .iter()
+        .zip(&value)
+        .map(|(s, v)| (plain.at(*s, Channel::X) - v).abs())
+        .fold(0.0f64, f64::max);
+    assert!(
+        interpolated > 1e-6,
+        "interpolation's own error: {interpolated:e} m"
+    );
+}
