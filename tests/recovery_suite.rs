@@ -122,3 +122,27 @@ fn a_horizon_window_keeps_the_early_samples() {
     let all = windowed(&prepared.design, 1.0).unwrap();
     assert_eq!(all.residuals(p0), full);
 }
+
+/// Under noise the tolerance stop ends at the first iterate within 1.1σ;
+/// the noise stop (`solver.noise`) goes on while a step lowers ‖r‖² by more
+/// than σ² and ends nearer the truth (0.10 against 0.13 m/s² on the open
+/// spiral's `a` target with σ = 0.2 m/s²).
+#[test]
+fn the_noise_stop_ends_nearer_the_truth_than_the_tolerance_stop() {
+    let find = |name: &str| {
+        cases()
+            .into_iter()
+            .find(|c| c.name == name)
+            .unwrap_or_else(|| panic!("the suite has {name}"))
+    };
+    let tolerance = recover(&find("open spiral a 32, 0.2 m/s² noise"));
+    let noise = recover(&find("open spiral a 32, 0.2 m/s² noise, noise stop"));
+    assert_eq!(tolerance.outcome.summary.stop, "target_reached");
+    assert_eq!(noise.outcome.summary.stop, "noise_floor");
+    assert!(
+        noise.rms_truth < 0.9 * tolerance.rms_truth,
+        "noise stop {:.4} m/s² vs tolerance stop {:.4} m/s² from the truth",
+        noise.rms_truth,
+        tolerance.rms_truth
+    );
+}

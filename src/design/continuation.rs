@@ -89,11 +89,15 @@ pub(super) fn solve_continued(
     resumed
 }
 
-/// A solve that stopped short of its target (not interrupted, not failed).
+/// A solve that stopped short of its target (not interrupted, not failed,
+/// not at the noise floor its settings give).
 fn missed(outcome: &Outcome) -> bool {
     !matches!(
         outcome.stop,
-        SolveStop::TargetReached | SolveStop::Interrupted | SolveStop::Failed(_)
+        SolveStop::TargetReached
+            | SolveStop::NoiseFloor
+            | SolveStop::Interrupted
+            | SolveStop::Failed(_)
     )
 }
 

@@ -111,6 +111,8 @@ fn solve_path(
         max_iterations: settings
             .max_iterations
             .min(staging::INTEGRATED_STAGE_ITERATIONS),
+        // The targets' noise is in the posed units; the stage stops at its tolerance.
+        noise: 0.0,
         ..*settings
     };
     let stage = optim::solve(
@@ -126,6 +128,7 @@ fn solve_path(
         let used = iterations(&done);
         let jump_free_settings = Settings {
             max_iterations: remaining(settings, used).min(staging::JUMP_FREE_STAGE_ITERATIONS),
+            noise: 0.0,
             ..*settings
         };
         let offset = Offset(&mut *observer, used);

@@ -35,6 +35,12 @@ pub struct Settings {
     pub max_trials: usize,
     /// When slow progress stops the solve.
     pub stagnation: Stagnation,
+    /// The residuals' noise σ, in their unit (0: none). With it the RMS
+    /// tolerance does not stop the solve; it stops at the noise floor
+    /// instead ([`super::SolveStop::NoiseFloor`]): an accepted step lowered
+    /// ‖r‖² by less than σ², and the model predicts less than that from the
+    /// next.
+    pub noise: f64,
 }
 
 /// Stop after `steps` accepted steps in a row that each lower the objective
@@ -73,6 +79,7 @@ impl Default for Settings {
                 steps: 4,
                 fraction: 1e-9,
             },
+            noise: 0.0,
         }
     }
 }
@@ -104,7 +111,7 @@ impl Settings {
     pub fn validate(&self) -> Result<(), SettingsError> {
         let positive = |v: f64| v.is_finite() && v > 0.0;
         let non_negative = |v: f64| v.is_finite() && v >= 0.0;
-        let checks: [(bool, &'static str, &'static str); 11] = [
+        let checks: [(bool, &'static str, &'static str); 12] = [
             (self.max_iterations >= 1, "max_iterations", "at least 1"),
             (
                 non_negative(self.rms_tolerance),
@@ -148,6 +155,7 @@ impl Settings {
                 "a finite number ≥ 0",
             ),
             (self.max_trials >= 1, "max_trials", "at least 1"),
+            (non_negative(self.noise), "noise", "a finite number ≥ 0"),
         ];
         for (ok, field, expected) in checks {
             if !ok {
@@ -195,6 +203,7 @@ setters!(
     accept_ratio: f64,
     feasibility_tolerance: f64,
     max_trials: usize,
+    noise: f64,
 );
 
 impl SettingsBuilder {

@@ -100,6 +100,8 @@ pub(super) struct Model {
     gradient: DVector<f64>,
     /// The step at the damping the model was made with, or why the QP failed.
     pub first: Result<Direction, String>,
+    /// The decrease of ½‖r‖² the model predicts for that step.
+    pub predicted_decrease: f64,
 }
 
 /// What the last iteration's step came to.
@@ -164,6 +166,8 @@ pub(super) struct State {
     pub took_first_trial: bool,
     /// Accepted steps in a row that barely lowered the objective.
     pub slow: usize,
+    /// Accepted steps in a row that lowered ‖r‖² by less than the noise's σ².
+    pub within_noise: usize,
     /// Iterations: linearisations a step was tried from.
     pub iteration: usize,
     /// The last iteration's outcome (`None` before the first).
@@ -242,6 +246,7 @@ impl Solver<'_> {
             curvature: DMatrix::zeros(n, n),
             took_first_trial: true,
             slow: 0,
+            within_noise: 0,
             iteration: 0,
             last: None,
         };
@@ -278,10 +283,18 @@ impl Solver<'_> {
                     .fold(state.penalty, |a, z| a.max(2.0 * z));
             }
         }
+        let predicted_decrease = first.as_ref().map_or(f64::INFINITY, |dir| {
+            let at = &state.current;
+            let v = DVector::from_column_slice(&dir.v);
+            let model_r = DVector::from_column_slice(&at.r) + &at.jacobian * &v;
+            let curved = 0.5 * v.dot(&(&state.curvature * &v));
+            at.objective - 0.5 * model_r.norm_squared() - curved
+        });
         state.model = Some(Model {
             gauss_newton,
             gradient,
             first,
+            predicted_decrease,
         });
     }
 
@@ -323,6 +336,18 @@ impl Solver<'_> {
             let feasible = self.feasible(&at.constraints);
             if feasible && at.stationarity <= self.settings.gradient_tolerance {
                 return Some(SolveStop::Stationary);
+            }
+            // ‖r‖² falling by less than σ² (what fitting one more degree of
+            // freedom of pure noise would lower it by) at the last step and
+            // in the model's next, or at two steps in a row.
+            let floor = 0.5 * self.settings.noise * self.settings.noise;
+            let quiet = match state.within_noise {
+                0 => false,
+                1 => model.predicted_decrease < floor,
+                _ => true,
+            };
+            if feasible && floor > 0.0 && quiet {
+                return Some(SolveStop::NoiseFloor);
             }
             // A step below the parameters' resolution: a fixed point
             // (zero-residual problems end here, MINPACK's xtol).
@@ -443,12 +468,19 @@ impl Solver<'_> {
                 || (actual_rel.abs() <= self.settings.objective_tolerance
                     && predicted_rel.abs() <= self.settings.objective_tolerance
                     && trial.ratio <= 2.0));
+        let floor = 0.5 * self.settings.noise * self.settings.noise;
+        state.within_noise = if state.current.objective - trial.objective < floor {
+            state.within_noise + 1
+        } else {
+            0
+        };
         state.slow = if actual_rel.abs() < self.settings.stagnation.fraction {
             state.slow + 1
         } else {
             0
         };
-        let target = rms(&trial.r) <= self.settings.rms_tolerance && feasible;
+        let target =
+            self.settings.noise == 0.0 && rms(&trial.r) <= self.settings.rms_tolerance && feasible;
         let (r, jacobian) = match (target, trial.jac) {
             (true, _) => (trial.r, state.current.jacobian.clone()),
             (false, Some(jac)) => (trial.r, jac),
@@ -507,9 +539,12 @@ impl Solver<'_> {
         }
     }
 
-    /// The target RMS reached with the constraints met.
+    /// The target RMS reached with the constraints met (never with a noise
+    /// given: the solve goes on to the noise floor).
     fn target_met(&self, at: &Iterate) -> bool {
-        rms(&at.r) <= self.settings.rms_tolerance && self.feasible(&at.constraints)
+        self.settings.noise == 0.0
+            && rms(&at.r) <= self.settings.rms_tolerance
+            && self.feasible(&at.constraints)
     }
 
     /// A step below the parameters' resolution (MINPACK's xtol).

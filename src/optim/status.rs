@@ -27,6 +27,9 @@ pub enum SolveStop {
     /// Jacobian is zero there while they are not): no step can be found,
     /// and the point is no minimum of the problem, only of its model.
     Insensitive,
+    /// At the noise the settings give: the last accepted step lowered ‖r‖²
+    /// by less than σ², and the model predicts less than σ² from the next.
+    NoiseFloor,
     /// The iteration cap was reached.
     MaxIterations,
     /// Stopped by the caller's observer (an interrupt) between iterations.
@@ -37,13 +40,17 @@ pub enum SolveStop {
 }
 
 impl SolveStop {
-    /// Converged means: the target was reached, or a first-order stationary
-    /// point (or a fixed point of the iteration) was found, with the
-    /// constraints met. Every caller reads convergence through this.
+    /// Converged means: the target was reached, a first-order stationary
+    /// point (or a fixed point of the iteration) was found, or the noise
+    /// floor the settings give, with the constraints met. Every caller reads
+    /// convergence through this.
     pub fn is_converged(&self) -> bool {
         matches!(
             self,
-            SolveStop::TargetReached | SolveStop::Stationary | SolveStop::SmallStep
+            SolveStop::TargetReached
+                | SolveStop::Stationary
+                | SolveStop::SmallStep
+                | SolveStop::NoiseFloor
         )
     }
 
@@ -56,6 +63,7 @@ impl SolveStop {
             SolveStop::Stagnated => "stagnated",
             SolveStop::NoDescent => "no_descent",
             SolveStop::Insensitive => "insensitive",
+            SolveStop::NoiseFloor => "noise_floor",
             SolveStop::MaxIterations => "max_iterations",
             SolveStop::Interrupted => "interrupted",
             SolveStop::Failed(_) => "failed",
@@ -74,6 +82,10 @@ impl fmt::Display for SolveStop {
             SolveStop::Insensitive => write!(
                 f,
                 "the residuals do not depend on the parameters at the start (zero Jacobian)"
+            ),
+            SolveStop::NoiseFloor => write!(
+                f,
+                "at the noise (a step lowers ‖r‖² by less than the noise's σ²)"
             ),
             SolveStop::MaxIterations => write!(f, "iteration cap reached"),
             SolveStop::Interrupted => write!(f, "interrupted"),

@@ -56,7 +56,8 @@ impl Solver<'_> {
         // predicted to be reached (no Jacobian needed then), evaluate the
         // trial as the next linearisation.
         let predicted_rms = (2.0 * predicted_objective / at.r.len().max(1) as f64).sqrt();
-        let speculate = state.took_first_trial && predicted_rms > 1.5 * self.settings.rms_tolerance;
+        let speculate = state.took_first_trial
+            && (predicted_rms > 1.5 * self.settings.rms_tolerance || self.settings.noise > 0.0);
         let (r, jac) = if speculate {
             let (r, jac) = self.linearise(&p);
             (r, Some(jac))

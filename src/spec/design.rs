@@ -356,6 +356,18 @@ pub struct SolverSpec {
     /// exploration.
     #[serde(skip_serializing_if = "StagnationSpec::is_default")]
     pub stagnation: StagnationSpec,
+    /// The targets' noise σ (a standard deviation, in the targets' unit; 0:
+    /// none). With it the solve does not stop at `rms_tolerance` (under
+    /// noise, the first iterate within 1.1σ is no better an estimate than
+    /// its neighbours) but goes on while a step still lowers ‖r‖² by more
+    /// than σ², what fitting one more degree of freedom of pure noise
+    /// would: stop `noise_floor`.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub noise: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 /// When a solve counts as stalled: `steps` accepted steps in a row, each
@@ -397,6 +409,7 @@ impl Default for SolverSpec {
             smoothing: 1.0,
             starts: 1,
             stagnation: StagnationSpec::default(),
+            noise: 0.0,
         }
     }
 }
@@ -411,6 +424,7 @@ impl TryFrom<&SolverSpec> for crate::optim::Settings {
             .rms_tolerance(spec.rms_tolerance)
             .max_step(spec.max_step)
             .stagnation((spec.stagnation.steps, spec.stagnation.relative_decrease))
+            .noise(spec.noise)
             .build()
     }
 }

@@ -8,6 +8,8 @@
 use kinshape::design::{
     prepare, solve_prepared, DesignOutcome, DesignProblem, Prepared, TargetKind,
 };
+use kinshape::friction::Treatment;
+use kinshape::model::ModelKind;
 use kinshape::optim::{rms, LeastSquares, Silent};
 use kinshape::problem::{Problem, ProblemSpec};
 
@@ -56,6 +58,12 @@ pub struct Case {
     pub noise: f64,
     /// The rig.
     pub rig: Rig,
+    /// The model the truth is simulated and the shape designed with.
+    pub model: ModelKind,
+    /// How friction's sign is treated (the truth's run and the design's).
+    pub treatment: Treatment,
+    /// More keys of the design's solver section, as JSON (`""`: none).
+    pub solver: &'static str,
 }
 
 const TAU: f64 = std::f64::consts::TAU;
@@ -83,6 +91,9 @@ fn closed(name: &'static str, truth: &'static str, knots: usize, channel: &'stat
         theta0: 4.9,
         noise: 0.0,
         rig: Rig::Platform,
+        model: ModelKind::Paper,
+        treatment: Treatment::Smooth,
+        solver: "",
     }
 }
 
@@ -217,7 +228,109 @@ pub fn cases() -> Vec<Case> {
         rig: Rig::Ground,
         ..closed("ks2 on the ground theta 32", KS2, 32, "theta")
     });
+    out.extend(starts_users_bring());
     out
+}
+
+/// An open spiral steep enough to roll under stick–slip (S' = 0.45 > μ_s).
+const STEEP_SPIRAL: &str = "0.03*exp(0.45*theta)";
+
+/// Cases of the kinds issue 35 names: a narrow contact arc (released where
+/// the contact sweeps 0.72 rad, so few knots are shaped), starts a user
+/// brings on both models (a circle, KS2's start mirrored, starts that
+/// static friction holds at the release), an `a` target from a circle,
+/// and a noisy `a` target on an open spiral.
+fn starts_users_bring() -> Vec<Case> {
+    let exact = |c: Case| Case {
+        model: ModelKind::Exact,
+        ..c
+    };
+    let sticking = |c: Case| Case {
+        treatment: Treatment::StickSlip,
+        ..c
+    };
+    let circle = |c: Case| Case {
+        start: "0.10+0*theta",
+        start_kind: StartKind::Far,
+        ..c
+    };
+    let mirrored = |c: Case| Case {
+        start: "0.127*exp(0.30*cos(theta))",
+        start_kind: StartKind::Far,
+        ..c
+    };
+    let spiral = |c: Case| Case {
+        truth: STEEP_SPIRAL,
+        start: "0.03*exp(0.30*theta)",
+        range: (0.0, 5.0),
+        theta0: 4.8,
+        ..c
+    };
+    let narrow = |name, knots| Case {
+        theta0: 5.65,
+        ..closed(name, KS2, knots, "x")
+    };
+    vec![
+        narrow("ks2 x 32, narrow arc (released at 5.65)", 32),
+        narrow("ks2 x 64, narrow arc (released at 5.65)", 64),
+        exact(circle(closed(
+            "ks2 x 16 from a circle, exact",
+            KS2,
+            16,
+            "x",
+        ))),
+        mirrored(closed("ks2 x 16 from a mirrored start", KS2, 16, "x")),
+        exact(mirrored(closed(
+            "ks2 x 16 from a mirrored start, exact",
+            KS2,
+            16,
+            "x",
+        ))),
+        sticking(circle(closed(
+            "ks2 x 16 from a circle, stick-slip",
+            KS2,
+            16,
+            "x",
+        ))),
+        exact(sticking(circle(closed(
+            "ks2 x 16 from a circle, stick-slip, exact",
+            KS2,
+            16,
+            "x",
+        )))),
+        sticking(spiral(closed(
+            "spiral x 12 from a start held at the release",
+            KS2,
+            12,
+            "x",
+        ))),
+        exact(sticking(spiral(closed(
+            "spiral x 12 from a start held at the release, exact",
+            KS2,
+            12,
+            "x",
+        )))),
+        circle(closed("ks2 a 16 from a circle", KS2, 16, "a")),
+        Case {
+            truth: "0.03*exp(0.45*theta+0.03*sin(theta))",
+            start: "0.03*exp(0.38*theta)",
+            range: (0.0, 5.0),
+            theta0: 4.8,
+            noise: 0.2,
+            tolerance: 0.22,
+            ..closed("open spiral a 32, 0.2 m/s² noise", KS2, 32, "a")
+        },
+        Case {
+            truth: "0.03*exp(0.45*theta+0.03*sin(theta))",
+            start: "0.03*exp(0.38*theta)",
+            range: (0.0, 5.0),
+            theta0: 4.8,
+            noise: 0.2,
+            tolerance: 0.22,
+            solver: "\"noise\": 0.2",
+            ..closed("open spiral a 32, 0.2 m/s² noise, noise stop", KS2, 32, "a")
+        },
+    ]
 }
 
 /// The problem file of a case, as text (the target simulated from the truth).
@@ -244,7 +357,7 @@ pub fn problem_json(case: &Case) -> String {
   "shape": {{"formula": "{start}", "from": {from}, "to": {to}}},
   "plate": {{"density": 633.0, "thickness": 0.0159}},
   "setup": {setup},
-  "model": "paper",
+  "model": {model},
   "start": {{"theta": {theta0}, "omega": 0.0}},
   "duration": 0.8,
   "output_rate": 120,
@@ -257,7 +370,7 @@ pub fn problem_json(case: &Case) -> String {
                  "simulate": {{"formula": "{truth}", "from": {from}, "to": {to}}},
                  "times": {{"from": 0.008333333333333333, "to": 0.8, "step": 0.008333333333333333}}}}],
     "constraints": {{"r_min": 0.02, "r_max": 0.4, "convex": true, "samples": 256}},
-    "solver": {{"rms_tolerance": {tolerance}, "max_iterations": 60}}
+    "solver": {{"rms_tolerance": {tolerance}, "max_iterations": 60{solver}}}
   }}
 }}"#,
         name = case.name,
@@ -269,6 +382,19 @@ pub fn problem_json(case: &Case) -> String {
         knots = case.knots,
         channel = case.channel,
         tolerance = case.tolerance,
+        model = serde_json::to_string(&case.model).expect("a model kind serialises"),
+        solver = if case.solver.is_empty() {
+            String::new()
+        } else {
+            format!(", {}", case.solver)
+        },
+    )
+    .replace(
+        "\"treatment\": \"smooth\"",
+        &format!(
+            "\"treatment\": {}",
+            serde_json::to_string(&case.treatment).expect("a treatment serialises")
+        ),
     )
 }
 
