@@ -88,6 +88,10 @@ pub(super) fn norm(v: &[f64]) -> f64 {
 /// descent, which do not count as converged).
 pub(super) const SMALL_STEP_DAMPING: f64 = 1.0;
 
+/// How many times a rejected first step is halved before the damping is
+/// raised instead: α = ½ … 1/64 of it (see [`Solver::step`]).
+pub(super) const BACKTRACKS: i32 = 6;
+
 /// The damped model at one linearisation, and its first step.
 pub(super) struct Model {
     /// JᵀJ + C (C: the constraints' curvature).
@@ -96,6 +100,8 @@ pub(super) struct Model {
     gradient: DVector<f64>,
     /// The step at the damping the model was made with, or why the QP failed.
     pub first: Result<Direction, String>,
+    /// The decrease of ½‖r‖² the model predicts for that step.
+    pub predicted_decrease: f64,
 }
 
 /// What the last iteration's step came to.
@@ -160,6 +166,8 @@ pub(super) struct State {
     pub took_first_trial: bool,
     /// Accepted steps in a row that barely lowered the objective.
     pub slow: usize,
+    /// Accepted steps in a row that lowered ‖r‖² by less than the noise's σ².
+    pub within_noise: usize,
     /// Iterations: linearisations a step was tried from.
     pub iteration: usize,
     /// The last iteration's outcome (`None` before the first).
@@ -238,6 +246,7 @@ impl Solver<'_> {
             curvature: DMatrix::zeros(n, n),
             took_first_trial: true,
             slow: 0,
+            within_noise: 0,
             iteration: 0,
             last: None,
         };
@@ -274,10 +283,18 @@ impl Solver<'_> {
                     .fold(state.penalty, |a, z| a.max(2.0 * z));
             }
         }
+        let predicted_decrease = first.as_ref().map_or(f64::INFINITY, |dir| {
+            let at = &state.current;
+            let v = DVector::from_column_slice(&dir.v);
+            let model_r = DVector::from_column_slice(&at.r) + &at.jacobian * &v;
+            let curved = 0.5 * v.dot(&(&state.curvature * &v));
+            at.objective - 0.5 * model_r.norm_squared() - curved
+        });
         state.model = Some(Model {
             gauss_newton,
             gradient,
             first,
+            predicted_decrease,
         });
     }
 
@@ -298,6 +315,10 @@ impl Solver<'_> {
         if self.target_met(at) {
             return Some(SolveStop::TargetReached);
         }
+        if state.iteration == 0 && at.objective > 0.0 && at.jacobian.iter().all(|v| *v == 0.0) {
+            // Its gradient is zero too, but this is no local minimum.
+            return Some(SolveStop::Insensitive);
+        }
         match &state.last {
             Some(Progress::Failed(e)) => return Some(SolveStop::Failed(format!("QP: {e}"))),
             Some(Progress::NoDescent) => return Some(SolveStop::NoDescent),
@@ -316,6 +337,18 @@ impl Solver<'_> {
             if feasible && at.stationarity <= self.settings.gradient_tolerance {
                 return Some(SolveStop::Stationary);
             }
+            // ‖r‖² falling by less than σ² (what fitting one more degree of
+            // freedom of pure noise would lower it by) at the last step and
+            // in the model's next, or at two steps in a row.
+            let floor = 0.5 * self.settings.noise * self.settings.noise;
+            let quiet = match state.within_noise {
+                0 => false,
+                1 => model.predicted_decrease < floor,
+                _ => true,
+            };
+            if feasible && floor > 0.0 && quiet {
+                return Some(SolveStop::NoiseFloor);
+            }
             // A step below the parameters' resolution: a fixed point
             // (zero-residual problems end here, MINPACK's xtol).
             if feasible && dir.damping <= SMALL_STEP_DAMPING && self.negligible(&dir.v, &at.p) {
@@ -325,8 +358,16 @@ impl Solver<'_> {
         (state.iteration >= self.settings.max_iterations).then_some(SolveStop::MaxIterations)
     }
 
-    /// Phase: damped trials from the current model until one lowers the
-    /// merit (Nielsen: λ grows after each rejection), then accept it.
+    /// Phase: trials from the current model until one lowers the merit,
+    /// then accept it. A rejected first step is first backtracked, halved
+    /// up to [`BACKTRACKS`] times along itself (a line search, as IPOPT's);
+    /// then λ grows after each rejection (Nielsen). Why both: where the
+    /// model holds only over a fraction of its step, the first direction
+    /// cut short lowers the objective by far more than the damped ones
+    /// (measured on a narrow-arc five-term wheel at 64 knots: 27 % at ⅛ of
+    /// the first step where the damped step accepted after five rejections
+    /// gave 4 %), and λ, left where it was, does not climb and fall again
+    /// by 30× at every iteration.
     fn step(&mut self, state: &mut State) -> Iteration {
         let Some(model) = state.model.take() else {
             let why = "no model at the current point".to_string();
@@ -334,6 +375,7 @@ impl Solver<'_> {
         };
         let mut next = model.first;
         let mut trials = 0;
+        let mut backtracks: Vec<Direction> = Vec::new();
         loop {
             let dir = match next {
                 Ok(dir) => dir,
@@ -347,6 +389,17 @@ impl Solver<'_> {
                 let tried = Tried::accepted(&trial, &dir);
                 let progress = self.accept(state, trial, &dir);
                 return self.conclude(state, progress, Some(tried), trials);
+            }
+            if trials == 1 {
+                // Made only now the first step failed; popped longest first.
+                backtracks = (1..=BACKTRACKS)
+                    .rev()
+                    .map(|k| dir.shortened(0.5f64.powi(k)))
+                    .collect();
+            }
+            if let Some(shorter) = backtracks.pop() {
+                next = Ok(shorter);
+                continue;
             }
             state.damping.reject();
             if trials >= self.settings.max_trials {
@@ -415,12 +468,19 @@ impl Solver<'_> {
                 || (actual_rel.abs() <= self.settings.objective_tolerance
                     && predicted_rel.abs() <= self.settings.objective_tolerance
                     && trial.ratio <= 2.0));
+        let floor = 0.5 * self.settings.noise * self.settings.noise;
+        state.within_noise = if state.current.objective - trial.objective < floor {
+            state.within_noise + 1
+        } else {
+            0
+        };
         state.slow = if actual_rel.abs() < self.settings.stagnation.fraction {
             state.slow + 1
         } else {
             0
         };
-        let target = rms(&trial.r) <= self.settings.rms_tolerance && feasible;
+        let target =
+            self.settings.noise == 0.0 && rms(&trial.r) <= self.settings.rms_tolerance && feasible;
         let (r, jacobian) = match (target, trial.jac) {
             (true, _) => (trial.r, state.current.jacobian.clone()),
             (false, Some(jac)) => (trial.r, jac),
@@ -479,9 +539,12 @@ impl Solver<'_> {
         }
     }
 
-    /// The target RMS reached with the constraints met.
+    /// The target RMS reached with the constraints met (never with a noise
+    /// given: the solve goes on to the noise floor).
     fn target_met(&self, at: &Iterate) -> bool {
-        rms(&at.r) <= self.settings.rms_tolerance && self.feasible(&at.constraints)
+        self.settings.noise == 0.0
+            && rms(&at.r) <= self.settings.rms_tolerance
+            && self.feasible(&at.constraints)
     }
 
     /// A step below the parameters' resolution (MINPACK's xtol).
