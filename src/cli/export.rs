@@ -203,7 +203,7 @@ pub(crate) fn run(args: ExportArgs) -> Result<()> {
             Error::Input(i)
         }
         Error::Input(mut i) if i.origin.is_empty() => {
-            i.origin = super::flag(&std::mem::take(&mut i.field));
+            i.origin = super::arguments::flag(&std::mem::take(&mut i.field));
             Error::Input(i)
         }
         other => other,

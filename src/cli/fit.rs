@@ -71,8 +71,9 @@ pub struct FitArgs {
 }
 
 pub(crate) fn run(args: FitArgs) -> Result<()> {
-    fit_command(args)
-        .map_err(|e| super::with_flags(e, &["measured", "derive", "rate_hz", "filter_hz"]))
+    fit_command(args).map_err(|e| {
+        super::arguments::with_flags(e, &["measured", "derive", "rate_hz", "filter_hz"])
+    })
 }
 
 fn fit_command(args: FitArgs) -> Result<()> {

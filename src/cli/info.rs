@@ -157,7 +157,7 @@ pub(crate) fn run(args: InfoArgs) -> Result<()> {
     };
     let plate: Plate = spec.build().map_err(super::shape::as_argument_error)?;
     let at = match &args.at {
-        Some(text) => super::parse_angle_list(text, "--at")?,
+        Some(text) => super::arguments::parse_angle_list(text, "--at")?,
         None => Vec::new(),
     };
     check_angles(&shape, &at)?;
