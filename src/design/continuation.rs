@@ -21,8 +21,7 @@ use crate::optim::{Observer, Outcome, Settings, SolveStop, Stagnation};
 
 use super::build::{evenly, DesignedRange};
 use super::problem::DesignProblem;
-use super::rank;
-use super::staged::{solve_staged, Offset};
+use super::staged::{rank, solve_staged, Offset};
 
 /// Fewest knots a design must have for a coarse stage (the coarse spline
 /// has half as many; fewer than 12 knots rarely carry a target's motion).

@@ -13,8 +13,7 @@
 //! the direct solve's at 16, 32 and 64 knots, to 0.30, 0.18 and 0.42 mm).
 
 use super::problem::{DesignProblem, Target, TargetKind};
-use super::rank;
-use super::staged::{solve_staged, Offset};
+use super::staged::{rank, solve_staged, Offset};
 use crate::optim::{rms, Observer, Outcome, Settings, SolveStop};
 
 /// The windows, as fractions of the targets' time span from their first

@@ -77,7 +77,7 @@ pub enum TargetKind {
         /// The channel compared (a or d²θ/dt²).
         channel: Channel,
         /// How many times both sides are integrated.
-        order: super::staging::Order,
+        order: super::integral::Order,
         /// Target times, s.
         times: Vec<f64>,
         /// Target values, in the channel's SI unit.
@@ -99,25 +99,6 @@ pub struct Target {
     pub kind: TargetKind,
     /// Its weight: residuals are multiplied by it.
     pub weight: f64,
-}
-
-/// The RMS unit of each stage of a design's solve ([`DesignProblem::stage_units`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct StageUnits {
-    posed: ErrorUnit,
-    /// The integrated stage's unit, once and twice integrated.
-    integrated: [ErrorUnit; 2],
-}
-
-impl StageUnits {
-    /// The unit an iteration of `stage` reports its RMS in.
-    pub fn of(&self, stage: crate::optim::Stage) -> ErrorUnit {
-        match stage {
-            crate::optim::Stage::Posed => self.posed,
-            crate::optim::Stage::Preliminary(1) => self.integrated[0],
-            crate::optim::Stage::Preliminary(_) => self.integrated[1],
-        }
-    }
 }
 
 /// One scenario's forward evaluation at a point: the shape, the plate's
@@ -240,22 +221,6 @@ impl DesignProblem {
             first
         } else {
             ErrorUnit::Weighted
-        }
-    }
-
-    /// The units of an iteration's RMS in a solve of this design, found once:
-    /// the targets' own ([`DesignProblem::error_unit`]), and, for the
-    /// integrated stage that targets on an acceleration are solved through
-    /// first, the units of the channels they integrate to.
-    pub fn stage_units(&self) -> StageUnits {
-        use super::staging::{integrated, Integration, Order};
-        let posed = self.error_unit();
-        let unit = |order| {
-            integrated(self, Integration::BothSides, order).map_or(posed, |d| d.error_unit())
-        };
-        StageUnits {
-            posed,
-            integrated: [unit(Order::Once), unit(Order::Twice)],
         }
     }
 

@@ -4,7 +4,9 @@
 //! against the start the solver began from, with the solver's detail folded
 //! below.
 
-use super::{describe_error, DesignOutcome, DesignProblem, Prepared, TargetKind};
+use super::prepared::Prepared;
+use super::problem::{DesignProblem, TargetKind};
+use super::summary::{describe_error, DesignOutcome};
 use crate::error::Result;
 use crate::io::to_json_pretty;
 use crate::output::Output;

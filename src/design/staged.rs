@@ -2,7 +2,6 @@
 //! paths through the stages of [`super::staging`], then the design as posed.
 
 use super::problem::DesignProblem;
-use super::rank;
 use super::staging::{self, Integration, Order};
 use crate::optim::{self, LeastSquares, Observer, Outcome, Settings, SolveStop};
 
@@ -195,5 +194,22 @@ impl<O: Observer> Observer for Preliminary<'_, O> {
 
     fn interrupted(&mut self) -> bool {
         self.0.interrupted()
+    }
+}
+
+/// How two outcomes of one design compare: a feasible one before an
+/// infeasible one, then the lower objective among feasible ones, the lower
+/// violation among infeasible ones.
+pub(super) fn rank(a: &Outcome, b: &Outcome, tolerance: f64) -> std::cmp::Ordering {
+    use std::cmp::Ordering;
+    let feasible = |o: &Outcome| o.constraints.violation() <= tolerance && o.objective.is_finite();
+    match (feasible(a), feasible(b)) {
+        (true, false) => Ordering::Less,
+        (false, true) => Ordering::Greater,
+        (true, true) => a.objective.total_cmp(&b.objective),
+        (false, false) => a
+            .constraints
+            .violation()
+            .total_cmp(&b.constraints.violation()),
     }
 }

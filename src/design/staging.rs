@@ -33,9 +33,10 @@
 //! a sample's time; without it the shape is fitted on the smooth samples,
 //! which then place the stick to within that fraction.
 
+pub use super::integral::Order;
+use super::kinds::ErrorUnit;
 use super::problem::{DesignProblem, Target, TargetKind};
 use crate::optim::Stagnation;
-use crate::scalar::Scalar;
 use crate::spec::design::Channel;
 
 /// Most iterations the integrated stage takes: it only has to bring the
@@ -60,46 +61,6 @@ pub const INTEGRATED_STAGE_STAGNATION: Stagnation = Stagnation {
 /// at 120 Hz stays under 5 %, a stick is 30–50 %.
 const JUMP_FRACTION: f64 = 0.1;
 
-/// How many times an integrated stage integrates an acceleration target.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Order {
-    /// To a rate: a to v, d²θ/dt² to ω.
-    Once,
-    /// To a position: a to x, d²θ/dt² to θ.
-    Twice,
-}
-
-impl Order {
-    /// The channel an acceleration integrates to.
-    pub fn channel(self, channel: Channel) -> Channel {
-        match (self, channel) {
-            (Order::Once, Channel::A) => Channel::V,
-            (Order::Once, Channel::ThetaDdot) => Channel::Omega,
-            (Order::Twice, Channel::A) => Channel::X,
-            (Order::Twice, Channel::ThetaDdot) => Channel::Theta,
-            (_, other) => other,
-        }
-    }
-
-    /// How many integrations: 1 or 2.
-    pub fn times(self) -> u8 {
-        match self {
-            Order::Once => 1,
-            Order::Twice => 2,
-        }
-    }
-
-    /// The samples integrated this many times from the release (the
-    /// trapezoidal rule, `from_release`).
-    pub fn integrate<D: Scalar>(self, times: &[f64], values: &[D]) -> Option<Vec<D>> {
-        let once = from_release(times, values)?;
-        match self {
-            Order::Once => Some(once),
-            Order::Twice => from_release(times, &once),
-        }
-    }
-}
-
 /// How an integrated stage compares an acceleration target.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Integration {
@@ -110,6 +71,42 @@ pub enum Integration {
     /// The target integrated, compared with the run's v, ω, x or θ: smooth in
     /// p, but fitted to the quadrature's drift across a stick.
     TargetOnly,
+}
+
+/// The RMS unit of each stage of a design's solve ([`DesignProblem::stage_units`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StageUnits {
+    posed: ErrorUnit,
+    /// The integrated stage's unit, once and twice integrated.
+    integrated: [ErrorUnit; 2],
+}
+
+impl StageUnits {
+    /// The unit an iteration of `stage` reports its RMS in.
+    pub fn of(&self, stage: crate::optim::Stage) -> ErrorUnit {
+        match stage {
+            crate::optim::Stage::Posed => self.posed,
+            crate::optim::Stage::Preliminary(1) => self.integrated[0],
+            crate::optim::Stage::Preliminary(_) => self.integrated[1],
+        }
+    }
+}
+
+impl DesignProblem {
+    /// The units of an iteration's RMS in a solve of this design, found once:
+    /// the targets' own ([`DesignProblem::error_unit`]), and, for the
+    /// integrated stage that targets on an acceleration are solved through
+    /// first, the units of the channels they integrate to.
+    pub fn stage_units(&self) -> StageUnits {
+        let posed = self.error_unit();
+        let unit = |order| {
+            integrated(self, Integration::BothSides, order).map_or(posed, |d| d.error_unit())
+        };
+        StageUnits {
+            posed,
+            integrated: [unit(Order::Once), unit(Order::Twice)],
+        }
+    }
 }
 
 /// The RMS tolerance of the integrated stage for a posed tolerance: a rate
@@ -268,63 +265,9 @@ fn away_from_jumps(values: &[f64]) -> Vec<bool> {
     keep
 }
 
-/// ∫₀ᵗ f at each sample time by the trapezoidal rule over the samples, from a
-/// value of 0 at the release (t = 0) and f(0) extrapolated linearly from the
-/// first two samples: linear in the values, so the same map integrates a
-/// target and a run's samples alike (on dual numbers too). `None` when the
-/// samples do not start near the release (the first later than twice the
-/// typical spacing) or are not increasing.
-pub(super) fn from_release<D: Scalar>(times: &[f64], values: &[D]) -> Option<Vec<D>> {
-    if times.len() < 3 || times.len() != values.len() {
-        return None;
-    }
-    let spacing = (times[times.len() - 1] - times[0]) / (times.len() - 1) as f64;
-    if !(times[0] >= 0.0 && times[0] <= 2.0 * spacing && spacing > 0.0) {
-        return None;
-    }
-    if times.windows(2).any(|w| w[1] <= w[0]) {
-        return None;
-    }
-    let (t1, t2) = (times[0], times[1]);
-    let f0 = values[0] - (values[1] - values[0]) * (t1 / (t2 - t1));
-    let mut out = Vec::with_capacity(times.len());
-    let (mut t, mut f, mut sum) = (0.0, f0, D::from(0.0));
-    for (&tk, &fk) in times.iter().zip(values) {
-        sum += (f + fk) * (0.5 * (tk - t));
-        out.push(sum);
-        (t, f) = (tk, fk);
-    }
-    Some(out)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn trapezoid_from_the_release_integrates_a_line_exactly() {
-        // f = 2 + 3t sampled from t = 0.1: ∫₀ᵗ f = 2t + 1.5t², f(0) extrapolated.
-        let times: Vec<f64> = (1..=10).map(|k| 0.1 * k as f64).collect();
-        let values: Vec<f64> = times.iter().map(|t| 2.0 + 3.0 * t).collect();
-        let got = from_release(&times, &values).unwrap();
-        for (t, g) in times.iter().zip(&got) {
-            assert!((g - (2.0 * t + 1.5 * t * t)).abs() < 1e-12, "{t}: {g}");
-        }
-    }
-
-    #[test]
-    fn twice_integrated_acceleration_converges_at_second_order() {
-        // a = cos t: x = 1 − cos t from rest; the error falls 4× per halving.
-        let error = |n: usize| {
-            let times: Vec<f64> = (1..=n).map(|k| k as f64 / n as f64).collect();
-            let a: Vec<f64> = times.iter().map(|t| t.cos()).collect();
-            let v = from_release(&times, &a).unwrap();
-            let x = from_release(&times, &v).unwrap();
-            (x[n - 1] - (1.0 - 1f64.cos())).abs()
-        };
-        let (coarse, fine) = (error(50), error(100));
-        assert!(fine < 1e-4 && coarse / fine > 3.5, "{coarse} → {fine}");
-    }
 
     #[test]
     fn a_stick_is_left_out_with_its_neighbours_and_smooth_samples_are_kept() {
@@ -336,11 +279,5 @@ mod tests {
         assert_eq!(dropped, vec![18, 19, 20, 21], "{a:?}");
         let smooth: Vec<f64> = (0..30).map(|k| (0.2 * k as f64).sin()).collect();
         assert!(away_from_jumps(&smooth).iter().all(|k| *k));
-    }
-
-    #[test]
-    fn samples_far_from_the_release_are_not_integrated() {
-        let times = [0.5, 0.6, 0.7, 0.8];
-        assert!(from_release(&times, &[1.0; 4]).is_none());
     }
 }
