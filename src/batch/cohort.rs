@@ -9,12 +9,14 @@ use serde::{Deserialize, Serialize};
 use super::job::{fnv1a, jobs, person_of};
 use super::lock::BatchLock;
 use super::manifest::{read_manifest, Manifest};
+use super::names::{INFO, MARKER};
+use super::row::run_job;
 use super::template::check_template;
-use super::{run_job, RowResult, RowStatus, MARKER};
 use crate::error::{Error, Result};
 use crate::gait::StanceSettings;
 use crate::output::Output;
 use crate::report::cohort::{cohort_svg, index_html, table_csv, Outline};
+use crate::report::cohort::{RowResult, RowStatus};
 
 /// How a cohort runs.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -79,9 +81,6 @@ pub struct BatchInfo {
     /// `K/N` for a shard, empty for a whole run or a merge.
     pub shard: String,
 }
-
-/// The name of [`BatchInfo`]'s file in a batch folder.
-pub const INFO: &str = "batch.json";
 
 impl BatchInfo {
     fn new(inputs: &CohortInputs, settings: &CohortSettings) -> BatchInfo {

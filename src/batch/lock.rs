@@ -51,7 +51,7 @@ fn holder_alive(text: &str, path: &Path) -> bool {
 impl BatchLock {
     /// Take the lock on batch folder `dir` (which exists).
     pub fn take(dir: &Path) -> Result<BatchLock> {
-        let path = dir.join(super::LOCK);
+        let path = dir.join(super::names::LOCK);
         let pid = std::process::id();
         let me = format!("{pid} {}\n", start_time(pid).unwrap_or(0));
         for _ in 0..3 {

@@ -72,13 +72,6 @@ impl Manifest {
     }
 }
 
-/// Letters, digits, `_ - .`: a name that is safe as (part of) a file name.
-pub(crate) fn plain_name(s: &str) -> bool {
-    !s.is_empty()
-        && s.chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-' || c == '.')
-}
-
 /// The manifest's non-blank, non-comment lines with their 1-based numbers:
 /// the header and at most [`MAX_ROWS`] rows. Reading stops at the first
 /// line past the cap, so a huge file is refused without being read whole.
@@ -158,7 +151,7 @@ fn read_header(header: &str, origin: &str) -> Result<Vec<String>> {
     }
     let mut seen = HashSet::new();
     for c in &columns {
-        if !plain_name(c) {
+        if !super::names::plain_name(c) {
             return Err(Error::input(
                 origin,
                 "line 1",
@@ -172,13 +165,13 @@ fn read_header(header: &str, origin: &str) -> Result<Vec<String>> {
                 "appears twice in the header: a placeholder must have one value",
             ));
         }
-        if super::template::DERIVED.contains(&c.as_str()) {
+        if super::names::DERIVED.contains(&c.as_str()) {
             return Err(Error::input(
                 origin,
                 format!("line 1 column {c}"),
                 format!(
                     "shadows the placeholder {{{{{c}}}}} the batch derives from the recording ({}): rename the column",
-                    super::template::DERIVED.join(", ")
+                    super::names::DERIVED.join(", ")
                 ),
             ));
         }

@@ -4,10 +4,11 @@
 use std::collections::HashMap;
 use std::path::{Component, Path, PathBuf};
 
-use super::cohort::{BatchInfo, INFO};
-use super::{read_table, RowResult};
+use super::cohort::BatchInfo;
+use super::names::{check_table_name, INFO};
 use crate::error::{Error, Result};
 use crate::output::Output;
+use crate::report::cohort::RowResult;
 use crate::report::cohort::{index_html, table_csv};
 
 /// `p` absolute and without `.`/`..` (the nearest existing ancestor resolved
@@ -158,4 +159,18 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Merged> {
         rows: results.len(),
         folders: dirs.len(),
     })
+}
+
+/// Read a cohort.csv written by a batch: every row's name checked by the
+/// manifest's rule (an id and side, maybe with `-step<k>`), every cell by its column.
+pub fn read_table(path: &std::path::Path) -> Result<Vec<RowResult>> {
+    let origin = path.display().to_string();
+    let text = crate::io::read_text(path)?;
+    let rows = crate::report::cohort::parse_table(&text, &origin)?;
+    for (i, r) in rows.iter().enumerate() {
+        check_table_name(&r.name).map_err(|m| {
+            crate::error::Error::input(&origin, format!("line {} column name", i + 2), m)
+        })?;
+    }
+    Ok(rows)
 }

@@ -41,38 +41,18 @@ mod row;
 mod steps;
 mod template;
 
-pub use cohort::{pairs, run_cohort, BatchInfo, CohortInputs, CohortRun, CohortSettings, INFO};
+pub use cohort::{pairs, run_cohort, BatchInfo, CohortInputs, CohortRun, CohortSettings};
 pub use job::{input_files, jobs, person_of, recording_of, Job, MAX_INPUT_FILES, MAX_STANCES};
 pub use lock::BatchLock;
 pub use manifest::{read_manifest, Manifest, ManifestRow, MAX_ROWS, REQUIRED};
-pub use merge::{merge, relative, Merged};
-pub use names::{check_row_name, MAX_NAME_BYTES, RESERVED};
+pub use merge::{merge, read_table, relative, Merged};
+pub use names::{check_row_name, DERIVED, INFO, LOCK, MARKER, MAX_NAME_BYTES, RESERVED};
 pub use row::run_job;
-pub use template::{check_template, placeholders, DERIVED};
+pub use template::{check_template, placeholders};
 
 pub use crate::report::cohort::{RowResult, RowStatus};
 
 use crate::error::{field_error, Result};
-
-/// A marker file that a folder is a batch's, so a rerun may resume into it.
-pub const MARKER: &str = ".kinshape-batch";
-
-/// The lock file a running batch holds in its folder.
-pub const LOCK: &str = ".kinshape-batch.lock";
-
-/// Read a cohort.csv written by a batch: every row's name checked by the
-/// manifest's rule (an id and side, maybe with `-step<k>`), every cell by its column.
-pub fn read_table(path: &std::path::Path) -> Result<Vec<RowResult>> {
-    let origin = path.display().to_string();
-    let text = crate::io::read_text(path)?;
-    let rows = crate::report::cohort::parse_table(&text, &origin)?;
-    for (i, r) in rows.iter().enumerate() {
-        names::check_table_name(&r.name).map_err(|m| {
-            crate::error::Error::input(&origin, format!("line {} column name", i + 2), m)
-        })?;
-    }
-    Ok(rows)
-}
 
 /// `<K>/<N>`: run every N-th row starting at K (0 ≤ K < N).
 pub fn parse_shard(text: &str) -> Result<(usize, usize)> {

@@ -1,15 +1,29 @@
-//! Row names: the folder each row writes into `DIR/<id>-<side>/`, checked
-//! once by one rule for a manifest and for the tables a merge reads back.
+//! Names the batch keeps for itself (the files in its folder, the
+//! placeholders it derives) and row names: the folder each row writes into
+//! `DIR/<id>-<side>/`, checked once by one rule for a manifest and for the
+//! tables a merge reads back.
+
+/// A marker file that a folder is a batch's, so a rerun may resume into it.
+pub const MARKER: &str = ".kinshape-batch";
+
+/// The lock file a running batch holds in its folder.
+pub const LOCK: &str = ".kinshape-batch.lock";
+
+/// The name of [`BatchInfo`](super::BatchInfo)'s file in a batch folder.
+pub const INFO: &str = "batch.json";
+
+/// Placeholders the batch fills itself (besides `{{recording}}`, the row's
+/// recording resolved against the manifest).
+pub const DERIVED: [&str; 5] = [
+    "scenarios",
+    "stance_count",
+    "first_stance_s",
+    "stance_s",
+    "target_end_s",
+];
 
 /// Names the batch itself writes in its folder: a row may not take them.
-pub const RESERVED: [&str; 6] = [
-    super::MARKER,
-    super::LOCK,
-    super::INFO,
-    "cohort.csv",
-    "index.html",
-    "cohort.svg",
-];
+pub const RESERVED: [&str; 6] = [MARKER, LOCK, INFO, "cohort.csv", "index.html", "cohort.svg"];
 
 /// Longest row name, bytes. A file name holds at most 255 bytes; a row's
 /// folder also gets `-step<k>` (with `--per-step`), and the output writer
@@ -20,7 +34,7 @@ pub const MAX_NAME_BYTES: usize = 160;
 /// An id or a side: letters, digits, `_ - .`, not starting with `.` (hidden
 /// names are the batch's and the writer's own).
 pub fn check_part(value: &str) -> Result<(), String> {
-    if !super::manifest::plain_name(value) || value.starts_with('.') {
+    if !plain_name(value) || value.starts_with('.') {
         return Err(format!(
             "expected a name of letters, digits, _ - . not starting with . (it names the output folder), got '{}'",
             value.escape_debug()
@@ -69,4 +83,11 @@ pub fn check_table_name(name: &str) -> Result<(), String> {
         Some((row, _)) if step_of(name).is_some() => check_row_name(row),
         _ => check_row_name(name),
     }
+}
+
+/// Letters, digits, `_ - .`: a name that is safe as (part of) a file name.
+pub fn plain_name(s: &str) -> bool {
+    !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-' || c == '.')
 }

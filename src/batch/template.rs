@@ -2,17 +2,8 @@
 //! once per row with the row's cells and the values the batch derives.
 
 use super::manifest::Manifest;
+use super::names::{plain_name, DERIVED};
 use crate::error::{Error, Result};
-
-/// Placeholders the batch fills itself (besides `{{recording}}`, the row's
-/// recording resolved against the manifest).
-pub const DERIVED: [&str; 5] = [
-    "scenarios",
-    "stance_count",
-    "first_stance_s",
-    "stance_s",
-    "target_end_s",
-];
 
 /// The `{{name}}` placeholders of a template, in order of first use.
 pub fn placeholders(template: &str) -> Vec<String> {
@@ -84,7 +75,7 @@ pub fn check_template(template: &str, origin: &str, manifest: &Manifest) -> Resu
             ));
         }
         let at = format!("line {line}: {{{{{inner}}}}}");
-        if inner.trim() != inner || inner.is_empty() || !super::manifest::plain_name(inner) {
+        if inner.trim() != inner || inner.is_empty() || !plain_name(inner) {
             return Err(Error::input(
                 origin,
                 at,
