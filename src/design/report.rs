@@ -11,8 +11,9 @@ use crate::error::Result;
 use crate::io::to_json_pretty;
 use crate::output::Output;
 use crate::report::plots::{line_plot, line_plot_with_bands, Series};
+use crate::report::swept::{swept_bands, SWEPT_LABEL};
+use crate::report::write::radius_mm;
 use crate::report::write::{caption_of, trajectory_csv, Figure};
-use crate::report::write::{radius_mm, swept_bands, SWEPT_LABEL};
 use crate::shape::{shape_file_json, Shape};
 use crate::spec::design::Channel;
 

@@ -9,6 +9,7 @@
 
 use std::fmt::Write as _;
 
+use super::swept::{swept, swept_bands};
 use crate::load::Load;
 use crate::shape::{AnyShape, Shape};
 use crate::trajectory::TrajectoryRow;
@@ -86,7 +87,7 @@ fn outline_mm(shape: &AnyShape) -> (Vec<f64>, Vec<f64>) {
 /// as polylines of interleaved x, y: drawn over the wheel so a user sees
 /// which part of the cut shape the motion used.
 fn swept_arcs_mm(shape: &AnyShape, rows: &[TrajectoryRow]) -> Vec<Vec<f64>> {
-    let bands = super::write::swept_bands(shape, super::write::swept(rows).as_slice());
+    let bands = swept_bands(shape, swept(rows).as_slice());
     bands
         .iter()
         .map(|b| {

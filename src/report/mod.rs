@@ -6,4 +6,5 @@ pub mod cohort;
 pub mod html;
 pub mod plots;
 pub mod spread;
+pub mod swept;
 pub mod write;

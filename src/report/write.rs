@@ -5,7 +5,8 @@ use std::fmt::Write as _;
 use crate::load::Load;
 
 use super::html::{report_html, Page, Scene};
-use super::plots::{fold_onto, line_plot, line_plot_with_bands, Band, Series};
+use super::plots::{line_plot, line_plot_with_bands, Band, Series};
+use super::swept::{swept, swept_bands, SWEPT_LABEL};
 use crate::error::Result;
 use crate::io::to_json_pretty;
 use crate::output::Output;
@@ -131,29 +132,6 @@ impl ReactionLoad {
             load: load.clone(),
         }
     }
-}
-
-/// What the legend calls the shaded θ range.
-pub const SWEPT_LABEL: &str = "θ swept by the contact";
-
-/// The contact angles a run swept, smallest and largest (rad, unwrapped).
-pub fn swept(rows: &[TrajectoryRow]) -> Option<(f64, f64)> {
-    let (from, to) = rows
-        .iter()
-        .map(|r| r.theta)
-        .filter(|t| t.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), t| {
-            (a.min(t), b.max(t))
-        });
-    (from <= to).then_some((from, to))
-}
-
-/// The swept ranges `arcs` (rad, unwrapped) as bands on `shape`'s domain.
-pub fn swept_bands(shape: &dyn Shape<f64>, arcs: &[(f64, f64)]) -> Vec<Band> {
-    let domain = shape.domain();
-    arcs.iter()
-        .flat_map(|(a, b)| fold_onto(&domain, *a, *b))
-        .collect()
 }
 
 /// The static reaction Fr(θ) = Fv R'/R of each shape (label, shape) under
