@@ -4,13 +4,16 @@
 //! against the start the solver began from, with the solver's detail folded
 //! below.
 
-use super::{describe_error, DesignOutcome, DesignProblem, Prepared, TargetKind};
+use super::prepared::Prepared;
+use super::problem::{DesignProblem, TargetKind};
+use super::summary::{describe_error, DesignOutcome};
 use crate::error::Result;
 use crate::io::to_json_pretty;
 use crate::output::Output;
 use crate::report::plots::{line_plot, line_plot_with_bands, Series};
+use crate::report::swept::{swept_bands, SWEPT_LABEL};
+use crate::report::write::radius_mm;
 use crate::report::write::{caption_of, trajectory_csv, Figure};
-use crate::report::write::{radius_mm, swept_bands, SWEPT_LABEL};
 use crate::shape::{shape_file_json, Shape};
 use crate::spec::design::Channel;
 
