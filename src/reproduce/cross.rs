@@ -413,8 +413,12 @@ pub struct DeclaredFit {
     pub stop: (&'static str, f64),
 }
 
-/// Most iterations of a declared-model fit (eight unknowns).
-const DECLARED_ITERATIONS: usize = 100;
+/// Most iterations of a declared-model fit (eight unknowns): past where the
+/// calibrations on the paper's curves end at their own stop (KS2 after
+/// 109, KS1 after 132: no damped step lowers the objective; at 100 both
+/// stopped at the cap, still creeping along combinations the data barely
+/// determine).
+const DECLARED_ITERATIONS: usize = 300;
 
 /// Where a calibration of the rig's rail friction starts: the order of the
 /// slope of the implied resistance against |q/p| (inverse dynamics).
