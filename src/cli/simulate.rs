@@ -9,6 +9,7 @@ use crate::model::ModelKind;
 use crate::output::Output;
 use crate::problem::read_problem;
 use crate::report::write::{write_simulation, ReactionLoad};
+use crate::simulate::StopReason;
 use crate::trajectory::run_problem;
 
 const AFTER: &str =
@@ -81,7 +82,13 @@ pub(crate) fn run(args: SimulateArgs) -> Result<()> {
     println!("{} ({:?} model, {} setup)", s.name, s.model, s.setup);
     println!("  friction     {}", s.friction);
     println!("  integrator   {}", s.integrator);
-    println!("  stopped      {} at t = {:.4} s", s.stop_message, s.t_end);
+    // The words of a stop that carries its own time already give it.
+    match s.stopped {
+        StopReason::NonFinite { .. } | StopReason::StepTooSmall { .. } => {
+            println!("  stopped      {}", s.stop_message)
+        }
+        _ => println!("  stopped      {} at t = {:.4} s", s.stop_message, s.t_end),
+    }
     if let Some(t) = s.t_rest {
         println!("  at rest      since t = {t:.4} s");
     }
