@@ -8,74 +8,15 @@ use std::time::Instant;
 
 use nalgebra::{DMatrix, DVector};
 
+use super::candidate::Direction;
 use super::dual_qp::capped_dual_qp;
-use super::solver::{norm, Solver, State};
-use super::step::{polish, solve_qp, DampedSystem, QpStep};
+use super::norms::norm;
+use super::state::{Solver, State};
+use super::step::{solve_qp, DampedSystem};
 use super::Constraints;
 
 /// Rounds of adding violated rows to the interior-point QP's working set.
 const WORKING_SET_ROUNDS: usize = 6;
-
-/// One candidate step at the current damping.
-pub(super) struct Direction {
-    /// The step.
-    pub v: Vec<f64>,
-    /// (inequality row, multiplier) of the rows the QP held.
-    pub ineq_multipliers: Vec<(usize, f64)>,
-    /// One multiplier per equality row.
-    pub eq_multipliers: Vec<f64>,
-    /// Whether a QP made it (some constraint was within reach).
-    pub qp: bool,
-    /// The damped system it solves.
-    pub system: DampedSystem,
-    /// The λ this step was made with (raised to fit the step cap).
-    pub damping: f64,
-    /// A fraction of another direction's step (a backtrack): tried as it
-    /// is, without the geodesic acceleration.
-    pub backtrack: Option<f64>,
-}
-
-impl Direction {
-    /// This direction's step shortened to `alpha` of it: still within every
-    /// linearised row met at the current point (g + G(αd) = (1 − α)g +
-    /// α(g + Gd)), and still the model's descent.
-    pub(super) fn shortened(&self, alpha: f64) -> Self {
-        Direction {
-            v: self.v.iter().map(|v| v * alpha).collect(),
-            ineq_multipliers: self.ineq_multipliers.clone(),
-            eq_multipliers: self.eq_multipliers.clone(),
-            qp: self.qp,
-            system: self.system.clone(),
-            damping: self.damping,
-            backtrack: Some(alpha),
-        }
-    }
-
-    /// A QP step that is already exact (the active-set solve, or a polished one).
-    fn exact(step: QpStep, system: DampedSystem, damping: f64) -> Self {
-        Direction {
-            v: step.d,
-            ineq_multipliers: step.ineq_multipliers,
-            eq_multipliers: step.eq_multipliers,
-            qp: true,
-            system,
-            damping,
-            backtrack: None,
-        }
-    }
-
-    /// The interior-point QP's step, polished on its active set where that holds.
-    fn from_qp(
-        step: QpStep,
-        system: DampedSystem,
-        damping: f64,
-        c: &Constraints,
-        tol: f64,
-    ) -> Self {
-        let step = polish(&system, c, &step, tol).unwrap_or(step);
-        Direction::exact(step, system, damping)
-    }
-}
 
 impl Solver<'_> {
     /// The damped step at the state's λ for the model (JᵀJ + C, Jᵀr).

@@ -13,7 +13,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::solver::norm;
+use super::norms::norm;
 use super::step::{DampedSystem, QpStep};
 use super::Constraints;
 

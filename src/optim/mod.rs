@@ -8,14 +8,17 @@
 //! instead. Constraints that are linear in p (the radius bounds and fixed
 //! radii of a ln R spline) are exact there. See `solver.rs` for the loop.
 
+mod candidate;
 mod constraints;
 mod curvature;
 mod damping;
 mod direction;
 mod dual_qp;
 mod iterate;
+mod norms;
 mod settings;
 mod solver;
+mod state;
 mod stationarity;
 mod status;
 mod step;
@@ -24,8 +27,9 @@ mod test_problems;
 mod trial;
 
 pub use constraints::{Constraints, Group};
+pub use norms::{half_norm2, relative_singular_values, rms};
 pub use settings::{Settings, SettingsBuilder, SettingsError, Stagnation};
-pub use solver::{half_norm2, relative_singular_values, rms, solve, Observer, Silent};
+pub use solver::{solve, Observer, Silent};
 pub use status::{Iteration, Outcome, SolveStop, Stage, Work};
 
 use nalgebra::DMatrix;

@@ -14,12 +14,13 @@ use std::time::Instant;
 
 use nalgebra::{DMatrix, DVector};
 
+use super::candidate::{Direction, Trial};
 use super::curvature::update_curvature;
 use super::damping::Damping;
-use super::direction::Direction;
 use super::iterate::{Best, Iterate};
+use super::norms::{half_norm2, norm, rms};
+use super::state::{Model, Progress, Solver, State};
 use super::stationarity::stationarity;
-use super::trial::Trial;
 use super::{Constraints, Iteration, LeastSquares, Outcome, Settings, SolveStop, Work};
 
 /// Receives every iteration, and may ask the solver to stop between them.
@@ -46,42 +47,6 @@ impl Observer for Silent {
     fn observe(&mut self, _: &Iteration) {}
 }
 
-/// ½‖r‖².
-pub fn half_norm2(r: &[f64]) -> f64 {
-    0.5 * r.iter().map(|v| v * v).sum::<f64>()
-}
-
-/// The singular values of `m`, largest first, divided by the largest (all 0
-/// for a zero matrix): how well each direction is determined.
-pub fn relative_singular_values(m: &DMatrix<f64>) -> Vec<f64> {
-    let mut s: Vec<f64> = m
-        .clone()
-        .svd(false, false)
-        .singular_values
-        .iter()
-        .copied()
-        .collect();
-    s.sort_by(|a, b| b.total_cmp(a));
-    let top = s.first().copied().unwrap_or(0.0);
-    s.iter()
-        .map(|v| if top > 0.0 { v / top } else { 0.0 })
-        .collect()
-}
-
-/// √(mean r²), 0 for no residuals.
-pub fn rms(r: &[f64]) -> f64 {
-    if r.is_empty() {
-        0.0
-    } else {
-        (2.0 * half_norm2(r) / r.len() as f64).sqrt()
-    }
-}
-
-/// The Euclidean norm of a step.
-pub(super) fn norm(v: &[f64]) -> f64 {
-    v.iter().map(|x| x * x).sum::<f64>().sqrt()
-}
-
 /// A small step or a small decrease means convergence only while λ is at
 /// most this: a step shrunk by heavy damping says the model is poor there,
 /// not that the iterate is a fixed point (it then ends as stagnation or no
@@ -91,34 +56,6 @@ pub(super) const SMALL_STEP_DAMPING: f64 = 1.0;
 /// How many times a rejected first step is halved before the damping is
 /// raised instead: α = ½ … 1/64 of it (see [`Solver::step`]).
 pub(super) const BACKTRACKS: i32 = 6;
-
-/// The damped model at one linearisation, and its first step.
-pub(super) struct Model {
-    /// JᵀJ + C (C: the constraints' curvature).
-    gauss_newton: DMatrix<f64>,
-    /// Jᵀr.
-    gradient: DVector<f64>,
-    /// The step at the damping the model was made with, or why the QP failed.
-    pub first: Result<Direction, String>,
-    /// The decrease of ½‖r‖² the model predicts for that step.
-    pub predicted_decrease: f64,
-}
-
-/// What the last iteration's step came to.
-#[derive(Debug, Clone, PartialEq)]
-pub(super) enum Progress {
-    /// A step was accepted; `negligible` when it was below the parameters'
-    /// resolution, or lowered the objective by less than the tolerance as
-    /// predicted (MINPACK's xtol and ftol), at light damping.
-    Accepted {
-        /// The step says the iterate is a fixed point.
-        negligible: bool,
-    },
-    /// No damped step lowered the merit.
-    NoDescent,
-    /// A step's QP failed.
-    Failed(String),
-}
 
 /// The last step an iteration tried, for its record.
 #[derive(Debug, Clone, Copy, Default)]
@@ -147,45 +84,6 @@ impl Tried {
             accelerated: false,
         }
     }
-}
-
-/// Where the solver stands.
-pub(super) struct State {
-    /// The current point.
-    pub current: Iterate,
-    /// The model at the current point (`None` when the point met the target
-    /// on arrival and was not linearised).
-    pub model: Option<Model>,
-    /// λ and its metric.
-    pub damping: Damping,
-    /// μ of the ℓ₁ merit.
-    pub penalty: f64,
-    /// −Σ zᵢ∇²gᵢ − Σ yᵢ∇²hᵢ, the constraints' share of the Lagrangian's Hessian.
-    pub curvature: DMatrix<f64>,
-    /// The last iteration's first trial was accepted.
-    pub took_first_trial: bool,
-    /// Accepted steps in a row that barely lowered the objective.
-    pub slow: usize,
-    /// Accepted steps in a row that lowered ‖r‖² by less than the noise's σ².
-    pub within_noise: usize,
-    /// Iterations: linearisations a step was tried from.
-    pub iteration: usize,
-    /// The last iteration's outcome (`None` before the first).
-    pub last: Option<Progress>,
-}
-
-impl State {
-    /// ½‖r‖² + μ·violation at the current point.
-    pub fn merit(&self) -> f64 {
-        self.current.objective + self.penalty * self.current.constraints.violation()
-    }
-}
-
-/// The problem, the settings and the work counters of one solve.
-pub(super) struct Solver<'a> {
-    problem: &'a dyn LeastSquares,
-    pub settings: &'a Settings,
-    pub work: Work,
 }
 
 /// Minimise ½‖r(p)‖² from `p0` under the problem's constraints.

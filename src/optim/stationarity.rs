@@ -4,7 +4,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::iterate::Iterate;
-use super::solver::norm;
+use super::norms::norm;
 
 /// A row this close to its bound (relative to its gradient) counts as
 /// active when the multipliers are fitted for the stationarity test.

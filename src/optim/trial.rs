@@ -4,32 +4,13 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::direction::Direction;
-use super::solver::{half_norm2, norm, Solver, State};
+use super::candidate::{Direction, Trial};
+use super::norms::{half_norm2, norm};
+use super::state::{Solver, State};
 use super::Constraints;
 
 /// Finite-difference step (in units of v) for the second directional derivative.
 const PROBE: f64 = 0.1;
-
-/// A step tried and its outcome.
-pub(super) struct Trial {
-    /// The point reached.
-    pub p: Vec<f64>,
-    /// r there.
-    pub r: Vec<f64>,
-    /// The Jacobian there, when the trial was evaluated as a linearisation.
-    pub jac: Option<DMatrix<f64>>,
-    /// ½‖r‖² there.
-    pub objective: f64,
-    /// Actual over predicted decrease of the merit.
-    pub ratio: f64,
-    /// ½‖r‖² the model predicted.
-    pub predicted_objective: f64,
-    /// ‖step‖₂.
-    pub size: f64,
-    /// Whether the step carried the geodesic acceleration.
-    pub accelerated: bool,
-}
 
 /// The step planned from a direction: v, or v + ½a with the acceleration,
 /// and the model's residuals after it.
