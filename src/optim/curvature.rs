@@ -48,3 +48,42 @@ pub(super) fn update_curvature(
     }
     *curvature += &w * w.transpose() / sw;
 }
+
+/// The residuals' share of the Hessian, Σ rᵢ∇²rᵢ, which Gauss–Newton leaves
+/// out: learned by the structured secant of Dennis, Gay and Welsch (NL2SOL,
+/// 1981), y♯ = (J(p + s) − J(p))ᵀ r(p + s) ≈ (Σ rᵢ∇²rᵢ) s, sized by their
+/// τ = min(1, |sᵀy♯| / sᵀSs) and updated as BFGS, so it stays positive
+/// semidefinite (negative curvature is left to the damping). Where the
+/// residuals are large (a model that cannot fit its data exactly, as a rig's
+/// calibration on measured curves), Gauss–Newton alone converges only
+/// linearly and creeps; with the term the model sees the curvature that
+/// stops its steps short.
+pub(super) fn update_secant(
+    secant: &mut DMatrix<f64>,
+    s: &[f64],
+    jacobian_before: &DMatrix<f64>,
+    jacobian_after: &DMatrix<f64>,
+    r_after: &[f64],
+) {
+    let s = DVector::from_column_slice(s);
+    let r = DVector::from_column_slice(r_after);
+    let y = (jacobian_after - jacobian_before).transpose() * r;
+    let sy = s.dot(&y);
+    if !sy.is_finite() || sy <= 1e-12 * s.norm() * y.norm() {
+        return;
+    }
+    let ss = &*secant * &s;
+    let sss = s.dot(&ss);
+    if sss > 0.0 {
+        let tau = (sy / sss).min(1.0);
+        *secant *= tau;
+    }
+    let ss = &*secant * &s;
+    let sss = s.dot(&ss);
+    if sss > 1e-12 * sy {
+        *secant -= &ss * ss.transpose() / sss;
+    }
+    *secant += &y * y.transpose() / sy;
+    let symmetric = (&*secant + secant.transpose()) * 0.5;
+    *secant = symmetric;
+}

@@ -76,8 +76,17 @@ impl Solver<'_> {
     ) -> Result<(DampedSystem, Vec<f64>, f64), String> {
         let mut damping = state.damping.lambda;
         loop {
-            let system = DampedSystem::new(gauss_newton, gradient, damping, &state.damping.metric)
-                .ok_or("the damped Gauss–Newton matrix is not positive definite")?;
+            let Some(system) =
+                DampedSystem::new(gauss_newton, gradient, damping, &state.damping.metric)
+            else {
+                // Rounding in a learned second-order term can leave H a hair
+                // short of definite at light damping: damp more, as LM does.
+                if damping > 1e30 {
+                    return Err("the damped Gauss–Newton matrix is not positive definite".into());
+                }
+                damping = (damping * 4.0).max(1e-10);
+                continue;
+            };
             let v: Vec<f64> = system.solve_negative(gradient).iter().copied().collect();
             if norm(&v) <= self.settings.max_step || damping > 1e30 {
                 return Ok((system, v, damping));

@@ -41,6 +41,11 @@ pub struct Settings {
     /// ‖r‖² by less than σ², and the model predicts less than that from the
     /// next.
     pub noise: f64,
+    /// Add the residuals' curvature Σ rᵢ∇²rᵢ, learned by a structured
+    /// secant update (NL2SOL's), to the Gauss–Newton model: for problems
+    /// whose residuals stay large at the solution (fits of a model to
+    /// measurements it cannot match exactly), where Gauss–Newton creeps.
+    pub secant: bool,
 }
 
 /// Stop after `steps` accepted steps in a row that each lower the objective
@@ -80,6 +85,7 @@ impl Default for Settings {
                 fraction: 1e-9,
             },
             noise: 0.0,
+            secant: false,
         }
     }
 }
@@ -204,6 +210,7 @@ setters!(
     feasibility_tolerance: f64,
     max_trials: usize,
     noise: f64,
+    secant: bool,
 );
 
 impl SettingsBuilder {

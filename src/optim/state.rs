@@ -50,6 +50,9 @@ pub(super) struct State {
     pub penalty: f64,
     /// −Σ zᵢ∇²gᵢ − Σ yᵢ∇²hᵢ, the constraints' share of the Lagrangian's Hessian.
     pub curvature: DMatrix<f64>,
+    /// Σ rᵢ∇²rᵢ learned by the structured secant (zero unless
+    /// [`Settings::secant`] asks for it).
+    pub secant: DMatrix<f64>,
     /// The last iteration's first trial was accepted.
     pub took_first_trial: bool,
     /// Accepted steps in a row that barely lowered the objective.
@@ -63,6 +66,12 @@ pub(super) struct State {
 }
 
 impl State {
+    /// What the model adds to JᵀJ: the constraints' curvature and the
+    /// residuals' secant term.
+    pub fn second_order(&self) -> DMatrix<f64> {
+        &self.curvature + &self.secant
+    }
+
     /// ½‖r‖² + μ·violation at the current point.
     pub fn merit(&self) -> f64 {
         self.current.objective + self.penalty * self.current.constraints.violation()

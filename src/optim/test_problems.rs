@@ -256,3 +256,53 @@ fn a_rejected_first_step_is_halved_before_the_damping_grows() {
     );
     assert!(first.damping <= 1e-12, "λ not raised: {}", first.damping);
 }
+
+/// A residual that stays large at its minimum: r = (1 + x²/2, 0.1(x − 1)),
+/// minimum near x = 0.0099 with r ≈ (1, −0.1). There JᵀJ = x² + 0.01 while
+/// f'' ≈ 1.01: Gauss–Newton leaves out r₁·r₁'' = 1, its steps overshoot by
+/// ~100×, and the damping can only creep toward the minimum.
+struct LargeResidual;
+
+impl LeastSquares for LargeResidual {
+    fn dim(&self) -> usize {
+        1
+    }
+    fn residuals(&self, p: &[f64]) -> Vec<f64> {
+        vec![1.0 + 0.5 * p[0] * p[0], 0.1 * (p[0] - 1.0)]
+    }
+    fn jacobian(&self, p: &[f64]) -> (Vec<f64>, DMatrix<f64>) {
+        let j = DMatrix::from_row_slice(2, 1, &[p[0], 0.1]);
+        (self.residuals(p), j)
+    }
+}
+
+#[test]
+fn the_secant_term_ends_a_large_residual_creep() {
+    let with = |secant: bool| {
+        let s = Settings::builder()
+            .max_iterations(300)
+            .rms_tolerance(0.0)
+            .geodesic_acceleration(false)
+            .secant(secant)
+            .build()
+            .unwrap();
+        solve(&LargeResidual, &[1.0], &s, Silent)
+    };
+    let (plain, secant) = (with(false), with(true));
+    assert!(secant.stop.is_converged(), "{}", secant.stop);
+    // f'(x) = x(1 + x²/2) + 0.01(x − 1) = 0.
+    let x = secant.p[0];
+    assert!(
+        (x * (1.0 + 0.5 * x * x) + 0.01 * (x - 1.0)).abs() < 1e-9,
+        "{x}"
+    );
+    // Gauss–Newton alone stalls short of first order (13 iterations here,
+    // stagnated); with the secant term, 5 to first-order optimality.
+    assert!(!plain.stop.is_converged(), "{}", plain.stop);
+    assert!(
+        secant.iterations <= 8 && secant.iterations < plain.iterations,
+        "secant {} against Gauss–Newton's {} iterations",
+        secant.iterations,
+        plain.iterations
+    );
+}

@@ -15,7 +15,9 @@ use rayon::prelude::*;
 
 use super::Curves;
 use crate::error::Result;
-use crate::fit::{fit, with_parameters, FitProblem, FitReport, Measured, Parameter};
+use crate::fit::{
+    fit, fit_with, with_parameters, Curvature, FitProblem, FitReport, Measured, Parameter,
+};
 use crate::friction::Treatment;
 use crate::model::ModelKind;
 use crate::problem::Problem;
@@ -414,10 +416,9 @@ pub struct DeclaredFit {
 }
 
 /// Most iterations of a declared-model fit (eight unknowns): past where the
-/// calibrations on the paper's curves end at their own stop (KS2 after
-/// 109, KS1 after 132: no damped step lowers the objective; at 100 both
-/// stopped at the cap, still creeping along combinations the data barely
-/// determine).
+/// calibrations on the paper's curves end at their own stop (with the
+/// secant term, KS2's at a negligible step after ~90, KS1's at first order
+/// after ~210; at the old cap of 100 both stopped while still creeping).
 const DECLARED_ITERATIONS: usize = 300;
 
 /// Where a calibration of the rig's rail friction starts: the order of the
@@ -436,7 +437,7 @@ fn declared_fit(
         FitProblem::new(start, params, case.x.clone())?,
         |fp, (p, v)| Ok::<_, crate::error::Error>(fp.start_at(*p, *v)),
     )?;
-    let report = fit(&fp, DECLARED_ITERATIONS)?;
+    let report = fit_with(&fp, DECLARED_ITERATIONS, Curvature::Secant)?;
     let values: Vec<f64> = params
         .iter()
         .map(|p| report.params[p.name()].value)
