@@ -290,7 +290,7 @@ impl DesignProblem {
     /// (`self.shape(p)` and `self.release(p)` in a design) under a sample's
     /// changes: the plate's mass properties, the model and its run sampled
     /// at the target times, each built once. The cut's errors are the
-    /// caller's to apply to the shape ([`Realisation::cut`]).
+    /// caller's to apply to the shape (`Realisation::waviness`).
     pub fn evaluate_realised<'a, D: Scalar>(
         &self,
         setup: &'a Setup,

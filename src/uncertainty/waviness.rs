@@ -27,7 +27,7 @@ pub struct WavinessLaw {
 
 impl WavinessLaw {
     /// Validate `cut.waviness`: σ in m (0 < σ ≤ 1 cm), a correlation length
-    /// ≥ [`MIN_CORRELATION_LENGTH`], no other distribution.
+    /// ≥ `MIN_CORRELATION_LENGTH`, no other distribution.
     pub fn build(spec: &InputSpec) -> Result<WavinessLaw> {
         if spec.distribution.is_some() || spec.half_width.is_some() || spec.relative {
             return Err(field_error(

@@ -33,7 +33,7 @@ use crate::optim::rms;
 /// The first-order estimate of the spread beside the samples' own.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct Linear {
-    /// √E[RMS²] by the linearised residuals, in `rms_unit`.
+    /// √E\[RMS²\] by the linearised residuals, in `rms_unit`.
     pub rms: f64,
     /// √(mean RMS²) over the samples that ran.
     pub rms_sampled: f64,
