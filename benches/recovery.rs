@@ -17,7 +17,7 @@ use recovery::{anchor_json, cases, recover, Case};
 use serde_json::Value;
 
 /// The cases solved by the anchor too: platform rig, closed, noise-free.
-const ANCHOR_CASES: [&str; 15] = [
+const ANCHOR_CASES: [&str; 18] = [
     "ks2 x 16",
     "ks2 x 32",
     "ks2 x 64",
@@ -33,6 +33,9 @@ const ANCHOR_CASES: [&str; 15] = [
     "ks2 theta_ddot 16",
     "five-term a 16 (sticks)",
     "five-term theta_ddot 16 (sticks)",
+    "ks2 x 32, narrow arc (released at 5.65)",
+    "ks2 x 64, narrow arc (released at 5.65)",
+    "ks2 x 16 from a mirrored start",
 ];
 /// Solves per case behind the anchor's median time to the target.
 const ANCHOR_REPS: usize = 3;
