@@ -198,3 +198,546 @@ fn every_module_imports_only_modules_below_it() {
         }
     }
 }
+
+// Files inside a module: the same rule one level down. Inside each folder
+// of src/ (a module with files), the files import each other one way:
+// `super::…`, `self::…`, `crate::module::file::…` and, in a module's root
+// file, `child::…` paths, resolved to the file that defines what they
+// name, draw a graph between the folder's files (a subfolder counts as one
+// node; its root file as `mod.rs`) that has no circle.
+
+/// Modules whose files still import each other in a circle, each with why it
+/// waits. The test asserts that each of them still has a circle, so an entry
+/// cannot outlive its circle: when the circle goes, the entry must go too.
+const PENDING_CIRCLES: [(&str, &str); 1] = [(
+    "shape",
+    "spec.rs ↔ file.rs: a shape definition may name a shape file and a shape \
+     file may hold a definition, so building one reads the other (a recursion \
+     of the format itself); passing the file reader in is the next step (issue #38)",
+)];
+
+/// Rust source as tokens: identifiers, `::` and single punctuation
+/// characters, with comments, string and character literals and lifetimes
+/// left out, so a path in a string or a doc comment is no import.
+fn tokens(text: &str) -> Vec<String> {
+    let c: Vec<char> = text.chars().collect();
+    let ident = |ch: char| ch.is_alphanumeric() || ch == '_';
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < c.len() {
+        let next = c.get(i + 1).copied();
+        match c[i] {
+            '/' if next == Some('/') => {
+                while i < c.len() && c[i] != '\n' {
+                    i += 1;
+                }
+            }
+            '/' if next == Some('*') => {
+                let mut depth = 0;
+                while i < c.len() {
+                    if c[i] == '/' && c.get(i + 1) == Some(&'*') {
+                        depth += 1;
+                        i += 2;
+                    } else if c[i] == '*' && c.get(i + 1) == Some(&'/') {
+                        depth -= 1;
+                        i += 2;
+                        if depth == 0 {
+                            break;
+                        }
+                    } else {
+                        i += 1;
+                    }
+                }
+            }
+            '"' => {
+                i += 1;
+                while i < c.len() && c[i] != '"' {
+                    i += if c[i] == '\\' { 2 } else { 1 };
+                }
+                i += 1;
+            }
+            '\'' if next == Some('\\') => {
+                i += 3;
+                while i < c.len() && c[i] != '\'' {
+                    i += 1;
+                }
+                i += 1;
+            }
+            '\'' if c.get(i + 2) == Some(&'\'') => i += 3,
+            // A lifetime or a label: the quote and its name.
+            '\'' => {
+                i += 1;
+                while i < c.len() && ident(c[i]) {
+                    i += 1;
+                }
+            }
+            ':' if next == Some(':') => {
+                out.push("::".to_string());
+                i += 2;
+            }
+            ch if ident(ch) => {
+                let start = i;
+                while i < c.len() && ident(c[i]) {
+                    i += 1;
+                }
+                let word: String = c[start..i].iter().collect();
+                if (word == "r" || word == "br") && matches!(c.get(i), Some('#' | '"')) {
+                    i = after_raw_string(&c, i).unwrap_or(i);
+                    if c.get(i) == Some(&'#') {
+                        i += 1; // a raw identifier, r#name: the name follows
+                    }
+                    continue;
+                }
+                out.push(word);
+            }
+            ch if ch.is_whitespace() => i += 1,
+            ch => {
+                out.push(ch.to_string());
+                i += 1;
+            }
+        }
+    }
+    out
+}
+
+/// Past the end of the raw string whose hashes start at `i`, if one does.
+fn after_raw_string(c: &[char], mut i: usize) -> Option<usize> {
+    let hashes = c[i..].iter().take_while(|&&ch| ch == '#').count();
+    i += hashes;
+    if c.get(i) != Some(&'"') {
+        return None;
+    }
+    i += 1;
+    while i < c.len() {
+        if c[i] == '"'
+            && c[i + 1..]
+                .iter()
+                .take(hashes)
+                .filter(|&&h| h == '#')
+                .count()
+                == hashes
+        {
+            return Some(i + 1 + hashes);
+        }
+        i += 1;
+    }
+    Some(i)
+}
+
+fn is_ident(s: &str) -> bool {
+    s.chars()
+        .next()
+        .is_some_and(|c| c.is_alphabetic() || c == '_')
+}
+
+/// The paths of a (possibly grouped) path that starts at `t[j]`, each as its
+/// segments; the index past it.
+fn path_tree(
+    t: &[String],
+    mut j: usize,
+    mut prefix: Vec<String>,
+    out: &mut Vec<Vec<String>>,
+) -> usize {
+    loop {
+        match t.get(j).map(String::as_str) {
+            Some("{") => {
+                j += 1;
+                loop {
+                    match t.get(j).map(String::as_str) {
+                        None => return j,
+                        Some("}") => return j + 1,
+                        Some(s) if is_ident(s) || s == "{" || s == "*" => {
+                            j = path_tree(t, j, prefix.clone(), out)
+                        }
+                        Some(_) => j += 1,
+                    }
+                }
+            }
+            Some("*") => {
+                prefix.push("*".to_string());
+                out.push(prefix);
+                return j + 1;
+            }
+            Some(s) if is_ident(s) => {
+                prefix.push(s.to_string());
+                j += 1;
+                if t.get(j).map(String::as_str) == Some("::") {
+                    j += 1;
+                    continue;
+                }
+                if t.get(j).map(String::as_str) == Some("as") {
+                    j += 2;
+                }
+                out.push(prefix);
+                return j;
+            }
+            _ => {
+                out.push(prefix);
+                return j;
+            }
+        }
+    }
+}
+
+/// One Rust file as the graph sees it: its module path (src/design/problem.rs
+/// is `design::problem`, src/design/mod.rs is `design`), the names it
+/// defines at its top level, and the paths it names.
+struct SourceFile {
+    module: Vec<String>,
+    defines: BTreeSet<String>,
+    /// What its `pub use` items hand on: each name, with the path it names.
+    hands_on: BTreeMap<String, Vec<String>>,
+    /// Each named path as absolute segments (from the crate root).
+    paths: Vec<Vec<String>>,
+}
+
+const ITEM_KEYWORDS: [&str; 8] = [
+    "fn", "struct", "enum", "const", "static", "type", "trait", "union",
+];
+
+fn source_file(module: Vec<String>, text: &str) -> SourceFile {
+    let t = tokens(text);
+    let tok = |k: usize| t.get(k).map(String::as_str).unwrap_or("");
+    let children: BTreeSet<&str> = (0..t.len())
+        .filter(|&k| tok(k) == "mod" && tok(k + 2) == ";")
+        .map(|k| tok(k + 1))
+        .collect();
+    let mut defines = BTreeSet::new();
+    let mut paths = Vec::new();
+    let mut depth = 0usize;
+    // Inline modules (`mod tests { … }`) open at a brace depth.
+    let mut inline: Vec<(String, usize)> = Vec::new();
+    // A `pub use` re-export: its leaves, kept only if the file uses them.
+    let mut reexports: Vec<Vec<String>> = Vec::new();
+    let mut in_pub_use = false;
+    let mut k = 0;
+    while k < t.len() {
+        match tok(k) {
+            "{" => {
+                if tok(k.wrapping_sub(2)) == "mod" && is_ident(tok(k - 1)) {
+                    inline.push((tok(k - 1).to_string(), depth));
+                }
+                depth += 1;
+            }
+            "}" => {
+                depth = depth.saturating_sub(1);
+                if inline.last().is_some_and(|(_, d)| *d == depth) {
+                    inline.pop();
+                }
+            }
+            ";" => in_pub_use = false,
+            "use" => in_pub_use = tok(k.wrapping_sub(1)) == "pub" || tok(k.wrapping_sub(1)) == ")",
+            s if depth == 0 && ITEM_KEYWORDS.contains(&s) && is_ident(tok(k + 1)) => {
+                defines.insert(tok(k + 1).to_string());
+            }
+            _ => {}
+        }
+        let first = tok(k);
+        let starts_path = tok(k + 1) == "::"
+            && tok(k.wrapping_sub(1)) != "::"
+            && (["crate", "super", "self"].contains(&first)
+                || (inline.is_empty() && children.contains(first)));
+        if !starts_path {
+            k += 1;
+            continue;
+        }
+        let mut here = module.clone();
+        here.extend(inline.iter().map(|(name, _)| name.clone()));
+        let mut found = Vec::new();
+        k = path_tree(&t, k, Vec::new(), &mut found);
+        for path in found {
+            let Some(abs) = absolute(&here, &path) else {
+                continue;
+            };
+            if in_pub_use {
+                reexports.push(abs);
+            } else {
+                paths.push(abs);
+            }
+        }
+    }
+    // A re-export the file itself does not use is the module's face, not
+    // a dependency of the file.
+    let used = |name: &str| {
+        let in_uses = reexports
+            .iter()
+            .filter(|p| p.last().is_some_and(|l| l == name))
+            .count();
+        t.iter().filter(|w| *w == name).count() > in_uses
+    };
+    paths.extend(
+        reexports
+            .iter()
+            .filter(|p| p.last().is_some_and(|l| used(l)))
+            .cloned(),
+    );
+    let hands_on = reexports
+        .into_iter()
+        .filter_map(|p| Some((p.last()?.clone(), p)))
+        .collect();
+    SourceFile {
+        module,
+        defines,
+        hands_on,
+        paths,
+    }
+}
+
+/// A path's segments from the crate root, seen from the module `here`.
+fn absolute(here: &[String], path: &[String]) -> Option<Vec<String>> {
+    let supers = path.iter().take_while(|s| *s == "super").count();
+    let mut abs = match path.first()?.as_str() {
+        "crate" => return Some(path[1..].to_vec()),
+        "self" => here.to_vec(),
+        "super" => here.get(..here.len().checked_sub(supers)?)?.to_vec(),
+        _ => {
+            let mut abs = here.to_vec();
+            abs.extend(path.iter().cloned());
+            return Some(abs);
+        }
+    };
+    let skip = if supers > 0 { supers } else { 1 };
+    abs.extend(path[skip..].iter().cloned());
+    Some(abs)
+}
+
+/// The module of the file that `abs` names: the longest run of its segments
+/// that is a module, then, when the next segment is an item that module
+/// hands on (`pub use`), the file of what it hands on; when it is an item
+/// the module does not define, the child file that defines it (a glob).
+fn file_of(abs: &[String], files: &BTreeMap<Vec<String>, &SourceFile>) -> Vec<String> {
+    file_within(abs, files, 8)
+}
+
+fn file_within(
+    abs: &[String],
+    files: &BTreeMap<Vec<String>, &SourceFile>,
+    hops: usize,
+) -> Vec<String> {
+    let mut module: Vec<String> = Vec::new();
+    let mut item = None;
+    for segment in abs {
+        let mut longer = module.clone();
+        longer.push(segment.clone());
+        if files.keys().any(|m| m.starts_with(&longer)) {
+            module = longer;
+        } else {
+            item = Some(segment);
+            break;
+        }
+    }
+    let Some(name) = item else { return module };
+    let file = files.get(&module);
+    if let Some(handed) = file.and_then(|f| f.hands_on.get(name)) {
+        if hops > 0 && handed != abs {
+            return file_within(handed, files, hops - 1);
+        }
+    }
+    if file.is_some_and(|f| f.defines.contains(name)) {
+        return module;
+    }
+    files
+        .iter()
+        .find(|(m, f)| {
+            m.len() == module.len() + 1 && m.starts_with(&module) && f.defines.contains(name)
+        })
+        .map(|(m, _)| m.clone())
+        .unwrap_or(module)
+}
+
+/// Per module with files (`design`, `design::tolerance`, …), the graph
+/// between its nodes: each child file or subfolder by its name, its root
+/// file as `mod.rs`.
+fn file_graphs(sources: &[SourceFile]) -> BTreeMap<String, BTreeMap<String, BTreeSet<String>>> {
+    let files: BTreeMap<Vec<String>, &SourceFile> =
+        sources.iter().map(|s| (s.module.clone(), s)).collect();
+    let node = |module: &[String], depth: usize| {
+        module
+            .get(depth)
+            .cloned()
+            .unwrap_or_else(|| "mod.rs".to_string())
+    };
+    let mut graphs: BTreeMap<String, BTreeMap<String, BTreeSet<String>>> = BTreeMap::new();
+    // Every module with files, and every one of its nodes, has an entry.
+    for s in sources {
+        for depth in 1..s.module.len() {
+            let graph = graphs.entry(s.module[..depth].join("::")).or_default();
+            graph.entry(node(&s.module, depth)).or_default();
+            graph.entry("mod.rs".to_string()).or_default();
+        }
+    }
+    for s in sources {
+        for abs in &s.paths {
+            let target = file_of(abs, &files);
+            let common = s
+                .module
+                .iter()
+                .zip(&target)
+                .take_while(|(a, b)| a == b)
+                .count();
+            if common == 0 || target == s.module {
+                continue; // between top-level modules, or within one file
+            }
+            let (from, to) = (node(&s.module, common), node(&target, common));
+            if from != to {
+                let graph = graphs.entry(s.module[..common].join("::")).or_default();
+                graph.entry(to.clone()).or_default();
+                graph.entry(from).or_default().insert(to);
+            }
+        }
+    }
+    graphs
+}
+
+fn crate_sources() -> Vec<SourceFile> {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut files = Vec::new();
+    rust_files(&src, &mut files);
+    files
+        .iter()
+        .filter_map(|path| {
+            let relative = path.strip_prefix(&src).unwrap().with_extension("");
+            let mut module: Vec<String> = relative
+                .components()
+                .map(|c| c.as_os_str().to_string_lossy().to_string())
+                .collect();
+            if module == ["lib"] || module.first().is_some_and(|m| m == "bin") {
+                return None;
+            }
+            if module.last().is_some_and(|m| m == "mod") {
+                module.pop();
+            }
+            Some(source_file(module, &fs::read_to_string(path).unwrap()))
+        })
+        .collect()
+}
+
+/// The circles of a graph: each set of nodes that reach each other (a
+/// strongly connected component of more than one node), with its arrows.
+fn circles(graph: &BTreeMap<String, BTreeSet<String>>) -> Vec<String> {
+    let reach = |from: &str| {
+        let mut seen = BTreeSet::new();
+        let mut todo = vec![from.to_string()];
+        while let Some(n) = todo.pop() {
+            for next in &graph[&n] {
+                if seen.insert(next.clone()) {
+                    todo.push(next.clone());
+                }
+            }
+        }
+        seen
+    };
+    let reached: BTreeMap<&String, BTreeSet<String>> =
+        graph.keys().map(|n| (n, reach(n))).collect();
+    let mut placed = BTreeSet::new();
+    let mut found = Vec::new();
+    for (node, from_node) in &reached {
+        if placed.contains(*node) || !from_node.contains(*node) {
+            continue;
+        }
+        let members: BTreeSet<&String> = from_node
+            .iter()
+            .filter(|m| reached[m].contains(*node))
+            .collect();
+        let arrows: Vec<String> = members
+            .iter()
+            .flat_map(|m| {
+                graph[*m]
+                    .iter()
+                    .filter(|n| members.contains(n))
+                    .map(move |n| format!("{m} -> {n}"))
+            })
+            .collect();
+        placed.extend(members.iter().map(|m| (*m).clone()));
+        found.push(arrows.join(", "));
+    }
+    found
+}
+
+#[test]
+fn files_inside_each_module_import_one_way() {
+    let graphs = file_graphs(&crate_sources());
+    for module in [
+        "batch",
+        "design",
+        "design::tolerance",
+        "report",
+        "serve",
+        "optim",
+    ] {
+        assert!(
+            graphs.contains_key(module),
+            "read the files of {module}: {:?}",
+            graphs.keys()
+        );
+    }
+    let mut failures = Vec::new();
+    for (module, graph) in &graphs {
+        // A module's root file is its face: it declares and uses its files,
+        // and they may use the few shared definitions beside its `mod`
+        // lines. The rule is between the files themselves: the root's own
+        // arrows are left out, so a circle is one between sibling files.
+        let mut graph = graph.clone();
+        if let Some(root) = graph.get_mut("mod.rs") {
+            root.clear();
+        }
+        let found = circles(&graph);
+        let pending = PENDING_CIRCLES.iter().any(|(m, _)| m == module);
+        if pending && found.is_empty() {
+            failures.push(format!(
+                "{module} has no circle any more: take it off PENDING_CIRCLES in tests/layering.rs"
+            ));
+        }
+        if !pending {
+            failures.extend(found.iter().map(|c| format!("{module}: {c}")));
+        }
+    }
+    for (module, _) in PENDING_CIRCLES {
+        assert!(
+            graphs.contains_key(module),
+            "pending module {module} is not a module with files"
+        );
+    }
+    assert!(
+        failures.is_empty(),
+        "import circles between files:\n{}",
+        failures.join("\n")
+    );
+}
+
+#[test]
+fn the_file_reader_resolves_paths_to_files() {
+    let root = "mod b; mod c; mod d;\npub use b::B;\npub use d::Face;\n\
+        fn f() -> B { c::g(); B }\n";
+    let b = "use super::c::{self, G as H};\n// use super::d::X;\n\
+        const S: &str = \"super::d::X\"; const R: &str = r#\"super::d::Y\"#;\n\
+        pub struct B<'a>(&'a str);\n";
+    let c = "pub fn g() {}\npub struct G;\n#[cfg(test)]\nmod tests {\n    use super::*;\n}\n";
+    let d = "pub struct Face; fn h() { let _ = crate::a::G; }\n";
+    let sources = vec![
+        source_file(vec!["a".into()], root),
+        source_file(vec!["a".into(), "b".into()], b),
+        source_file(vec!["a".into(), "c".into()], c),
+        source_file(vec!["a".into(), "d".into()], d),
+    ];
+    let graphs = file_graphs(&sources);
+    let a = &graphs["a"];
+    let edges = |n: &str| a[n].iter().map(String::as_str).collect::<Vec<_>>();
+    // mod.rs uses B (re-exported and used) and calls c; Face it only re-exports.
+    assert_eq!(edges("mod.rs"), ["b", "c"]);
+    // b takes c (in a group with an alias); the comment and strings name no d.
+    assert_eq!(edges("b"), ["c"]);
+    // c's test module's `super::*` is c itself.
+    assert!(edges("c").is_empty());
+    // crate::a::G is defined by c, not by the root that does not define it.
+    assert_eq!(edges("d"), ["c"]);
+    assert!(circles(a).is_empty());
+    // A circle is found when one exists.
+    let e = "use super::b::B;\npub fn e() {}\n";
+    let back = "pub struct B; fn k() { super::e::e(); }\n";
+    let sources = vec![
+        source_file(vec!["x".into(), "e".into()], e),
+        source_file(vec!["x".into(), "b".into()], back),
+    ];
+    assert_eq!(circles(&file_graphs(&sources)["x"]).len(), 1);
+}

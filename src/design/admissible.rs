@@ -14,7 +14,7 @@
 //! first that rolls within the constraints is the start.
 
 use super::problem::DesignProblem;
-use super::Start;
+use super::start::Start;
 use crate::error::{Error, Result};
 use crate::friction::Treatment;
 use crate::optim::{half_norm2, LeastSquares};

@@ -15,6 +15,7 @@ pub mod report;
 pub mod robust;
 mod staged;
 pub mod staging;
+mod start;
 mod summary;
 pub mod tolerance;
 pub mod warm_start;
@@ -24,9 +25,10 @@ pub use build::build_design;
 pub use designed::DesignedRuns;
 pub use determined::Determined;
 pub use kinds::{ConstraintKind, ConstraintUnit, ErrorUnit};
-pub use prepared::{choose_start, prepare, Prepared, Start, StartObjectives};
+pub use prepared::{choose_start, prepare, Prepared};
 pub use problem::{DesignProblem, Scenario, Target, TargetKind};
 pub use staging::StageUnits;
+pub use start::{Start, StartObjectives};
 pub use summary::{
     describe_error, ConstraintReport, DesignOutcome, DesignSummary, ScenarioReport, StartReport,
 };

@@ -6,8 +6,8 @@ use serde::Serialize;
 
 use super::determined::{self, Determined};
 use super::kinds::{ConstraintKind, ConstraintUnit, ErrorUnit};
-use super::prepared::StartObjectives;
 use super::problem::DesignProblem;
+use super::start::StartObjectives;
 use super::{robust, tolerance, DesignedRuns};
 use crate::optim::{rms as residual_rms, Outcome, Settings, SolveStop};
 use crate::shape::{AnyShape, LogSpline, ShapeSpec};

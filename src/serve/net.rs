@@ -24,7 +24,7 @@ use tokio::net::{TcpListener, TcpStream};
 use tokio::sync::Semaphore;
 use tokio::time::Sleep;
 
-use super::State;
+use super::state::State;
 
 /// Largest request head (request line and headers), bytes: larger gets 431.
 pub const MAX_HEADER_BYTES: usize = 16 << 10;

@@ -18,9 +18,9 @@ use tokio::sync::{mpsc, oneshot};
 
 use super::api::{self, Designed};
 use super::body::{Hold, Outgoing};
-use super::http::{library_error, Head, Received, Reply};
 use super::jobs::{Refused, Ticket};
-use super::State;
+use super::message::{library_error, Head, Received, Reply};
+use super::state::State;
 use crate::cancel::{self, Cancel, Cancelled};
 use crate::optim::{Iteration, Observer};
 
