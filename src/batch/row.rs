@@ -146,7 +146,7 @@ fn design_job(
     let (r_min_mm, r_max_mm) = radii(&outcome.shape);
     // The design's one mass (its max_mass constraint's and its report's).
     let mass_kg = s.plate_mass_kg;
-    let (rms, rms_unit) = in_table_unit(s.rms_error, s.rms_unit.as_str());
+    let (rms, rms_unit) = s.rms_unit.in_table(s.rms_error);
     let result = RowResult {
         line: job.row.line,
         name: job.name.clone(),
@@ -189,17 +189,6 @@ fn design_job(
     output.add("row.json", crate::io::to_json_pretty(&stored)?);
     output.publish()?;
     Ok(result)
-}
-
-/// An RMS error in the table's unit for the target's SI unit: mm (and
-/// mm/s, mm/s²) for travel, the SI unit otherwise (rad stays rad).
-fn in_table_unit(rms: f64, unit: &str) -> (f64, &str) {
-    match unit {
-        "m" => (1000.0 * rms, "mm"),
-        "m/s" => (1000.0 * rms, "mm/s"),
-        "m/s²" => (1000.0 * rms, "mm/s²"),
-        other => (rms, other),
-    }
 }
 
 /// Smallest and largest R of a shape, mm.

@@ -211,7 +211,7 @@ fn print_as_built(a: &crate::design::tolerance::AsBuilt) {
         println!(
             "  input       {} ± {} moves the RMS error by {}",
             s.field,
-            crate::design::tolerance::write::swing_text(s.swing, &s.swing_unit),
+            s.swing_unit.describe(s.swing),
             describe_error(s.rms_change.abs().max(s.rms_change_minus.abs()), unit)
         );
     }

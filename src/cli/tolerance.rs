@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::design::tolerance::write::{display_unit, swing_text, write_tolerance};
+use crate::design::tolerance::write::{display_unit, write_tolerance};
 use crate::design::tolerance::{analyse, Subject, ToleranceReport};
 use crate::error::{Error, Result};
 use crate::output::Output;
@@ -180,7 +180,7 @@ fn print_report(r: &ToleranceReport) {
             "  {:>2}. {:<24} ± {:<11} moves the RMS error by {:+.3} / {:+.3} {} and {} at the end by {:+.3} {end_unit}",
             s.rank,
             s.field,
-            swing_text(s.swing, &s.swing_unit),
+            s.swing_unit.describe(s.swing),
             s.rms_change * display_unit(unit).0,
             s.rms_change_minus * display_unit(unit).0,
             display_unit(unit).1,

@@ -180,6 +180,17 @@ impl ErrorUnit {
         }
     }
 
+    /// An error in a table's unit (cohort.csv): mm, mm/s and mm/s² for
+    /// travel, the SI unit otherwise (rad stays rad).
+    pub fn in_table(self, value: f64) -> (f64, &'static str) {
+        match self {
+            ErrorUnit::Metre => (1000.0 * value, "mm"),
+            ErrorUnit::MetrePerSecond => (1000.0 * value, "mm/s"),
+            ErrorUnit::MetrePerSecond2 => (1000.0 * value, "mm/s²"),
+            other => (value, other.as_str()),
+        }
+    }
+
     /// An error in this unit as a person reads it: mm for travel, degrees
     /// beside radians, the SI unit otherwise.
     pub fn describe(self, value: f64) -> String {

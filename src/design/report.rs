@@ -318,7 +318,7 @@ fn as_built_text(a: &super::tolerance::AsBuilt) -> String {
             format!(
                 "{} ± {} ({})",
                 s.field,
-                super::tolerance::write::swing_text(s.swing, &s.swing_unit),
+                s.swing_unit.describe(s.swing),
                 describe_error(s.rms_change.abs().max(s.rms_change_minus.abs()), unit)
             )
         })

@@ -87,14 +87,16 @@ impl Field {
     }
 
     /// The SI unit of its values ("1" for ratios).
-    pub fn unit(self) -> &'static str {
+    pub fn unit(self) -> FieldUnit {
         match self {
-            Field::MuS | Field::MuK | Field::LoadScale => "1",
-            Field::CF => "s/m",
-            Field::AppliedMass | Field::PlatformMass | Field::AxleMass | Field::Carried(_) => "kg",
-            Field::StartTheta => "rad",
-            Field::PlateDensity => "kg/m³",
-            Field::PlateThickness | Field::CutOffset | Field::CutWaviness => "m",
+            Field::MuS | Field::MuK | Field::LoadScale => FieldUnit::Ratio,
+            Field::CF => FieldUnit::SecondPerMetre,
+            Field::AppliedMass | Field::PlatformMass | Field::AxleMass | Field::Carried(_) => {
+                FieldUnit::Kilogram
+            }
+            Field::StartTheta => FieldUnit::Radian,
+            Field::PlateDensity => FieldUnit::KilogramPerCubicMetre,
+            Field::PlateThickness | Field::CutOffset | Field::CutWaviness => FieldUnit::Metre,
         }
     }
 
@@ -227,5 +229,42 @@ mod tests {
             "{e}"
         );
         assert!(Field::parse("setup.carried[x].mass").is_err());
+    }
+}
+
+/// The unit of an uncertain input's value (SI).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FieldUnit {
+    /// A ratio (friction coefficients, the load scale): `1`.
+    Ratio,
+    /// Stribeck's decay rate C_f, s/m.
+    SecondPerMetre,
+    /// A mass, kg.
+    Kilogram,
+    /// An angle, rad.
+    Radian,
+    /// A density, kg/m³.
+    KilogramPerCubicMetre,
+    /// A length, m.
+    Metre,
+}
+
+impl FieldUnit {
+    /// As written in files and column names.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            FieldUnit::Ratio => "1",
+            FieldUnit::SecondPerMetre => "s/m",
+            FieldUnit::Kilogram => "kg",
+            FieldUnit::Radian => "rad",
+            FieldUnit::KilogramPerCubicMetre => "kg/m³",
+            FieldUnit::Metre => "m",
+        }
+    }
+}
+
+impl std::fmt::Display for FieldUnit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
     }
 }

@@ -18,7 +18,7 @@ mod realise;
 mod sampling;
 mod waviness;
 
-pub use field::Field;
+pub use field::{Field, FieldUnit};
 pub use fit::Calibration;
 pub use realise::{Change, Realisation};
 pub use sampling::Sample;

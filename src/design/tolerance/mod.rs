@@ -21,7 +21,7 @@ pub mod write;
 
 pub use evaluate::Signature;
 pub use monte_carlo::{quantile, Band, Quantiles, SampleResult};
-pub use sensitivity::{jacobians, Jacobians, Sensitivity};
+pub use sensitivity::{jacobians, Jacobians, Sensitivity, SwingUnit};
 pub use subject::{Against, Subject};
 
 use serde::Serialize;

@@ -79,6 +79,52 @@ pub fn jacobians(subject: &Subject) -> Jacobians {
     }
 }
 
+/// The unit a sensitivity's swing is quoted in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SwingUnit {
+    /// A fraction of the field's value (a `relative` input).
+    Fraction,
+    /// The field's own unit.
+    Of(crate::uncertainty::FieldUnit),
+}
+
+impl SwingUnit {
+    /// As written in tolerance.json (`fraction`, or the field's unit).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SwingUnit::Fraction => "fraction",
+            SwingUnit::Of(unit) => unit.as_str(),
+        }
+    }
+
+    /// A swing as a person reads it: a fraction of the value as %, metres
+    /// as mm, a ratio bare, four significant digits.
+    pub fn describe(self, swing: f64) -> String {
+        use crate::uncertainty::FieldUnit;
+        let four = |v: f64| {
+            let digits = (3 - v.abs().max(1e-300).log10().floor() as i32).clamp(0, 12) as usize;
+            let text = format!("{v:.digits$}");
+            if text.contains('.') {
+                text.trim_end_matches('0').trim_end_matches('.').to_string()
+            } else {
+                text
+            }
+        };
+        match self {
+            SwingUnit::Fraction => format!("{} %", four(swing * 100.0)),
+            SwingUnit::Of(FieldUnit::Metre) => format!("{} mm", four(swing * 1e3)),
+            SwingUnit::Of(FieldUnit::Ratio) => four(swing),
+            SwingUnit::Of(unit) => format!("{} {unit}", four(swing)),
+        }
+    }
+}
+
+impl serde::Serialize for SwingUnit {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.as_str())
+    }
+}
+
 /// One input's effect, to first order.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Sensitivity {
@@ -88,7 +134,7 @@ pub struct Sensitivity {
     /// unit (a fraction of the value when `relative`); for the waviness its σ, m.
     pub swing: f64,
     /// The unit of `swing` (`fraction` for a fraction of the field's value).
-    pub swing_unit: String,
+    pub swing_unit: SwingUnit,
     /// The RMS error at +swing minus the nominal RMS, in the analysis'
     /// `rms_unit` (for the waviness: the expected RMS under it minus the nominal).
     pub rms_change: f64,
@@ -121,9 +167,9 @@ pub fn sensitivities(subject: &Subject, j: &Jacobians) -> Vec<Sensitivity> {
                 field: input.field.name(),
                 swing,
                 swing_unit: if input.relative {
-                    "fraction".into()
+                    SwingUnit::Fraction
                 } else {
-                    input.field.unit().into()
+                    SwingUnit::Of(input.field.unit())
                 },
                 rms_change: moved(c, swing),
                 rms_change_minus: moved(c, -swing),
@@ -144,7 +190,7 @@ pub fn sensitivities(subject: &Subject, j: &Jacobians) -> Vec<Sensitivity> {
         out.push(Sensitivity {
             field: crate::uncertainty::Field::CutWaviness.name(),
             swing: w.sigma,
-            swing_unit: "m".into(),
+            swing_unit: SwingUnit::Of(crate::uncertainty::FieldUnit::Metre),
             rms_change: change,
             rms_change_minus: change,
             end_change: end_var.sqrt(),

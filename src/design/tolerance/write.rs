@@ -55,7 +55,7 @@ fn samples_csv(subject: &Subject, analysis: &Analysis) -> String {
             out,
             ",{}_{}",
             input.field.name(),
-            unit_tag(input.field.unit())
+            unit_tag(input.field.unit().as_str())
         );
     }
     if u.waviness.is_some() {
@@ -158,7 +158,7 @@ pub fn tornado_svg(report: &ToleranceReport) -> Result<String> {
     let bars: Vec<Bar> = ranked
         .iter()
         .map(|s| Bar {
-            label: format!("{} ± {}", s.field, swing_text(s.swing, &s.swing_unit)),
+            label: format!("{} ± {}", s.field, s.swing_unit.describe(s.swing)),
             low: s.rms_change_minus * k,
             high: s.rms_change * k,
         })
@@ -168,26 +168,6 @@ pub fn tornado_svg(report: &ToleranceReport) -> Result<String> {
         &format!("change of the RMS error ({unit})"),
         &bars,
     )
-}
-
-/// A swing as a person reads it: a fraction of the value as %, metres as
-/// mm, a ratio bare, four significant digits.
-pub fn swing_text(swing: f64, unit: &str) -> String {
-    let four = |v: f64| {
-        let digits = (3 - v.abs().max(1e-300).log10().floor() as i32).clamp(0, 12) as usize;
-        let text = format!("{v:.digits$}");
-        if text.contains('.') {
-            text.trim_end_matches('0').trim_end_matches('.').to_string()
-        } else {
-            text
-        }
-    };
-    match unit {
-        "fraction" => format!("{} %", four(swing * 100.0)),
-        "m" => format!("{} mm", four(swing * 1e3)),
-        "1" => four(swing),
-        u => format!("{} {u}", four(swing)),
-    }
 }
 
 fn report_page(
@@ -230,7 +210,7 @@ fn report_page(
             format!(
                 "{} (± {} moves the RMS error by {})",
                 top.field,
-                swing_text(top.swing, &top.swing_unit),
+                top.swing_unit.describe(top.swing),
                 unit.describe(top.rms_change.abs().max(top.rms_change_minus.abs()))
             ),
         ));
@@ -279,7 +259,7 @@ fn sensitivity_rows(report: &ToleranceReport) -> Vec<(String, String)> {
                     "{}. {} ± {}",
                     s.rank,
                     s.field,
-                    swing_text(s.swing, &s.swing_unit)
+                    s.swing_unit.describe(s.swing)
                 ),
                 format!(
                     "RMS error {} / {} at the high / low end; {} at the end {:+.3} {end_unit}",
