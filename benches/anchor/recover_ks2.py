@@ -33,6 +33,8 @@ import scipy
 from scipy.optimize import least_squares, minimize
 from scipy.special import i0
 
+from ipopt_callback import make_callback
+
 # ----------------------------------------------------------------------------
 # Problem constants (SI units, angles in rad)
 # ----------------------------------------------------------------------------
@@ -474,45 +476,6 @@ def build_casadi_sim(ca, variant):
     raise ValueError(variant)
 
 
-def make_callback(ca, holder, nx, ng):
-    """IPOPT iteration callback: RMS from f (= 1/2 sum r^2), stops IPOPT at the target if asked."""
-    class IterCB(ca.Callback):
-        def __init__(self):
-            ca.Callback.__init__(self)
-            self.construct("itercb", {})
-
-        def get_n_in(self):
-            return ca.nlpsol_n_out()
-
-        def get_n_out(self):
-            return 1
-
-        def get_name_in(self, i):
-            return ca.nlpsol_out(i)
-
-        def get_name_out(self, i):
-            return "ret"
-
-        def get_sparsity_in(self, i):
-            n = ca.nlpsol_out(i)
-            if n == "f":
-                return ca.Sparsity.dense(1)
-            if n in ("x", "lam_x"):
-                return ca.Sparsity.dense(nx)
-            if n in ("g", "lam_g"):
-                return ca.Sparsity.dense(ng)
-            return ca.Sparsity(0, 0)
-
-        def eval(self, arg):
-            tr = holder["tr"]
-            holder["it"] += 1
-            f = float(arg[1])
-            stop = tr.note(np.array(arg[0]).ravel(), math.sqrt(2.0 * f / NOUT), it=holder["it"])
-            return [1 if stop else 0]
-
-    return IterCB()
-
-
 def run_casadi(results, reps, args, record):
     """CasADi variants; runs with cwd = a temp dir because nlpsol's jit drops a .c copy in cwd."""
     import tempfile
@@ -607,7 +570,7 @@ def _run_casadi(results, reps, args, record, jit_dir):
                     Hgn = lam_f * ca.mtimes(Jr.T, Jr) + ca.hessian(ca.dot(lam_g, g), p)[0]
                     opts["hess_lag"] = ca.Function("hgn", [p, T.sym("pp", 0, 1), lam_f, lam_g],
                                                    [ca.triu(Hgn)], fo)
-                holder["cb"] = make_callback(ca, holder, NK, ng)   # keep a reference (else GC'd)
+                holder["cb"] = make_callback(ca, holder, NK, ng, NOUT)   # keep a reference (else GC'd)
                 opts["iteration_callback"] = holder["cb"]
                 S = ca.nlpsol("S", "ipopt", nlp, opts)
                 t_init = time.perf_counter() - t0

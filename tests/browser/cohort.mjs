@@ -12,13 +12,11 @@
 // in the target's unit. A full-page screenshot of each must be a PNG of the
 // asked width that is not blank (many distinct colours).
 
-import { execFileSync } from "node:child_process";
-import { createRequire } from "node:module";
 import fs from "node:fs";
 import path from "node:path";
+import { chromium_path, playwright } from "./setup.mjs";
 import zlib from "node:zlib";
 
-const root = path.resolve(path.dirname(new URL(import.meta.url).pathname), "../..");
 const args = process.argv.slice(2);
 const option = (name) => {
   const i = args.indexOf(name);
@@ -28,23 +26,8 @@ const option = (name) => {
 const cohortDir = option("--cohort");
 const reportFile = option("--report");
 const shots = option("--shots");
-const chromium_path = process.env.CHROMIUM || "/usr/bin/chromium";
 const WIDTH = 1400;
 
-function playwright() {
-  const dir = path.join(root, "target/browser-test");
-  const req = createRequire(path.join(dir, "package.json"));
-  try {
-    return req("playwright-core");
-  } catch {
-    fs.mkdirSync(dir, { recursive: true });
-    if (!fs.existsSync(path.join(dir, "package.json"))) {
-      fs.writeFileSync(path.join(dir, "package.json"), '{"name": "kinshape-browser-test", "private": true}\n');
-    }
-    execFileSync("npm", ["install", "--no-audit", "--no-fund", "playwright-core@1.66.0"], { cwd: dir, stdio: "inherit" });
-    return req("playwright-core");
-  }
-}
 
 let failures = 0;
 function check(ok, what) {

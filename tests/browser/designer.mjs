@@ -14,15 +14,14 @@
 // the final redrawn shape, the server's solve time beside them, and where
 // the time went (the server's stages, the page's drawing, iterations).
 
-import { spawn, spawnSync, execFileSync } from "node:child_process";
-import { createRequire } from "node:module";
+import { spawn, spawnSync } from "node:child_process";
 import fs from "node:fs";
 import http from "node:http";
 import os from "node:os";
 import path from "node:path";
+import { chromium_path, playwright, root } from "./setup.mjs";
 import readline from "node:readline";
 
-const root = path.resolve(path.dirname(new URL(import.meta.url).pathname), "../..");
 const args = process.argv.slice(2);
 const option = (name, fallback) => {
   const i = args.indexOf(name);
@@ -31,22 +30,7 @@ const option = (name, fallback) => {
 const bin = path.resolve(option("--bin", path.join(process.env.CARGO_TARGET_DIR || path.join(root, "target"), "debug/kinshape")));
 const bench = Number(option("--bench", 0));
 const dragPx = Number(option("--drag", 12));
-const chromium_path = process.env.CHROMIUM || "/usr/bin/chromium";
 
-function playwright() {
-  const dir = path.join(root, "target/browser-test");
-  const req = createRequire(path.join(dir, "package.json"));
-  try {
-    return req("playwright-core");
-  } catch {
-    fs.mkdirSync(dir, { recursive: true });
-    if (!fs.existsSync(path.join(dir, "package.json"))) {
-      fs.writeFileSync(path.join(dir, "package.json"), '{"name": "kinshape-browser-test", "private": true}\n');
-    }
-    execFileSync("npm", ["install", "--no-audit", "--no-fund", "playwright-core@1.66.0"], { cwd: dir, stdio: "inherit" });
-    return req("playwright-core");
-  }
-}
 
 async function startServer() {
   const child = spawn(bin, ["serve", "--port", "0"], { stdio: ["ignore", "pipe", "inherit"] });
