@@ -5,19 +5,9 @@
 # Skips with a notice when Chromium or Node.js is missing, except under CI
 # (CI=true), where that fails.
 set -euo pipefail
-cd "$(dirname "$0")/../.."
-browser=$(command -v chromium || command -v chromium-browser || true)
-if [ -z "$browser" ] || ! command -v node >/dev/null 2>&1; then
-  if [ "${CI:-}" = "true" ]; then
-    echo "cohort browser check: FAILED (chromium or node missing under CI)"
-    exit 1
-  fi
-  echo "cohort browser check: skipped (needs chromium and node)"
-  exit 0
-fi
-target="${CARGO_TARGET_DIR:-target}"
-bin="$target/debug/kinshape"
-[ -x "$bin" ] || cargo build --quiet --bin kinshape
+check=cohort
+# shellcheck source=tests/browser/setup.sh
+source "$(dirname "$0")/setup.sh"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 "$bin" example-data --cohort 4 -o "$work/people" > /dev/null
