@@ -6,7 +6,7 @@ use clap::Args;
 
 use crate::error::{Error, Result};
 use crate::output::Output;
-use crate::shape::{build_shape, shape_file_json, KsSpec, ProfileSpec, Shape, ShapeSpec};
+use crate::shape::{build_ks_shape, shape_file_json, KsSpec, ProfileSpec, Shape, ShapeSpec};
 
 const AFTER: &str =
     "The kinetic-shape equation (paper eq 2, corrected): moment balance about the contact,
@@ -91,18 +91,18 @@ pub(crate) fn run(args: ShapeArgs) -> Result<()> {
             ProfileSpec::Constant(800.0),
         ),
     };
+    let ks = KsSpec {
+        fr,
+        fv,
+        r0: args.r0,
+        from: args.from,
+        to: args.to,
+    };
+    let shape = build_ks_shape(&ks).map_err(as_argument_error)?;
     let spec = ShapeSpec {
-        ks: Some(KsSpec {
-            fr,
-            fv,
-            r0: args.r0,
-            from: args.from,
-            to: args.to,
-        }),
+        ks: Some(ks),
         ..Default::default()
     };
-    let shape = build_shape(&spec, std::path::Path::new("."))
-        .map_err(|e| as_argument_error(strip_ks(e)))?;
     let name = args
         .name
         .clone()
@@ -119,21 +119,6 @@ pub(crate) fn run(args: ShapeArgs) -> Result<()> {
     print_table(&shape, default);
     println!("wrote {}", args.output.display());
     Ok(())
-}
-
-/// Builder errors say `ks.fv`; on the command line the argument is `--fv`.
-fn strip_ks(e: Error) -> Error {
-    match e {
-        Error::Input(mut inner) => {
-            if let Some(rest) = inner.field.strip_prefix("ks.") {
-                inner.field = rest.to_string();
-            } else if inner.field == "ks" {
-                inner.field.clear();
-            }
-            Error::Input(inner)
-        }
-        other => other,
-    }
 }
 
 fn print_table(shape: &crate::shape::AnyShape, compare_eq33: bool) {

@@ -17,7 +17,9 @@ pub use file::{
 pub use formula::FormulaShape;
 pub use ks::{KsShape, Profile};
 pub use log_spline::LogSpline;
-pub use spec::{build_shape, load_shape, KsSpec, ProfileSpec, ShapeSpec, SplineSpec};
+pub use spec::{
+    build_ks_shape, build_shape, load_shape, KsSpec, ProfileSpec, ShapeSpec, SplineSpec,
+};
 
 use crate::scalar::Scalar;
 

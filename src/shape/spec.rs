@@ -168,6 +168,15 @@ pub fn build_shape(spec: &ShapeSpec, base: &Path) -> Result<AnyShape> {
     Ok(shape)
 }
 
+/// A KS shape (eqs 22–24) from its definition alone: its errors name the
+/// definition's own fields (`fv`, `r0`, …), for callers such as the command
+/// line whose arguments are those fields, not a `ks` section.
+pub fn build_ks_shape(spec: &KsSpec) -> Result<AnyShape> {
+    let shape = ks_shape(spec)?;
+    check_radius(&shape, "")?;
+    Ok(shape)
+}
+
 /// A shape definition as given (from a file or argument named `origin`),
 /// with a `file` reference resolved and loaded.
 pub fn load_shape(spec: &ShapeSpec, base: &Path, origin: &str, field: &str) -> Result<AnyShape> {
