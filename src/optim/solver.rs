@@ -142,7 +142,7 @@ impl Solver<'_> {
             ),
             penalty: 1.0,
             curvature: DMatrix::zeros(n, n),
-            secant: DMatrix::zeros(n, n),
+            secant: self.settings.secant.then(|| DMatrix::zeros(n, n)),
             took_first_trial: true,
             slow: 0,
             within_noise: 0,
@@ -161,7 +161,7 @@ impl Solver<'_> {
     fn build_model(&mut self, state: &mut State) {
         let at = &state.current;
         let jt = at.jacobian.transpose();
-        let gauss_newton = &jt * &at.jacobian + state.second_order();
+        let gauss_newton = &jt * &at.jacobian + &*state.second_order();
         let gradient = &jt * DVector::from_column_slice(&at.r);
         state.damping.rescale(&gauss_newton);
         let first = self.direction(state, &gauss_newton, &gradient);
@@ -186,7 +186,7 @@ impl Solver<'_> {
             let at = &state.current;
             let v = DVector::from_column_slice(&dir.v);
             let model_r = DVector::from_column_slice(&at.r) + &at.jacobian * &v;
-            let curved = 0.5 * v.dot(&(state.second_order() * &v));
+            let curved = 0.5 * v.dot(&(&*state.second_order() * &v));
             at.objective - 0.5 * model_r.norm_squared() - curved
         });
         state.model = Some(Model {
@@ -385,14 +385,8 @@ impl Solver<'_> {
             (false, Some(jac)) => (trial.r, jac),
             (false, None) => self.linearise(&trial.p),
         };
-        if self.settings.secant && !target {
-            update_secant(
-                &mut state.secant,
-                &s,
-                &state.current.jacobian,
-                &jacobian,
-                &r,
-            );
+        if let (Some(secant), false) = (&mut state.secant, target) {
+            update_secant(secant, &s, &state.current.jacobian, &jacobian, &r);
         }
         state.current = Iterate {
             p: trial.p,

@@ -2,6 +2,8 @@
 //! read: the solver, its state and the model at the current point. A leaf
 //! below `solver.rs` and the phase files, so no phase imports the loop.
 
+use std::borrow::Cow;
+
 use nalgebra::{DMatrix, DVector};
 
 use super::candidate::Direction;
@@ -50,9 +52,9 @@ pub(super) struct State {
     pub penalty: f64,
     /// −Σ zᵢ∇²gᵢ − Σ yᵢ∇²hᵢ, the constraints' share of the Lagrangian's Hessian.
     pub curvature: DMatrix<f64>,
-    /// Σ rᵢ∇²rᵢ learned by the structured secant (zero unless
+    /// Σ rᵢ∇²rᵢ learned by the structured secant (`None` unless
     /// [`Settings::secant`] asks for it).
-    pub secant: DMatrix<f64>,
+    pub secant: Option<DMatrix<f64>>,
     /// The last iteration's first trial was accepted.
     pub took_first_trial: bool,
     /// Accepted steps in a row that barely lowered the objective.
@@ -68,8 +70,11 @@ pub(super) struct State {
 impl State {
     /// What the model adds to JᵀJ: the constraints' curvature and the
     /// residuals' secant term.
-    pub fn second_order(&self) -> DMatrix<f64> {
-        &self.curvature + &self.secant
+    pub fn second_order(&self) -> Cow<'_, DMatrix<f64>> {
+        match &self.secant {
+            Some(secant) => Cow::Owned(&self.curvature + secant),
+            None => Cow::Borrowed(&self.curvature),
+        }
     }
 
     /// ½‖r‖² + μ·violation at the current point.

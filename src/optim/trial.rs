@@ -31,7 +31,7 @@ impl Solver<'_> {
         // the constraints' curvature (the usual SOC convention).
         let sv = DVector::from_column_slice(&planned.s);
         let predicted_objective =
-            0.5 * planned.model_r.norm_squared() + 0.5 * sv.dot(&(state.second_order() * &sv));
+            0.5 * planned.model_r.norm_squared() + 0.5 * sv.dot(&(&*state.second_order() * &sv));
         // A Jacobian pass gives the residuals too: when the last step was
         // taken at once (this one probably will be) and the target is not
         // predicted to be reached (no Jacobian needed then), evaluate the
