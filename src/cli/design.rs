@@ -212,7 +212,7 @@ fn print_as_built(a: &crate::design::tolerance::AsBuilt) {
             "  input       {} ± {} moves the RMS error by {}",
             s.field,
             s.swing_unit.describe(s.swing),
-            describe_error(s.rms_change.abs().max(s.rms_change_minus.abs()), unit)
+            describe_error(s.largest_change(), unit)
         );
     }
 }

@@ -319,7 +319,7 @@ fn as_built_text(a: &super::tolerance::AsBuilt) -> String {
                 "{} ± {} ({})",
                 s.field,
                 s.swing_unit.describe(s.swing),
-                describe_error(s.rms_change.abs().max(s.rms_change_minus.abs()), unit)
+                describe_error(s.largest_change(), unit)
             )
         })
         .collect();

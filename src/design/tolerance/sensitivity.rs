@@ -147,6 +147,14 @@ pub struct Sensitivity {
     pub rank: usize,
 }
 
+impl Sensitivity {
+    /// The larger RMS change either way (what the ranking and every
+    /// display of an input's effect use).
+    pub fn largest_change(&self) -> f64 {
+        self.rms_change.abs().max(self.rms_change_minus.abs())
+    }
+}
+
 /// Each input's sensitivity, ranked by the larger RMS change either way.
 pub fn sensitivities(subject: &Subject, j: &Jacobians) -> Vec<Sensitivity> {
     let u = &subject.uncertainty;
@@ -198,8 +206,12 @@ pub fn sensitivities(subject: &Subject, j: &Jacobians) -> Vec<Sensitivity> {
         });
     }
     let mut order: Vec<usize> = (0..out.len()).collect();
-    let size = |s: &Sensitivity| s.rms_change.abs().max(s.rms_change_minus.abs());
-    order.sort_by(|a, b| size(&out[*b]).total_cmp(&size(&out[*a])).then(a.cmp(b)));
+    order.sort_by(|a, b| {
+        out[*b]
+            .largest_change()
+            .total_cmp(&out[*a].largest_change())
+            .then(a.cmp(b))
+    });
     for (rank, i) in order.into_iter().enumerate() {
         out[i].rank = rank + 1;
     }

@@ -211,7 +211,7 @@ fn report_page(
                 "{} (± {} moves the RMS error by {})",
                 top.field,
                 top.swing_unit.describe(top.swing),
-                unit.describe(top.rms_change.abs().max(top.rms_change_minus.abs()))
+                unit.describe(top.largest_change())
             ),
         ));
     }
