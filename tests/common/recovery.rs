@@ -266,6 +266,15 @@ fn starts_users_bring() -> Vec<Case> {
         theta0: 4.8,
         ..c
     };
+    let noisy_spiral = |name| Case {
+        truth: "0.03*exp(0.45*theta+0.03*sin(theta))",
+        start: "0.03*exp(0.38*theta)",
+        range: (0.0, 5.0),
+        theta0: 4.8,
+        noise: 0.2,
+        tolerance: 0.22,
+        ..closed(name, KS2, 32, "a")
+    };
     let narrow = |name, knots| Case {
         theta0: 5.65,
         ..closed(name, KS2, knots, "x")
@@ -311,24 +320,10 @@ fn starts_users_bring() -> Vec<Case> {
             "x",
         )))),
         circle(closed("ks2 a 16 from a circle", KS2, 16, "a")),
+        noisy_spiral("open spiral a 32, 0.2 m/s² noise"),
         Case {
-            truth: "0.03*exp(0.45*theta+0.03*sin(theta))",
-            start: "0.03*exp(0.38*theta)",
-            range: (0.0, 5.0),
-            theta0: 4.8,
-            noise: 0.2,
-            tolerance: 0.22,
-            ..closed("open spiral a 32, 0.2 m/s² noise", KS2, 32, "a")
-        },
-        Case {
-            truth: "0.03*exp(0.45*theta+0.03*sin(theta))",
-            start: "0.03*exp(0.38*theta)",
-            range: (0.0, 5.0),
-            theta0: 4.8,
-            noise: 0.2,
-            tolerance: 0.22,
             solver: "\"noise\": 0.2",
-            ..closed("open spiral a 32, 0.2 m/s² noise, noise stop", KS2, 32, "a")
+            ..noisy_spiral("open spiral a 32, 0.2 m/s² noise, noise stop")
         },
     ]
 }
