@@ -102,7 +102,16 @@ fn closed(name: &'static str, truth: &'static str, knots: usize, channel: &'stat
 /// and 1 mm noise; plain, KS-warm and far starts; release angles away from
 /// the benchmark's.
 pub fn cases() -> Vec<Case> {
-    let mut out = vec![
+    let mut out = closed_shapes();
+    out.extend(variants());
+    out.extend(starts_users_bring());
+    out
+}
+
+/// Closed wheels recovered as they are: KS2 on every channel and knot count,
+/// and shapes unlike it (lobed, shifted, five-term ones that creep or stick).
+fn closed_shapes() -> Vec<Case> {
+    vec![
         closed("ks2 x 16", KS2, 16, "x"),
         closed("ks2 x 32", KS2, 32, "x"),
         closed("ks2 x 64", KS2, 64, "x"),
@@ -158,67 +167,79 @@ pub fn cases() -> Vec<Case> {
             16,
             "theta_ddot",
         ),
+    ]
+}
+
+/// The same problems changed one way each: a far start, noise, another
+/// release angle, a KS warm start, open shapes and a sector, the ground rig.
+fn variants() -> Vec<Case> {
+    let mut out = vec![
+        Case {
+            theta0: 1.75,
+            start: "0.12+0*theta",
+            start_kind: StartKind::Far,
+            ..closed(
+                "trilobe x 16 from a circle",
+                "0.12*exp(0.09*cos(3*theta))",
+                16,
+                "x",
+            )
+        },
+        Case {
+            noise: 1e-3,
+            ..closed("ks2 x 16, 1 mm noise", KS2, 16, "x")
+        },
+        Case {
+            noise: 1e-3,
+            ..closed("ks2 x 64, 1 mm noise", KS2, 64, "x")
+        },
+        Case {
+            theta0: 5.3,
+            ..closed("ks2 x 16, released at 5.3", KS2, 16, "x")
+        },
+        Case {
+            theta0: 4.5,
+            ..closed("ks2 x 32, released at 4.5", KS2, 32, "x")
+        },
+        Case {
+            start: "0.10+0*theta",
+            start_kind: StartKind::Far,
+            ..closed("ks2 x 16 from a circle", KS2, 16, "x")
+        },
+        Case {
+            start_kind: StartKind::KsWarm,
+            ..closed("ks2 x 16, KS warm start", KS2, 16, "x")
+        },
     ];
-    out.push(Case {
-        theta0: 1.75,
-        start: "0.12+0*theta",
-        start_kind: StartKind::Far,
-        ..closed(
-            "trilobe x 16 from a circle",
-            "0.12*exp(0.09*cos(3*theta))",
-            16,
-            "x",
-        )
-    });
-    out.push(Case {
-        noise: 1e-3,
-        ..closed("ks2 x 16, 1 mm noise", KS2, 16, "x")
-    });
-    out.push(Case {
-        noise: 1e-3,
-        ..closed("ks2 x 64, 1 mm noise", KS2, 64, "x")
-    });
-    out.push(Case {
-        theta0: 5.3,
-        ..closed("ks2 x 16, released at 5.3", KS2, 16, "x")
-    });
-    out.push(Case {
-        theta0: 4.5,
-        ..closed("ks2 x 32, released at 4.5", KS2, 32, "x")
-    });
-    out.push(Case {
-        start: "0.10+0*theta",
-        start_kind: StartKind::Far,
-        ..closed("ks2 x 16 from a circle", KS2, 16, "x")
-    });
-    out.push(Case {
-        start_kind: StartKind::KsWarm,
-        ..closed("ks2 x 16, KS warm start", KS2, 16, "x")
-    });
-    out.push(Case {
-        truth: "0.05*exp(0.25*theta+0.03*sin(theta))",
-        start: "0.05*exp(0.12*theta)",
-        range: (0.0, 5.5),
-        theta0: 5.3,
-        ..closed("open spiral x 12", KS2, 12, "x")
-    });
-    out.push(Case {
-        truth: "0.05*exp(0.25*theta+0.03*sin(theta))",
-        start: "0.05*exp(0.12*theta)",
-        range: (0.0, 5.5),
-        theta0: 5.3,
-        ..closed("open spiral theta 12", KS2, 12, "theta")
-    });
-    // An open sector of 2 rad: the contact runs to the sector's end (its
-    // edge), so every knot but the last is shaped by the motion.
-    for (name, channel) in [("sector x 12", "x"), ("sector theta 12", "theta")] {
-        out.push(Case {
-            truth: "0.08*exp(0.4*theta)",
-            start: "0.08*exp(0.3*theta)",
-            range: (0.0, 2.0),
-            theta0: 1.8,
-            ..closed(name, KS2, 12, channel)
-        });
+    // Open shapes, 12 knots, on x and θ: a spiral of 5.5 rad released near
+    // its end; a sector of 2 rad, whose contact runs to its edge, so every
+    // knot but the last is shaped by the motion.
+    let open = [
+        (
+            ["open spiral x 12", "open spiral theta 12"],
+            "0.05*exp(0.25*theta+0.03*sin(theta))",
+            "0.05*exp(0.12*theta)",
+            5.5,
+            5.3,
+        ),
+        (
+            ["sector x 12", "sector theta 12"],
+            "0.08*exp(0.4*theta)",
+            "0.08*exp(0.3*theta)",
+            2.0,
+            1.8,
+        ),
+    ];
+    for (names, truth, start, end, theta0) in open {
+        for (name, channel) in names.into_iter().zip(["x", "theta"]) {
+            out.push(Case {
+                truth,
+                start,
+                range: (0.0, end),
+                theta0,
+                ..closed(name, KS2, 12, channel)
+            });
+        }
     }
     out.push(Case {
         rig: Rig::Ground,
@@ -228,7 +249,6 @@ pub fn cases() -> Vec<Case> {
         rig: Rig::Ground,
         ..closed("ks2 on the ground theta 32", KS2, 32, "theta")
     });
-    out.extend(starts_users_bring());
     out
 }
 
