@@ -76,7 +76,7 @@ fn side_by_side(name: &str, file: &str, reps: usize) -> f64 {
     println!(
         "{name}: {} — RMS {:.4} mm, {} iterations, {} simulations, {} Jacobians, {} QPs; median {:.1} ms over {reps} solves",
         s.stop_message,
-        s.rms_error * 1e3,
+        s.rms * 1e3,
         s.iterations,
         s.forward_sims,
         s.jacobians,
@@ -144,7 +144,7 @@ fn recover_ks2(c: &mut Criterion) {
         ("recover_trilobe whole solve", "bench_recover_trilobe.json"),
     ] {
         let (design, p0) = bench_problem(file);
-        group.bench_function(name, |b| b.iter(|| solve(&design, &p0).summary.rms_error));
+        group.bench_function(name, |b| b.iter(|| solve(&design, &p0).summary.rms));
     }
     group.finish();
 }

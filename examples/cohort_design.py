@@ -58,8 +58,8 @@ def design_row(row: Row) -> Wheel:
     """Design one row: (id-side, R at the knots in m, RMS error in mm, converged)."""
     person, side, mass_kg, speed = row
     result = kinshape.design(problem_for(person, side, mass_kg, speed))
-    # result.rms_error is in the targets' SI unit (rms_unit "m" for these x targets).
-    return f"{person}-{side}", result.x.tolist(), 1000.0 * result.rms_error, result.success
+    # result.rms is in the targets' SI unit (rms_unit "m" for these x targets).
+    return f"{person}-{side}", result.x.tolist(), 1000.0 * result.rms, result.success
 
 
 def with_threads(rows: Sequence[Row], workers: int = 2) -> List[Wheel]:

@@ -15,6 +15,7 @@ use crate::model::Rig;
 use crate::optim::{self, rms as residual_rms, Constraints, Group, LeastSquares, Settings};
 use crate::problem::Problem;
 use crate::spec::design::Channel;
+use crate::spec::error_unit::ErrorUnit;
 use crate::trajectory::{self, Frame};
 
 /// A model parameter `fit` can estimate.
@@ -611,8 +612,10 @@ fn identified(param: Parameter, value: f64, std: f64) -> bool {
 pub struct FitReport {
     /// The estimates by parameter name.
     pub params: std::collections::BTreeMap<String, Estimate>,
-    /// RMS of the residuals, in the measured channel's unit.
-    pub rms_residual: f64,
+    /// RMS of the residuals, in `rms_unit`.
+    pub rms: f64,
+    /// The measured channel's SI unit (`m` for x), as design's `rms_unit`.
+    pub rms_unit: ErrorUnit,
     /// Target reached or first-order stationary, with the constraints met.
     pub converged: bool,
     /// Why the solver stopped: a code (`target_reached`, `stationary`,
@@ -734,7 +737,8 @@ pub fn fit_with(fp: &FitProblem, max_iterations: usize, curvature: Curvature) ->
     let converged = result.converged(settings.feasibility_tolerance);
     Ok(FitReport {
         params,
-        rms_residual: residual_rms(&result.residuals),
+        rms: residual_rms(&result.residuals),
+        rms_unit: ErrorUnit::of(fp.measured.channel),
         converged,
         stop,
         stop_message,

@@ -36,11 +36,11 @@ fn recover_ks2_converges_with_constraints_met() {
     eprintln!(
         "recover_ks2: {} — RMS {:.4} mm in {} iterations",
         s.stop_message,
-        s.rms_error * 1e3,
+        s.rms * 1e3,
         s.iterations
     );
     assert!(s.converged, "{}", s.stop_message);
-    assert!(s.rms_error < 5e-4, "RMS {} m", s.rms_error);
+    assert!(s.rms < 5e-4, "RMS {} m", s.rms);
     assert!(s.constraints_ok);
     for c in &s.constraints {
         assert!(c.worst >= 0.0, "{} violated: {}", c.name, c.worst);
@@ -135,13 +135,9 @@ fn round_trip(model: &str, setup: &str, theta0: f64) {
     let s = &out.summary;
     eprintln!(
         "{model} / {setup}: {} in {} iterations, RMS {:.3e} m",
-        s.stop_message, s.iterations, s.rms_error
+        s.stop_message, s.iterations, s.rms
     );
-    assert!(
-        s.converged && s.rms_error < 2e-4,
-        "{model}: {}",
-        s.stop_message
-    );
+    assert!(s.converged && s.rms < 2e-4, "{model}: {}", s.stop_message);
 }
 
 #[test]
@@ -190,7 +186,7 @@ fn release_angle_and_load_cases_are_design_variables_and_scenarios() {
         s.release_angle
     );
     assert!(s.objective_final < s.objective_start, "{}", s.stop_message);
-    assert!(s.scenarios.iter().all(|sc| sc.rms_error.is_finite()));
+    assert!(s.scenarios.iter().all(|sc| sc.rms.is_finite()));
 }
 
 #[test]

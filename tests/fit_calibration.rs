@@ -55,9 +55,9 @@ fn fit_recovers_friction_within_its_reported_uncertainty() {
     let report = fit(&fp, 60).unwrap();
     eprintln!("{report:?}");
     assert!(
-        (report.rms_residual - sigma).abs() < 0.2 * sigma,
+        (report.rms - sigma).abs() < 0.2 * sigma,
         "residual ≈ the noise: {} vs {sigma}",
-        report.rms_residual
+        report.rms
     );
     for (name, value) in [("mu_s", 0.35), ("mu_k", 0.125), ("c_f", 9.0)] {
         let est = &report.params[name];

@@ -163,5 +163,5 @@ fn fit_recovers_a_scale_and_the_measurement_offsets() {
     assert!((got("scale") - 1.1).abs() < 1e-3, "{report:?}");
     assert!((got("t_offset") - 0.05).abs() < 2e-3, "{report:?}");
     assert!((got("x_offset") + 0.01).abs() < 1e-3, "{report:?}");
-    assert!(report.rms_residual < 1e-4 && report.params.values().all(|e| e.identified));
+    assert!(report.rms < 1e-4 && report.params.values().all(|e| e.identified));
 }

@@ -57,5 +57,5 @@ fn the_robust_gems_wheel_is_better_as_built_than_the_nominal_one() {
     let report = robust.summary.robust.as_ref().expect("a robust design");
     assert_eq!((report.objective, report.samples), ("mean", 32));
     // The measure's RMS is over the samples: above the problem as written's.
-    assert!(report.rms >= report.nominal_rms * 0.5 && robust.summary.rms_error == report.rms);
+    assert!(report.rms >= report.nominal_rms * 0.5 && robust.summary.rms == report.rms);
 }

@@ -200,7 +200,7 @@ fn a_design_returns_what_the_library_designs() {
     assert_eq!(v["shape"]["format"], "kinshape-shape");
     assert_eq!(v["summary"]["iterations"], direct.summary.iterations);
     assert!(
-        v["summary"]["rms_error"].as_f64().unwrap() < 5e-4,
+        v["summary"]["rms"].as_f64().unwrap() < 5e-4,
         "{}",
         v["summary"]
     );
@@ -260,7 +260,7 @@ fn the_stream_sends_every_iteration_then_the_result() {
     }
     assert_ne!(samples(&iterations[0]["outline"]), result_samples);
     let last = iterations.last().unwrap();
-    assert_eq!(last["rms"], result["summary"]["rms_error"]);
+    assert_eq!(last["rms"], result["summary"]["rms"]);
     assert_eq!(samples(&last["outline"]), result_samples);
     // Where the time went, in the result.
     for key in [
@@ -409,7 +409,7 @@ fn the_downloaded_problem_reproduces_the_page_shape_with_the_cli() {
         serde_json::json!({"steps": 2, "relative_decrease": 1e-2});
     let body = problem.to_string();
     let page = post(&s, "/api/design", "", &body).json();
-    assert!(page["summary"]["rms_error"].is_number(), "{page}");
+    assert!(page["summary"]["rms"].is_number(), "{page}");
     let cli = cli_design_shape(&body, "serve");
     assert_eq!(cli["definition"], page["shape"]["definition"]);
     assert_eq!(cli["samples"], page["shape"]["samples"]);

@@ -330,7 +330,7 @@ function adoptTargets(result) {
 function render(result) {
   const s = result.summary;
   $("status").textContent = `${s.stop} after ${s.iterations} iterations, ${(s.wall_s * 1000).toFixed(0)} ms`;
-  $("rms").textContent = describeRms(s.rms_error, s.rms_unit);
+  $("rms").textContent = describeRms(s.rms, s.rms_unit);
   $("summary-line").textContent = s.stop_message;
   for (const b of ["dl-dxf", "dl-svg", "dl-stl", "dl-problem"]) $(b).disabled = false;
   // A drag in progress keeps its plot (redrawing it would drop the point held).

@@ -230,7 +230,7 @@ def design(problem: ProblemLike, on_iteration: Optional[Callable[[Dict[str, Any]
     --------
     >>> seen = []
     >>> result = kinshape.design("problems/bench_recover_ks2.json", on_iteration=seen.append)
-    >>> seen[-1]["rms_unit"], round(seen[-1]["rms"], 6) == round(1000 * result.rms_error, 6)
+    >>> seen[-1]["rms_unit"], round(seen[-1]["rms"], 6) == round(1000 * result.rms, 6)
     ('mm', True)
     """
     text, base, origin = _problem(problem)

@@ -209,9 +209,10 @@ class Design(OptimizeResult):
         targets' SI units times their weights).
     nit, nfev, njev : int
         Iterations, forward simulations, Jacobian evaluations.
-    rms_error : float
+    rms : float
         RMS target error, in ``rms_unit`` (SI: m for x targets).
     rms_unit : str
+        Its unit, as summary.json's ``rms_unit``.
     converged : bool
         The same as ``success``.
     shape : Shape
@@ -239,7 +240,7 @@ class Design(OptimizeResult):
     nit: int
     nfev: int
     njev: int
-    rms_error: float
+    rms: float
     rms_unit: str
     converged: bool
     shape: Shape
@@ -261,7 +262,7 @@ class Design(OptimizeResult):
         self.nit = int(summary["iterations"])
         self.nfev = int(summary["forward_sims"])
         self.njev = int(summary["jacobians"])
-        self.rms_error = float(summary["rms_error"])
+        self.rms = float(summary["rms"])
         self.rms_unit = str(summary["rms_unit"])
         self.converged = self.success
         self.shape = designed
@@ -288,7 +289,7 @@ class Design(OptimizeResult):
         s = self.summary
         rows = [
             ("converged", f"{self.success} ({self.status})"),
-            ("RMS error", f"{k * self.rms_error:.3f} {unit}"),
+            ("RMS error", f"{k * self.rms:.3f} {unit}"),
             ("iterations", f"{self.nit} ({self.nfev} simulations)"),
             ("knots", f"{len(self.x)}"),
         ]
@@ -360,7 +361,7 @@ class FitResult(OptimizeResult):
     status : str
         The stop code (``stationary``, ``small_step``, ``max_iterations``,
         …), the report's ``stop``.
-    rms_residual, converged, stop, stop_message, iterations, samples, singular_values, correlation, order
+    rms, rms_unit, converged, stop, stop_message, iterations, samples, singular_values, correlation, order
         As ``kinshape fit --json`` prints them (``stop_message`` is the
         solver's words only; ``message`` may add why there are no standard
         errors).
@@ -385,7 +386,8 @@ class FitResult(OptimizeResult):
     nit: int
     uncertainty: Optional[str]
     params: Dict[str, Dict[str, Any]]
-    rms_residual: float
+    rms: float
+    rms_unit: str
     converged: bool
     stop: str
     stop_message: str
@@ -408,7 +410,7 @@ class FitResult(OptimizeResult):
         summary = json.loads(json.dumps(report))
         self.update(report)
         order: List[str] = list(report["order"])
-        rms = float(report["rms_residual"])
+        rms = float(report["rms"])
         scale = float(np.sqrt(np.mean(measured**2))) if measured.size else 0.0
         perfect = rms <= 1e-12 * scale
         code, message = _stop(report)
@@ -437,8 +439,7 @@ class FitResult(OptimizeResult):
         object.__setattr__(self, "_curve", (t, measured, fitted, channel))
 
     def _channel_unit(self) -> Tuple[float, str]:
-        unit = {"x": "m", "v": "m/s", "a": "m/s²", "theta": "rad"}.get(self._curve[3], "")
-        return _display.shown_unit(unit)
+        return _display.shown_unit(self.rms_unit)
 
     def _plot_data(self) -> Optional[Tuple[Any, List[Tuple[str, Any]], str]]:
         t, measured, fitted, channel = self._curve
@@ -455,7 +456,7 @@ class FitResult(OptimizeResult):
             std = p.get("std")
             rows.append((name, f"{p['value']:.6g}" + ("" if std is None else f" ± {std:.2g}")))
         rows += [
-            ("RMS residual", f"{k * self.rms_residual:.4g} {unit}"),
+            ("RMS residual", f"{k * self.rms:.4g} {unit}"),
             ("converged", f"{self.success} ({self.status})"),
             ("iterations", f"{self.nit}"),
         ]

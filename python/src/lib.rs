@@ -509,15 +509,16 @@ impl Observer for PythonObserver {
                 let filled = (|| -> PyResult<()> {
                     info.set_item("iteration", it.iteration)?;
                     info.set_item("objective", it.objective)?;
-                    let unit = self
+                    // As the command line prints it (ErrorUnit::describe).
+                    let (factor, unit) = self
                         .units
-                        .map_or(("weighted", 1.0), |u| display_unit(u.of(it.stage).as_str()));
+                        .map_or((1.0, "weighted"), |u| u.of(it.stage).shown());
                     let stage = match it.stage {
                         kinshape::optim::Stage::Posed => "posed",
                         kinshape::optim::Stage::Preliminary(_) => "integrated",
                     };
-                    info.set_item("rms", it.rms * unit.1)?;
-                    info.set_item("rms_unit", unit.0)?;
+                    info.set_item("rms", it.rms * factor)?;
+                    info.set_item("rms_unit", unit)?;
                     info.set_item("stage", stage)?;
                     info.set_item("trials", it.trials)?;
                     info.set_item("step", it.step)?;
@@ -642,19 +643,6 @@ fn target_json(
         })
         .collect();
     serde_json::Value::Array(list).to_string()
-}
-
-/// The unit the command line prints an RMS error in (`describe_error`), and
-/// its factor from the SI unit `unit`: mm for m, mm/s, mm/s², mrad for rad;
-/// other units (rad/s, Fr/Fv, weighted) as they are.
-fn display_unit(unit: &'static str) -> (&'static str, f64) {
-    match unit {
-        "m" => ("mm", 1e3),
-        "m/s" => ("mm/s", 1e3),
-        "m/s²" => ("mm/s²", 1e3),
-        "rad" => ("mrad", 1e3),
-        other => (other, 1.0),
-    }
 }
 
 /// Forwards to a borrowed observer (the solve takes its observer by value).

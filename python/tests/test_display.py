@@ -49,7 +49,7 @@ def test_a_design_shows_its_outline_its_target_against_achieved_and_units():
     target = np.asarray(result._targets[0]["target"], dtype=float)
     achieved = np.asarray(result._targets[0]["achieved"][0]["value"], dtype=float)
     # The achieved curve is the target plus the solver's residuals: its RMS is the design's.
-    assert np.sqrt(np.mean((achieved - target) ** 2)) == pytest.approx(result.rms_error, rel=1e-6)
+    assert np.sqrt(np.mean((achieved - target) ** 2)) == pytest.approx(result.rms, rel=1e-6)
     assert t.size == target.size
     assert "<svg" in result.run._repr_html_() and " mm" in result.run._repr_html_()
 
@@ -63,7 +63,7 @@ def test_a_fit_shows_measured_against_fitted_and_the_estimates():
     result = kinshape.fit(p, truth.t, measured, params=["mu_k"])
     t, m, fitted, channel = result._curve
     # Fitted = measured + residuals: their RMS is the report's.
-    assert np.sqrt(np.mean((fitted - m) ** 2)) == pytest.approx(result.rms_residual, rel=1e-9)
+    assert np.sqrt(np.mean((fitted - m) ** 2)) == pytest.approx(result.rms, rel=1e-9)
     page = result._repr_html_()
     assert page.count('<polyline class="series"') == 2 and "mu_k" in page and " mm" in page
 

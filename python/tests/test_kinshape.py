@@ -115,7 +115,7 @@ def test_design_equals_the_command_line(tmp_path):
     np.testing.assert_allclose(knots, expected, rtol=1e-12)
     assert result.converged and result.summary["rms_unit"] == "m"
     # The callback's rms is in mm, as the command line prints it.
-    assert len(seen) == result.summary["iterations"] and seen[-1]["rms"] == pytest.approx(1000 * result.rms_error)
+    assert len(seen) == result.summary["iterations"] and seen[-1]["rms"] == pytest.approx(1000 * result.rms)
     assert len(result.run) > 10
 
 
@@ -125,7 +125,7 @@ def test_design_targets_as_arrays():
     x = 0.25 * (t - 0.08 * (1 - np.exp(-t / 0.08)))
     problem["design"]["targets"] = [{"channel": "x", "t": t, "value": x}]
     result = kinshape.design(problem)
-    assert result.summary["rms_error"] < 1e-3
+    assert result.summary["rms"] < 1e-3
     lo, hi, _ = result.shape.domain
     r = result.shape.r(np.linspace(lo, hi, 100))
     assert r.min() >= 0.02 - 1e-9 and r.max() <= 0.06 + 1e-9

@@ -57,7 +57,7 @@ def test_a_dataframes_columns_work_wherever_arrays_do(tmp_path):
     problem["design"]["targets"] = [{"channel": "x", "samples": motion}]
     by_frame = kinshape.design(problem)
     np.testing.assert_array_equal(by_columns.x, by_frame.x)
-    assert by_columns.summary["rms_error"] < 1e-3
+    assert by_columns.summary["rms"] < 1e-3
     # Fit with Series for t and the measurement.
     p = kinshape.load_problem(PROBLEMS / "paper_ks1.json")
     p["model"] = "exact"
@@ -127,7 +127,7 @@ def test_design_returns_an_optimize_result():
     assert result.x.shape == (s["knots"],)
     np.testing.assert_allclose(result.shape.r(result.knots_theta), result.x, rtol=1e-12)
     # Keys and attributes are one thing.
-    assert result["x"] is result.x and "success" in result and result.rms_error == s["rms_error"]
+    assert result["x"] is result.x and "success" in result and result.rms == s["rms"]
     printed = repr(result)
     for key in ("message", "success", "status", "fun", "x", "nit"):
         assert re.search(rf"^ *{key}: ", printed, re.M), key
@@ -149,7 +149,7 @@ def test_fit_returns_an_optimize_result_and_old_keys_still_work():
     assert result.success == result["converged"] and result.nit == result["iterations"]
     assert result.message == result["stop_message"] and result.uncertainty is None
     assert result.status == result["stop"] and result.status in ("stationary", "small_step", "stagnated", "max_iterations")
-    assert result.fun == pytest.approx(0.5 * result.samples * result.rms_residual**2)
+    assert result.fun == pytest.approx(0.5 * result.samples * result.rms**2)
     assert result.std is not None and np.all(result.std >= 0)
     assert result.summary["params"]["mu_k"]["value"] == result.x[0]
     assert "message: " in repr(result)
@@ -160,7 +160,7 @@ def test_fit_at_a_perfect_fit_says_why_there_are_no_standard_errors():
     p["model"] = "exact"
     truth = kinshape.simulate(p)
     result = kinshape.fit(p, truth.t, truth.x, params=["mu_s", "mu_k"])
-    assert result.rms_residual < 1e-12
+    assert result.rms < 1e-12
     assert result.uncertainty is not None and "round-off" in result.uncertainty
     assert "round-off" in result.message and result.message.startswith(result.stop_message)
     assert result.std is None and result.correlation is None
@@ -186,7 +186,7 @@ def test_callback_rms_is_in_mm_as_the_command_line_prints(tmp_path):
     assert result.rms_unit == "m"
     assert {k for k in seen[0]} == set(kinshape.ITERATION_KEYS)
     assert all(it["rms_unit"] == "mm" for it in seen)
-    assert seen[-1]["rms"] == pytest.approx(1000.0 * result.rms_error, rel=1e-12)
+    assert seen[-1]["rms"] == pytest.approx(1000.0 * result.rms, rel=1e-12)
     # The command line prints the same number, in mm.
     exe = None
     for profile in ("release", "debug"):

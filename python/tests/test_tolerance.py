@@ -40,7 +40,7 @@ def test_tolerance_on_a_designed_shape_and_in_a_notebook():
     designed = kinshape.design(problem)
     assert designed.summary["as_built"]["samples"] == 64, "a design of a problem with uncertainty reports it as built"
     t = kinshape.tolerance(problem, shape=designed.shape)
-    assert t.nominal_rms == pytest.approx(designed.rms_error, rel=1e-9)
+    assert t.nominal_rms == pytest.approx(designed.rms, rel=1e-9)
     html = t._repr_html_()
     assert "<svg" in html and "RMS error p50 / p90 / p95" in html
 

@@ -146,7 +146,7 @@ fn design_job(
     let (r_min_mm, r_max_mm) = radii(&outcome.shape);
     // The design's one mass (its max_mass constraint's and its report's).
     let mass_kg = s.plate_mass_kg;
-    let (rms, rms_unit) = s.rms_unit.in_table(s.rms_error);
+    let (rms, rms_unit) = s.rms_unit.in_table(s.rms);
     let result = RowResult {
         line: job.row.line,
         name: job.name.clone(),

@@ -195,17 +195,15 @@ fn iteration_line(it: &crate::optim::Iteration, unit: &ErrorUnit) -> String {
 /// The shape as built: the fresh samples' RMS quantiles and the inputs that matter.
 fn print_as_built(a: &crate::design::tolerance::AsBuilt) {
     let unit = &a.rms_unit;
-    match &a.rms_quantiles {
-        Some(q) => println!(
-            "  as built    over {} fresh samples: RMS error median {}, p90 {}, p95 {} ({} failed, {} stopped otherwise)",
-            a.samples,
-            describe_error(q.p50, unit),
-            describe_error(q.p90, unit),
-            describe_error(q.p95, unit),
-            a.failed_samples,
-            a.differently_stopped
+    match a.quantiles_text() {
+        Some(text) => println!(
+            "  as built    over {} fresh samples: {text} ({} failed, {} stopped otherwise)",
+            a.samples, a.failed_samples, a.differently_stopped
         ),
-        None => println!("  as built    none of {} fresh samples could be run", a.samples),
+        None => println!(
+            "  as built    none of {} fresh samples could be run",
+            a.samples
+        ),
     }
     for s in &a.strongest {
         println!(
@@ -232,7 +230,7 @@ fn print_summary(s: &DesignSummary) {
     println!(
         "  result      objective {:.4e}, RMS error {}, {} iterations, {} forward sims, {} Jacobians, {:.3} s",
         s.objective_final,
-        describe_error(s.rms_error, &s.rms_unit),
+        describe_error(s.rms, &s.rms_unit),
         s.iterations,
         s.forward_sims,
         s.jacobians,
@@ -252,7 +250,7 @@ fn print_summary(s: &DesignSummary) {
             "  scenario    {:<22} weight {:.3}, RMS error {}",
             sc.name,
             sc.weight,
-            describe_error(sc.rms_error, &s.rms_unit)
+            describe_error(sc.rms, &s.rms_unit)
         );
     }
     for st in &s.starts {
@@ -260,20 +258,14 @@ fn print_summary(s: &DesignSummary) {
             "  from        {:<40} {:<15} RMS error {} in {} iterations{}{}",
             st.label,
             st.stop,
-            describe_error(st.rms_error, &s.rms_unit),
+            describe_error(st.rms, &s.rms_unit),
             st.iterations,
             if st.feasible { "" } else { ", infeasible" },
             if st.kept { "  ← kept" } else { "" }
         );
     }
     if let Some(r) = &s.robust {
-        println!(
-            "  robust      {} over {} samples: RMS {}; the problem as written {}",
-            r.measure,
-            r.samples,
-            describe_error(r.rms, &s.rms_unit),
-            describe_error(r.nominal_rms, &s.rms_unit)
-        );
+        println!("  robust      {}", r.describe(s.rms_unit));
     }
     if let Some(a) = &s.as_built {
         print_as_built(a);

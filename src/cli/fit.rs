@@ -65,14 +65,14 @@ pub struct FitArgs {
     /// Most Gauss–Newton iterations
     #[arg(long, default_value_t = 40)]
     max_iterations: usize,
-    /// Print {"params": {NAME: {"value", "std"}}, "rms_residual", …} as JSON
+    /// Print {"params": {NAME: {"value", "std"}}, "rms", "rms_unit", …} as JSON
     #[arg(long)]
     json: bool,
 }
 
 pub(crate) fn run(args: FitArgs) -> Result<()> {
     fit_command(args).map_err(|e| {
-        super::arguments::with_flags(e, &["measured", "derive", "rate_hz", "filter_hz"])
+        super::arguments::with_flags(e, &["params", "measured", "derive", "rate_hz", "filter_hz"])
     })
 }
 
@@ -90,29 +90,20 @@ fn fit_command(args: FitArgs) -> Result<()> {
                 .map_err(|e| Error::input("--params", "", e))
         })
         .collect::<Result<Vec<_>>>()?;
-    // The library names the parameter list `params`; here it is a flag.
-    let fp = FitProblem::new(problem, &params, measured).map_err(|e| match e {
-        Error::Input(mut input) if input.field == "params" && input.origin.is_empty() => {
-            input.origin = "--params".into();
-            input.field.clear();
-            Error::Input(input)
-        }
-        other => other,
-    })?;
+    let fp = FitProblem::new(problem, &params, measured)?;
     let report = fit(&fp, args.max_iterations)?;
     if args.json {
         println!("{}", crate::io::to_json_pretty(&report)?);
         return Ok(());
     }
     println!(
-        "fit of {} to {} samples of {}: {} after {} iterations, RMS residual {:.4e} (units of {})",
+        "fit of {} to {} samples of {}: {} after {} iterations, RMS residual {}",
         args.problem.display(),
         report.samples,
         args.measured.display(),
         report.stop_message,
         report.iterations,
-        report.rms_residual,
-        args.derive.as_deref().unwrap_or(&args.column)
+        report.rms_unit.describe(report.rms),
     );
     for (name, e) in &report.params {
         let what = name.parse::<Parameter>().map_or("", |p| p.description());

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::design::tolerance::write::{display_unit, write_tolerance};
+use crate::design::tolerance::write::write_tolerance;
 use crate::design::tolerance::{analyse, Subject, ToleranceReport};
 use crate::error::{Error, Result};
 use crate::output::Output;
@@ -170,9 +170,7 @@ fn print_report(r: &ToleranceReport) {
         "  stops        {} sample(s) stopped otherwise than the nominal run ({})",
         r.differently_stopped, r.nominal_stop
     );
-    let channel = crate::spec::design::Channel::from_name(&r.end_channel);
-    let (k, end_unit) =
-        channel.map_or((1.0, ""), |c| display_unit(crate::design::ErrorUnit::of(c)));
+    let (k, end_unit) = crate::design::ErrorUnit::of(r.end_channel).shown();
     let mut ranked: Vec<_> = r.sensitivities.iter().collect();
     ranked.sort_by_key(|s| s.rank);
     for s in ranked {
@@ -181,10 +179,10 @@ fn print_report(r: &ToleranceReport) {
             s.rank,
             s.field,
             s.swing_unit.describe(s.swing),
-            s.rms_change * display_unit(unit).0,
-            s.rms_change_minus * display_unit(unit).0,
-            display_unit(unit).1,
-            r.end_channel,
+            s.rms_change * unit.shown().0,
+            s.rms_change_minus * unit.shown().0,
+            unit.shown().1,
+            r.end_channel.name(),
             s.end_change * k
         );
     }
@@ -192,7 +190,7 @@ fn print_report(r: &ToleranceReport) {
         "  linear       √E[RMS²] {} (sampled {}); {} at the end σ {:.3} {end_unit} (sampled {:.3}){}",
         unit.describe(r.linear.rms),
         unit.describe(r.linear.rms_sampled),
-        r.end_channel,
+        r.end_channel.name(),
         r.linear.end_std * k,
         r.linear.end_std_sampled * k,
         if r.linear.reliable { "" } else { " — unreliable: samples failed or stopped differently" }

@@ -133,7 +133,7 @@ fn solve_from_starts(
         .map(|(i, (o, (_, label)))| StartReport {
             label: label.clone(),
             objective_final: o.objective,
-            rms_error: residual_rms(&o.residuals),
+            rms: residual_rms(&o.residuals),
             stop: o.stop.tag().to_string(),
             iterations: o.iterations,
             feasible: feasible(o),

@@ -190,7 +190,7 @@ fn target_figures(i: usize, c: &TargetCurves, outcome: &DesignOutcome) -> Result
     let s = &outcome.summary;
     let residual_caption = format!(
         "The designed shape's {quantity} minus the target, in {unit}, {cases}; RMS over every target and load case {} (tolerance {}).",
-        describe_error(s.rms_error, &s.rms_unit),
+        describe_error(s.rms, &s.rms_unit),
         describe_error(s.rms_tolerance, &s.rms_unit)
     );
     let name = c.channel.name();
@@ -240,9 +240,9 @@ fn making_table(design: &DesignProblem, outcome: &DesignOutcome) -> Vec<(String,
         "fit to the target".into(),
         format!(
             "RMS error {} (tolerance {}): {}",
-            describe_error(s.rms_error, &s.rms_unit),
+            describe_error(s.rms, &s.rms_unit),
             describe_error(s.rms_tolerance, &s.rms_unit),
-            if s.rms_error <= s.rms_tolerance {
+            if s.rms <= s.rms_tolerance {
                 "met"
             } else {
                 "NOT met"
@@ -253,7 +253,7 @@ fn making_table(design: &DesignProblem, outcome: &DesignOutcome) -> Vec<(String,
         let cases: Vec<String> = s
             .scenarios
             .iter()
-            .map(|c| format!("{} {}", c.name, describe_error(c.rms_error, &s.rms_unit)))
+            .map(|c| format!("{} {}", c.name, describe_error(c.rms, &s.rms_unit)))
             .collect();
         t.push(("RMS error per load case".into(), cases.join(", ")));
     }
@@ -275,16 +275,7 @@ fn making_table(design: &DesignProblem, outcome: &DesignOutcome) -> Vec<(String,
         t.push(("release at".into(), format!("θ = {a:.3} rad")));
     }
     if let Some(r) = &s.robust {
-        t.push((
-            "designed for".into(),
-            format!(
-                "{} over {} samples of the uncertain inputs: RMS {} (the problem as written: {})",
-                r.measure,
-                r.samples,
-                describe_error(r.rms, &s.rms_unit),
-                describe_error(r.nominal_rms, &s.rms_unit)
-            ),
-        ));
+        t.push(("designed for".into(), r.describe(s.rms_unit)));
     }
     if let Some(a) = &s.as_built {
         t.push(("as built".into(), as_built_text(a)));
@@ -302,15 +293,8 @@ fn making_table(design: &DesignProblem, outcome: &DesignOutcome) -> Vec<(String,
 fn as_built_text(a: &super::tolerance::AsBuilt) -> String {
     let unit = &a.rms_unit;
     let q = a
-        .rms_quantiles
-        .map_or("no sample could be run".to_string(), |q| {
-            format!(
-                "RMS error median {}, p90 {}, p95 {}",
-                describe_error(q.p50, unit),
-                describe_error(q.p90, unit),
-                describe_error(q.p95, unit)
-            )
-        });
+        .quantiles_text()
+        .unwrap_or_else(|| "no sample could be run".to_string());
     let strongest: Vec<String> = a
         .strongest
         .iter()
@@ -400,7 +384,7 @@ fn design_table(s: &crate::design::DesignSummary) -> Vec<(String, String)> {
             "RMS target error".into(),
             format!(
                 "{} (tolerance {})",
-                describe_error(s.rms_error, &s.rms_unit),
+                describe_error(s.rms, &s.rms_unit),
                 describe_error(s.rms_tolerance, &s.rms_unit)
             ),
         ),
@@ -462,7 +446,7 @@ fn item_rows(s: &crate::design::DesignSummary) -> Vec<(String, String)> {
             format!(
                 "weight {}, RMS error {}",
                 sc.weight,
-                describe_error(sc.rms_error, &s.rms_unit)
+                describe_error(sc.rms, &s.rms_unit)
             ),
         ));
     }
@@ -472,7 +456,7 @@ fn item_rows(s: &crate::design::DesignSummary) -> Vec<(String, String)> {
             format!(
                 "{}, RMS error {} in {} iterations{}{}",
                 st.stop,
-                describe_error(st.rms_error, &s.rms_unit),
+                describe_error(st.rms, &s.rms_unit),
                 st.iterations,
                 if st.feasible { "" } else { ", infeasible" },
                 if st.kept { " (kept)" } else { "" }

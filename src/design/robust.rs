@@ -23,6 +23,7 @@
 
 use crate::error::{field_error, Result};
 use crate::problem::Problem;
+use crate::spec::error_unit::ErrorUnit;
 use crate::spec::uncertainty::{Objective, RobustSpec};
 use crate::uncertainty::Realisation;
 
@@ -128,10 +129,25 @@ pub struct RobustReport {
     /// Runs per objective evaluation (samples × load cases).
     pub runs_per_evaluation: usize,
     /// The measure's RMS error at the result, in the summary's `rms_unit`:
-    /// what `rms_error` is for a robust design, and what the tolerance is met by.
+    /// what `rms` is for a robust design, and what the tolerance is met by.
     pub rms: f64,
     /// The RMS error of the problem as written (no input changed) at the result.
     pub nominal_rms: f64,
+}
+
+impl RobustReport {
+    /// What the design was made for, as the terminal and the report both
+    /// say it: the measure, its samples, its RMS and the problem as
+    /// written's, in `unit` (the summary's `rms_unit`).
+    pub fn describe(&self, unit: ErrorUnit) -> String {
+        format!(
+            "{} over {} samples of the uncertain inputs: RMS {} (the problem as written: {})",
+            self.measure,
+            self.samples,
+            unit.describe(self.rms),
+            unit.describe(self.nominal_rms)
+        )
+    }
 }
 
 impl Robust {

@@ -91,10 +91,10 @@ pub struct DesignSummary {
     /// Why the solver stopped, in words.
     pub stop_message: String,
     /// RMS target error, in `rms_unit`.
-    pub rms_error: f64,
+    pub rms: f64,
     /// The RMS error at which the solver stops, in `rms_unit`.
     pub rms_tolerance: f64,
-    /// The unit of `rms_error` and `rms_tolerance`: the targets' channel
+    /// The unit of `rms` and `rms_tolerance`: the targets' channel
     /// unit ("m", "m/s", "rad", …) when every target is one channel at weight
     /// 1; otherwise "weighted" (each residual is its channel's SI unit times
     /// its target's weight).
@@ -148,7 +148,7 @@ pub struct DesignSummary {
     /// Which part of the shape the targets determine, and what fixed the rest.
     pub determined: Determined,
     /// A robust design's objective: its measure, samples, and the measure's
-    /// and the nominal RMS at the result (`rms_error` is the measure's).
+    /// and the nominal RMS at the result (`rms` is the measure's).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub robust: Option<robust::RobustReport>,
     /// The designed shape under a fresh set of the problem's uncertain
@@ -166,7 +166,7 @@ pub struct StartReport {
     /// ½‖r‖² where it ended.
     pub objective_final: f64,
     /// RMS target error where it ended, in the targets' units.
-    pub rms_error: f64,
+    pub rms: f64,
     /// Its stop reason (tag).
     pub stop: String,
     /// Solver iterations of this start.
@@ -185,7 +185,7 @@ pub struct ScenarioReport {
     /// Its weight in the objective.
     pub weight: f64,
     /// RMS target error of this load case, in the targets' units.
-    pub rms_error: f64,
+    pub rms: f64,
 }
 
 /// The result of a design run.
@@ -314,23 +314,23 @@ pub(super) fn summarise(
     let constraints = design.reports(result, plate_mass_kg);
     let constraints_ok = constraints.iter().all(|c| c.ok);
     // A robust design's error is its measure's (what the solver minimised).
-    let rms_error = residual_rms(&result.residuals);
+    let rms = residual_rms(&result.residuals);
     let robust = design.robust.as_ref().map(|r| {
         r.report(
-            rms_error,
+            rms,
             residual_rms(c.nominal_residuals),
             design.scenarios.len(),
         )
     });
     let converged = result.converged(settings.feasibility_tolerance);
-    let target_met = rms_error <= settings.rms_tolerance && constraints_ok;
+    let target_met = rms <= settings.rms_tolerance && constraints_ok;
     let stop_message = describe_stop(
         result,
         (result.stop == SolveStop::Insensitive)
             .then(|| super::admissible::held_words(design, &result.p))
             .flatten(),
         &constraints,
-        rms_error,
+        rms,
         settings.rms_tolerance,
         design.error_unit(),
     );
@@ -341,7 +341,7 @@ pub(super) fn summarise(
         .map(|(i, s)| ScenarioReport {
             name: s.name.clone(),
             weight: s.weight,
-            rms_error: residual_rms(&design.case_residuals(c.nominal_residuals, i)),
+            rms: residual_rms(&design.case_residuals(c.nominal_residuals, i)),
         })
         .collect();
     let starts = c.starts;
@@ -351,7 +351,7 @@ pub(super) fn summarise(
         target_met,
         stop_message,
         stop: result.stop.tag().to_string(),
-        rms_error,
+        rms,
         rms_tolerance: settings.rms_tolerance,
         rms_unit: design.error_unit(),
         objective_initial: c.objectives.shape.unwrap_or(result.objective_initial),

@@ -532,10 +532,7 @@ fn refit_own(target: &Problem, case: &Case) -> Result<DeclaredFit> {
         let Ok(f) = declared_fit(start, &SHAPE_PARAMS, case, &[]) else {
             continue;
         };
-        if best
-            .as_ref()
-            .is_none_or(|b| f.fit.rms_residual < b.fit.rms_residual)
-        {
+        if best.as_ref().is_none_or(|b| f.fit.rms < b.fit.rms) {
             best = Some(f);
         }
     }

@@ -4,6 +4,7 @@
 //! imports the other's module.
 
 pub mod design;
+pub mod error_unit;
 pub mod uncertainty;
 
 pub use design::DesignSpec;

@@ -29,6 +29,7 @@ use serde::Serialize;
 use crate::design::ErrorUnit;
 use crate::error::{Error, Result};
 use crate::optim::rms;
+use crate::spec::design::Channel;
 
 /// The first-order estimate of the spread beside the samples' own.
 #[derive(Debug, Clone, Copy, Serialize)]
@@ -76,8 +77,8 @@ pub struct ToleranceReport {
     pub clamped_samples: usize,
     /// How the nominal run stopped.
     pub nominal_stop: String,
-    /// The end channel the sensitivities' `end_change` is of, and its unit.
-    pub end_channel: String,
+    /// The end channel the sensitivities' `end_change` is of.
+    pub end_channel: Channel,
     /// The end channel's unit.
     pub end_unit: String,
     /// The end channel's value at the nominal inputs.
@@ -120,6 +121,20 @@ pub struct AsBuilt {
 }
 
 impl AsBuilt {
+    /// "RMS error median …, p90 …, p95 …" in the unit a person reads, as
+    /// the terminal and the report both say it; none when no sample ran.
+    pub fn quantiles_text(&self) -> Option<String> {
+        self.rms_quantiles.map(|q| {
+            let unit = self.rms_unit;
+            format!(
+                "RMS error median {}, p90 {}, p95 {}",
+                unit.describe(q.p50),
+                unit.describe(q.p90),
+                unit.describe(q.p95)
+            )
+        })
+    }
+
     /// From an analysis' report.
     pub fn of(r: &ToleranceReport) -> AsBuilt {
         let mut strongest: Vec<Sensitivity> = r.sensitivities.clone();
@@ -188,7 +203,7 @@ pub fn analyse(subject: &Subject, set: u64, done: &(dyn Fn() + Sync)) -> Result<
         differently_stopped: differently,
         clamped_samples: results.iter().filter(|r| r.sample.clamped).count(),
         nominal_stop: centre.signature.as_ref().map_or("", |s| s.stop).to_string(),
-        end_channel: end_channel.name().into(),
+        end_channel,
         end_unit: end_channel.unit().into(),
         end_nominal: centre.ends.first().copied().unwrap_or(f64::NAN),
         end_quantiles: Quantiles::of(ends.iter().copied()),

@@ -13,17 +13,6 @@ use crate::report::plots::Series;
 use crate::report::spread::{envelope_plot, tornado_plot, Bar, Envelope};
 use crate::spec::design::Channel;
 
-/// How a value in `unit` is shown: a factor and a unit a person reads
-/// (mm for travel, mm/s for speed, mrad for angles; SI otherwise).
-pub fn display_unit(unit: ErrorUnit) -> (f64, &'static str) {
-    match unit {
-        ErrorUnit::Metre => (1e3, "mm"),
-        ErrorUnit::MetrePerSecond => (1e3, "mm/s"),
-        ErrorUnit::Radian => (1e3, "mrad"),
-        other => (1.0, other.as_str()),
-    }
-}
-
 /// Add every file of the analysis to `output`.
 pub fn write_tolerance(output: &mut Output, subject: &Subject, analysis: &Analysis) -> Result<()> {
     let report = &analysis.report;
@@ -65,7 +54,7 @@ fn samples_csv(subject: &Subject, analysis: &Analysis) -> String {
         out,
         ",rms_{},end_{}_{},status",
         unit_tag(report.rms_unit.as_str()),
-        report.end_channel,
+        report.end_channel.name(),
         unit_tag(&report.end_unit)
     );
     for (i, r) in analysis.results.iter().enumerate() {
@@ -105,7 +94,7 @@ pub fn band_svg(report: &ToleranceReport) -> Result<Option<String>> {
         return Ok(None);
     };
     let channel = Channel::from_name(&band.channel).unwrap_or(Channel::X);
-    let (k, unit) = display_unit(ErrorUnit::of(channel));
+    let (k, unit) = ErrorUnit::of(channel).shown();
     let scaled = |v: &[f64]| v.iter().map(|x| x * k).collect::<Vec<f64>>();
     let (lower, upper, p50) = (scaled(&band.p5), scaled(&band.p95), scaled(&band.p50));
     let curve = |v: &[f64]| {
@@ -152,7 +141,7 @@ pub fn band_svg(report: &ToleranceReport) -> Result<Option<String>> {
 
 /// Each input's first-order effect on the RMS error, largest first.
 pub fn tornado_svg(report: &ToleranceReport) -> Result<String> {
-    let (k, unit) = display_unit(report.rms_unit);
+    let (k, unit) = report.rms_unit.shown();
     let mut ranked: Vec<_> = report.sensitivities.iter().collect();
     ranked.sort_by_key(|s| s.rank);
     let bars: Vec<Bar> = ranked
@@ -247,10 +236,7 @@ fn sensitivity_rows(report: &ToleranceReport) -> Vec<(String, String)> {
     let mut ranked: Vec<_> = report.sensitivities.iter().collect();
     ranked.sort_by_key(|s| s.rank);
     let unit = report.rms_unit;
-    let (k, end_unit) = match Channel::from_name(&report.end_channel) {
-        Some(c) => display_unit(ErrorUnit::of(c)),
-        None => (1.0, ""),
-    };
+    let (k, end_unit) = ErrorUnit::of(report.end_channel).shown();
     let mut rows: Vec<(String, String)> = ranked
         .iter()
         .map(|s| {
@@ -265,7 +251,7 @@ fn sensitivity_rows(report: &ToleranceReport) -> Vec<(String, String)> {
                     "RMS error {} / {} at the high / low end; {} at the end {:+.3} {end_unit}",
                     signed(unit, s.rms_change),
                     signed(unit, s.rms_change_minus),
-                    report.end_channel,
+                    report.end_channel.name(),
                     s.end_change * k
                 ),
             )
@@ -277,7 +263,7 @@ fn sensitivity_rows(report: &ToleranceReport) -> Vec<(String, String)> {
             "√E[RMS²] {} linear, {} sampled; {} at the end σ {:.3} {end_unit} linear, {:.3} {end_unit} sampled{}",
             unit.describe(report.linear.rms),
             unit.describe(report.linear.rms_sampled),
-            report.end_channel,
+            report.end_channel.name(),
             report.linear.end_std * k,
             report.linear.end_std_sampled * k,
             if report.linear.reliable {
