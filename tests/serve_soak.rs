@@ -126,9 +126,22 @@ impl Client {
             .then(|| parse_reply(&raw))
     }
 
-    fn post(&self, path: &str, extra: &str, body: &str) -> Option<Reply> {
+    /// A whole POST of `body`, its length given.
+    fn request(&self, path: &str, extra: &str, body: &str) -> String {
         let head = self.head(path, &format!("{extra}\r\nContent-Length: {}", body.len()));
-        self.exchange(format!("{head}\r\n{body}").as_bytes())
+        format!("{head}\r\n{body}")
+    }
+
+    /// Send a whole request and keep the connection open, its answer unread.
+    fn send(&self, path: &str, extra: &str, body: &str) -> TcpStream {
+        let mut s = self.connect();
+        s.write_all(self.request(path, extra, body).as_bytes())
+            .unwrap();
+        s
+    }
+
+    fn post(&self, path: &str, extra: &str, body: &str) -> Option<Reply> {
+        self.exchange(self.request(path, extra, body).as_bytes())
     }
 
     fn design_headers(&mut self) -> String {
@@ -149,165 +162,190 @@ fn edited(dx: f64, iterations: usize) -> String {
     v.to_string()
 }
 
-/// One random action; the statuses it saw, by name.
-fn act(c: &mut Client, tally: &mut BTreeMap<String, usize>) {
-    let mut note = |name: &str, status: Option<u16>| {
+/// The statuses the actions saw, by name, and the check that each was allowed.
+struct Tally<'a>(&'a mut BTreeMap<String, usize>);
+
+impl Tally<'_> {
+    /// Count `status` under `name` (None: closed without an answer, or never read).
+    fn note(&mut self, name: &str, status: Option<u16>) -> Option<u16> {
         let key = format!(
             "{name} {}",
             status.map_or("closed".into(), |s| s.to_string())
         );
-        *tally.entry(key).or_default() += 1;
+        *self.0.entry(key).or_default() += 1;
         status
-    };
-    let expect = |name: &str, got: Option<u16>, allowed: &[u16]| {
+    }
+
+    /// Count `status` and require an answer with one of the `allowed` statuses.
+    fn expect(&mut self, name: &str, status: Option<u16>, allowed: &[u16]) {
+        let got = self.note(name, status);
         assert!(
             got.is_some_and(|s| allowed.contains(&s)),
             "{name}: status {got:?}, expected one of {allowed:?}"
         );
-    };
-    match c.rng.below(14) {
-        0..=2 => {
-            let dx = c.rng.below(100) as f64 * 1e-3;
-            let extra = c.design_headers() + "\r\nAccept: text/event-stream";
-            let body = edited(dx, 3 + c.rng.below(6) as usize);
-            let r = c.post("/api/design", &extra, &body);
-            let got = note("design (stream)", r.as_ref().map(|r| r.status));
-            expect("design (stream)", got, &[200, 409, 503]);
-            if let Some(r) = r.filter(|r| r.status == 200) {
-                let last = events(&r.body).pop().map(|e| e.0);
-                assert!(
-                    matches!(last.as_deref(), Some("result" | "cancelled")),
-                    "{last:?}"
-                );
-            }
-        }
-        3 => {
-            // Supersede: a long stream, then a newer edit of the same client.
-            let extra = c.design_headers() + "\r\nAccept: text/event-stream";
-            let head = c.head(
-                "/api/design",
-                &format!("{extra}\r\nContent-Length: {}", long_recover(300).len()),
-            );
-            let mut older = c.connect();
-            older
-                .write_all(format!("{head}\r\n{}", long_recover(300)).as_bytes())
-                .unwrap();
-            std::thread::sleep(Duration::from_millis(50 + c.rng.below(300)));
-            let extra = c.design_headers();
-            let newer = c.post("/api/design", &extra, &edited(0.01, 3));
-            let got = note("design (superseding)", newer.as_ref().map(|r| r.status));
-            expect("design (superseding)", got, &[200, 409, 503]);
-            let mut raw = Vec::new();
-            let _ = older.read_to_end(&mut raw);
-        }
-        4 => {
-            // Disconnect mid-design.
-            let extra = c.design_headers();
-            let body = long_recover(300);
-            let head = c.head(
-                "/api/design",
-                &format!("{extra}\r\nContent-Length: {}", body.len()),
-            );
-            let mut s = c.connect();
-            s.write_all(format!("{head}\r\n{body}").as_bytes()).unwrap();
-            std::thread::sleep(Duration::from_millis(c.rng.below(500)));
-            note("design (abandoned)", None);
-        }
-        5 => {
-            let mut v: Value = serde_json::from_str(RECOVER).unwrap();
-            v.as_object_mut().unwrap().remove("design");
-            let r = c.post("/api/simulate", "", &v.to_string());
-            let got = note("simulate", r.map(|r| r.status));
-            expect("simulate", got, &[200, 503]);
-        }
-        6 => {
-            let format = ["dxf", "svg", "stl", "csv"][c.rng.below(4) as usize];
-            let shape = json!({"formula": "0.05*exp(0.1*sin(theta))", "from": 0.0, "to": std::f64::consts::TAU});
-            let body = json!({"shape": shape, "format": format});
-            let r = c.post("/api/export", "", &body.to_string());
-            let got = note("export", r.map(|r| r.status));
-            expect("export", got, &[200, 503]);
-        }
-        7 => {
-            let bad = [
-                "{\"name\": ",
-                &RECOVER.replace("\"r_max\": 0.4", "\"r_max\": 1e308"),
-                &RECOVER.replace("\"knots\": 16", "\"knots\": 1000000"),
-                &RECOVER.replace("\"fv\": 120.0", "\"fv\": \"oops(\""),
-            ][c.rng.below(4) as usize]
-                .to_string();
-            let extra = c.design_headers();
-            let r = c.post("/api/design", &extra, &bad);
-            let got = note("bad input", r.map(|r| r.status));
-            expect("bad input", got, &[400]);
-        }
-        8 => {
-            let wrong = format!(
-                "POST /api/design HTTP/1.1\r\nHost: {}\r\nX-Kinshape-Token: nope\r\nContent-Length: 2\r\n\r\n{{}}",
-                c.addr
-            );
-            let foreign =
-                "POST /api/design HTTP/1.1\r\nHost: evil.example\r\nContent-Length: 2\r\n\r\n{}"
-                    .to_string();
-            let (name, bytes, status) = if c.rng.below(2) == 0 {
-                ("wrong token", wrong, 401)
-            } else {
-                ("foreign host", foreign, 403)
-            };
-            let got = note(name, c.exchange(bytes.as_bytes()).map(|r| r.status));
-            expect(name, got, &[status]);
-        }
-        9 => {
-            let head = c.head("/api/design", "\r\nContent-Length: 1000000000000");
-            let got = note(
-                "huge length",
-                c.exchange(format!("{head}\r\n").as_bytes())
-                    .map(|r| r.status),
-            );
-            expect("huge length", got, &[413]);
-        }
-        10 => {
-            let mut bytes = c.head("/api/design", "\r\nContent-Length: 2").into_bytes();
-            bytes.extend_from_slice(b"X-Kinshape-Client: t\xff\r\n\r\n{}");
-            let got = note("non-ASCII client", c.exchange(&bytes).map(|r| r.status));
-            expect("non-ASCII client", got, &[400]);
-        }
-        11 => {
-            // A head or a body left unfinished, then dropped.
-            let mut s = c.connect();
-            let part = if c.rng.below(2) == 0 {
-                format!("GET / HTTP/1.1\r\nHost: {}\r\nX-Slow:", c.addr)
-            } else {
-                c.head("/api/simulate", "\r\nContent-Length: 9000") + "\r\n{\"name\""
-            };
-            s.write_all(part.as_bytes()).unwrap();
-            std::thread::sleep(Duration::from_millis(c.rng.below(1500)));
-            note("unfinished request", None);
-        }
-        12 => {
-            // A simulation whose answer is never read, dropped after a while.
-            let mut v: Value = serde_json::from_str(RECOVER).unwrap();
-            v.as_object_mut().unwrap().remove("design");
-            v["output_rate"] = json!(1.0e5 / 0.8);
-            let body = v.to_string();
-            let head = c.head(
-                "/api/simulate",
-                &format!("\r\nContent-Length: {}", body.len()),
-            );
-            let mut s = c.connect();
-            s.write_all(format!("{head}\r\n{body}").as_bytes()).unwrap();
-            std::thread::sleep(Duration::from_millis(500 + c.rng.below(1500)));
-            note("unread answer", None);
-        }
-        _ => {
-            let page = format!(
-                "GET / HTTP/1.1\r\nHost: {}\r\nConnection: close\r\n\r\n",
-                c.addr
-            );
-            let got = note("page", c.exchange(page.as_bytes()).map(|r| r.status));
-            expect("page", got, &[200]);
-        }
     }
+}
+
+/// One random action; the statuses it saw, by name.
+fn act(c: &mut Client, tally: &mut BTreeMap<String, usize>) {
+    let t = &mut Tally(tally);
+    match c.rng.below(14) {
+        0..=2 => stream_design(c, t),
+        3 => supersede_design(c, t),
+        4 => abandon_design(c, t),
+        5 => simulate(c, t),
+        6 => export(c, t),
+        7 => bad_input(c, t),
+        8 => wrong_token_or_host(c, t),
+        9 => huge_length(c, t),
+        10 => non_ascii_client(c, t),
+        11 => unfinished_request(c, t),
+        12 => unread_answer(c, t),
+        _ => page(c, t),
+    }
+}
+
+/// A short design streamed to its end: a result, or cancelled.
+fn stream_design(c: &mut Client, t: &mut Tally) {
+    let dx = c.rng.below(100) as f64 * 1e-3;
+    let extra = c.design_headers() + "\r\nAccept: text/event-stream";
+    let body = edited(dx, 3 + c.rng.below(6) as usize);
+    let r = c.post("/api/design", &extra, &body);
+    t.expect(
+        "design (stream)",
+        r.as_ref().map(|r| r.status),
+        &[200, 409, 503],
+    );
+    if let Some(r) = r.filter(|r| r.status == 200) {
+        let last = events(&r.body).pop().map(|e| e.0);
+        assert!(
+            matches!(last.as_deref(), Some("result" | "cancelled")),
+            "{last:?}"
+        );
+    }
+}
+
+/// Supersede: a long stream, then a newer edit of the same client.
+fn supersede_design(c: &mut Client, t: &mut Tally) {
+    let extra = c.design_headers() + "\r\nAccept: text/event-stream";
+    let mut older = c.send("/api/design", &extra, &long_recover(300));
+    std::thread::sleep(Duration::from_millis(50 + c.rng.below(300)));
+    let extra = c.design_headers();
+    let newer = c.post("/api/design", &extra, &edited(0.01, 3));
+    t.expect(
+        "design (superseding)",
+        newer.as_ref().map(|r| r.status),
+        &[200, 409, 503],
+    );
+    let mut raw = Vec::new();
+    let _ = older.read_to_end(&mut raw);
+}
+
+/// Disconnect mid-design.
+fn abandon_design(c: &mut Client, t: &mut Tally) {
+    let extra = c.design_headers();
+    let _s = c.send("/api/design", &extra, &long_recover(300));
+    std::thread::sleep(Duration::from_millis(c.rng.below(500)));
+    t.note("design (abandoned)", None);
+}
+
+fn simulate(c: &mut Client, t: &mut Tally) {
+    let mut v: Value = serde_json::from_str(RECOVER).unwrap();
+    v.as_object_mut().unwrap().remove("design");
+    let r = c.post("/api/simulate", "", &v.to_string());
+    t.expect("simulate", r.map(|r| r.status), &[200, 503]);
+}
+
+fn export(c: &mut Client, t: &mut Tally) {
+    let format = ["dxf", "svg", "stl", "csv"][c.rng.below(4) as usize];
+    let shape =
+        json!({"formula": "0.05*exp(0.1*sin(theta))", "from": 0.0, "to": std::f64::consts::TAU});
+    let body = json!({"shape": shape, "format": format});
+    let r = c.post("/api/export", "", &body.to_string());
+    t.expect("export", r.map(|r| r.status), &[200, 503]);
+}
+
+fn bad_input(c: &mut Client, t: &mut Tally) {
+    let bad = [
+        "{\"name\": ",
+        &RECOVER.replace("\"r_max\": 0.4", "\"r_max\": 1e308"),
+        &RECOVER.replace("\"knots\": 16", "\"knots\": 1000000"),
+        &RECOVER.replace("\"fv\": 120.0", "\"fv\": \"oops(\""),
+    ][c.rng.below(4) as usize]
+        .to_string();
+    let extra = c.design_headers();
+    let r = c.post("/api/design", &extra, &bad);
+    t.expect("bad input", r.map(|r| r.status), &[400]);
+}
+
+fn wrong_token_or_host(c: &mut Client, t: &mut Tally) {
+    let wrong = format!(
+        "POST /api/design HTTP/1.1\r\nHost: {}\r\nX-Kinshape-Token: nope\r\nContent-Length: 2\r\n\r\n{{}}",
+        c.addr
+    );
+    let foreign = "POST /api/design HTTP/1.1\r\nHost: evil.example\r\nContent-Length: 2\r\n\r\n{}"
+        .to_string();
+    let (name, bytes, status) = if c.rng.below(2) == 0 {
+        ("wrong token", wrong, 401)
+    } else {
+        ("foreign host", foreign, 403)
+    };
+    t.expect(
+        name,
+        c.exchange(bytes.as_bytes()).map(|r| r.status),
+        &[status],
+    );
+}
+
+fn huge_length(c: &mut Client, t: &mut Tally) {
+    let head = c.head("/api/design", "\r\nContent-Length: 1000000000000");
+    let got = c.exchange(format!("{head}\r\n").as_bytes());
+    t.expect("huge length", got.map(|r| r.status), &[413]);
+}
+
+fn non_ascii_client(c: &mut Client, t: &mut Tally) {
+    let mut bytes = c.head("/api/design", "\r\nContent-Length: 2").into_bytes();
+    bytes.extend_from_slice(b"X-Kinshape-Client: t\xff\r\n\r\n{}");
+    t.expect(
+        "non-ASCII client",
+        c.exchange(&bytes).map(|r| r.status),
+        &[400],
+    );
+}
+
+/// A head or a body left unfinished, then dropped.
+fn unfinished_request(c: &mut Client, t: &mut Tally) {
+    let mut s = c.connect();
+    let part = if c.rng.below(2) == 0 {
+        format!("GET / HTTP/1.1\r\nHost: {}\r\nX-Slow:", c.addr)
+    } else {
+        c.head("/api/simulate", "\r\nContent-Length: 9000") + "\r\n{\"name\""
+    };
+    s.write_all(part.as_bytes()).unwrap();
+    std::thread::sleep(Duration::from_millis(c.rng.below(1500)));
+    t.note("unfinished request", None);
+}
+
+/// A simulation whose answer is never read, dropped after a while.
+fn unread_answer(c: &mut Client, t: &mut Tally) {
+    let mut v: Value = serde_json::from_str(RECOVER).unwrap();
+    v.as_object_mut().unwrap().remove("design");
+    v["output_rate"] = json!(1.0e5 / 0.8);
+    let _s = c.send("/api/simulate", "", &v.to_string());
+    std::thread::sleep(Duration::from_millis(500 + c.rng.below(1500)));
+    t.note("unread answer", None);
+}
+
+fn page(c: &mut Client, t: &mut Tally) {
+    let page = format!(
+        "GET / HTTP/1.1\r\nHost: {}\r\nConnection: close\r\n\r\n",
+        c.addr
+    );
+    t.expect(
+        "page",
+        c.exchange(page.as_bytes()).map(|r| r.status),
+        &[200],
+    );
 }
 
 fn soak(seconds: u64) {
