@@ -223,36 +223,29 @@ fn mot(columns: &[&str], rows: &[Vec<&str>], n_rows: usize) -> String {
 /// the words its row's error must hold.
 type Case<'a> = (&'a str, Vec<u8>, &'a str, &'a str, Vec<&'a str>);
 
-#[test]
-fn malformed_c3d_and_mot_files_fail_their_rows_and_the_batch_goes_on() {
-    let dir = scratch("malformed");
-    let rec = dir.join("rec");
-    std::fs::create_dir_all(&rec).unwrap();
-    let good = c3d_bytes(&walk_spec());
-    let with = |change: &dyn Fn(&mut C3dSpec)| {
-        let mut spec = walk_spec();
-        change(&mut spec);
-        c3d_bytes(&spec)
-    };
-    let mut truncated = good.clone();
+/// The walk's C3D file as `change` leaves its spec.
+fn walk_with(change: impl Fn(&mut C3dSpec)) -> Vec<u8> {
+    let mut spec = walk_spec();
+    change(&mut spec);
+    c3d_bytes(&spec)
+}
+
+/// Malformed C3D files, made from `good` (the walk's file) or the walk's spec.
+fn c3d_cases(good: &[u8]) -> Vec<Case<'static>> {
+    let mut truncated = good.to_vec();
     truncated.truncate(truncated.len() - 2048);
-    let ok_rows: Vec<Vec<&str>> = vec![
-        vec!["0", "0", "0"],
-        vec!["0.01", "0", "0"],
-        vec!["0.02", "0", "0"],
-    ];
     // (file, bytes, side, plate cell, what the error must name)
-    let cases: Vec<Case> = vec![
+    vec![
         (
             "missing-plate.c3d",
-            good.clone(),
+            good.to_vec(),
             "left",
             "3",
             vec!["column plate", "no force plate 3", "expected 1–2"],
         ),
         (
             "no-scale.c3d",
-            renamed(&good, b"\x05\x02SCALE", b"\x05\x02SCALX"),
+            renamed(good, b"\x05\x02SCALE", b"\x05\x02SCALX"),
             "left",
             "",
             vec![
@@ -275,42 +268,42 @@ fn malformed_c3d_and_mot_files_fail_their_rows_and_the_batch_goes_on() {
         ),
         (
             "nan.c3d",
-            with(&|s| s.channels[2].values[50] = f64::NAN),
+            walk_with(|s| s.channels[2].values[50] = f64::NAN),
             "left",
             "",
             vec!["nan.c3d", "channel 3 'Fz1'", "invalid sample"],
         ),
         (
             "unit.c3d",
-            with(&|s| s.channels[8].unit = "furlong".into()),
+            walk_with(|s| s.channels[8].unit = "furlong".into()),
             "right",
             "",
             vec!["unit.c3d", "ANALOG:UNITS", "'furlong'", "N, kN or lbf"],
         ),
         (
             "context.c3d",
-            with(&|s| s.events[2].side = None),
+            walk_with(|s| s.events[2].side = None),
             "left",
             "",
             vec!["context.c3d", "EVENT:CONTEXTS", "expected Left or Right"],
         ),
         (
             "no-plates.c3d",
-            with(&|s| s.plates.clear()),
+            walk_with(|s| s.plates.clear()),
             "left",
             "",
             vec!["no-plates.c3d", "FORCE_PLATFORM:USED", "no force plate"],
         ),
         (
             "no-channel.c3d",
-            renamed(&good, b"\x07\x03CHANNEL", b"\x07\x03CHANNEX"),
+            renamed(good, b"\x07\x03CHANNEL", b"\x07\x03CHANNEX"),
             "left",
             "",
             vec!["no-channel.c3d", "FORCE_PLATFORM:CHANNEL", "missing"],
         ),
         (
             "bad-channel.c3d",
-            with(&|s| s.plates[1].channels[2] = 40),
+            walk_with(|s| s.plates[1].channels[2] = 40),
             "right",
             "",
             vec![
@@ -327,6 +320,18 @@ fn malformed_c3d_and_mot_files_fail_their_rows_and_the_batch_goes_on() {
             "",
             vec!["not.c3d", "header", "not a C3D file"],
         ),
+    ]
+}
+
+/// Malformed OpenSim .mot files.
+fn mot_cases() -> Vec<Case<'static>> {
+    let ok_rows: Vec<Vec<&str>> = vec![
+        vec!["0", "0", "0"],
+        vec!["0.01", "0", "0"],
+        vec!["0.02", "0", "0"],
+    ];
+    // (file, bytes, side, plate cell, what the error must name)
+    vec![
         (
             "no-end.mot",
             b"walk\nnRows=3\nnColumns=4\ntime\tground_force_vy\n".to_vec(),
@@ -365,24 +370,31 @@ fn malformed_c3d_and_mot_files_fail_their_rows_and_the_batch_goes_on() {
                 "r_ground_force_vy, x_ground_force_vy",
             ],
         ),
-    ];
+    ]
+}
+
+/// Write `good` and every case's file under `dir`/rec and a manifest of
+/// them in `dir`: the good row first, then case i as row `bad{i}`.
+fn write_cohort(dir: &Path, good: &[u8], cases: &[Case]) {
+    let rec = dir.join("rec");
+    std::fs::create_dir_all(&rec).unwrap();
     let mut manifest = String::from("id,side,recording,plate,body_mass_kg,speed_m_s,ramp_s\n");
-    std::fs::write(rec.join("good.c3d"), &good).unwrap();
+    std::fs::write(rec.join("good.c3d"), good).unwrap();
     manifest += "good,left,rec/good.c3d,,75,0.25,0.08\n";
     for (i, (file, bytes, side, plate, _)) in cases.iter().enumerate() {
         std::fs::write(rec.join(file), bytes).unwrap();
         manifest += &format!("bad{i},{side},rec/{file},{plate},75,0.25,0.08\n");
     }
     std::fs::write(dir.join("manifest.csv"), manifest).unwrap();
-    let out = dir.join("out");
-    let run = batch(&dir.join("manifest.csv"), &out);
-    let stderr = String::from_utf8_lossy(&run.stderr);
-    assert_eq!(run.status.code(), Some(3), "{stderr}");
-    assert!(!stderr.contains("panicked"), "{stderr}");
-    let rows = rows_of(&out);
+}
+
+/// The good row designed; each case's row failed, its error naming its
+/// line and the case's words, and no folder written for it.
+fn check_rows(out: &Path, cases: &[Case]) {
+    let rows = rows_of(out);
     assert_eq!(rows.len(), cases.len() + 1);
     assert_eq!(rows[0]["status"], "designed", "{}", rows[0]["error"]);
-    for (row, (file, _, _, _, words)) in rows[1..].iter().zip(&cases) {
+    for (row, (file, _, _, _, words)) in rows[1..].iter().zip(cases) {
         assert_eq!(row["status"], "failed", "{file}");
         let error = &row["error"];
         eprintln!("{file}: {error}");
@@ -398,5 +410,20 @@ fn malformed_c3d_and_mot_files_fail_their_rows_and_the_batch_goes_on() {
             "{file}: a failing row wrote its folder"
         );
     }
+}
+
+#[test]
+fn malformed_c3d_and_mot_files_fail_their_rows_and_the_batch_goes_on() {
+    let dir = scratch("malformed");
+    let good = c3d_bytes(&walk_spec());
+    let mut cases = c3d_cases(&good);
+    cases.extend(mot_cases());
+    write_cohort(&dir, &good, &cases);
+    let out = dir.join("out");
+    let run = batch(&dir.join("manifest.csv"), &out);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(3), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    check_rows(&out, &cases);
     let _ = std::fs::remove_dir_all(&dir);
 }
