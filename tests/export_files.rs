@@ -989,10 +989,16 @@ fn the_stl_is_as_thick_as_the_problems_plate() {
     assert!(!dir.join("x.stl").exists());
 }
 
-#[test]
-fn a_problems_export_section_sets_the_defaults_and_flags_win() {
-    let dir = scratch("section");
-    crutch_tip(&dir);
+/// `kinshape export c.json` in `dir` with `args` after it.
+fn export_c(dir: &Path, args: &[&str]) -> std::process::Output {
+    let mut all = vec!["export", "c.json"];
+    all.extend_from_slice(args);
+    kinshape_in(dir, &all)
+}
+
+/// The problem (tests/bad_inputs/zero_density.json) with a plate and an
+/// export section (hub radius 10 mm, kerf 0.2 mm, 5 mm thick), written to `dir`/p.json.
+fn problem_with_a_section(dir: &Path) -> serde_json::Value {
     let mut problem: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(
             Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad_inputs/zero_density.json"),
@@ -1003,18 +1009,15 @@ fn a_problems_export_section_sets_the_defaults_and_flags_win() {
     problem["plate"] = serde_json::json!({"density": 1410, "thickness": 0.012});
     problem["export"] = serde_json::json!({"hub_radius": 10, "kerf": 0.2, "thickness": 5});
     std::fs::write(dir.join("p.json"), problem.to_string()).unwrap();
-    let out = ok(kinshape_in(
-        &dir,
-        &[
-            "export",
-            "c.json",
-            "--stl",
-            "c.stl",
-            "--dxf",
-            "c.dxf",
-            "--problem",
-            "p.json",
-        ],
+    problem
+}
+
+/// With no flags, p.json's export section sets the hub, the kerf and the
+/// thickness (over its plate's).
+fn the_section_sets_the_defaults(dir: &Path) {
+    let out = ok(export_c(
+        dir,
+        &["--stl", "c.stl", "--dxf", "c.dxf", "--problem", "p.json"],
     ));
     assert!(
         out.contains("hub: radius 10.00 mm (cut at 10.10 mm)"),
@@ -1030,11 +1033,13 @@ fn a_problems_export_section_sets_the_defaults_and_flags_win() {
         (circles[0].1 - 3.9).abs() < 1e-9,
         "kerf 0.2 from the section"
     );
-    let out = ok(kinshape_in(
-        &dir,
+}
+
+/// The flags win over p.json's export section.
+fn the_flags_win_over_the_section(dir: &Path) {
+    let out = ok(export_c(
+        dir,
         &[
-            "export",
-            "c.json",
             "--stl",
             "c.stl",
             "--problem",
@@ -1053,20 +1058,18 @@ fn a_problems_export_section_sets_the_defaults_and_flags_win() {
         "{out}"
     );
     assert!((stl_height(&dir.join("c.stl")) - 7.0).abs() < 1e-5);
-    // A bad section is refused naming the file and the field, by export and by simulate.
-    problem["export"] = serde_json::json!({"kerf": -1});
+}
+
+/// Write `problem` as `dir`/bad.json and export c.json's SVG with it, refused: the error.
+fn refused_with_bad_json(dir: &Path, problem: &serde_json::Value) -> String {
     std::fs::write(dir.join("bad.json"), problem.to_string()).unwrap();
-    let err = refused(kinshape_in(
-        &dir,
-        &[
-            "export",
-            "c.json",
-            "--svg",
-            "x.svg",
-            "--problem",
-            "bad.json",
-        ],
-    ));
+    refused(export_c(dir, &["--svg", "x.svg", "--problem", "bad.json"]))
+}
+
+/// A bad section is refused naming the file and the field, by export and by simulate.
+fn a_bad_section_is_refused(dir: &Path, mut problem: serde_json::Value) {
+    problem["export"] = serde_json::json!({"kerf": -1});
+    let err = refused_with_bad_json(dir, &problem);
     assert!(
         err.contains("bad.json") && err.contains("export.kerf"),
         "{err}"
@@ -1078,20 +1081,19 @@ fn a_problems_export_section_sets_the_defaults_and_flags_win() {
         .to_string();
     assert!(err.contains("export.kerf"), "{err}");
     problem["export"] = serde_json::json!({"hub": 3});
-    std::fs::write(dir.join("bad.json"), problem.to_string()).unwrap();
-    let err = refused(kinshape_in(
-        &dir,
-        &[
-            "export",
-            "c.json",
-            "--svg",
-            "x.svg",
-            "--problem",
-            "bad.json",
-        ],
-    ));
+    let err = refused_with_bad_json(dir, &problem);
     assert!(err.contains("bad.json") && err.contains("hub"), "{err}");
     assert!(!dir.join("x.svg").exists());
+}
+
+#[test]
+fn a_problems_export_section_sets_the_defaults_and_flags_win() {
+    let dir = scratch("section");
+    crutch_tip(&dir);
+    let problem = problem_with_a_section(&dir);
+    the_section_sets_the_defaults(&dir);
+    the_flags_win_over_the_section(&dir);
+    a_bad_section_is_refused(&dir, problem);
 }
 
 #[test]
