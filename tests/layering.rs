@@ -209,12 +209,7 @@ fn every_module_imports_only_modules_below_it() {
 /// Modules whose files still import each other in a circle, each with why it
 /// waits. The test asserts that each of them still has a circle, so an entry
 /// cannot outlive its circle: when the circle goes, the entry must go too.
-const PENDING_CIRCLES: [(&str, &str); 1] = [(
-    "shape",
-    "spec.rs ↔ file.rs: a shape definition may name a shape file and a shape \
-     file may hold a definition, so building one reads the other (a recursion \
-     of the format itself); passing the file reader in is the next step (issue #38)",
-)];
+const PENDING_CIRCLES: [(&str, &str); 0] = [];
 
 /// Rust source as tokens: identifiers, `::` and single punctuation
 /// characters, with comments, string and character literals and lifetimes

@@ -3,7 +3,7 @@
 //! the radius. The errors are on the run's scalar, so a run can be
 //! differentiated with respect to them (a tolerance analysis's sensitivities).
 
-use super::{Domain, Radius, Shape};
+use super::curve::{Domain, Radius, Shape};
 use crate::scalar::Scalar;
 
 /// A smooth radius error δR(θ) = a₀ + Σₖ aₖ cos kθ + bₖ sin kθ, m: a

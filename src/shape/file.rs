@@ -15,7 +15,9 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use super::{build_shape, AnyShape, Shape, ShapeSpec};
+use super::any::AnyShape;
+use super::curve::{check_radius, Shape};
+use super::spec::{log_spline_through, ShapeSpec};
 use crate::error::{Error, Result};
 
 /// The `format` tag of a shape file.
@@ -98,8 +100,14 @@ pub fn shape_samples(shape: &AnyShape) -> Vec<[f64; 2]> {
         .collect()
 }
 
-/// Read a shape file: the shape and the file as stored.
-pub fn read_shape_file(path: &Path) -> Result<(AnyShape, ShapeFile)> {
+/// [`read_shape_file`](super::read_shape_file), with the builder of the
+/// file's `definition` passed in (`build` gets the definition and the
+/// file's folder): a definition may name a shape file, so the builder sits
+/// above the file format.
+pub(super) fn read_shape_file_with(
+    path: &Path,
+    build: impl FnOnce(&ShapeSpec, &Path) -> Result<AnyShape>,
+) -> Result<(AnyShape, ShapeFile)> {
     let origin = path.display().to_string();
     let file: ShapeFile = crate::io::read_json(path)?;
     if file.format != SHAPE_FORMAT {
@@ -125,7 +133,7 @@ pub fn read_shape_file(path: &Path) -> Result<(AnyShape, ShapeFile)> {
                 "a shape file's definition cannot name another file",
             ))
         }
-        Some(spec) => build_shape(spec, base).map_err(|e| e.within(&origin, "definition"))?,
+        Some(spec) => build(spec, base).map_err(|e| e.within(&origin, "definition"))?,
         None => from_samples(&file).map_err(|e| e.within(&origin, "samples"))?,
     };
     Ok((shape, file))
@@ -134,7 +142,7 @@ pub fn read_shape_file(path: &Path) -> Result<(AnyShape, ShapeFile)> {
 fn from_samples(file: &ShapeFile) -> Result<AnyShape> {
     let theta: Vec<f64> = file.samples.iter().map(|s| s[0]).collect();
     let r: Vec<f64> = file.samples.iter().map(|s| s[1]).collect();
-    let shape = super::spec::log_spline_through(&theta, &r, file.closed)?;
-    super::check_radius(&shape, "")?;
+    let shape = log_spline_through(&theta, &r, file.closed)?;
+    check_radius(&shape, "")?;
     Ok(shape)
 }

@@ -2,7 +2,7 @@
 
 use num_dual::Dual3;
 
-use super::{Domain, Radius, Shape};
+use super::curve::{closes_on_itself, Domain, Radius, Shape};
 use crate::expr::Expr;
 use crate::scalar::Scalar;
 
@@ -26,7 +26,7 @@ impl FormulaShape {
                 closed: false,
             },
         };
-        shape.domain.closed = super::closes_on_itself(&shape, from, to);
+        shape.domain.closed = closes_on_itself(&shape, from, to);
         shape
     }
 

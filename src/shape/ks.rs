@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use num_dual::Dual2;
 
-use super::{Domain, Radius, Shape};
+use super::curve::{closes_on_itself, Domain, Radius, Shape};
 use crate::error::{field_error, Result};
 use crate::expr::Expr;
 use crate::numeric::quadrature::{panel_edges, GaussLegendre};
@@ -99,7 +99,7 @@ impl KsShape {
             cumulative: Vec::new(),
         };
         shape.cumulative = shape.cumulate();
-        shape.domain.closed = super::closes_on_itself(&shape, from, to);
+        shape.domain.closed = closes_on_itself(&shape, from, to);
         Ok(shape)
     }
 

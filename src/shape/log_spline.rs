@@ -2,7 +2,7 @@
 
 use std::sync::Arc;
 
-use super::{Domain, Radius, Shape};
+use super::curve::{Domain, Radius, Shape};
 use crate::numeric::spline::{CubicSpline, SplineBasis};
 use crate::scalar::Scalar;
 

@@ -3,6 +3,8 @@
 //! [`Shape`] is the one seam every model uses. It is generic over the scalar
 //! so that the same shape serves plain runs and dual-number gradients.
 
+mod any;
+mod curve;
 mod cut;
 mod file;
 mod formula;
@@ -10,181 +12,36 @@ mod ks;
 mod log_spline;
 mod spec;
 
+use std::path::Path;
+
+pub use any::AnyShape;
+pub use curve::{check_radius, closes_on_itself, Domain, Radius, Shape, CHECK_SAMPLES, R_RANGE};
 pub use cut::{Cut, Waviness};
-pub use file::{
-    read_shape_file, shape_file_json, shape_samples, ShapeFile, SHAPE_FORMAT, SHAPE_SAMPLES,
-};
+pub use file::{shape_file_json, shape_samples, ShapeFile, SHAPE_FORMAT, SHAPE_SAMPLES};
 pub use formula::FormulaShape;
 pub use ks::{KsShape, Profile};
 pub use log_spline::LogSpline;
-pub use spec::{
-    build_ks_shape, build_shape, load_shape, KsSpec, ProfileSpec, ShapeSpec, SplineSpec,
-};
+pub use spec::{build_ks_shape, KsSpec, ProfileSpec, ShapeSpec, SplineSpec};
 
-use crate::scalar::Scalar;
+use crate::error::Result;
 
-/// R and its first three derivatives with respect to θ.
-#[derive(Debug, Clone, Copy)]
-pub struct Radius<D> {
-    /// R, m.
-    pub r: D,
-    /// dR/dθ, m/rad.
-    pub dr: D,
-    /// d²R/dθ², m/rad².
-    pub ddr: D,
-    /// d³R/dθ³, m/rad³.
-    pub dddr: D,
+// A definition may name a shape file and a shape file may hold a
+// definition: the two files do not call each other; these three, which
+// no file of the module uses, tie them together.
+
+/// Build a shape from its definition. `base` is the folder relative file
+/// names are resolved against; errors name the field but not the origin.
+pub fn build_shape(spec: &ShapeSpec, base: &Path) -> Result<AnyShape> {
+    spec::build_shape_with(spec, base, |path| Ok(read_shape_file(path)?.0))
 }
 
-/// The angular range a shape is defined on, and whether it closes on itself.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Domain {
-    /// Start of the range, rad.
-    pub from: f64,
-    /// End of the range, rad.
-    pub to: f64,
-    /// R, R', R'' equal at both ends of a full turn: the contact angle wraps.
-    pub closed: bool,
+/// Read a shape file: the shape and the file as stored.
+pub fn read_shape_file(path: &Path) -> Result<(AnyShape, ShapeFile)> {
+    file::read_shape_file_with(path, build_shape)
 }
 
-impl Domain {
-    /// Width of the range in rad.
-    pub fn span(&self) -> f64 {
-        self.to - self.from
-    }
-
-    /// A closed shape's angle mapped into [from, from + 2π); others unchanged.
-    pub fn wrap<D: Scalar>(&self, theta: D) -> D {
-        if !self.closed {
-            return theta;
-        }
-        let turns = ((theta.re() - self.from) / self.span()).floor();
-        if turns == 0.0 {
-            theta
-        } else {
-            theta - self.span() * turns
-        }
-    }
-
-    /// Whether θ lies on the shape (always, for a closed one).
-    pub fn contains(&self, theta: f64) -> bool {
-        self.closed || (theta >= self.from && theta <= self.to)
-    }
-
-    /// `n` evenly spaced angles from `from` to `to`, both included.
-    pub fn grid(&self, n: usize) -> impl Iterator<Item = f64> + '_ {
-        let n = n.max(2);
-        (0..n).map(move |i| self.from + self.span() * i as f64 / (n - 1) as f64)
-    }
-}
-
-/// A polar curve R(θ) > 0 about the axle.
-pub trait Shape<D: Scalar>: Send + Sync {
-    /// Where the curve is defined.
-    fn domain(&self) -> Domain;
-
-    /// R, R', R'', R''' at θ (wrapped first if the shape is closed).
-    fn radius(&self, theta: D) -> Radius<D>;
-
-    /// The real parts of [`Shape::radius`] at a real θ: what event functions
-    /// need. Shapes whose values are dual numbers override it so that an
-    /// event check costs a plain evaluation, not a differentiated one.
-    fn radius_real(&self, theta: f64) -> Radius<f64> {
-        let r = self.radius(D::from(theta));
-        Radius {
-            r: r.r.re(),
-            dr: r.dr.re(),
-            ddr: r.ddr.re(),
-            dddr: r.dddr.re(),
-        }
-    }
-
-    /// Angles where R''' jumps (spline knots): quadrature panels split there.
-    fn breakpoints(&self) -> Vec<f64> {
-        Vec::new()
-    }
-}
-
-/// Any shape the program can build from a file or the command line.
-#[derive(Debug, Clone)]
-pub enum AnyShape {
-    /// R(θ) given by a formula.
-    Formula(FormulaShape),
-    /// A cubic spline in ln R through points.
-    Spline(LogSpline<f64>),
-    /// The kinetic-shape equation's solution.
-    Ks(KsShape),
-}
-
-impl<D: Scalar> Shape<D> for AnyShape {
-    fn domain(&self) -> Domain {
-        match self {
-            AnyShape::Formula(s) => Shape::<D>::domain(s),
-            AnyShape::Spline(s) => Shape::<D>::domain(s),
-            AnyShape::Ks(s) => Shape::<D>::domain(s),
-        }
-    }
-
-    fn radius(&self, theta: D) -> Radius<D> {
-        match self {
-            AnyShape::Formula(s) => s.radius(theta),
-            AnyShape::Spline(s) => s.radius(theta),
-            AnyShape::Ks(s) => s.radius(theta),
-        }
-    }
-
-    fn breakpoints(&self) -> Vec<f64> {
-        match self {
-            AnyShape::Formula(s) => Shape::<D>::breakpoints(s),
-            AnyShape::Spline(s) => Shape::<D>::breakpoints(s),
-            AnyShape::Ks(s) => Shape::<D>::breakpoints(s),
-        }
-    }
-}
-
-/// Number of angles at which a shape is checked for R > 0 and finiteness.
-pub const CHECK_SAMPLES: usize = 4096;
-
-/// Smallest and largest radius accepted anywhere on a shape, m: a micron
-/// to a kilometre keeps every length, area and mm coordinate finite.
-pub const R_RANGE: (f64, f64) = (1e-6, 1e3);
-
-/// Refuse a shape whose R is not within [`R_RANGE`], or whose derivatives
-/// are not finite, anywhere on a fine grid of its range.
-pub fn check_radius(shape: &dyn Shape<f64>, field: &str) -> crate::Result<()> {
-    let domain = shape.domain();
-    for theta in domain.grid(CHECK_SAMPLES) {
-        let r = shape.radius(theta);
-        if !(r.r.is_finite() && r.r >= R_RANGE.0 && r.r <= R_RANGE.1) {
-            return Err(crate::error::field_error(
-                field,
-                format!(
-                    "R must lie within {:e}–{:e} m on [{}, {}] rad; R({theta:.6} rad) = {} m",
-                    R_RANGE.0,
-                    R_RANGE.1,
-                    domain.from,
-                    domain.to,
-                    crate::error::short_number(r.r)
-                ),
-            ));
-        }
-        if !(r.dr.is_finite() && r.ddr.is_finite() && r.dddr.is_finite()) {
-            return Err(crate::error::field_error(
-                field,
-                format!("R', R'', R''' must be finite; they are not at θ = {theta:.6} rad"),
-            ));
-        }
-    }
-    Ok(())
-}
-
-/// Whether R, R', R'' agree at both ends of a full turn (relative 1e-8).
-pub fn closes_on_itself(shape: &dyn Shape<f64>, from: f64, to: f64) -> bool {
-    if ((to - from) - std::f64::consts::TAU).abs() > 1e-9 {
-        return false;
-    }
-    let (a, b) = (shape.radius(from), shape.radius(to));
-    let scale = a.r.abs().max(1e-12);
-    let near = |x: f64, y: f64| (x - y).abs() <= 1e-8 * scale.max(x.abs().max(y.abs()));
-    near(a.r, b.r) && near(a.dr, b.dr) && near(a.ddr, b.ddr)
+/// A shape definition as given (from a file or argument named `origin`),
+/// with a `file` reference resolved and loaded.
+pub fn load_shape(spec: &ShapeSpec, base: &Path, origin: &str, field: &str) -> Result<AnyShape> {
+    build_shape(spec, base).map_err(|e| e.within(origin, field))
 }

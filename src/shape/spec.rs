@@ -9,13 +9,16 @@
 //! {"file": "shape.json"}
 //! ```
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
-use super::ks::table_profile;
-use super::{check_radius, AnyShape, FormulaShape, KsShape, LogSpline, Profile};
+use super::any::AnyShape;
+use super::curve::check_radius;
+use super::formula::FormulaShape;
+use super::ks::{table_profile, KsShape, Profile};
+use super::log_spline::LogSpline;
 use crate::error::{field_error, Result};
 use crate::expr::Expr;
 use crate::numeric::spline::SplineBasis;
@@ -135,9 +138,14 @@ impl ShapeSpec {
     }
 }
 
-/// Build a shape from its definition. `base` is the folder relative file
-/// names are resolved against; errors name the field but not the origin.
-pub fn build_shape(spec: &ShapeSpec, base: &Path) -> Result<AnyShape> {
+/// [`build_shape`](super::build_shape), with the reader of a `file`
+/// reference passed in (`read_file` gets the file's path): a shape file
+/// holds a definition, so the file format is built on this, not under it.
+pub(super) fn build_shape_with(
+    spec: &ShapeSpec,
+    base: &Path,
+    read_file: impl FnOnce(&Path) -> Result<AnyShape>,
+) -> Result<AnyShape> {
     let kinds = spec.kinds();
     if kinds.len() != 1 {
         return Err(field_error(
@@ -161,7 +169,7 @@ pub fn build_shape(spec: &ShapeSpec, base: &Path) -> Result<AnyShape> {
     let shape = match (&spec.spline, &spec.ks, &spec.file) {
         (Some(spline), _, _) => spline_shape(spline).map_err(|e| e.within("", "spline"))?,
         (_, Some(ks), _) => ks_shape(ks).map_err(|e| e.within("", "ks"))?,
-        (_, _, Some(file)) => return file_shape(file, base),
+        (_, _, Some(file)) => return read_file(&base.join(file)),
         _ => formula_shape(spec)?,
     };
     check_radius(&shape, kinds[0])?;
@@ -175,12 +183,6 @@ pub fn build_ks_shape(spec: &KsSpec) -> Result<AnyShape> {
     let shape = ks_shape(spec)?;
     check_radius(&shape, "")?;
     Ok(shape)
-}
-
-/// A shape definition as given (from a file or argument named `origin`),
-/// with a `file` reference resolved and loaded.
-pub fn load_shape(spec: &ShapeSpec, base: &Path, origin: &str, field: &str) -> Result<AnyShape> {
-    build_shape(spec, base).map_err(|e| e.within(origin, field))
 }
 
 fn formula_shape(spec: &ShapeSpec) -> Result<AnyShape> {
@@ -286,10 +288,4 @@ fn ks_shape(spec: &KsSpec) -> Result<AnyShape> {
     Ok(AnyShape::Ks(KsShape::new(
         fr, fv, spec.r0, spec.from, spec.to,
     )?))
-}
-
-fn file_shape(name: &str, base: &Path) -> Result<AnyShape> {
-    let path: PathBuf = base.join(name);
-    let loaded = super::read_shape_file(&path)?;
-    Ok(loaded.0)
 }
