@@ -12,9 +12,10 @@
 //! The plate's centroid adds ẑ × c (c rotated with the body).
 
 use super::contact::{contact, rotated, Contact};
-use super::{
-    DynamicLoad, Energies, Forces, Model, ModelKind, ModelParts, Moves, PlateMass, Rig, GRAVITY,
+use super::interface::{
+    applied, DynamicLoad, Energies, Forces, Model, ModelKind, ModelParts, PlateMass,
 };
+use super::setup::{Moves, Rig, GRAVITY};
 use crate::scalar::Scalar;
 
 /// The exact model.
@@ -146,7 +147,7 @@ impl<'a, D: Scalar> ExactModel<'a, D> {
 
     /// Generalised force of the applied loads, Q = F·dO/dφ.
     fn applied_force(&self, t: D, theta: D, m: &Motion<D>) -> D {
-        let (fh, fv) = super::applied(&self.parts, t, theta);
+        let (fh, fv) = applied(&self.parts, t, theta);
         let force = match self.parts.setup.body_angle {
             // The load pushes the axle along a body-fixed direction; world angle β + φ, travel x flipped.
             Some(beta) => {

@@ -9,9 +9,10 @@
 //! by the kinematic relation v = R sin ψ · q̇, not by integrating eq 22.
 
 use super::contact::contact;
-use super::{
-    applied, Energies, Forces, Model, ModelKind, ModelParts, MotionTerms, Moves, PlateMass, Rig,
+use super::interface::{
+    applied, Energies, Forces, Model, ModelKind, ModelParts, MotionTerms, PlateMass,
 };
+use super::setup::{Moves, Rig};
 use crate::geometry::arc_rate;
 use crate::scalar::Scalar;
 
