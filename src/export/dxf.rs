@@ -12,7 +12,7 @@ use dxf::enums::{AcadVersion, DrawingUnits, Units};
 use dxf::tables::Layer;
 use dxf::{Color, Drawing, LwPolylineVertex, Point};
 
-use super::Cut;
+use super::cut::Cut;
 use crate::error::{Error, Result};
 
 fn on(layer: &str, specific: EntityType) -> Entity {

@@ -2,9 +2,11 @@
 //! CSV of the outline. Millimetres throughout.
 
 pub mod arrow;
+mod cut;
 pub mod dxf;
 pub mod hub;
 pub mod outline;
+mod settings;
 pub mod spec;
 pub mod stl;
 pub mod svg;
@@ -12,179 +14,12 @@ pub mod svg;
 use crate::error::{field_error, Result};
 use crate::shape::AnyShape;
 pub use arrow::{Arrow, Travel};
-use outline::{min_radius_mm, offset, outline, Outline};
+pub use cut::{cut, Cut};
+pub use settings::{
+    default_hub_radius, ExportSettings, DEFAULT_AXLE_MM, DEFAULT_THICKNESS_MM,
+    DEFAULT_TOLERANCE_MM, MAX_AXLE_MM, MAX_KERF_MM, MAX_THICKNESS_MM, MIN_WALL_MM,
+};
 pub use spec::ExportSpec;
-
-/// Widest kerf accepted, mm.
-pub const MAX_KERF_MM: f64 = 10.0;
-/// Largest axle hole (and hub) accepted, mm.
-pub const MAX_AXLE_MM: f64 = 1000.0;
-/// Thickest STL plate accepted, mm (STL stores f32 coordinates).
-pub const MAX_THICKNESS_MM: f64 = 1000.0;
-/// Thinnest wall accepted between the axle hole and the outline, mm.
-pub const MIN_WALL_MM: f64 = 1.0;
-/// The axle hole's diameter unless told otherwise, mm.
-pub const DEFAULT_AXLE_MM: f64 = 8.0;
-/// The chord tolerance unless told otherwise, mm.
-pub const DEFAULT_TOLERANCE_MM: f64 = 0.02;
-/// The STL plate's thickness when neither the user nor a problem's plate
-/// gives one, mm.
-pub const DEFAULT_THICKNESS_MM: f64 = 10.0;
-
-/// What to make. [`ExportSettings::default`] holds the defaults every
-/// caller (command line, Python, batch) starts from.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ExportSettings {
-    /// Axle hole diameter, mm (0: none).
-    pub axle_diameter: f64,
-    /// Radius of the hub a sector gets around its axle hole, mm (0: none;
-    /// None: [`default_hub_radius`]). Only sectors, whose radial edges meet
-    /// at the axle, need one; other outlines ignore it.
-    pub hub_radius: Option<f64>,
-    /// Cutting kerf, mm: the outline moves out by half, the hole in by half.
-    pub kerf: f64,
-    /// Largest chord deviation from the true curve, mm.
-    pub tolerance: f64,
-    /// Plate thickness for the STL, mm.
-    pub thickness: f64,
-    /// Which way the part rolls (the travel arrow).
-    pub travel: Travel,
-    /// A label written into the DXF, SVG and STL files.
-    pub label: String,
-}
-
-impl Default for ExportSettings {
-    fn default() -> Self {
-        ExportSettings {
-            axle_diameter: DEFAULT_AXLE_MM,
-            hub_radius: None,
-            kerf: 0.0,
-            tolerance: DEFAULT_TOLERANCE_MM,
-            thickness: DEFAULT_THICKNESS_MM,
-            travel: Travel::default(),
-            label: "kinshape".into(),
-        }
-    }
-}
-
-/// The hub a sector gets unless told otherwise: as large in radius as the
-/// axle is in diameter (a boss twice the axle's size, a wall of half the
-/// axle), and never a wall under [`MIN_WALL_MM`]; none without a hole.
-pub fn default_hub_radius(axle_diameter: f64) -> f64 {
-    if axle_diameter > 0.0 {
-        axle_diameter.max(0.5 * axle_diameter + MIN_WALL_MM)
-    } else {
-        0.0
-    }
-}
-
-/// The cut geometry: the part's outline, the path the cutter follows (kerf
-/// applied), the hole, hub, wall and travel arrow.
-#[derive(Debug, Clone)]
-pub struct Cut {
-    /// The part's outline before kerf (with its hub, if any).
-    pub outline: Outline,
-    /// The outline the cutter follows (kerf applied), mm.
-    pub cut_points: Vec<[f64; 2]>,
-    /// Radius of the axle hole the cutter follows, mm (0: no hole).
-    pub hole_radius: f64,
-    /// The part's hub radius, mm (0: no hub).
-    pub hub_radius: f64,
-    /// Area the hub adds outside the sector, mm² (not in the design's plate).
-    pub hub_area: f64,
-    /// The part's thinnest wall between the axle hole and the outline, mm
-    /// (radial edges and hub included; with no hole, the outline's distance
-    /// from the axle).
-    pub wall: f64,
-    /// Smallest radius of the rolling curve, part size, mm.
-    pub min_radius: f64,
-    /// Smallest and largest radius of the cutter's path along the rolling
-    /// curve, mm (kerf applied, as every number printed on the drawings).
-    pub path_radii: [f64; 2],
-    /// The kerf, mm.
-    pub kerf: f64,
-    /// The travel arrow, on the marking layer.
-    pub arrow: Arrow,
-}
-
-pub(crate) fn check_range(value: f64, name: &str, max: f64) -> Result<()> {
-    if value.is_finite() && (0.0..=max).contains(&value) {
-        Ok(())
-    } else {
-        Err(field_error(
-            name,
-            format!(
-                "expected 0 ≤ value ≤ {max} mm, got {}",
-                crate::error::short_number(value)
-            ),
-        ))
-    }
-}
-
-/// The cutter's hole radius: the axle's less half the kerf.
-fn hole_radius(s: &ExportSettings) -> Result<f64> {
-    if s.axle_diameter <= 0.0 {
-        return Ok(0.0);
-    }
-    let r = 0.5 * (s.axle_diameter - s.kerf);
-    if r <= 0.0 {
-        return Err(field_error(
-            "kerf",
-            format!(
-                "a kerf of {} mm leaves no axle hole of {} mm",
-                s.kerf, s.axle_diameter
-            ),
-        ));
-    }
-    Ok(r)
-}
-
-/// Validate the settings against the shape and build the cut geometry.
-pub fn cut(shape: &AnyShape, s: &ExportSettings) -> Result<Cut> {
-    check_range(s.kerf, "kerf", MAX_KERF_MM)?;
-    check_range(s.axle_diameter, "axle_diameter", MAX_AXLE_MM)?;
-    if let Some(h) = s.hub_radius {
-        check_range(h, "hub_radius", MAX_AXLE_MM)?;
-    }
-    crate::error::positive_at_most(s.thickness, "thickness", "mm", MAX_THICKNESS_MM)?;
-    let curve = outline(shape, s.tolerance)?;
-    let min_radius = min_radius_mm(shape);
-    let hole = hole_radius(s)?;
-    let sector = hub::needs_hub(&curve);
-    let hub_radius = match (sector, s.hub_radius) {
-        (false, _) => 0.0,
-        (true, Some(h)) => h,
-        (true, None) => default_hub_radius(s.axle_diameter),
-    };
-    let part = if hub_radius > 0.0 {
-        hub::with_hub(&curve, hub_radius, min_radius)?
-    } else {
-        curve.clone()
-    };
-    let hub_area = outline::polygon_area(&part.points) - outline::polygon_area(&curve.points);
-    // The part's wall: from the part's hole (the axle's size) to its outline.
-    let wall = hub::axle_distance(&part.points) - 0.5 * s.axle_diameter;
-    hub::check_wall(wall, 0.5 * s.axle_diameter, hub_radius, MIN_WALL_MM, sector)?;
-    let cut_points = offset(&part.points, 0.5 * s.kerf);
-    let path_radii = cut_points
-        .iter()
-        .zip(&part.angles)
-        .filter(|(_, a)| a.is_some())
-        .map(|(p, _)| p[0].hypot(p[1]))
-        .fold([f64::MAX, 0.0], |[lo, hi], r| [lo.min(r), hi.max(r)]);
-    Ok(Cut {
-        outline: part,
-        cut_points,
-        hole_radius: hole,
-        hub_radius,
-        hub_area,
-        wall,
-        min_radius,
-        path_radii,
-        kerf: s.kerf,
-        arrow: arrow::arrow(shape, s.travel),
-    })
-}
 
 /// CSV of the cut outline, x and y in mm.
 pub fn outline_csv(cut: &Cut) -> String {

@@ -4,7 +4,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{check_range, ExportSettings, Travel, MAX_AXLE_MM, MAX_KERF_MM, MAX_THICKNESS_MM};
+use super::arrow::Travel;
+use super::settings::{check_range, ExportSettings, MAX_AXLE_MM, MAX_KERF_MM, MAX_THICKNESS_MM};
 use crate::error::Result;
 
 /// Export settings as a problem file gives them (every field optional, mm).

@@ -4,7 +4,7 @@
 //! outline and hole is triangulated by zipping the two rings together in
 //! angle order; with no hole, by a fan from the axle.
 
-use super::Cut;
+use super::cut::Cut;
 use crate::error::{field_error, Error, Result};
 
 /// Fewest points on the hole ring (more when the chord tolerance needs them).

@@ -3,7 +3,7 @@
 
 use std::fmt::Write as _;
 
-use super::Cut;
+use super::cut::Cut;
 
 /// Margin around the outline, mm.
 const MARGIN: f64 = 15.0;
