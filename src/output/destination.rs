@@ -1,5 +1,6 @@
 //! What is at a destination, looked at without following a link or opening
-//! it (a FIFO's open would block), and the rules for replacing it.
+//! it (a FIFO's open would block), and the rules for replacing it; the
+//! folder a destination is in, and a new file created there exclusively.
 
 use std::fs;
 use std::path::{Component, Path, PathBuf};
@@ -96,7 +97,7 @@ pub(super) fn check_file(path: &Path) -> Result<()> {
 pub(super) fn check_folder(dir: &Path, force: bool) -> Result<()> {
     match Node::at(dir) {
         Node::Missing => Ok(()),
-        Node::Folder if !force && super::is_busy(dir)? => Err(refuse(
+        Node::Folder if !force && is_busy(dir)? => Err(refuse(
             dir,
             "output folder exists and is not empty; choose another with -o or pass --force to overwrite its files".into(),
         )),
@@ -162,4 +163,33 @@ pub(super) fn key(path: &Path) -> PathBuf {
             .unwrap_or(absolute.clone()),
         _ => absolute,
     }
+}
+
+/// Whether a folder holds files (or anything at all).
+pub fn is_busy(dir: &Path) -> Result<bool> {
+    Ok(fs::read_dir(dir)
+        .map_err(|e| Error::io(dir.display(), &e))?
+        .next()
+        .is_some())
+}
+
+/// The folder `path` is in (`.` for a bare file name).
+pub(super) fn parent_of(path: &Path) -> PathBuf {
+    match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// Create a new file for writing: fails if anything (a link included) is
+/// already at `path`.
+pub(super) fn open_new(path: &Path) -> std::io::Result<fs::File> {
+    let mut options = fs::OpenOptions::new();
+    options.write(true).create_new(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt as _;
+        options.custom_flags(libc::O_NOFOLLOW);
+    }
+    options.open(path)
 }

@@ -16,6 +16,7 @@ use std::io::{Read as _, Write as _};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
+use super::destination::{open_new, parent_of};
 use super::names::{self, Owner};
 use super::registry::{self, Kind};
 use crate::error::{Error, Result};
@@ -52,7 +53,7 @@ fn inode(_: &fs::Metadata) -> u64 {
 impl Lock {
     /// Lock the folder `dir`; also says whether a stale lock was taken over.
     pub(super) fn take(dir: &Path) -> Result<(Lock, bool)> {
-        Lock::at(super::parent_of(dir).join(names::lock(dir)), dir)
+        Lock::at(parent_of(dir).join(names::lock(dir)), dir)
     }
 
     /// Take the lock file `path`, guarding writes into `dir`.
@@ -60,7 +61,7 @@ impl Lock {
         let mut stale = false;
         for _ in 0..4 {
             let created = registry::create(&path, Kind::File, |p| {
-                let mut file = super::open_new(p)?;
+                let mut file = open_new(p)?;
                 let written = file.write_all(Owner::me().tag().as_bytes());
                 if written.is_err() {
                     let _ = fs::remove_file(p);
@@ -151,7 +152,7 @@ fn open_existing(path: &Path) -> std::io::Result<fs::File> {
 /// Move the stale lock (inode `ino`) aside and delete it; if another run
 /// replaced it in the meantime, put that run's lock back and name it.
 fn take_over(path: &Path, ino: u64) -> std::result::Result<(), Owner> {
-    let aside = super::parent_of(path).join(names::temporary(path));
+    let aside = parent_of(path).join(names::temporary(path));
     let moved = registry::create(&aside, Kind::File, |a| fs::rename(path, a));
     if moved.is_err() {
         return Ok(()); // Gone already (another run took it over): try again.

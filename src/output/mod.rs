@@ -57,7 +57,8 @@ use std::path::{Path, PathBuf};
 pub use registry::{remove_temporaries, Interrupted};
 
 use crate::error::{Error, Result};
-use destination::Node;
+pub use destination::is_busy;
+use destination::{open_new, parent_of, Node};
 use lock::Lock;
 use registry::Kind;
 
@@ -83,34 +84,6 @@ impl HeldLock {
     pub fn was_stale(&self) -> bool {
         self.stale
     }
-}
-
-/// Whether a folder holds files (or anything at all).
-pub fn is_busy(dir: &Path) -> Result<bool> {
-    Ok(fs::read_dir(dir)
-        .map_err(|e| Error::io(dir.display(), &e))?
-        .next()
-        .is_some())
-}
-
-fn parent_of(path: &Path) -> PathBuf {
-    match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    }
-}
-
-/// Create a new file for writing: fails if anything (a link included) is
-/// already at `path`.
-fn open_new(path: &Path) -> std::io::Result<fs::File> {
-    let mut options = fs::OpenOptions::new();
-    options.write(true).create_new(true);
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::OpenOptionsExt as _;
-        options.custom_flags(libc::O_NOFOLLOW);
-    }
-    options.open(path)
 }
 
 /// Create, registered, a fresh uniquely named path (`name` makes a new
