@@ -38,7 +38,7 @@
 
 use std::collections::HashMap;
 
-use super::{EventKind, ForceRecording, ForceSignal, Format, GaitEvent, Side};
+use super::forces::{EventKind, ForceRecording, ForceSignal, Format, GaitEvent, Side};
 use crate::error::{field_error, Result};
 
 /// Bytes in a block.

@@ -3,7 +3,7 @@
 //! [`super::c3d`] reads, by the same specification; the reader is also
 //! checked against files ezc3d writes (python/tests).
 
-use super::{EventKind, Side};
+use super::forces::{EventKind, Side};
 
 /// One analog channel: its label, unit, scale and offset, and its real values.
 #[derive(Debug, Clone)]

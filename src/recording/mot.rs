@@ -12,7 +12,7 @@
 //! short is refused), times must increase, and a NaN is refused with its
 //! row and column.
 
-use super::{ForceRecording, ForceSignal, Format, Side};
+use super::forces::{ForceRecording, ForceSignal, Format, Side};
 use crate::error::{field_error, Result};
 
 /// The suffix of a vertical ground-reaction column.
