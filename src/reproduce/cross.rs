@@ -13,7 +13,7 @@
 
 use rayon::prelude::*;
 
-use super::Curves;
+use super::curves::Curves;
 use crate::error::Result;
 use crate::fit::{
     fit, fit_with, with_parameters, Curvature, FitProblem, FitReport, Measured, Parameter,

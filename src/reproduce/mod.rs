@@ -5,84 +5,22 @@
 pub mod carried;
 pub mod cross;
 pub mod cross_report;
+mod curves;
 pub mod inverse;
 pub mod report;
 pub mod rig;
 pub mod rig_report;
 
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use crate::error::{Error, Result};
+pub use curves::Curves;
+
+use crate::error::Result;
 use crate::friction::Treatment;
 use crate::model::ModelKind;
 use crate::problem::{IntegratorKind, IntegratorSpec, Problem, ProblemSpec};
 use crate::spec::design::Channel;
 use crate::trajectory::{run_problem, sample, SimOutput, TrajectoryRow};
-
-/// A digitised figure: named columns over time, None where not drawn.
-#[derive(Debug, Clone)]
-pub struct Curves {
-    /// Times, s.
-    pub t: Vec<f64>,
-    /// Each digitised column by name, None where the figure draws nothing.
-    pub columns: BTreeMap<String, Vec<Option<f64>>>,
-}
-
-impl Curves {
-    /// Read a CSV with a header row; blank cells are None.
-    pub fn read(path: &Path) -> Result<Curves> {
-        let origin = path.display().to_string();
-        let text = crate::io::read_text(path)?;
-        let mut lines = text.lines();
-        let header: Vec<String> = lines
-            .next()
-            .unwrap_or("")
-            .split(',')
-            .map(|s| s.trim().to_string())
-            .collect();
-        let mut columns: Vec<Vec<Option<f64>>> = vec![Vec::new(); header.len()];
-        for (row, line) in lines.enumerate() {
-            for (i, cell) in line.split(',').enumerate().take(header.len()) {
-                let cell = cell.trim();
-                let v = if cell.is_empty() {
-                    None
-                } else {
-                    Some(cell.parse::<f64>().map_err(|_| {
-                        Error::input(
-                            &origin,
-                            format!("row {} column {}", row + 2, header[i]),
-                            "expected a number",
-                        )
-                    })?)
-                };
-                columns[i].push(v);
-            }
-        }
-        let t = columns
-            .first()
-            .map(|c| c.iter().map(|v| v.unwrap_or(f64::NAN)).collect())
-            .unwrap_or_default();
-        Ok(Curves {
-            t,
-            columns: header.into_iter().zip(columns).skip(1).collect(),
-        })
-    }
-
-    /// (t, value) pairs of a column where drawn.
-    pub fn points(&self, name: &str) -> Vec<(f64, f64)> {
-        self.columns
-            .get(name)
-            .map(|c| {
-                self.t
-                    .iter()
-                    .zip(c)
-                    .filter_map(|(t, v)| v.map(|v| (*t, v)))
-                    .collect()
-            })
-            .unwrap_or_default()
-    }
-}
 
 /// RMS difference between a run's channel and a curve, over the curve's
 /// samples within the run (shifted by `offset` s), and how many there were.

@@ -6,7 +6,8 @@ use std::path::Path;
 
 use super::cross::{Case, CrossValidation};
 use super::cross_report::write_cross_validation;
-use super::{variant_dir, Curves, Outcome};
+use super::curves::Curves;
+use super::{variant_dir, Outcome};
 use crate::error::Result;
 use crate::output::Output;
 use crate::report::plots::{line_plot, Series};

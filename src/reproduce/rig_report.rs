@@ -8,9 +8,9 @@ use std::fmt::Write as _;
 use serde::Serialize;
 
 use super::cross::{declared_both, points, Case, DeclaredFit, DeclaredRow};
+use super::curves::Curves;
 use super::inverse::{implied, Implied, MIN_SPEED};
 use super::rig::{ks1_geometry, ks2_geometry, Ks1Geometry, Ks2Geometry};
-use super::Curves;
 use crate::error::Result;
 use crate::fit::FitReport;
 use crate::output::Output;
