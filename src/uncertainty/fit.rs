@@ -8,7 +8,9 @@ use std::path::Path;
 use nalgebra::DMatrix;
 use serde::Deserialize;
 
-use super::{Correlated, Field, Input, Law, Nominal};
+use super::distribution::Law;
+use super::field::Field;
+use super::section::{Correlated, Input, Nominal};
 use crate::error::{field_error, Error, Result};
 
 /// The parts of a fit report read here.

@@ -12,146 +12,26 @@
 //! a shape, on any scalar, so the same code runs the Monte-Carlo samples
 //! and differentiates a run with respect to every input.
 
+mod distribution;
 mod field;
 mod fit;
+mod limits;
 mod realise;
 mod sampling;
+mod section;
 mod waviness;
 
+pub use distribution::Law;
 pub use field::{Field, FieldUnit};
 pub use fit::Calibration;
+pub use limits::{MAX_CUT_ERROR, MAX_SAMPLES};
 pub use realise::{Change, Realisation};
 pub use sampling::Sample;
+pub use section::{Correlated, Input, Nominal, Uncertainty};
 pub use waviness::WavinessLaw;
 
-use std::path::Path;
-
 use crate::error::{field_error, Error, Result};
-use crate::model::Setup;
-use crate::plate::Plate;
 use crate::spec::uncertainty::{DistributionKind, InputSpec, Sampling, UncertaintySpec};
-
-/// Most samples a section may ask for (a tolerance analysis runs one
-/// simulation per sample and load case; robust design as many per iteration).
-pub const MAX_SAMPLES: usize = 4096;
-/// Largest cut error accepted (an offset's half-width or σ, a waviness'
-/// σ), m: larger is another shape, not a cut error.
-pub const MAX_CUT_ERROR: f64 = 0.01;
-
-/// The distribution of one input's change.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Law {
-    /// Uniform over ± `half_width`.
-    Uniform {
-        /// Half the range.
-        half_width: f64,
-    },
-    /// Normal with standard deviation `sigma` about 0.
-    Normal {
-        /// The standard deviation.
-        sigma: f64,
-    },
-}
-
-impl Law {
-    /// The change at probability `u` ∈ (0, 1) of the distribution.
-    pub fn quantile(self, u: f64) -> f64 {
-        match self {
-            Law::Uniform { half_width } => half_width * (2.0 * u - 1.0),
-            Law::Normal { sigma } => sigma * sampling::standard_normal_quantile(u),
-        }
-    }
-
-    /// The standard deviation of the change.
-    pub fn std(self) -> f64 {
-        match self {
-            Law::Uniform { half_width } => half_width / 3f64.sqrt(),
-            Law::Normal { sigma } => sigma,
-        }
-    }
-
-    /// The change a sensitivity is quoted for: one σ, or the half-width.
-    pub fn swing(self) -> f64 {
-        match self {
-            Law::Uniform { half_width } => half_width,
-            Law::Normal { sigma } => sigma,
-        }
-    }
-}
-
-/// One validated scalar input.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Input {
-    /// The field it changes.
-    pub field: Field,
-    /// Where the section gives it, for messages (`inputs[2]`, `from_fit`).
-    pub source: String,
-    /// The distribution of its change.
-    pub law: Law,
-    /// Whether the change is a fraction of the value (else in the field's unit).
-    pub relative: bool,
-    /// The field's value in the problem.
-    pub nominal: f64,
-    /// Where the distribution is centred, as a change from `nominal`: 0,
-    /// or a calibration's estimate minus the problem's value.
-    pub shift: f64,
-    /// Whether a sample outside the field's physical domain is moved onto
-    /// its edge (a calibration's normal approximation, whose estimate may sit
-    /// on a bound the fit kept, e.g. μ_k = 0) rather than refused (a
-    /// distribution the file gives, whose range must stay physical).
-    pub clamped: bool,
-}
-
-impl Input {
-    /// The field's value after `change`.
-    pub fn value(&self, change: f64) -> f64 {
-        if self.relative {
-            self.nominal * (1.0 + change)
-        } else {
-            self.nominal + change
-        }
-    }
-}
-
-/// A calibration's inputs: they are the last `len` of [`Uncertainty::inputs`],
-/// jointly normal with this correlation.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Correlated {
-    /// Index of the first of them.
-    pub start: usize,
-    /// The lower Cholesky factor of their correlation matrix.
-    pub factor: nalgebra::DMatrix<f64>,
-}
-
-/// The validated `uncertainty` section.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Uncertainty {
-    /// The scalar inputs: those written, then a calibration's.
-    pub inputs: Vec<Input>,
-    /// The random radius error of the cut, if any.
-    pub waviness: Option<WavinessLaw>,
-    /// The calibration's correlation, if any.
-    pub correlated: Option<Correlated>,
-    /// Monte-Carlo samples.
-    pub samples: usize,
-    /// Seed of the sampling.
-    pub seed: u64,
-    /// Latin hypercube or Sobol.
-    pub sampling: Sampling,
-}
-
-/// What a section is validated against: the problem's own setup, plate,
-/// release and shape range.
-pub struct Nominal<'a> {
-    /// The setup.
-    pub setup: &'a Setup,
-    /// The plate.
-    pub plate: &'a Plate,
-    /// The release angle, rad.
-    pub theta0: f64,
-    /// The folder the problem file is in (a calibration's path is relative to it).
-    pub base: &'a Path,
-}
 
 impl UncertaintySpec {
     /// Validate against the problem; errors name the field inside the
@@ -339,11 +219,6 @@ fn law_width_name(law: Law) -> &'static str {
 }
 
 impl Uncertainty {
-    /// Dimensions of a sample: one per scalar input, one per waviness coefficient.
-    pub fn dimensions(&self) -> usize {
-        self.inputs.len() + self.waviness.as_ref().map_or(0, |w| w.variances.len())
-    }
-
     fn check_dimensions(&self) -> Result<()> {
         let max = sobol_burley::NUM_DIMENSIONS as usize;
         if self.sampling == Sampling::Sobol && self.dimensions() > max {

@@ -2,7 +2,9 @@
 //! with, on any scalar (f64 for a Monte-Carlo sample; dual numbers, seeded
 //! on each change, for a run's derivatives with respect to the inputs).
 
-use super::{Field, Sample, Uncertainty};
+use super::field::Field;
+use super::sampling::Sample;
+use super::section::Uncertainty;
 use crate::friction::Friction;
 use crate::model::setup::AXLE_MASS;
 use crate::model::{Parameters, Setup};

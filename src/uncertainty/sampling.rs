@@ -3,9 +3,10 @@
 
 use rand::seq::SliceRandom;
 use rand::{RngExt, SeedableRng};
-use statrs::distribution::{ContinuousCDF, Normal};
 
-use super::Uncertainty;
+use super::distribution::standard_normal_quantile;
+use super::field::Field;
+use super::section::Uncertainty;
 use crate::shape::Waviness;
 use crate::spec::uncertainty::Sampling;
 
@@ -20,12 +21,6 @@ pub struct Sample {
     pub waviness: Option<Waviness<f64>>,
     /// Whether a calibration's input was moved onto its physical edge.
     pub clamped: bool,
-}
-
-/// The standard normal distribution's quantile at u ∈ (0, 1).
-pub fn standard_normal_quantile(u: f64) -> f64 {
-    let normal = Normal::new(0.0, 1.0).expect("a valid distribution");
-    normal.inverse_cdf(u.clamp(1e-15, 1.0 - 1e-15))
 }
 
 impl Uncertainty {
@@ -101,8 +96,8 @@ impl Uncertainty {
                 }
             }
         }
-        let at = |f: super::Field| self.inputs.iter().position(|i| i.field == f && i.clamped);
-        if let (Some(s), Some(k)) = (at(super::Field::MuS), at(super::Field::MuK)) {
+        let at = |f: Field| self.inputs.iter().position(|i| i.field == f && i.clamped);
+        if let (Some(s), Some(k)) = (at(Field::MuS), at(Field::MuK)) {
             let (mu_s, mu_k) = (
                 self.inputs[s].value(changes[s]),
                 self.inputs[k].value(changes[k]),
@@ -183,12 +178,5 @@ mod tests {
             }
             assert!(counts.iter().all(|c| *c == 16), "{counts:?}");
         }
-    }
-
-    #[test]
-    fn the_normal_quantile_is_the_inverse_of_the_cdf() {
-        assert!(standard_normal_quantile(0.5).abs() < 1e-15);
-        assert!((standard_normal_quantile(0.975) - 1.959_963_984_540_054).abs() < 1e-12);
-        assert!((standard_normal_quantile(0.05) + 1.644_853_626_951_472_2).abs() < 1e-12);
     }
 }

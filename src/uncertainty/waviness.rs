@@ -8,6 +8,7 @@
 //! that Var δR(θ) = σ² at every angle. The series stops where the
 //! harmonics' variance falls below 1e-6 of the mean's.
 
+use super::limits::MAX_CUT_ERROR;
 use crate::error::{field_error, Result};
 use crate::spec::uncertainty::InputSpec;
 
@@ -38,12 +39,12 @@ impl WavinessLaw {
         let sigma = spec.sigma.ok_or_else(|| {
             field_error("sigma", "expected the radius error's standard deviation, m")
         })?;
-        if !(sigma.is_finite() && sigma > 0.0 && sigma <= super::MAX_CUT_ERROR) {
+        if !(sigma.is_finite() && sigma > 0.0 && sigma <= MAX_CUT_ERROR) {
             return Err(field_error(
                 "sigma",
                 format!(
                     "expected 0 < σ ≤ {} m, got {}",
-                    super::MAX_CUT_ERROR,
+                    MAX_CUT_ERROR,
                     crate::error::short_number(sigma)
                 ),
             ));
