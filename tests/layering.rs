@@ -205,11 +205,13 @@ fn every_module_imports_only_modules_below_it() {
 // file, `child::…` paths, resolved to the file that defines what they
 // name, draw a graph between the folder's files (a subfolder counts as one
 // node; its root file as `mod.rs`) that has no circle.
-
-/// Modules whose files still import each other in a circle, each with why it
-/// waits. The test asserts that each of them still has a circle, so an entry
-/// cannot outlive its circle: when the circle goes, the entry must go too.
-const PENDING_CIRCLES: [(&str, &str); 0] = [];
+//
+// The root file counts like any other. It is the module's face: it
+// declares the files, re-exports what they define (a re-export the root
+// does not use itself draws no arrow) and may hold code that uses them.
+// What the files use lives in a file of its own that they import, not in
+// the root: a root that both defines what a file uses and uses that file
+// (a `pub use child::X` it uses, a `child::f()` call) is a circle.
 
 /// Rust source as tokens: identifiers, `::` and single punctuation
 /// characters, with comments, string and character literals and lifetimes
@@ -659,6 +661,7 @@ fn files_inside_each_module_import_one_way() {
         "report",
         "serve",
         "optim",
+        "shape",
     ] {
         assert!(
             graphs.contains_key(module),
@@ -666,36 +669,18 @@ fn files_inside_each_module_import_one_way() {
             graphs.keys()
         );
     }
-    let mut failures = Vec::new();
-    for (module, graph) in &graphs {
-        // A module's root file is its face: it declares and uses its files,
-        // and they may use the few shared definitions beside its `mod`
-        // lines. The rule is between the files themselves: the root's own
-        // arrows are left out, so a circle is one between sibling files.
-        let mut graph = graph.clone();
-        if let Some(root) = graph.get_mut("mod.rs") {
-            root.clear();
-        }
-        let found = circles(&graph);
-        let pending = PENDING_CIRCLES.iter().any(|(m, _)| m == module);
-        if pending && found.is_empty() {
-            failures.push(format!(
-                "{module} has no circle any more: take it off PENDING_CIRCLES in tests/layering.rs"
-            ));
-        }
-        if !pending {
-            failures.extend(found.iter().map(|c| format!("{module}: {c}")));
-        }
-    }
-    for (module, _) in PENDING_CIRCLES {
-        assert!(
-            graphs.contains_key(module),
-            "pending module {module} is not a module with files"
-        );
-    }
+    let failures: Vec<String> = graphs
+        .iter()
+        .flat_map(|(module, graph)| {
+            circles(graph)
+                .into_iter()
+                .map(move |c| format!("{module}: {c}"))
+        })
+        .collect();
     assert!(
         failures.is_empty(),
-        "import circles between files:\n{}",
+        "import circles between files (a root file's arrows count: move what its \
+         files use out of mod.rs into a file they import):\n{}",
         failures.join("\n")
     );
 }
@@ -735,4 +720,18 @@ fn the_file_reader_resolves_paths_to_files() {
         source_file(vec!["x".into(), "b".into()], back),
     ];
     assert_eq!(circles(&file_graphs(&sources)["x"]).len(), 1);
+    // A root that defines what a file uses and uses that file is a circle
+    // too; a root that only re-exports the file is its face, no circle.
+    let file = "use super::Shared;\npub fn g() -> Shared { Shared }\n";
+    let graph = |root: &str| {
+        let sources = vec![
+            source_file(vec!["y".into()], root),
+            source_file(vec!["y".into(), "f".into()], file),
+        ];
+        circles(&file_graphs(&sources)["y"])
+    };
+    let uses = "mod f;\npub struct Shared;\npub fn run() { f::g(); }\n";
+    assert_eq!(graph(uses), ["f -> mod.rs, mod.rs -> f"]);
+    let face = "mod f;\npub use f::g;\npub struct Shared;\n";
+    assert!(graph(face).is_empty());
 }
