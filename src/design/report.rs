@@ -376,7 +376,7 @@ fn radius_figure(prepared: &Prepared, outcome: &DesignOutcome) -> Result<Figure>
 }
 
 /// The design summary as (quantity, value with unit) rows.
-fn design_table(s: &crate::design::DesignSummary) -> Vec<(String, String)> {
+fn design_table(s: &super::summary::DesignSummary) -> Vec<(String, String)> {
     let mut t = vec![
         ("converged".to_string(), s.converged.to_string()),
         ("stop".into(), s.stop_message.clone()),
@@ -426,7 +426,7 @@ fn design_table(s: &crate::design::DesignSummary) -> Vec<(String, String)> {
 }
 
 /// One row per constraint, load case and start.
-fn item_rows(s: &crate::design::DesignSummary) -> Vec<(String, String)> {
+fn item_rows(s: &super::summary::DesignSummary) -> Vec<(String, String)> {
     let mut t = Vec::new();
     for c in &s.constraints {
         t.push((
@@ -467,7 +467,7 @@ fn item_rows(s: &crate::design::DesignSummary) -> Vec<(String, String)> {
 }
 
 /// What the targets shaped and what holds the rest.
-fn determined_rows(d: &crate::design::Determined) -> Vec<(String, String)> {
+fn determined_rows(d: &super::determined::Determined) -> Vec<(String, String)> {
     let mut t = Vec::new();
     for w in &d.swept {
         t.push((

@@ -4,11 +4,12 @@
 
 use serde::Serialize;
 
+use super::designed::DesignedRuns;
 use super::determined::{self, Determined};
 use super::kinds::{ConstraintKind, ConstraintUnit, ErrorUnit};
 use super::problem::DesignProblem;
 use super::start::StartObjectives;
-use super::{robust, tolerance, DesignedRuns};
+use super::{robust, tolerance};
 use crate::optim::{rms as residual_rms, Outcome, Settings, SolveStop};
 use crate::shape::{AnyShape, LogSpline, ShapeSpec};
 

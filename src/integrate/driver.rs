@@ -1,8 +1,9 @@
 //! The integration loop: a [`Stepper`] driven to the end time, with output
 //! sampling and events located on its interpolant.
 
+use super::stepper::Method;
 use super::stepper::{StepOutcome, Stepper, EVENT_TOLERANCE};
-use super::{Method, OdeSystem};
+use super::system::OdeSystem;
 use crate::scalar::Scalar;
 
 /// Which sign change of an event function counts.

@@ -8,15 +8,9 @@
 mod driver;
 mod stepper;
 mod steppers;
+mod system;
 
 pub use driver::{integrate, Event, EventDirection, Integration, Stop};
 pub use stepper::{Method, StepOutcome, Stepper, EVENT_TOLERANCE, MAX_STEPS};
 pub use steppers::{rk4_into, Rk4Work};
-
-/// dy/dt = f(t, y).
-pub trait OdeSystem<D> {
-    /// Number of state variables.
-    fn dim(&self) -> usize;
-    /// Write f(t, y) into `dy`.
-    fn rhs(&self, t: D, y: &[D], dy: &mut [D]);
-}
+pub use system::OdeSystem;

@@ -4,7 +4,7 @@
 //! decisions are made on real parts.
 
 use super::steppers::{dopri, dopri_at, euler, hermite_at, rk4_into, Rk4Work};
-use super::OdeSystem;
+use super::system::OdeSystem;
 use crate::scalar::Scalar;
 
 /// How to step.

@@ -1,6 +1,6 @@
 //! One step of each method, with an interpolant over the step.
 
-use super::OdeSystem;
+use super::system::OdeSystem;
 use crate::scalar::Scalar;
 
 /// Dormand–Prince 5(4) coefficients (Hairer, Nørsett & Wanner, Table 5.2).

@@ -3,8 +3,8 @@
 
 use nalgebra::DMatrix;
 
+use super::constraints::Constraints;
 use super::step::{polish, DampedSystem, QpStep};
-use super::Constraints;
 
 /// One candidate step at the current damping.
 pub(super) struct Direction {

@@ -3,7 +3,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::Constraints;
+use super::constraints::Constraints;
 
 /// BFGS update of the constraints' curvature C from a step s and the change
 /// of the constraint Jacobians, weighted by the step's multipliers:

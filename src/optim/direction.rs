@@ -9,11 +9,11 @@ use std::time::Instant;
 use nalgebra::{DMatrix, DVector};
 
 use super::candidate::Direction;
+use super::constraints::Constraints;
 use super::dual_qp::capped_dual_qp;
 use super::norms::norm;
 use super::state::{Solver, State};
 use super::step::{solve_qp, DampedSystem};
-use super::Constraints;
 
 /// Rounds of adding violated rows to the interior-point QP's working set.
 const WORKING_SET_ROUNDS: usize = 6;

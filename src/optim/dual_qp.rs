@@ -13,9 +13,9 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use super::constraints::Constraints;
 use super::norms::norm;
 use super::step::{DampedSystem, QpStep};
-use super::Constraints;
 
 /// A row of the working set.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -2,7 +2,7 @@
 
 use nalgebra::DMatrix;
 
-use super::Constraints;
+use super::constraints::Constraints;
 
 /// Everything the solver knows at one point, kept together so that the
 /// point it returns carries its own Jacobian and multipliers.

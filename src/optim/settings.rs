@@ -37,7 +37,7 @@ pub struct Settings {
     pub stagnation: Stagnation,
     /// The residuals' noise σ, in their unit (0: none). With it the RMS
     /// tolerance does not stop the solve; it stops at the noise floor
-    /// instead ([`super::SolveStop::NoiseFloor`]): an accepted step lowered
+    /// instead ([`super::status::SolveStop::NoiseFloor`]): an accepted step lowered
     /// ‖r‖² by less than σ², and the model predicts less than that from the
     /// next.
     pub noise: f64,

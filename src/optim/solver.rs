@@ -15,13 +15,16 @@ use std::time::Instant;
 use nalgebra::{DMatrix, DVector};
 
 use super::candidate::{Direction, Trial};
+use super::constraints::Constraints;
 use super::curvature::{update_curvature, update_secant};
 use super::damping::Damping;
 use super::iterate::{Best, Iterate};
+use super::least_squares::LeastSquares;
 use super::norms::{half_norm2, norm, rms};
+use super::settings::Settings;
 use super::state::{Model, Progress, Solver, State};
 use super::stationarity::stationarity;
-use super::{Constraints, Iteration, LeastSquares, Outcome, Settings, SolveStop, Work};
+use super::status::{Iteration, Outcome, SolveStop, Work};
 
 /// Receives every iteration, and may ask the solver to stop between them.
 pub trait Observer {
@@ -333,7 +336,7 @@ impl Solver<'_> {
             accelerated: tried.accelerated,
             qp: tried.qp,
             p: state.current.p.clone(),
-            stage: super::Stage::Posed,
+            stage: super::status::Stage::Posed,
         }
     }
 

@@ -9,7 +9,9 @@ use nalgebra::{DMatrix, DVector};
 use super::candidate::Direction;
 use super::damping::Damping;
 use super::iterate::Iterate;
-use super::{LeastSquares, Settings, Work};
+use super::least_squares::LeastSquares;
+use super::settings::Settings;
+use super::status::Work;
 
 /// The damped model at one linearisation, and its first step.
 pub(super) struct Model {

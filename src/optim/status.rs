@@ -4,7 +4,7 @@ use std::fmt;
 
 use nalgebra::DMatrix;
 
-use super::Constraints;
+use super::constraints::Constraints;
 
 /// Why the solver stopped. One type for every caller (design, fit), with one
 /// meaning of "converged": [`SolveStop::is_converged`].

@@ -8,7 +8,7 @@ use clarabel::solver::{
 };
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 
-use super::Constraints;
+use super::constraints::Constraints;
 
 /// The damped model at one point: H = JᵀJ + λ·metric, gradient Jᵀr.
 #[derive(Clone)]

@@ -5,9 +5,9 @@
 use nalgebra::{DMatrix, DVector};
 
 use super::candidate::{Direction, Trial};
+use super::constraints::Constraints;
 use super::norms::{half_norm2, norm};
 use super::state::{Solver, State};
-use super::Constraints;
 
 /// Finite-difference step (in units of v) for the second directional derivative.
 const PROBE: f64 = 0.1;

@@ -26,7 +26,7 @@ pub use subject::{Against, Subject};
 
 use serde::Serialize;
 
-use crate::design::ErrorUnit;
+use crate::spec::error_unit::ErrorUnit;
 use crate::error::{Error, Result};
 use crate::optim::rms;
 use crate::spec::design::Channel;

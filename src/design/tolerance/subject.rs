@@ -1,7 +1,8 @@
 //! What a tolerance analysis runs: a shape, its release, the targets it is
 //! judged against and the load cases, and the uncertain inputs.
 
-use crate::design::{build_design, DesignProblem, TargetKind};
+use crate::design::build::build_design;
+use crate::design::problem::{DesignProblem, TargetKind};
 use crate::error::{Error, Result};
 use crate::problem::Problem;
 use crate::scalar::Scalar;

@@ -5,7 +5,7 @@
 use std::fmt::Write as _;
 
 use super::{Analysis, Subject, ToleranceReport};
-use crate::design::ErrorUnit;
+use crate::spec::error_unit::ErrorUnit;
 use crate::error::Result;
 use crate::io::to_json_pretty;
 use crate::output::Output;
