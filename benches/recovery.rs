@@ -96,7 +96,7 @@ fn suite() -> Vec<Timed> {
     out
 }
 
-/// The anchor's record of one problem (benches/anchor/recover.py's --out).
+/// The anchor's record of one problem (benches/anchor/anchor.py's --out).
 struct AnchorRecord {
     name: String,
     seconds: Option<f64>,

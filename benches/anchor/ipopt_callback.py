@@ -1,6 +1,6 @@
-"""The IPOPT iteration callback both anchors use (recover.py, recover_ks2.py):
-the RMS from f = ½Σr² at each iteration, handed to the caller's tracker,
-which may stop IPOPT at the first iterate within the tolerance."""
+"""The IPOPT iteration callback of the anchors (graph.py, recover_ks2.py):
+the RMS from f = ½Σr² at each iteration, handed to the caller's tracker
+(tracking.py), which may stop IPOPT at the first iterate within the tolerance."""
 
 import math
 

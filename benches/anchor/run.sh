@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
-# Runs the CasADi + IPOPT anchor (recover.py) on recovery problems written by
+# Runs the CasADi + IPOPT anchor (anchor.py) on recovery problems written by
 # `cargo bench --bench recovery`, in a venv of its own:
-#   bash benches/anchor/run.sh VENV_DIR OUT_JSON REPS PROBLEM.json...
+#   bash benches/anchor/run.sh VENV_DIR OUT_JSON REPS PROBLEM.json... [anchor.py's options]
 # Prints one line per problem and writes every problem's record to OUT_JSON.
 # Needs python3 with venv; installs numpy, scipy and casadi into VENV_DIR
-# (the bench passes target/anchor-venv) on first use. recover.py itself needs
+# (the bench passes target/anchor-venv) on first use. anchor.py itself needs
 # numpy and casadi; scipy is there for the recover_ks2 anchor that shares
 # this venv (benches/design.rs).
 set -euo pipefail
@@ -21,4 +21,4 @@ if ! "$venv/bin/python" -c "import numpy, casadi" 2>/dev/null; then
   python3 -m venv "$venv"
   "$venv/bin/pip" install -q numpy scipy casadi
 fi
-exec "$venv/bin/python" "$here/recover.py" --reps "$reps" --out "$out" "$@"
+exec "$venv/bin/python" "$here/anchor.py" --reps "$reps" --out "$out" "$@"

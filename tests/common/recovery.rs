@@ -468,7 +468,7 @@ pub fn recover(case: &Case) -> Recovery {
     }
 }
 
-/// A case as the CasADi + IPOPT anchor (benches/anchor/recover.py) reads
+/// A case as the CasADi + IPOPT anchor (benches/anchor/anchor.py) reads
 /// it: every constant of the built design, the start point and the target
 /// values (noise included) exactly as kinshape's solve gets them, the
 /// noise-free truth, and kinshape's own run at the start and its J_O there,
