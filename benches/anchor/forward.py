@@ -1,6 +1,6 @@
-"""The forward run outside CasADi, in plain Python floats: it reports the
-RMS of a solution and checks the CasADi graph independently of CasADi; it
-steps model.py's equations."""
+"""The forward run outside CasADi, in plain Python floats: it makes a
+written benchmark's target, reports the RMS of a solution and checks the
+CasADi graph independently of CasADi; it steps model.py's equations."""
 import math
 
 import numpy as np

@@ -5,8 +5,9 @@ between two outputs, run by mapaccum; IPOPT with a Gauss-Newton Hessian of
 the Lagrangian (lam_f J^T J plus the constraints' exact Hessians), the
 adaptive barrier strategy and an iteration callback that stops IPOPT at
 the first iterate whose RMS error is under the tolerance. build_solver
-also poses the exact and L-BFGS Hessians and IPOPT's monotone barrier, the
-other formulations that the anchor's was chosen from.
+also poses the exact and L-BFGS Hessians and IPOPT's monotone barrier, and
+Symbolic also builds formulations.py's other graphs (SX unrolled, CasADi's
+integrator): the comparison that the anchor's formulation was chosen by.
 """
 import time
 

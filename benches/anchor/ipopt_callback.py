@@ -1,4 +1,4 @@
-"""The IPOPT iteration callback of the anchors (graph.py, recover_ks2.py):
+"""The IPOPT iteration callback of every IPOPT formulation (graph.py):
 the RMS from f = ½Σr² at each iteration, handed to the caller's tracker
 (tracking.py), which may stop IPOPT at the first iterate within the tolerance."""
 

@@ -1,7 +1,7 @@
 """The platform model written once, in whatever arithmetic the caller hands
-in (plain Python floats or CasADi symbols), so that the check's run and
-the CasADi graph are the same sequence of operations and differ only in
-what they run on.
+in (plain Python floats, numpy arrays or CasADi symbols), so that the
+check's run, the SciPy formulations' batched run and the CasADi graph are
+the same sequence of operations and differ only in what they run on.
 
 Physics: the paper-literal platform model of "Two-Dimensional Kinetic Shape
 Dynamics" (Section 4): psi = atan2(R, R'), J = J_O + m_plat (R sin psi)^2,
@@ -12,8 +12,12 @@ smoothed friction law mu(v) = tanh(v/eps) [mu_k + (mu_s - mu_k) e^(-C_f|v|)]
 import math
 from types import SimpleNamespace
 
+import numpy as np
+
 MATH = SimpleNamespace(atan2=math.atan2, sin=math.sin, cos=math.cos, tanh=math.tanh,
                        exp=math.exp, fabs=abs)
+NUMPY = SimpleNamespace(atan2=np.arctan2, sin=np.sin, cos=np.cos, tanh=np.tanh,
+                        exp=np.exp, fabs=np.abs)
 
 
 def casadi_ops(ca):

@@ -1,8 +1,10 @@
 """A recovery problem as the anchor solves it: its constants, the spline's
 linear maps, the shape constraints and the target.
 
-Every problem the anchor takes is one of these, read from a JSON file that
-tests/common/recovery.rs's anchor_json writes (Problem.from_file).
+Every problem the anchor takes is one of these: a JSON file that
+tests/common/recovery.rs's anchor_json writes (Problem.from_file), or a
+written benchmark whose definition builds it field by field
+(ks2_spec.py), so that one model serves both.
 
 Fields (SI units, angles in rad): name; periodic (true); knots (ln R's
 knots, evenly over one turn); theta0, omega0 (the release); dt (the RK4
@@ -47,6 +49,7 @@ class Problem:
         self.raw = d
         self.name = d.get("name", source)
         self.max_iter = None  # IPOPT's own cap unless the source sets one
+        self.notes = {}       # what a written benchmark adds to its report
         if not self._field("periodic"):
             raise InputError(f"{source}: periodic: expected true (this anchor solves closed shapes)")
         self._read_knots()

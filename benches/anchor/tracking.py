@@ -1,10 +1,14 @@
 """Where a solve first gets within the tolerance: the tracker every
-solve reports its iterates to (IPOPT's through ipopt_callback.py),
+formulation reports its iterates to (IPOPT's through ipopt_callback.py),
 and the repeated solves whose median time the anchor reports."""
 
 import time
 
 import numpy as np
+
+
+class TargetReached(Exception):
+    """Raised from a SciPy objective to stop the solver at the target."""
 
 
 class Tracker:
