@@ -9,12 +9,23 @@ pub(crate) fn flag(setting: &str) -> String {
 }
 
 /// Library errors name their settings (`measured`, `rate_hz`); on the
-/// command line those are flags, so an error whose field is one of
-/// `settings` names the flag instead.
-pub(crate) fn with_flags(e: crate::error::Error, settings: &[&str]) -> crate::error::Error {
+/// command line those are flags of `A`, each with the setting's name as its
+/// id (clap's id is the field's name), so an error that names no file and
+/// whose field is the id of one of `A`'s flags is placed at that flag
+/// instead (`rate_hz` → `--rate-hz: …`; a position inside the flag's value
+/// reads `--r (line 1, column 5): …`).
+pub(crate) fn with_flags<A: clap::Args>(e: crate::error::Error) -> crate::error::Error {
     match e {
-        crate::error::Error::Input(mut i) if settings.contains(&i.field.as_str()) => {
-            i.field = flag(&i.field);
+        crate::error::Error::Input(mut i) if i.origin.is_empty() => {
+            let command = A::augment_args(clap::Command::new(""));
+            let long = command
+                .get_arguments()
+                .find(|a| a.get_id().as_str() == i.field)
+                .and_then(|a| a.get_long());
+            if let Some(long) = long {
+                i.origin = format!("--{long}");
+                i.field.clear();
+            }
             crate::error::Error::Input(i)
         }
         other => other,

@@ -135,7 +135,7 @@ pub(crate) fn run(args: BatchArgs) -> Result<()> {
         .map_err(|e| e.within("--stance-on/--stance-off/--min-stance/--max-stance", ""))?;
     let inputs = CohortInputs::read(manifest_path, template_path)?;
     let shard = match &args.shard {
-        Some(s) => parse_shard(s).map_err(|e| super::arguments::with_flags(e, &["shard"]))?,
+        Some(s) => parse_shard(s).map_err(super::arguments::with_flags::<BatchArgs>)?,
         None => (0, 1),
     };
     let settings = CohortSettings {

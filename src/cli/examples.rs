@@ -74,7 +74,7 @@ pub(crate) fn run(args: ExampleArgs) -> Result<()> {
     let mut output = Output::folder(&args.output, args.force)?;
     let names = match args.cohort {
         Some(n) => crate::examples::write_cohort(&mut output, n, args.format.into())
-            .map_err(|e| super::arguments::with_flags(e, &["cohort"]))?,
+            .map_err(super::arguments::with_flags::<ExampleArgs>)?,
         None => crate::examples::write_examples(&mut output, &args.problems)?,
     };
     output.publish()?;

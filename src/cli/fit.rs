@@ -71,9 +71,7 @@ pub struct FitArgs {
 }
 
 pub(crate) fn run(args: FitArgs) -> Result<()> {
-    fit_command(args).map_err(|e| {
-        super::arguments::with_flags(e, &["params", "measured", "derive", "rate_hz", "filter_hz"])
-    })
+    fit_command(args).map_err(super::arguments::with_flags::<FitArgs>)
 }
 
 fn fit_command(args: FitArgs) -> Result<()> {

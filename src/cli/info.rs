@@ -29,18 +29,18 @@ pub struct InfoArgs {
     /// A shape file (shape.json); or give --r
     #[arg(
         value_name = "SHAPE",
-        required_unless_present = "r",
-        conflicts_with = "r"
+        required_unless_present = "formula",
+        conflicts_with = "formula"
     )]
     shape: Option<PathBuf>,
     /// R(θ) in m as a formula in theta, instead of a file
-    #[arg(long, value_name = "EXPR", allow_hyphen_values = true)]
-    r: Option<String>,
+    #[arg(long = "r", value_name = "EXPR", allow_hyphen_values = true)]
+    formula: Option<String>,
     /// Start of the range of --r, rad
     #[arg(
         long,
         value_name = "RAD",
-        requires = "r",
+        requires = "formula",
         allow_negative_numbers = true
     )]
     from: Option<f64>,
@@ -48,7 +48,7 @@ pub struct InfoArgs {
     #[arg(
         long,
         value_name = "RAD",
-        requires = "r",
+        requires = "formula",
         allow_negative_numbers = true
     )]
     to: Option<f64>,
@@ -81,23 +81,12 @@ fn load(args: &InfoArgs) -> Result<AnyShape> {
         return Ok(read_shape_file(path)?.0);
     }
     let spec = ShapeSpec {
-        formula: args.r.clone(),
+        formula: args.formula.clone(),
         from: args.from,
         to: args.to,
         ..Default::default()
     };
-    build_shape(&spec, Path::new(".")).map_err(|e| match e {
-        Error::Input(mut inner) if inner.origin.is_empty() => {
-            inner.origin = match inner.field.as_str() {
-                "from" => "--from".into(),
-                "to" => "--to".into(),
-                _ => "--r".into(),
-            };
-            inner.field.clear();
-            Error::Input(inner)
-        }
-        other => other,
-    })
+    build_shape(&spec, Path::new(".")).map_err(super::arguments::with_flags::<InfoArgs>)
 }
 
 /// Largest |θ| accepted by `--at` on a closed shape (its angle wraps), rad.

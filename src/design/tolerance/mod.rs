@@ -26,10 +26,10 @@ pub use subject::{Against, Subject};
 
 use serde::Serialize;
 
-use crate::spec::error_unit::ErrorUnit;
 use crate::error::{Error, Result};
 use crate::optim::rms;
 use crate::spec::design::Channel;
+use crate::spec::error_unit::ErrorUnit;
 
 /// The first-order estimate of the spread beside the samples' own.
 #[derive(Debug, Clone, Copy, Serialize)]

@@ -5,13 +5,13 @@
 use std::fmt::Write as _;
 
 use super::{Analysis, Subject, ToleranceReport};
-use crate::spec::error_unit::ErrorUnit;
 use crate::error::Result;
 use crate::io::to_json_pretty;
 use crate::output::Output;
 use crate::report::plots::Series;
 use crate::report::spread::{envelope_plot, tornado_plot, Bar, Envelope};
 use crate::spec::design::Channel;
+use crate::spec::error_unit::ErrorUnit;
 
 /// Add every file of the analysis to `output`.
 pub fn write_tolerance(output: &mut Output, subject: &Subject, analysis: &Analysis) -> Result<()> {
