@@ -3,11 +3,6 @@
 
 use crate::error::Result;
 
-/// The flag a library setting is given by: `rate_hz` → `--rate-hz`.
-pub(crate) fn flag(setting: &str) -> String {
-    format!("--{}", setting.replace('_', "-"))
-}
-
 /// Library errors name their settings (`measured`, `rate_hz`); on the
 /// command line those are flags of `A`, each with the setting's name as its
 /// id (clap's id is the field's name), so an error that names no file and

@@ -202,11 +202,7 @@ pub(crate) fn run(args: ExportArgs) -> Result<()> {
             i.origin = args.shape.display().to_string();
             Error::Input(i)
         }
-        Error::Input(mut i) if i.origin.is_empty() => {
-            i.origin = super::arguments::flag(&std::mem::take(&mut i.field));
-            Error::Input(i)
-        }
-        other => other,
+        other => super::arguments::with_flags::<ExportArgs>(other),
     })?;
     let written: Vec<String> = output.names().map(|p| p.display().to_string()).collect();
     output.publish()?;
