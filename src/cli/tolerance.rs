@@ -171,6 +171,7 @@ fn print_report(r: &ToleranceReport) {
         r.differently_stopped, r.nominal_stop
     );
     let (k, end_unit) = crate::design::ErrorUnit::of(r.end_channel).shown();
+    let (rms_k, rms_unit) = unit.shown();
     let mut ranked: Vec<_> = r.sensitivities.iter().collect();
     ranked.sort_by_key(|s| s.rank);
     for s in ranked {
@@ -179,9 +180,9 @@ fn print_report(r: &ToleranceReport) {
             s.rank,
             s.field,
             s.swing_unit.describe(s.swing),
-            s.rms_change * unit.shown().0,
-            s.rms_change_minus * unit.shown().0,
-            unit.shown().1,
+            s.rms_change * rms_k,
+            s.rms_change_minus * rms_k,
+            rms_unit,
             r.end_channel.name(),
             s.end_change * k
         );
